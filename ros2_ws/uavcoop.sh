@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The `uavcoop` command, bootstrapping the workspace first if needed.
+#   ros2_ws/uavcoop.sh run default --out out/default
+#   ros2_ws/uavcoop.sh montecarlo --out out/mc
+#   ros2_ws/uavcoop.sh --help
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+"$WS/setup.sh" --quiet
+# setup.cfg installs console scripts where ROS looks (lib/uav_coop), so call the module.
+exec "$WS/.venv/bin/python" -m uav_coop.cli "$@"

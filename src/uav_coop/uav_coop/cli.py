@@ -1,0 +1,250 @@
+"""The ``uavcoop`` command: one mission, or the seed-001 Monte Carlo study.
+
+User mistakes (a bad scenario, option or planner name) print one clear message and exit
+with status 2; nothing is written in that case.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user mistake: reported as one line, exit status 2."""
+
+
+def _parse_option(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise UsageError(f"--option: expected KEY=VALUE, got {text!r}")
+    try:
+        parsed = json.loads(value)
+    except json.JSONDecodeError:
+        parsed = value
+    return key, parsed
+
+
+def _load_plugins(modules: list[str]) -> None:
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise UsageError(f"--plugin {name}: cannot import it ({exc})") from None
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from uav_coop.sim.runner import run_mission
+    from uav_coop.studies.plots import trajectory_plot
+
+    scenario = load_scenario(args.scenario)
+    algorithm = (args.planner or scenario.algorithm).lower()
+    if algorithm not in available_planners():
+        raise UsageError(f"--planner: unknown planner {algorithm!r} (available: {', '.join(available_planners())})")
+    options = dict(scenario.planner_options)
+    options.update(dict(_parse_option(o) for o in args.option))
+    create_planner(algorithm, scenario.public, **options)  # reject bad options before any work
+    if args.seed is not None:
+        from dataclasses import replace
+
+        scenario = replace(scenario, seed=args.seed)
+    t0 = time.perf_counter()
+    result = run_mission(scenario, algorithm, options)
+    wall = time.perf_counter() - t0
+    out = Path(args.out)
+    result.write(out / "results.json")
+    written = [out / "results.json"]
+    if not args.no_plot:
+        written.append(trajectory_plot(scenario, result, out / "trajectories.png"))
+    b = result.bounds
+    print(f"scenario {result.scenario} ({scenario.source}), planner {algorithm.upper()}, seed {result.seed}")
+    print(
+        f"  steps {result.steps} of k_max {result.k_max}; all targets found: {'yes' if result.all_found else 'no'}; "
+        f"credits {result.credits}/{result.max_credits}"
+    )
+    for t in result.targets:
+        when = f"step {t['found_step']} by UAV {t['found_by']}" if t["found_step"] is not None else "not found"
+        print(f"  target {t['id']} (priority {t['priority']}) at {tuple(t['cell'])}: {when}")
+    print(
+        f"  lower bounds: oracle makespan {b['oracle_makespan']}, coverage bound {b['coverage_bound']} "
+        f"(prior distribution)"
+    )
+    print(f"  planner {result.timing['planner_ms_per_vehicle_step_mean']:.3f} ms per vehicle-step; wall {wall:.2f} s")
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    from uav_coop.studies import montecarlo as mc
+
+    base = load_scenario(args.scenario)
+    try:
+        levels = mc.parse_levels(args.levels)
+        algorithms = mc.check_algorithms(args.algorithms.split(","), available_planners())
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.configs < 1:
+        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
+    workers = args.workers or os.cpu_count() or 1
+    if workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
+    options: dict[str, Any] = dict(_parse_option(o) for o in args.option)
+    per_algo = {a: options for a in algorithms if a != "es"} if options else {}
+    for a in algorithms:
+        create_planner(a, base.public, **per_algo.get(a, {}))
+    config = mc.MonteCarloConfig(
+        n_configs=args.configs,
+        levels=levels,
+        algorithms=algorithms,
+        seed=args.seed,
+        min_separation=args.min_separation,
+        planner_options=per_algo,
+    )
+    mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
+    missions = args.configs * len(levels) * len(algorithms)
+    print(
+        f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(algorithms)} algorithms "
+        f"= {missions} missions on {workers} worker(s)",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    rows = mc.run_montecarlo(base, config, workers=workers, progress=not args.quiet)
+    wall = time.perf_counter() - t0
+    summary = mc.summarise(rows)
+    meta = mc.config_meta(base, config, workers, wall, missions)
+    written = mc.write_outputs(Path(args.out), rows, summary, meta, plots=not args.no_plots)
+    print(mc.summary_markdown(summary, meta))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_planners(args: argparse.Namespace) -> int:
+    from uav_coop.search import planners as pl
+
+    for name in available_planners():
+        doc = (pl._REGISTRY[name].__doc__ or "").strip().splitlines()
+        print(f"{name:8s} {doc[0] if doc else ''}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="uavcoop",
+        description="Cooperative multi-UAV search (seed 001: PPP, MPPP, exhaustive search) in process. "
+        "Scenarios use the paper's 1-based cell coordinates.",
+    )
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import MODULE first (it may register planners with uav_coop.search.planners."
+        "register_planner); repeatable",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="run one mission and plot it",
+        description="Run one mission on SCENARIO, write results.json and trajectories.png "
+        "to --out, print a summary with the physical lower bounds.",
+    )
+    run.add_argument("scenario", help="scenario file (YAML) or the name of a built-in scenario ('default')")
+    run.add_argument(
+        "--planner", help=f"planner to use instead of the scenario's 'algorithm' ({', '.join(available_planners())})"
+    )
+    run.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="planner option, e.g. assignment=fixed (PPP/MPPP); repeatable",
+    )
+    run.add_argument("--seed", type=int, help="override the scenario's seed")
+    run.add_argument("--out", default="out/run", help="output folder (default: %(default)s)")
+    run.add_argument("--no-plot", action="store_true", help="skip the trajectory plot")
+    run.set_defaults(func=_cmd_run)
+
+    mcp = sub.add_parser(
+        "montecarlo",
+        help="the seed-001 Figure 6 Monte Carlo study",
+        description="Run N random target configurations x uncertainty levels x algorithms in parallel worker "
+        "processes (seed 001 §4.2). Each configuration draws peak centres at random (at least "
+        "--min-separation apart) and one direction per target; at level u each true target is "
+        "u peak widths from its centre. Writes runs.csv, summary.json, summary.md and "
+        "Figure-6-style PNGs to --out.",
+    )
+    mcp.add_argument(
+        "--scenario",
+        default="default",
+        help="base scenario: grid, team, peak heights/widths, k_max (default: %(default)s)",
+    )
+    mcp.add_argument("--configs", type=int, default=50, help="random target configurations (default: %(default)s)")
+    mcp.add_argument(
+        "--levels",
+        default="0.5,1,1.5,2,2.5,3",
+        help="uncertainty levels u, comma-separated multiples of the peak width v (default: %(default)s)",
+    )
+    mcp.add_argument("--algorithms", default="es,ppp,mppp", help="planners to compare (default: %(default)s)")
+    mcp.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="option for every non-ES planner, e.g. assignment=fixed; repeatable",
+    )
+    mcp.add_argument("--seed", type=int, default=0, help="seed of every random choice (default: %(default)s)")
+    mcp.add_argument(
+        "--min-separation",
+        type=float,
+        default=16.0,
+        help="minimum distance between peak centres, cells (default: %(default)s)",
+    )
+    mcp.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes (default: one per core); results do not depend on it",
+    )
+    mcp.add_argument("--out", default="out/montecarlo", help="output folder (default: %(default)s)")
+    mcp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    mcp.add_argument("--quiet", action="store_true", help="no progress bar")
+    mcp.set_defaults(func=_cmd_montecarlo)
+
+    lst = sub.add_parser("planners", help="list the registered planners")
+    lst.set_defaults(func=_cmd_planners)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        _load_plugins(args.plugin)
+        return int(args.func(args))
+    except ScenarioError as exc:
+        print(f"uavcoop: {exc}", file=sys.stderr)
+    except (UsageError, PlannerOptionError, KeyError) as exc:
+        message = exc.args[0] if exc.args else str(exc)
+        print(f"uavcoop: error: {message}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("uavcoop: interrupted", file=sys.stderr)
+        return 130
+    return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

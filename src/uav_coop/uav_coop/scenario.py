@@ -1,0 +1,353 @@
+"""Scenario model: load and validate a YAML scenario, split it into public info and truth.
+
+Scenario files and reports use the paper's coordinates: cells are 1-based ``[x, y]`` with
+``1 <= x <= width``, so the default prior peaks (6,46), (50,6), (40,40) lie on the 50x50
+grid. Inside the library cells are 0-based; this module is the one place that converts.
+Headings in files are degrees counter-clockwise from +x, multiples of 45.
+
+The split enforces who may know what: planners are built from :class:`PublicInfo` (grid,
+prior, team, horizon) only; the true target cells live in :class:`Truth`, which only the
+world and the bounds read.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from uav_coop.search.kinematics import Cell
+from uav_coop.search.maps import Peak
+
+#: Built-in scenarios, loadable by name instead of a path.
+BUILTIN_SCENARIOS = ("default",)
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used. ``problems`` lists ``field: what is wrong`` lines."""
+
+    def __init__(self, source: str, problems: list[str]) -> None:
+        self.source = source
+        self.problems = problems
+        lines = "\n".join(f"  {p}" for p in problems)
+        super().__init__(f"invalid scenario {source}:\n{lines}")
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    start: Cell  # 0-based
+    heading: int  # 0..7, 45° units
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    cell: Cell  # 0-based
+    priority: int  # mission credits for finding it (seed 001: 3/2/1)
+    peak: int  # index of the prior peak this target belongs to (ideal map flattening)
+
+
+@dataclass(frozen=True)
+class PublicInfo:
+    """What every vehicle may know before the mission: grid, prior map, team, horizon."""
+
+    name: str
+    width: int
+    height: int
+    k_max: int
+    peaks: tuple[Peak, ...]
+    vehicles: tuple[VehicleSpec, ...]
+    n_targets: int
+    target_priorities: tuple[int, ...]  # credit of the target of each peak, by peak index
+
+
+@dataclass(frozen=True)
+class Truth:
+    """What only the world knows: the true target cells."""
+
+    targets: tuple[TargetSpec, ...]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    public: PublicInfo
+    truth: Truth
+    algorithm: str = "mppp"
+    planner_options: dict[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    source: str = "<memory>"
+
+    @property
+    def name(self) -> str:
+        return self.public.name
+
+    def with_targets(self, cells: list[Cell]) -> Scenario:
+        """The same scenario with the true targets moved (0-based cells, by peak order)."""
+        targets = tuple(replace(t, cell=c) for t, c in zip(self.truth.targets, cells, strict=True))
+        return replace(self, truth=Truth(targets))
+
+
+def to_paper(cell: Cell) -> list[int]:
+    """0-based library cell → the paper's 1-based ``[x, y]``."""
+    return [cell[0] + 1, cell[1] + 1]
+
+
+def load_scenario(spec: str | Path) -> Scenario:
+    """Load a scenario by built-in name (``default``) or path. Raises :class:`ScenarioError`."""
+    text: str
+    if isinstance(spec, str) and spec in BUILTIN_SCENARIOS:
+        source = f"<builtin {spec}>"
+        text = resources.files("uav_coop.scenarios").joinpath(f"{spec}.yaml").read_text()
+    else:
+        path = Path(spec)
+        source = str(path)
+        if not path.exists():
+            hint = f" (built-in scenarios: {', '.join(BUILTIN_SCENARIOS)})"
+            raise ScenarioError(source, [f"file not found{hint}"])
+        if path.is_dir():
+            raise ScenarioError(source, ["is a directory, not a scenario file"])
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(source, [f"cannot be read: {exc}"]) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ScenarioError(source, [f"{where}not valid YAML: {problem}"]) from None
+    return parse_scenario(data, source)
+
+
+class _Checker:
+    """Collects every problem of a scenario document, each naming its field."""
+
+    def __init__(self) -> None:
+        self.problems: list[str] = []
+
+    def fail(self, where: str, message: str) -> None:
+        self.problems.append(f"{where}: {message}")
+
+    def mapping(self, value: Any, where: str, allowed: set[str]) -> dict[str, Any] | None:
+        if not isinstance(value, dict):
+            self.fail(where, f"must be a mapping, got {_describe(value)}")
+            return None
+        for key in value:
+            if key not in allowed:
+                self.fail(
+                    f"{where}.{key}" if where else str(key), f"unknown field (allowed: {', '.join(sorted(allowed))})"
+                )
+        return value
+
+    def integer(self, value: Any, where: str, minimum: int | None = None) -> int | None:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(where, f"must be an integer, got {_describe(value)}")
+            return None
+        if minimum is not None and value < minimum:
+            self.fail(where, f"must be at least {minimum}, got {value}")
+            return None
+        return value
+
+    def number(self, value: Any, where: str, positive: bool = False) -> float | None:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            self.fail(where, f"must be a finite number, got {_describe(value)}")
+            return None
+        if positive and value <= 0:
+            self.fail(where, f"must be positive, got {value}")
+            return None
+        return float(value)
+
+    def cell(self, value: Any, where: str, width: int | None, height: int | None) -> Cell | None:
+        if (
+            not isinstance(value, list | tuple)
+            or len(value) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) for v in value)
+        ):
+            self.fail(where, f"must be a cell [x, y] of two integers, got {_describe(value)}")
+            return None
+        x, y = int(value[0]), int(value[1])
+        if width is not None and height is not None and not (1 <= x <= width and 1 <= y <= height):
+            self.fail(
+                where, f"({x}, {y}) is outside the {width}x{height} grid (cells run from (1, 1) to ({width}, {height}))"
+            )
+            return None
+        return (x - 1, y - 1)
+
+    def heading(self, value: Any, where: str) -> int | None:
+        degrees = self.number(value, where)
+        if degrees is None:
+            return None
+        if degrees % 45 != 0:
+            self.fail(where, f"must be a multiple of 45 degrees, got {value}")
+            return None
+        return int(degrees // 45) % 8
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "nothing"
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
+
+
+_TOP_FIELDS = {
+    "name",
+    "grid",
+    "k_max",
+    "seed",
+    "algorithm",
+    "planner_options",
+    "vehicles",
+    "prior",
+    "targets",
+    "description",
+}
+
+
+def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
+    """Validate a parsed scenario document. Raises :class:`ScenarioError` listing every problem."""
+    from uav_coop.search.planners import available_planners
+
+    check = _Checker()
+    doc = check.mapping(data, "", _TOP_FIELDS)
+    if doc is None:
+        raise ScenarioError(source, check.problems)
+    for required in ("grid", "vehicles", "prior", "targets"):
+        if required not in doc:
+            check.fail(required, "is required")
+
+    name = doc.get("name", Path(source).stem if not source.startswith("<") else "scenario")
+    if not isinstance(name, str) or not name:
+        check.fail("name", f"must be a non-empty string, got {_describe(name)}")
+        name = "scenario"
+
+    width = height = None
+    grid = doc.get("grid")
+    if grid is not None and check.mapping(grid, "grid", {"width", "height"}) is not None:
+        for key in ("width", "height"):
+            if key not in grid:
+                check.fail(f"grid.{key}", "is required")
+        width = check.integer(grid.get("width", 0), "grid.width", minimum=2) if "width" in grid else None
+        height = check.integer(grid.get("height", 0), "grid.height", minimum=2) if "height" in grid else None
+
+    vehicles: list[VehicleSpec] = []
+    raw_vehicles = doc.get("vehicles")
+    if raw_vehicles is not None:
+        if not isinstance(raw_vehicles, list) or not raw_vehicles:
+            check.fail("vehicles", f"must be a non-empty list, got {_describe(raw_vehicles)}")
+        else:
+            for i, raw in enumerate(raw_vehicles):
+                where = f"vehicles[{i}]"
+                if check.mapping(raw, where, {"start", "heading"}) is None:
+                    continue
+                if "start" not in raw:
+                    check.fail(f"{where}.start", "is required")
+                    continue
+                start = check.cell(raw["start"], f"{where}.start", width, height)
+                heading = check.heading(raw.get("heading", 0), f"{where}.heading")
+                if start is not None and heading is not None:
+                    vehicles.append(VehicleSpec(start, heading))
+
+    peaks: list[Peak] = []
+    prior = doc.get("prior")
+    if prior is not None and check.mapping(prior, "prior", {"peaks"}) is not None:
+        raw_peaks = prior.get("peaks")
+        if not isinstance(raw_peaks, list) or not raw_peaks:
+            check.fail("prior.peaks", f"must be a non-empty list, got {_describe(raw_peaks)}")
+        else:
+            for i, raw in enumerate(raw_peaks):
+                where = f"prior.peaks[{i}]"
+                if check.mapping(raw, where, {"centre", "height", "width"}) is None:
+                    continue
+                for key in ("centre", "height"):
+                    if key not in raw:
+                        check.fail(f"{where}.{key}", "is required")
+                if "centre" not in raw or "height" not in raw:
+                    continue
+                centre = check.cell(raw["centre"], f"{where}.centre", width, height)
+                h = check.number(raw["height"], f"{where}.height", positive=True)
+                v = check.number(raw.get("width", 4), f"{where}.width", positive=True)
+                if centre is not None and h is not None and v is not None:
+                    peaks.append(Peak(centre, h, v))
+
+    targets: list[TargetSpec] = []
+    raw_targets = doc.get("targets")
+    n_peaks = len(prior.get("peaks") or []) if isinstance(prior, dict) and isinstance(prior.get("peaks"), list) else 0
+    if raw_targets is not None:
+        if not isinstance(raw_targets, list) or not raw_targets:
+            check.fail("targets", f"must be a non-empty list, got {_describe(raw_targets)}")
+        else:
+            if n_peaks and len(raw_targets) != n_peaks:
+                check.fail("targets", f"needs one target per prior peak: {n_peaks} peaks, {len(raw_targets)} targets")
+            seen_peaks: dict[int, int] = {}
+            for i, raw in enumerate(raw_targets):
+                where = f"targets[{i}]"
+                if check.mapping(raw, where, {"cell", "priority", "peak"}) is None:
+                    continue
+                if "cell" not in raw:
+                    check.fail(f"{where}.cell", "is required")
+                    continue
+                cell = check.cell(raw["cell"], f"{where}.cell", width, height)
+                priority = check.integer(raw.get("priority", 1), f"{where}.priority", minimum=1)
+                peak = check.integer(raw.get("peak", i), f"{where}.peak", minimum=0)
+                if peak is not None and n_peaks and peak >= n_peaks:
+                    check.fail(
+                        f"{where}.peak", f"names peak {peak} but prior.peaks has {n_peaks} (indices 0..{n_peaks - 1})"
+                    )
+                    peak = None
+                if peak is not None and peak in seen_peaks:
+                    check.fail(f"{where}.peak", f"peak {peak} already has targets[{seen_peaks[peak]}]")
+                    peak = None
+                if peak is not None:
+                    seen_peaks[peak] = i
+                if cell is not None and priority is not None and peak is not None:
+                    targets.append(TargetSpec(cell, priority, peak))
+            cells = [t.cell for t in targets]
+            if len(set(cells)) != len(cells):
+                check.fail("targets", "two targets share a cell")
+
+    default_k_max = None
+    if width is not None and height is not None and vehicles:
+        from uav_coop.search.planners import es_horizon
+
+        default_k_max = es_horizon(width, height, len(vehicles))
+    k_max = check.integer(doc.get("k_max", default_k_max or 1), "k_max", minimum=1)
+    seed = check.integer(doc.get("seed", 0), "seed", minimum=0)
+
+    algorithm = doc.get("algorithm", "mppp")
+    known = available_planners()
+    if not isinstance(algorithm, str) or algorithm.lower() not in known:
+        check.fail("algorithm", f"unknown planner {algorithm!r} (available: {', '.join(known)})")
+        algorithm = "mppp"
+    options = doc.get("planner_options", {})
+    if not isinstance(options, dict):
+        check.fail("planner_options", f"must be a mapping, got {_describe(options)}")
+        options = {}
+
+    if check.problems:
+        raise ScenarioError(source, check.problems)
+    assert width is not None and height is not None and k_max is not None and seed is not None
+    targets.sort(key=lambda t: t.peak)
+    priorities = tuple(t.priority for t in targets)
+    public = PublicInfo(name, width, height, k_max, tuple(peaks), tuple(vehicles), len(targets), priorities)
+    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source)
+
+
+def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
+    """The scenario as a document :func:`parse_scenario` accepts (paper coordinates)."""
+    pub = scenario.public
+    return {
+        "name": pub.name,
+        "grid": {"width": pub.width, "height": pub.height},
+        "k_max": pub.k_max,
+        "seed": scenario.seed,
+        "algorithm": scenario.algorithm,
+        "planner_options": dict(scenario.planner_options),
+        "vehicles": [{"start": to_paper(v.start), "heading": v.heading * 45} for v in pub.vehicles],
+        "prior": {"peaks": [{"centre": to_paper(p.centre), "height": p.height, "width": p.width} for p in pub.peaks]},
+        "targets": [{"cell": to_paper(t.cell), "priority": t.priority, "peak": t.peak} for t in scenario.truth.targets],
+    }

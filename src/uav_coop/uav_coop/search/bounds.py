@@ -1,0 +1,163 @@
+"""Physical lower bounds on search time, reported beside every result.
+
+* **Oracle makespan** — the targets are known; each is assigned to a vehicle and each
+  vehicle visits its targets in the best order; travel times are exact shortest paths under
+  the mission's kinematics (one cell per step, turns within ±135°, staying on the grid),
+  computed by breadth-first search over states ``(cell, heading)``. Any mission that finds
+  every target is one such assignment and order, so its step count can only be larger.
+* **Coverage-rate bound** — for a target distribution ``p_i`` per target: by step ``t`` the
+  team has sensed at most ``m (t + 1)`` cells, all with reach time ``<= t``, so
+  ``P(T_all <= t) <= min_i F_i(t)`` with ``F_i(t)`` the largest mass of ``p_i`` such a set
+  can hold, and ``E[min(T_all, k_max)] >= Σ_{t<k_max} (1 - min_i F_i(t))``. ``F_i`` is
+  computed exactly for that relaxed set (top ``m (t + 1)`` cells of ``p_i`` among those
+  reachable by ``t``), which can only over-estimate the true coverable mass, so the bound
+  stays valid.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from functools import cache, lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import shortest_path
+
+from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell
+from uav_coop.search.maps import FloatGrid
+
+#: Exact enumeration of assignments and orders grows as m^n · n!; past this, no oracle.
+MAX_ORACLE_TARGETS = 7
+
+
+def _state_index(cell: Cell, heading: int, width: int, height: int) -> int:
+    return (heading * width + cell[0]) * height + cell[1]
+
+
+@lru_cache(maxsize=8)
+def state_graph(width: int, height: int) -> csr_array:
+    """Directed graph over states ``(heading, x, y)``: an edge per admissible move."""
+    xs, ys = np.meshgrid(np.arange(width), np.arange(height), indexing="ij")
+    rows, cols = [], []
+    for h in range(N_HEADINGS):
+        src = (h * width + xs) * height + ys
+        for turn in range(-MAX_TURN, MAX_TURN + 1):
+            nh = (h + turn) % N_HEADINGS
+            dx, dy = HEADING_VECTORS[nh]
+            nx, ny = xs + dx, ys + dy
+            ok = (nx >= 0) & (nx < width) & (ny >= 0) & (ny < height)
+            rows.append(src[ok])
+            cols.append(((nh * width + nx) * height + ny)[ok])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    n = N_HEADINGS * width * height
+    return csr_array((np.ones(r.size), (r, c)), shape=(n, n))
+
+
+def travel_times(sources: Sequence[tuple[Cell, int]], width: int, height: int) -> NDArray[np.float64]:
+    """Exact step counts from each source state to every state: shape ``(len(sources), 8, W, H)``
+    (``inf`` where unreachable)."""
+    idx = [_state_index(c, h, width, height) for c, h in sources]
+    dist = shortest_path(state_graph(width, height), method="D", unweighted=True, indices=idx)
+    return np.asarray(dist).reshape(len(sources), N_HEADINGS, width, height)
+
+
+def reach_times(starts: Sequence[tuple[Cell, int]], width: int, height: int) -> FloatGrid:
+    """Earliest step at which any vehicle can stand on each cell, shape (W, H)."""
+    return travel_times(starts, width, height).min(axis=(0, 1))
+
+
+def oracle_makespan(starts: Sequence[tuple[Cell, int]], targets: Sequence[Cell], width: int, height: int) -> int | None:
+    """Smallest number of steps after which every target can have been visited, over all
+    assignments of targets to vehicles and visiting orders, under the exact kinematics.
+    ``None`` when there are more than :data:`MAX_ORACLE_TARGETS` targets."""
+    n, m = len(targets), len(starts)
+    if n == 0:
+        return 0
+    if n > MAX_ORACLE_TARGETS:
+        return None
+    target_states = [(t, h) for t in targets for h in range(N_HEADINGS)]
+    times = travel_times(list(starts) + target_states, width, height)
+    tx = [t[0] for t in targets]
+    ty = [t[1] for t in targets]
+    # first[v][j, h]: vehicle v's start → target j arriving with heading h.
+    first = times[:m][:, :, tx, ty].transpose(0, 2, 1)
+    # leg[j, h, k, h2]: target j with heading h → target k with heading h2.
+    leg = times[m:].reshape(n, N_HEADINGS, N_HEADINGS, width, height)[:, :, :, tx, ty].transpose(0, 1, 3, 2)
+
+    @cache
+    def best_route(v: int, subset: frozenset[int]) -> float:
+        best = math.inf
+        for order in itertools.permutations(sorted(subset)):
+            arrive = first[v, order[0]]
+            for a, b in itertools.pairwise(order):
+                arrive = (arrive[:, None] + leg[a, :, b, :]).min(axis=0)
+            best = min(best, float(arrive.min()))
+        return best
+
+    best_makespan = math.inf
+    for assignment in itertools.product(range(m), repeat=n):
+        makespan = 0.0
+        for v in set(assignment):
+            subset = frozenset(j for j in range(n) if assignment[j] == v)
+            makespan = max(makespan, best_route(v, subset))
+            if makespan >= best_makespan:
+                break
+        best_makespan = min(best_makespan, makespan)
+    return int(best_makespan) if math.isfinite(best_makespan) else None
+
+
+def coverage_bound(
+    starts: Sequence[tuple[Cell, int]],
+    distributions: Sequence[FloatGrid],
+    k_max: int,
+    width: int,
+    height: int,
+) -> float:
+    """Lower bound on ``E[min(T_all, k_max)]`` for independent targets with the given
+    cell distributions (each shape (W, H), summing to 1): ``Σ_{t<k_max} (1 - min_i F_i(t))``."""
+    reach = reach_times(starts, width, height)
+    m = len(starts)
+    t = np.arange(k_max)
+    covered = np.ones(k_max)
+    for p in distributions:
+        flat = p.ravel()
+        nz = np.flatnonzero(flat > 0)
+        order = nz[np.argsort(-flat[nz], kind="stable")]
+        mass = flat[order]
+        r = reach.ravel()[order]
+        reachable = r[None, :] <= t[:, None]
+        rank = np.cumsum(reachable, axis=1)
+        take = reachable & (rank <= (m * (t + 1))[:, None])
+        covered = np.minimum(covered, (take * mass[None, :]).sum(axis=1))
+    return float(np.clip(1.0 - covered, 0.0, 1.0).sum())
+
+
+def round_half_up(value: NDArray[np.float64]) -> NDArray[np.int64]:
+    return np.floor(value + 0.5).astype(np.int64)
+
+
+def ring_cells(centre: Cell, radius: float, angles: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Cells at ``radius`` from ``centre`` in directions ``angles`` (radians), shape (n, 2):
+    how the Monte Carlo study places a true target ``u·v`` from its peak centre."""
+    xs = round_half_up(centre[0] + radius * np.cos(angles))
+    ys = round_half_up(centre[1] + radius * np.sin(angles))
+    return np.stack([xs, ys], axis=1)
+
+
+def ring_distribution(centre: Cell, radius: float, width: int, height: int, n_angles: int = 7200) -> FloatGrid:
+    """The Monte Carlo target distribution: direction uniform over those that land on the
+    grid, discretised over ``n_angles`` equally spaced directions. Shape (W, H)."""
+    cells = ring_cells(centre, radius, np.linspace(0.0, 2 * math.pi, n_angles, endpoint=False))
+    ok = (cells[:, 0] >= 0) & (cells[:, 0] < width) & (cells[:, 1] >= 0) & (cells[:, 1] < height)
+    p = np.zeros((width, height))
+    np.add.at(p, (cells[ok, 0], cells[ok, 1]), 1.0)
+    return p / p.sum()
+
+
+def prior_distributions(components: NDArray[np.float64]) -> list[FloatGrid]:
+    """Each prior peak normalised into a target distribution (for a single scenario run)."""
+    return [c / c.sum() for c in components]

@@ -1,0 +1,184 @@
+"""Prior information map, sensor update, map flattening and distance functions (seed 001).
+
+Arrays are ``float64`` of shape ``(W, H)`` indexed ``[x, y]`` with 0-based cells (see
+:mod:`uav_coop.search.kinematics`); distances are in cells.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from uav_coop.search.kinematics import Cell
+
+FloatGrid = NDArray[np.float64]
+BoolGrid = NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class Peak:
+    """One Gaussian peak of the prior map: centre cell (0-based), height ``c``, width ``v``."""
+
+    centre: Cell
+    height: float
+    width: float
+
+
+def peak_field(peak: Peak, width: int, height: int) -> FloatGrid:
+    """One term of seed 001 eq. 2: ``c * exp(-||x - x̄||² / v²)`` over the grid, shape (W, H).
+
+    The OCR of eq. 2 loses the denominator; we read it as ``v²`` (the alternative reading
+    ``2 v²`` only widens every peak by √2). The README states this choice.
+    """
+    xs = np.arange(width, dtype=np.float64)[:, None] - peak.centre[0]
+    ys = np.arange(height, dtype=np.float64)[None, :] - peak.centre[1]
+    return peak.height * np.exp(-(xs**2 + ys**2) / peak.width**2)
+
+
+def prior_map(peaks: Sequence[Peak], width: int, height: int) -> FloatGrid:
+    """Seed 001 eq. 2: ``Mp(x, 0) = Σ_i c_i exp(-||x - x̄_i||² / v_i²)``, shape (W, H)."""
+    total = np.zeros((width, height))
+    for peak in peaks:
+        total += peak_field(peak, width, height)
+    return total
+
+
+def distance_function(sites: BoolGrid) -> FloatGrid:
+    """Seed 001 eq. 10: ``D(x) = min_s ||x - s||`` over the ``True`` cells of ``sites``.
+
+    An exact Euclidean distance transform (scipy), shape (W, H), in cells. ``sites`` must
+    hold at least one ``True`` cell.
+    """
+    if not sites.any():
+        raise ValueError("distance function needs at least one visited site")
+    return np.asarray(ndimage.distance_transform_edt(~sites), dtype=np.float64)
+
+
+class SearchBelief:
+    """What a vehicle knows of the search area: seed 001's surrogate map ``Mp(k)``.
+
+    Kept as its parts so that the expanded maps of MPPP are exact: ``Mp(k) =
+    mask(k) ⊙ Σ_{i not found} peak_i``, where ``mask`` is 0 on cells sensed empty (the
+    sensor matrix of eq. 5 accumulated) and a found target's whole peak is removed (ideal
+    map flattening). ``visited`` holds every sensed cell, the sites of eq. 10.
+    """
+
+    def __init__(self, peaks: Sequence[Peak], width: int, height: int) -> None:
+        self.width = width
+        self.height = height
+        self.peaks = tuple(peaks)
+        self.components: NDArray[np.float64] = (
+            np.stack([peak_field(p, width, height) for p in self.peaks]) if self.peaks else np.zeros((0, width, height))
+        )
+        self.cleared: BoolGrid = np.zeros((width, height), dtype=bool)
+        self.visited: BoolGrid = np.zeros((width, height), dtype=bool)
+        self.found: NDArray[np.bool_] = np.zeros(len(self.peaks), dtype=bool)
+        self._mp: FloatGrid | None = None
+        self._distance: FloatGrid | None = None
+
+    def copy(self) -> SearchBelief:
+        other = SearchBelief.__new__(SearchBelief)
+        other.width, other.height, other.peaks = self.width, self.height, self.peaks
+        other.components = self.components  # read-only after construction
+        other.cleared = self.cleared.copy()
+        other.visited = self.visited.copy()
+        other.found = self.found.copy()
+        other._mp = None if self._mp is None else self._mp.copy()
+        other._distance = None if self._distance is None else self._distance.copy()
+        return other
+
+    # --- updates -------------------------------------------------------------------------
+    def sense(self, cell: Cell, found_peak: int | None) -> None:
+        """Seed 001 eq. 5 for one reading: ``Mp ← Mp ⊙ Ms``, then ideal map flattening.
+
+        ``found_peak`` is ``None`` for reading 0 (no target: the cell's value drops to 0)
+        or the index of the peak whose target stands on ``cell`` (reading 1: the value is
+        kept by eq. 5 and then the whole peak is removed).
+        """
+        x, y = cell
+        if not self.visited[x, y]:
+            self.visited[x, y] = True
+            self._distance = None
+        if found_peak is None:
+            if not self.cleared[x, y]:
+                self.cleared[x, y] = True
+                if self._mp is not None:
+                    self._mp[x, y] = 0.0
+        else:
+            self.flatten(found_peak)
+
+    def flatten(self, peak_index: int) -> None:
+        """Ideal map flattening: remove peak ``peak_index`` from ``Mp`` once its target is found."""
+        if not self.found[peak_index]:
+            self.found[peak_index] = True
+            self._mp = None
+
+    # --- views ---------------------------------------------------------------------------
+    @property
+    def remaining_peaks(self) -> list[int]:
+        """Indices of peaks whose target is not yet found (``N_t`` of MPPP is their count)."""
+        return [i for i in range(len(self.peaks)) if not self.found[i]]
+
+    def prior(self, excluding: Iterable[int] = ()) -> FloatGrid:
+        """``Mp(k)``, or MPPP's expanded prior map ``Mp^i`` with the ``excluding`` peaks
+        deleted (seed 001 §4.1). Shape (W, H). Do not modify the returned array."""
+        excluded = set(excluding)
+        if not excluded:
+            if self._mp is None:
+                self._mp = self._masked_sum(self.remaining_peaks)
+            return self._mp
+        return self._masked_sum([i for i in self.remaining_peaks if i not in excluded])
+
+    def _masked_sum(self, indices: Sequence[int]) -> FloatGrid:
+        if not indices:
+            return np.zeros((self.width, self.height))
+        total = self.components[list(indices)].sum(axis=0)
+        total[self.cleared] = 0.0
+        return total
+
+    def distance(self, extra_sites: Iterable[Cell] = ()) -> FloatGrid:
+        """Global distance function ``D`` (seed 001 eq. 10) or, with ``extra_sites`` (the
+        planned trajectories of vehicles 1..i-1), the expanded ``D^i``. Shape (W, H)."""
+        extra = list(extra_sites)
+        if not extra:
+            if self._distance is None:
+                self._distance = distance_function(self.visited)
+            return self._distance
+        sites = self.visited.copy()
+        xs, ys = zip(*extra, strict=True)
+        sites[list(xs), list(ys)] = True
+        return distance_function(sites)
+
+    def peak_at(self, cell: Cell, candidates: Iterable[int]) -> int | None:
+        """The candidate peak contributing most to ``Mp`` at ``cell`` (the peak a vehicle
+        heading for ``cell`` takes care of, MPPP); ties go to the lower index."""
+        best, best_value = None, -1.0
+        for i in candidates:
+            value = float(self.components[i, cell[0], cell[1]])
+            if value > best_value:
+                best, best_value = i, value
+        return best
+
+
+def argmax_cell(merit: FloatGrid, near: Cell) -> Cell:
+    """Seed 001 eq. 9: the cell maximising ``merit``.
+
+    Ties (common for ``D``, whose values are square roots of integers) go to the cell
+    nearest to ``near`` (Euclidean), then to the lowest ``(x, y)`` in lexicographic order,
+    so that the choice is deterministic and does not depend on array memory layout.
+    """
+    flat = merit.ravel()
+    best = flat.max()
+    candidates = np.flatnonzero(flat == best)
+    if candidates.size == 1:
+        idx = int(candidates[0])
+    else:
+        xs, ys = np.divmod(candidates, merit.shape[1])
+        d2 = (xs - near[0]) ** 2 + (ys - near[1]) ** 2
+        idx = int(candidates[np.argmin(d2)])  # argmin keeps the first (lowest index) on ties
+    x, y = divmod(idx, merit.shape[1])
+    return (x, y)

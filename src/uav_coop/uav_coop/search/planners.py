@@ -1,0 +1,328 @@
+"""Search planners behind one interface: exhaustive search (ES), PPP and MPPP (seed 001).
+
+A planner is built from the scenario's :class:`~uav_coop.scenario.PublicInfo` only (it
+never sees the truth) and is asked once per step for the whole team's plans given a
+:class:`TeamView`: the belief it plans on and the vehicles' states. PPP and MPPP are
+*sequential* (seed 001 §3): vehicle ``i``'s merit function depends on the plans of
+vehicles ``1..i-1``, so one call returns every vehicle's plan, in merit order. A vehicle
+running alone (one process per UAV) calls the same function on its own belief and keeps
+its own plan; with perfect communication every vehicle computes the same team plan.
+
+Register your own planner with :func:`register_planner`; ``uavcoop run --planner NAME``
+and the scenario's ``algorithm`` field then accept it.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from uav_coop.search.kinematics import Cell, quantize_heading, straight_path
+from uav_coop.search.maps import FloatGrid, SearchBelief, argmax_cell
+
+if TYPE_CHECKING:
+    from uav_coop.scenario import PublicInfo
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    vehicle_id: int
+    cell: Cell  # 0-based
+    heading: int  # 0..7, 45° units
+
+
+@dataclass(frozen=True)
+class TeamView:
+    """What a planner may use at step ``k``: a belief and the team's states."""
+
+    step: int
+    belief: SearchBelief
+    vehicles: tuple[VehicleState, ...]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """One vehicle's decision at one step.
+
+    ``wanted_heading`` is the control ``u^i(k)`` of seed 001 eq. 8 before saturation (the
+    world saturates it, eq. 1); ``trajectory`` is the planned cells after the current one
+    (the quantised straight path to ``goal``); ``behaviour`` names the merit function used:
+    ``C`` (converge on Mp), ``Cj`` (converge on the expanded prior Mp^j), ``DS`` (D),
+    ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep).
+    """
+
+    vehicle_id: int
+    behaviour: str
+    goal: Cell
+    wanted_heading: int
+    trajectory: tuple[Cell, ...]
+    claimed_peak: int | None = None
+
+
+class Planner(ABC):
+    """Interface of every search planner. Subclasses set ``name`` and implement ``plan``."""
+
+    name: str = ""
+
+    def __init__(self, public: PublicInfo) -> None:
+        self.public = public
+
+    @abstractmethod
+    def plan(self, view: TeamView) -> list[Plan]:
+        """Plans for every vehicle of ``view`` (any order; one per vehicle).
+
+        Called once per step, in step order: a planner may keep state between calls.
+        """
+
+
+PlannerFactory = Callable[..., Planner]
+_REGISTRY: dict[str, PlannerFactory] = {}
+
+
+class PlannerOptionError(ValueError):
+    """A planner option that the planner does not accept."""
+
+
+def register_planner(name: str) -> Callable[[PlannerFactory], PlannerFactory]:
+    """Decorator: make ``factory(public, **options)`` available as planner ``name``."""
+
+    def decorate(factory: PlannerFactory) -> PlannerFactory:
+        key = name.lower()
+        if key in _REGISTRY and _REGISTRY[key] is not factory:
+            raise ValueError(f"planner {name!r} is already registered")
+        _REGISTRY[key] = factory
+        return factory
+
+    return decorate
+
+
+def available_planners() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def create_planner(name: str, public: PublicInfo, **options: Any) -> Planner:
+    """Build planner ``name``. Raises ``KeyError`` for an unknown name and
+    :class:`PlannerOptionError` for an option the planner does not take."""
+    try:
+        factory = _REGISTRY[name.lower()]
+    except KeyError:
+        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
+    try:
+        return factory(public, **options)
+    except TypeError as exc:
+        raise PlannerOptionError(f"planner {name!r}: {exc}") from None
+
+
+# --- control law ---------------------------------------------------------------------------
+def plan_toward(
+    vehicle: VehicleState,
+    goal: Cell,
+    width: int,
+    height: int,
+    behaviour: str,
+    claimed_peak: int | None = None,
+) -> Plan:
+    """Seed 001 eq. 7–9 for a chosen maximum ``goal``: quantised bearing and the planned
+    quantised straight path. On the goal cell itself the vehicle holds its heading."""
+    x, y = vehicle.cell
+    if goal == vehicle.cell:
+        wanted = vehicle.heading
+        trajectory: tuple[Cell, ...] = ()
+    else:
+        wanted = quantize_heading(goal[0] - x, goal[1] - y)
+        trajectory = tuple(c for c, _ in straight_path(vehicle.cell, vehicle.heading, goal, width, height))
+    return Plan(vehicle.vehicle_id, behaviour, goal, wanted, trajectory, claimed_peak)
+
+
+def _chebyshev(a: Cell, b: Cell) -> int:
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+
+
+class SequentialMeritPlanner(Planner):
+    """PPP-family planners: vehicle ``i`` heads for the maximum of ``merit^i``, built in
+    sequence from the plans of vehicles ``1..i-1`` (seed 001 §3–4).
+
+    ``assignment`` decides which vehicle takes merit function ``i``. ``"fixed"``:
+    vehicles in id order, as the paper's notation reads. ``"nearest"``: greedily, the
+    not-yet-assigned vehicle nearest (Chebyshev steps) to the maximum of ``merit^i`` (the
+    default: it reproduces the paper's Figure 5 step counts, see the README); ties
+    go to the lower id. The paper says the assignment makes no difference as long as it is
+    sequential; both are offered so that users can measure that.
+    """
+
+    def __init__(self, public: PublicInfo, assignment: str = "nearest") -> None:
+        super().__init__(public)
+        if assignment not in ("fixed", "nearest"):
+            raise PlannerOptionError(f"assignment must be 'fixed' or 'nearest', got {assignment!r}")
+        self.assignment = assignment
+
+    @abstractmethod
+    def merit(self, index: int, belief: SearchBelief, plans: Sequence[Plan]) -> tuple[str, FloatGrid]:
+        """``(behaviour, merit^index)`` for the ``index``-th vehicle (0-based) given the
+        plans already made this step."""
+
+    def claim(self, behaviour: str, belief: SearchBelief, goal: Cell, plans: Sequence[Plan]) -> int | None:
+        return None
+
+    def plan(self, view: TeamView) -> list[Plan]:
+        width, height = self.public.width, self.public.height
+        unassigned = sorted(view.vehicles, key=lambda v: v.vehicle_id)
+        plans: list[Plan] = []
+        for index in range(len(view.vehicles)):
+            behaviour, merit = self.merit(index, view.belief, plans)
+            if self.assignment == "fixed":
+                vehicle = unassigned[0]
+                goal = argmax_cell(merit, vehicle.cell)
+            else:
+                goal = argmax_cell(merit, unassigned[0].cell)
+                vehicle = min(unassigned, key=lambda v: (_chebyshev(v.cell, goal), v.vehicle_id))
+                goal = argmax_cell(merit, vehicle.cell)
+            unassigned.remove(vehicle)
+            claimed = self.claim(behaviour, view.belief, goal, plans)
+            plans.append(plan_toward(vehicle, goal, width, height, behaviour, claimed))
+        return plans
+
+
+def _planned_cells(plans: Sequence[Plan]) -> list[Cell]:
+    return [c for p in plans for c in p.trajectory]
+
+
+@register_planner("ppp")
+class PPPPlanner(SequentialMeritPlanner):
+    """PPP (seed 001 §3): ``merit¹ = Mp`` (converge, C), ``merit² = D`` (drive search, DS),
+    ``merit^i = D^i`` for ``3 <= i <= m`` (D expanded with the planned trajectories of
+    vehicles ``1..i-1``)."""
+
+    name = "ppp"
+
+    def merit(self, index: int, belief: SearchBelief, plans: Sequence[Plan]) -> tuple[str, FloatGrid]:
+        if index == 0:
+            return "C", belief.prior()
+        if index == 1:
+            return "DS", belief.distance()
+        return f"DS{index + 1}", belief.distance(_planned_cells(plans))
+
+
+@register_planner("mppp")
+class MPPPPlanner(SequentialMeritPlanner):
+    """MPPP, multiple-attack PPP (seed 001 §4.1): ``merit¹ = Mp``; ``merit^i = Mp^i`` for
+    ``2 <= i <= N_t`` (Mp with the peaks claimed by vehicles ``1..i-1`` deleted; ``N_t`` =
+    targets not yet found); ``merit^{N_t+1} = D``; ``merit^i = D^i`` after that.
+
+    A converging vehicle claims the not-yet-claimed peak that contributes most to ``Mp`` at
+    its goal cell.
+    """
+
+    name = "mppp"
+
+    def merit(self, index: int, belief: SearchBelief, plans: Sequence[Plan]) -> tuple[str, FloatGrid]:
+        n_remaining = len(belief.remaining_peaks)
+        if index == 0 and n_remaining > 0:
+            return "C", belief.prior()
+        if index < n_remaining:
+            claimed = [p.claimed_peak for p in plans if p.claimed_peak is not None]
+            return f"C{index + 1}", belief.prior(excluding=claimed)
+        if index == n_remaining:
+            return "DS", belief.distance()
+        return f"DS{index + 1}", belief.distance(_planned_cells(plans))
+
+    def claim(self, behaviour: str, belief: SearchBelief, goal: Cell, plans: Sequence[Plan]) -> int | None:
+        if not behaviour.startswith("C"):
+            return None
+        taken = {p.claimed_peak for p in plans}
+        return belief.peak_at(goal, [i for i in belief.remaining_peaks if i not in taken])
+
+
+# --- exhaustive search -------------------------------------------------------------------------
+def _block_layout(m: int, width: int, height: int) -> tuple[int, int]:
+    """``(columns, rows)`` of the most nearly square ``m``-block split; more blocks along
+    the longer side of the grid."""
+    rows = max(r for r in range(1, math.isqrt(m) + 1) if m % r == 0)
+    cols = m // rows
+    return (cols, rows) if width >= height else (rows, cols)
+
+
+def _splits(length: int, parts: int) -> list[tuple[int, int]]:
+    """``parts`` contiguous ranges ``[lo, hi)`` covering ``0..length``, sizes differing by ≤ 1."""
+    bounds = [round(i * length / parts) for i in range(parts + 1)]
+    return [(bounds[i], bounds[i + 1]) for i in range(parts)]
+
+
+def es_blocks(width: int, height: int, m: int) -> list[tuple[int, int, int, int]]:
+    """The ES partition: ``m`` rectangles ``(x0, x1, y0, y1)`` (half-open), as equal as the
+    grid allows (4 quadrants for 4 vehicles)."""
+    cols, rows = _block_layout(m, width, height)
+    if cols > width or rows > height:
+        raise ValueError(f"cannot split a {width}x{height} grid into {m} exhaustive-search blocks")
+    return [(x0, x1, y0, y1) for x0, x1 in _splits(width, cols) for y0, y1 in _splits(height, rows)]
+
+
+def es_horizon(width: int, height: int, m: int) -> int:
+    """Steps in which ES visits every cell: the largest block's cell count (625 for 50x50
+    with 4 vehicles, the paper's ``k_max``); used as the default ``k_max``."""
+    try:
+        return max((x1 - x0) * (y1 - y0) for x0, x1, y0, y1 in es_blocks(width, height, m))
+    except ValueError:
+        return width * height
+
+
+def serpentine(block: tuple[int, int, int, int], corner: Cell) -> list[Cell]:
+    """Boustrophedon sweep of ``block`` from ``corner``: rows along x, stepping in y."""
+    x0, x1, y0, y1 = block
+    xs = list(range(x0, x1)) if corner[0] == x0 else list(range(x1 - 1, x0 - 1, -1))
+    ys = list(range(y0, y1)) if corner[1] == y0 else list(range(y1 - 1, y0 - 1, -1))
+    cells: list[Cell] = []
+    for row, y in enumerate(ys):
+        cells.extend((x, y) for x in (xs if row % 2 == 0 else reversed(xs)))
+    return cells
+
+
+@register_planner("es")
+class ExhaustivePlanner(Planner):
+    """Exhaustive search (seed 001 §3–4.2): the grid split into one block per vehicle
+    (quadrants for 4), each swept by a serpentine path from the block corner nearest its
+    vehicle. Vehicles are matched to blocks by minimum total Chebyshev distance to the
+    corner (Hungarian method); a vehicle not yet at its corner flies there by the control
+    law first. Keeps a waypoint pointer per vehicle, so ``plan`` must see every step."""
+
+    name = "es"
+
+    def __init__(self, public: PublicInfo) -> None:
+        super().__init__(public)
+        w, h, m = public.width, public.height, len(public.vehicles)
+        blocks = es_blocks(w, h, m)
+        corners = [[(x0, y0), (x1 - 1, y0), (x0, y1 - 1), (x1 - 1, y1 - 1)] for x0, x1, y0, y1 in blocks]
+        cost = np.array([[min(_chebyshev(v.start, c) for c in cs) for cs in corners] for v in public.vehicles])
+        vehicle_idx, block_idx = linear_sum_assignment(cost)
+        self.routes: dict[int, list[Cell]] = {}
+        for vi, bi in zip(vehicle_idx, block_idx, strict=True):
+            start = public.vehicles[vi].start
+            corner = min(corners[bi], key=lambda c: (_chebyshev(start, c), c))
+            self.routes[int(vi)] = serpentine(blocks[bi], corner)
+        self.pointer = {vid: 0 for vid in self.routes}
+
+    def plan(self, view: TeamView) -> list[Plan]:
+        plans = []
+        w, h = self.public.width, self.public.height
+        for vehicle in view.vehicles:
+            route = self.routes[vehicle.vehicle_id]
+            ptr = self.pointer[vehicle.vehicle_id]
+            while ptr < len(route) and route[ptr] == vehicle.cell:
+                ptr += 1
+            self.pointer[vehicle.vehicle_id] = ptr
+            if ptr >= len(route):  # sweep done: hold course
+                plans.append(Plan(vehicle.vehicle_id, "ES", vehicle.cell, vehicle.heading, ()))
+                continue
+            goal = route[ptr]
+            plan = plan_toward(vehicle, goal, w, h, "ES")
+            # Planned trajectory: the way to the next waypoint, then the rest of the sweep.
+            plans.append(
+                Plan(vehicle.vehicle_id, "ES", goal, plan.wanted_heading, plan.trajectory + tuple(route[ptr + 1 :]))
+            )
+        return plans

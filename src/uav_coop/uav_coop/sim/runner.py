@@ -1,0 +1,164 @@
+"""In-process lock-step mission runner with perfect communication (seed 001 §2.1).
+
+Every step: the planner plans on the shared belief (perfect communication: every vehicle
+sees every reading of every other at once, so all vehicles' beliefs are one), the world
+applies the controls, every vehicle senses its new cell and the readings update the
+belief (eq. 5, ideal map flattening). The mission ends when all targets are found or at
+``k_max``. ``steps`` is the step at which the last target was found, else ``k_max``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uav_coop.scenario import Scenario, to_paper
+from uav_coop.search import bounds
+from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planners import Plan, TeamView, create_planner
+from uav_coop.sim.world import World
+
+RESULTS_FORMAT = "uav_coop.results/1"
+
+
+@dataclass
+class MissionResult:
+    """Outcome of one mission. :meth:`to_dict` is the ``results.json`` document; every
+    field but ``timing`` is a deterministic function of the scenario and seed."""
+
+    scenario: str
+    seed: int
+    algorithm: str
+    steps: int
+    k_max: int
+    all_found: bool
+    credits: int
+    max_credits: int
+    targets: list[dict[str, Any]]
+    trajectories: list[list[list[int]]]  # per vehicle: [[x, y, heading_deg], ...] from k = 0
+    bounds: dict[str, Any] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": RESULTS_FORMAT,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "algorithm": self.algorithm,
+            "steps": self.steps,
+            "k_max": self.k_max,
+            "all_found": self.all_found,
+            "credits": self.credits,
+            "max_credits": self.max_credits,
+            "targets": self.targets,
+            "vehicles": [{"id": i, "trajectory": t} for i, t in enumerate(self.trajectories)],
+            "bounds": self.bounds,
+            "timing": self.timing,
+        }
+
+    def mission_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` without wall-clock timing: equal for equal scenario and seed."""
+        d = self.to_dict()
+        d.pop("timing")
+        return d
+
+    def write(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+        tmp.replace(path)  # never leave a half-written results file
+
+
+def mission_bounds(scenario: Scenario, distributions: list[np.ndarray] | None = None) -> dict[str, Any]:
+    """Oracle makespan and coverage-rate bound for a scenario. ``distributions`` are the
+    target distributions for the coverage bound; default: the prior peaks, normalised."""
+    pub = scenario.public
+    starts = [(v.start, v.heading) for v in pub.vehicles]
+    oracle = bounds.oracle_makespan(starts, [t.cell for t in scenario.truth.targets], pub.width, pub.height)
+    if distributions is None:
+        belief = SearchBelief(pub.peaks, pub.width, pub.height)
+        distributions = bounds.prior_distributions(belief.components)
+        basis = "prior"
+    else:
+        basis = "given"
+    coverage = bounds.coverage_bound(starts, distributions, pub.k_max, pub.width, pub.height)
+    return {"oracle_makespan": oracle, "coverage_bound": round(coverage, 3), "coverage_distribution": basis}
+
+
+def run_mission(
+    scenario: Scenario,
+    algorithm: str | None = None,
+    planner_options: dict[str, Any] | None = None,
+    *,
+    with_bounds: bool = True,
+    distributions: list[np.ndarray] | None = None,
+    record_plans: list[list[Plan]] | None = None,
+) -> MissionResult:
+    """Run one mission in process. ``algorithm``/``planner_options`` override the
+    scenario's. ``record_plans``, if given, receives every step's plans (for inspection)."""
+    pub = scenario.public
+    name = (algorithm or scenario.algorithm).lower()
+    options = scenario.planner_options if planner_options is None else planner_options
+    planner = create_planner(name, pub, **options)
+    belief = SearchBelief(pub.peaks, pub.width, pub.height)
+    world = World(pub, scenario.truth)
+    trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
+
+    def record() -> None:
+        for vid, state in world.states.items():
+            trajectories[vid].append([*to_paper(state.cell), state.heading * 45])
+
+    def sense() -> None:
+        for reading in world.sense():
+            belief.sense(reading.cell, reading.found_peak)
+
+    record()
+    sense()
+    plan_seconds: list[float] = []
+    while not world.all_found and world.step < pub.k_max:
+        view = TeamView(world.step, belief, tuple(world.states[v] for v in sorted(world.states)))
+        t0 = time.perf_counter()
+        plans = planner.plan(view)
+        plan_seconds.append(time.perf_counter() - t0)
+        if record_plans is not None:
+            record_plans.append(plans)
+        world.advance({p.vehicle_id: p.wanted_heading for p in plans})
+        record()
+        sense()
+
+    steps = max(world.found_step.values()) if world.all_found else pub.k_max
+    targets = [
+        {
+            "id": t.peak,
+            "priority": t.priority,
+            "cell": to_paper(t.cell),
+            "found_step": world.found_step.get(t.peak),
+            "found_by": world.found_by.get(t.peak),
+        }
+        for t in scenario.truth.targets
+    ]
+    ms = np.array(plan_seconds) * 1e3 if plan_seconds else np.zeros(1)
+    timing = {
+        "planner_ms_per_step_mean": round(float(ms.mean()), 4),
+        "planner_ms_per_step_p99": round(float(np.percentile(ms, 99)), 4),
+        "planner_ms_per_vehicle_step_mean": round(float(ms.mean()) / len(pub.vehicles), 4),
+    }
+    return MissionResult(
+        scenario=pub.name,
+        seed=scenario.seed,
+        algorithm=name,
+        steps=steps,
+        k_max=pub.k_max,
+        all_found=world.all_found,
+        credits=world.credits,
+        max_credits=sum(t.priority for t in scenario.truth.targets),
+        targets=targets,
+        trajectories=trajectories,
+        bounds=mission_bounds(scenario, distributions) if with_bounds else {},
+        timing=timing,
+    )

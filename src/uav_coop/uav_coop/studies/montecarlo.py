@@ -1,0 +1,306 @@
+"""Monte Carlo study of seed 001 §4.2 (Figure 6).
+
+For each of ``n_configs`` random configurations: peak centres drawn uniformly on the grid
+with a minimum pairwise separation, and one direction per target. At uncertainty level
+``u`` each true target is placed ``u · v_i`` from its peak centre along that direction
+(rounded to the nearest cell; a direction that lands off the grid, or on another target,
+is redrawn). The same configuration is used at every level and by every algorithm (common
+random numbers), so differences between algorithms are not sampling noise.
+
+Every random choice comes from ``numpy.random.default_rng`` seeded by ``(seed, config)`` or
+``(seed, config, level)``: the study is the same whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uav_coop.scenario import PublicInfo, Scenario, ScenarioError
+from uav_coop.search import bounds
+from uav_coop.search.kinematics import Cell
+from uav_coop.sim.runner import run_mission
+
+DEFAULT_LEVELS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+DEFAULT_ALGORITHMS = ("es", "ppp", "mppp")
+
+
+@dataclass(frozen=True)
+class MonteCarloConfig:
+    n_configs: int = 50
+    levels: tuple[float, ...] = DEFAULT_LEVELS
+    algorithms: tuple[str, ...] = DEFAULT_ALGORITHMS
+    seed: int = 0
+    min_separation: float = 16.0  # cells between peak centres (4 widths of the default v = 4)
+    planner_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # per algorithm
+
+
+def _level_key(level: float) -> int:
+    return round(level * 1000)
+
+
+def peak_centres(public: PublicInfo, config: MonteCarloConfig, index: int) -> tuple[list[Cell], list[float]]:
+    """Configuration ``index``: random peak centres (min separation) and target directions."""
+    rng = np.random.default_rng([config.seed, index])
+    n = len(public.peaks)
+    for _ in range(10_000):
+        xs = rng.integers(0, public.width, size=n)
+        ys = rng.integers(0, public.height, size=n)
+        pts = np.stack([xs, ys], axis=1).astype(float)
+        d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(-1))
+        if n < 2 or d[np.triu_indices(n, 1)].min() >= config.min_separation:
+            angles = rng.uniform(0.0, 2 * math.pi, size=n)
+            return [(int(x), int(y)) for x, y in zip(xs, ys, strict=True)], [float(a) for a in angles]
+    raise ScenarioError(
+        "<montecarlo>",
+        [
+            f"min_separation: cannot place {n} peaks {config.min_separation} cells apart on a "
+            f"{public.width}x{public.height} grid"
+        ],
+    )
+
+
+def configuration_scenario(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> Scenario:
+    """The base scenario with configuration ``index``'s peaks and its targets at level ``u``."""
+    pub = base.public
+    centres, angles = peak_centres(pub, config, index)
+    rng = np.random.default_rng([config.seed, index, _level_key(level)])
+    cells: list[Cell] = []
+    for i, (centre, peak) in enumerate(zip(centres, pub.peaks, strict=True)):
+        angle = angles[i]
+        for _ in range(10_000):
+            x, y = (int(v) for v in bounds.ring_cells(centre, level * peak.width, np.array([angle]))[0])
+            if 0 <= x < pub.width and 0 <= y < pub.height and (x, y) not in cells:
+                break
+            angle = float(rng.uniform(0.0, 2 * math.pi))
+        else:
+            raise ScenarioError("<montecarlo>", [f"levels: {level} puts target {i} off the grid in every direction"])
+        cells.append((x, y))
+    peaks = tuple(replace(p, centre=c) for p, c in zip(pub.peaks, centres, strict=True))
+    public = replace(pub, name=f"{pub.name}-mc{index}-u{level:g}", peaks=peaks)
+    return replace(base, public=public).with_targets(cells)
+
+
+def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
+    """One configuration at one level: every algorithm, plus the bounds (computed once)."""
+    scenario = configuration_scenario(base, config, index, level)
+    pub = scenario.public
+    distributions = [bounds.ring_distribution(p.centre, level * p.width, pub.width, pub.height) for p in pub.peaks]
+    rows = []
+    bound_values: dict[str, Any] | None = None
+    for algorithm in config.algorithms:
+        result = run_mission(
+            scenario,
+            algorithm,
+            config.planner_options.get(algorithm, {}),
+            with_bounds=bound_values is None,
+            distributions=distributions,
+        )
+        if bound_values is None:
+            bound_values = result.bounds
+        rows.append(
+            {
+                "config": index,
+                "level": level,
+                "algorithm": algorithm,
+                "steps": result.steps,
+                "all_found": result.all_found,
+                "credits": result.credits,
+                "max_credits": result.max_credits,
+                "oracle_makespan": bound_values["oracle_makespan"],
+                "coverage_bound": bound_values["coverage_bound"],
+                "found_steps": ";".join(
+                    "" if t["found_step"] is None else str(t["found_step"]) for t in result.targets
+                ),
+                "planner_ms_per_vehicle_step": result.timing["planner_ms_per_vehicle_step_mean"],
+            }
+        )
+    return rows
+
+
+class Progress:
+    """A progress line on stderr: redrawn in place on a terminal, every 10 % otherwise."""
+
+    def __init__(self, total: int, label: str, enabled: bool = True) -> None:
+        self.total, self.label, self.enabled = total, label, enabled
+        self.done = 0
+        self.start = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+        self._last_decile = -1
+
+    def advance(self, n: int = 1) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
+        width = 30
+        filled = round(width * self.done / self.total)
+        line = (
+            f"{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+            f"{elapsed:5.1f}s elapsed, ~{eta:4.0f}s left"
+        )
+        if self.tty:
+            print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
+        else:
+            decile = 10 * self.done // self.total
+            if decile != self._last_decile:
+                self._last_decile = decile
+                print(line, file=sys.stderr, flush=True)
+
+
+def run_montecarlo(
+    base: Scenario,
+    config: MonteCarloConfig,
+    workers: int | None = None,
+    progress: bool = True,
+    on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """All missions of the study, in parallel worker processes. Rows sorted by
+    (config, level, algorithm order)."""
+    tasks = [(i, u) for i in range(config.n_configs) for u in config.levels]
+    workers = workers or os.cpu_count() or 1
+    bar = Progress(len(tasks) * len(config.algorithms), "missions", progress)
+    rows: list[dict[str, Any]] = []
+    if workers == 1:
+        for i, u in tasks:
+            got = run_task(base, config, i, u)
+            rows.extend(got)
+            bar.advance(len(got))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = [pool.submit(run_task, base, config, i, u) for i, u in tasks]
+            for future in as_completed(futures):
+                got = future.result()
+                rows.extend(got)
+                bar.advance(len(got))
+                if on_rows is not None:
+                    on_rows(got)
+    order = {a: k for k, a in enumerate(config.algorithms)}
+    rows.sort(key=lambda r: (r["config"], r["level"], order[r["algorithm"]]))
+    return rows
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per algorithm and level: detection probability, steps, credits and the bounds."""
+    groups: dict[tuple[str, float], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["algorithm"], r["level"]), []).append(r)
+    algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
+    out = []
+    for (algorithm, level), group in sorted(groups.items(), key=lambda kv: (algorithms.index(kv[0][0]), kv[0][1])):
+        steps = np.array([r["steps"] for r in group], dtype=float)
+        oracle = np.array([r["oracle_makespan"] for r in group], dtype=float)
+        coverage = np.array([r["coverage_bound"] for r in group], dtype=float)
+        found = np.array([r["all_found"] for r in group], dtype=bool)
+        mean_steps = float(steps.mean())
+        out.append(
+            {
+                "algorithm": algorithm,
+                "level": level,
+                "runs": len(group),
+                "detection_probability": float(found.mean()),
+                "mean_steps": mean_steps,
+                "p90_steps": float(np.percentile(steps, 90)),
+                "credits": int(sum(r["credits"] for r in group)),
+                "max_credits": int(sum(r["max_credits"] for r in group)),
+                "mean_oracle_makespan": float(oracle.mean()),
+                "mean_coverage_bound": float(coverage.mean()),
+                "steps_over_oracle": mean_steps / float(oracle.mean()) if oracle.mean() > 0 else math.inf,
+                "steps_over_coverage": mean_steps / float(coverage.mean()) if coverage.mean() > 0 else math.inf,
+                "found_runs_below_oracle": int(((steps < oracle) & found).sum()),
+            }
+        )
+    return out
+
+
+def summary_markdown(summary: Sequence[dict[str, Any]], meta: dict[str, Any]) -> str:
+    lines = [
+        f"# Monte Carlo study ({meta['n_configs']} configurations, seed {meta['seed']})",
+        "",
+        f"Scenario `{meta['scenario']}`; uncertainty level u = true target's distance from its peak "
+        "centre in peak widths v. Credits are summed over the configurations.",
+        "",
+        "| algorithm | u | detection | mean steps | p90 steps | credits | oracle (mean) | coverage bound "
+        "| steps ÷ oracle | steps ÷ coverage |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for s in summary:
+        lines.append(
+            f"| {s['algorithm'].upper()} | {s['level']:g} | {100 * s['detection_probability']:.0f} % "
+            f"| {s['mean_steps']:.1f} | {s['p90_steps']:.0f} | {s['credits']}/{s['max_credits']} "
+            f"| {s['mean_oracle_makespan']:.1f} | {s['mean_coverage_bound']:.1f} "
+            f"| {s['steps_over_oracle']:.2f} | {s['steps_over_coverage']:.2f} |"
+        )
+    lines += [
+        "",
+        f"Wall time {meta['wall_seconds']:.1f} s with {meta['workers']} worker processes "
+        f"for {meta['missions']} missions.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(
+    out: Path,
+    rows: Sequence[dict[str, Any]],
+    summary: Sequence[dict[str, Any]],
+    meta: dict[str, Any],
+    plots: bool = True,
+) -> list[Path]:
+    """``runs.csv``, ``summary.json``, ``summary.md`` and the Figure-6 PNGs in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    runs = out / "runs.csv"
+    with runs.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    written.append(runs)
+    summary_json = out / "summary.json"
+    summary_json.write_text(json.dumps({"meta": meta, "summary": list(summary)}, indent=1) + "\n")
+    written.append(summary_json)
+    summary_md = out / "summary.md"
+    summary_md.write_text(summary_markdown(summary, meta))
+    written.append(summary_md)
+    if plots:
+        from uav_coop.studies.plots import figure6
+
+        written.extend(figure6(summary, out))
+    return written
+
+
+def config_meta(base: Scenario, config: MonteCarloConfig, workers: int, wall: float, missions: int) -> dict[str, Any]:
+    meta = asdict(config)
+    meta.update(scenario=base.name, workers=workers, wall_seconds=round(wall, 2), missions=missions)
+    meta["levels"] = list(config.levels)
+    meta["algorithms"] = list(config.algorithms)
+    return meta
+
+
+def parse_levels(text: str) -> tuple[float, ...]:
+    try:
+        levels = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise ValueError(f"--levels: expected comma-separated numbers, got {text!r}") from None
+    if not levels or any(not math.isfinite(u) or u < 0 for u in levels):
+        raise ValueError(f"--levels: expected non-negative numbers, got {text!r}")
+    return levels
+
+
+def check_algorithms(names: Iterable[str], known: Sequence[str]) -> tuple[str, ...]:
+    algos = tuple(n.strip().lower() for n in names if n.strip())
+    bad = [a for a in algos if a not in known]
+    if bad or not algos:
+        raise ValueError(f"--algorithms: unknown {', '.join(bad) or '(none given)'} (available: {', '.join(known)})")
+    return algos
