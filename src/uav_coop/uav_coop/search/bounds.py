@@ -24,7 +24,7 @@ from functools import cache, lru_cache
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csr_array
-from scipy.sparse.csgraph import shortest_path
+from scipy.sparse.csgraph import dijkstra
 
 from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell
 from uav_coop.search.maps import FloatGrid
@@ -57,36 +57,60 @@ def state_graph(width: int, height: int) -> csr_array:
     return csr_array((np.ones(r.size), (r, c)), shape=(n, n))
 
 
-def travel_times(sources: Sequence[tuple[Cell, int]], width: int, height: int) -> NDArray[np.float64]:
+def travel_times(
+    sources: Sequence[tuple[Cell, int]], width: int, height: int, limit: float = math.inf
+) -> NDArray[np.float64]:
     """Exact step counts from each source state to every state: shape ``(len(sources), 8, W, H)``
-    (``inf`` where unreachable)."""
+    (``inf`` where unreachable, or farther than ``limit``)."""
     idx = [_state_index(c, h, width, height) for c, h in sources]
-    dist = shortest_path(state_graph(width, height), method="D", unweighted=True, indices=idx)
+    dist = dijkstra(state_graph(width, height), unweighted=True, indices=idx, limit=limit)
     return np.asarray(dist).reshape(len(sources), N_HEADINGS, width, height)
+
+
+@lru_cache(maxsize=32)
+def _start_times(starts: tuple[tuple[Cell, int], ...], width: int, height: int) -> NDArray[np.float64]:
+    """:func:`travel_times` from the team's start states, cached: a Monte Carlo study keeps
+    the team and moves only the targets."""
+    times = travel_times(starts, width, height)
+    times.setflags(write=False)
+    return times
 
 
 def reach_times(starts: Sequence[tuple[Cell, int]], width: int, height: int) -> FloatGrid:
     """Earliest step at which any vehicle can stand on each cell, shape (W, H)."""
-    return travel_times(starts, width, height).min(axis=(0, 1))
+    return _start_times(tuple(starts), width, height).min(axis=(0, 1))
 
 
 def oracle_makespan(starts: Sequence[tuple[Cell, int]], targets: Sequence[Cell], width: int, height: int) -> int | None:
     """Smallest number of steps after which every target can have been visited, over all
     assignments of targets to vehicles and visiting orders, under the exact kinematics.
-    ``None`` when there are more than :data:`MAX_ORACLE_TARGETS` targets."""
+    ``None`` when there are more than :data:`MAX_ORACLE_TARGETS` targets.
+
+    Exact: the legs between targets are searched only up to the makespan of one feasible
+    solution (each target to its own vehicle, bottleneck-optimal), since no leg of an
+    optimal solution can be longer."""
     n, m = len(targets), len(starts)
     if n == 0:
         return 0
     if n > MAX_ORACLE_TARGETS:
         return None
-    target_states = [(t, h) for t in targets for h in range(N_HEADINGS)]
-    times = travel_times(list(starts) + target_states, width, height)
     tx = [t[0] for t in targets]
     ty = [t[1] for t in targets]
-    # first[v][j, h]: vehicle v's start → target j arriving with heading h.
-    first = times[:m][:, :, tx, ty].transpose(0, 2, 1)
-    # leg[j, h, k, h2]: target j with heading h → target k with heading h2.
-    leg = times[m:].reshape(n, N_HEADINGS, N_HEADINGS, width, height)[:, :, :, tx, ty].transpose(0, 1, 3, 2)
+    # first[v, j, h]: vehicle v's start → target j arriving with heading h.
+    first = _start_times(tuple(starts), width, height)[:, :, tx, ty].transpose(0, 2, 1)
+    single = first.min(axis=2)  # (m, n)
+    upper = _bottleneck_assignment(single) if m >= n else math.inf
+    # leg[j, h, k, h2]: target j with heading h → target k with heading h2. A leg from j
+    # starts no earlier than the first arrival at j, so only legs up to `upper - earliest`
+    # can matter; a target that no other target is that close to needs no search at all.
+    leg = np.full((n, N_HEADINGS, n, N_HEADINGS), math.inf)
+    earliest = single.min(axis=0)
+    for j, t in enumerate(targets):
+        budget = upper - earliest[j]
+        if not any(k != j and max(abs(t[0] - o[0]), abs(t[1] - o[1])) <= budget for k, o in enumerate(targets)):
+            continue
+        times = travel_times([(t, h) for h in range(N_HEADINGS)], width, height, limit=budget)
+        leg[j] = times[:, :, tx, ty].transpose(0, 2, 1)
 
     @cache
     def best_route(v: int, subset: frozenset[int]) -> float:
@@ -108,6 +132,18 @@ def oracle_makespan(starts: Sequence[tuple[Cell, int]], targets: Sequence[Cell],
                 break
         best_makespan = min(best_makespan, makespan)
     return int(best_makespan) if math.isfinite(best_makespan) else None
+
+
+def _bottleneck_assignment(cost: NDArray[np.float64]) -> float:
+    """Smallest possible largest entry over assignments of distinct rows to all columns."""
+    from scipy.optimize import linear_sum_assignment
+
+    for threshold in np.unique(cost):
+        feasible = np.where(cost <= threshold, 0.0, 1.0)
+        rows, cols = linear_sum_assignment(feasible)
+        if feasible[rows, cols].sum() == 0:
+            return float(threshold)
+    return math.inf
 
 
 def coverage_bound(

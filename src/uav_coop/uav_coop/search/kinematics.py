@@ -17,6 +17,7 @@ to the wanted heading (DESIGN.md §2).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Final
 
 #: Unit cell offset of each heading 0..7 (45° apart, counter-clockwise from +x).
@@ -120,11 +121,40 @@ def straight_path(
     after each step (the start state excluded); empty when ``cell == goal``. ``max_len``
     (default ``4 * (width + height)``) bounds the path; the law reaches any goal well
     before that on a grid, the bound only guards against a malformed call.
+
+    Once a step needs no saturation the rest of the path depends only on the offset to the
+    goal (each quantised step moves toward the goal in both coordinates, so the path stays
+    in the box spanned by cell and goal and the boundary rule never applies): that part
+    comes from a cache of relative paths, which makes planning cheap.
     """
     limit = 4 * (width + height) if max_len is None else max_len
     path: list[tuple[Cell, int]] = []
     while cell != goal and len(path) < limit:
-        wanted = quantize_heading(goal[0] - cell[0], goal[1] - cell[1])
+        dx, dy = goal[0] - cell[0], goal[1] - cell[1]
+        wanted = quantize_heading(dx, dy)
+        if abs(turn_between(heading, wanted)) <= MAX_TURN:
+            x, y = cell
+            rest = [((x + ox, y + oy), h) for ox, oy, h in _relative_path(dx, dy)]
+            path.extend(rest[: limit - len(path)])
+            break
         cell, heading = step(cell, heading, wanted, width, height)
         path.append((cell, heading))
     return path
+
+
+@lru_cache(maxsize=1 << 16)
+def _relative_path(dx: int, dy: int) -> tuple[tuple[int, int, int], ...]:
+    """Offsets and headings of the unsaturated quantised path from offset ``(dx, dy)`` to 0."""
+    out = []
+    ox = oy = 0
+    heading = quantize_heading(dx, dy)
+    while (ox, oy) != (dx, dy):
+        wanted = quantize_heading(dx - ox, dy - oy)
+        turn = turn_between(heading, wanted)
+        if abs(turn) > MAX_TURN:  # pragma: no cover - a quantised approach never reverses
+            raise AssertionError(f"quantised path from offset {(dx, dy)} needs a reversal")
+        heading = wanted
+        sx, sy = HEADING_VECTORS[heading]
+        ox, oy = ox + sx, oy + sy
+        out.append((ox, oy, heading))
+    return tuple(out)

@@ -58,6 +58,33 @@ def distance_function(sites: BoolGrid) -> FloatGrid:
     return np.asarray(ndimage.distance_transform_edt(~sites), dtype=np.float64)
 
 
+class DistanceTable:
+    """Exact distances from one cell to every cell, as slices of one radial table.
+
+    ``table[W-1+dx, H-1+dy] = sqrt(dx² + dy²)``, so the distance grid from cell ``s`` is a
+    view. ``lower(d, cells)`` lowers ``d`` to the distance to ``cells`` in place, exactly
+    as an EDT over the union would (same float values: both take the square root of the
+    same integer); it is the cheap way to add a few sites to a distance function.
+    """
+
+    #: Adding more sites than ``W*H / EDT_BREAK_EVEN`` at once costs more than one EDT.
+    EDT_BREAK_EVEN = 60
+
+    def __init__(self, width: int, height: int) -> None:
+        self.width, self.height = width, height
+        dx = np.arange(-(width - 1), width, dtype=np.float64)[:, None]
+        dy = np.arange(-(height - 1), height, dtype=np.float64)[None, :]
+        self.table: FloatGrid = np.sqrt(dx**2 + dy**2)
+
+    def from_cell(self, cell: Cell) -> FloatGrid:
+        x0, y0 = self.width - 1 - cell[0], self.height - 1 - cell[1]
+        return self.table[x0 : x0 + self.width, y0 : y0 + self.height]
+
+    def lower(self, d: FloatGrid, cells: Iterable[Cell]) -> None:
+        for c in cells:
+            np.minimum(d, self.from_cell(c), out=d)
+
+
 class SearchBelief:
     """What a vehicle knows of the search area: seed 001's surrogate map ``Mp(k)``.
 
@@ -79,6 +106,8 @@ class SearchBelief:
         self.found: NDArray[np.bool_] = np.zeros(len(self.peaks), dtype=bool)
         self._mp: FloatGrid | None = None
         self._distance: FloatGrid | None = None
+        self._table = DistanceTable(width, height)
+        self._pending_sites: list[Cell] = []
 
     def copy(self) -> SearchBelief:
         other = SearchBelief.__new__(SearchBelief)
@@ -89,6 +118,8 @@ class SearchBelief:
         other.found = self.found.copy()
         other._mp = None if self._mp is None else self._mp.copy()
         other._distance = None if self._distance is None else self._distance.copy()
+        other._table = self._table  # read-only
+        other._pending_sites = list(self._pending_sites)
         return other
 
     # --- updates -------------------------------------------------------------------------
@@ -102,7 +133,7 @@ class SearchBelief:
         x, y = cell
         if not self.visited[x, y]:
             self.visited[x, y] = True
-            self._distance = None
+            self._pending_sites.append(cell)
         if found_peak is None:
             if not self.cleared[x, y]:
                 self.cleared[x, y] = True
@@ -142,16 +173,39 @@ class SearchBelief:
 
     def distance(self, extra_sites: Iterable[Cell] = ()) -> FloatGrid:
         """Global distance function ``D`` (seed 001 eq. 10) or, with ``extra_sites`` (the
-        planned trajectories of vehicles 1..i-1), the expanded ``D^i``. Shape (W, H)."""
-        extra = list(extra_sites)
+        planned trajectories of vehicles 1..i-1), the expanded ``D^i``. Shape (W, H), exact.
+
+        ``D`` is kept up to date incrementally as cells are sensed; do not modify it."""
+        d = self._base_distance()
+        extra = [c for c in dict.fromkeys(extra_sites) if not self.visited[c[0], c[1]]]
         if not extra:
-            if self._distance is None:
-                self._distance = distance_function(self.visited)
-            return self._distance
-        sites = self.visited.copy()
-        xs, ys = zip(*extra, strict=True)
-        sites[list(xs), list(ys)] = True
-        return distance_function(sites)
+            return d
+        if len(extra) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
+            sites = self.visited.copy()
+            xs, ys = zip(*extra, strict=True)
+            sites[list(xs), list(ys)] = True
+            return distance_function(sites)
+        expanded = d.copy()
+        self._table.lower(expanded, extra)
+        return expanded
+
+    def lower_distance(self, d: FloatGrid, cells: Iterable[Cell]) -> None:
+        """Lower the distance grid ``d`` (a copy of ``D`` or of an expanded ``D^i``) in place
+        to include ``cells`` as sites."""
+        extra = [c for c in dict.fromkeys(cells) if not self.visited[c[0], c[1]]]
+        if len(extra) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
+            d[...] = np.minimum(d, self.distance(extra))
+        else:
+            self._table.lower(d, extra)
+
+    def _base_distance(self) -> FloatGrid:
+        pending = self._pending_sites
+        if self._distance is None or len(pending) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
+            self._distance = distance_function(self.visited)
+        else:
+            self._table.lower(self._distance, pending)
+        self._pending_sites = []
+        return self._distance
 
     def peak_at(self, cell: Cell, candidates: Iterable[int]) -> int | None:
         """The candidate peak contributing most to ``Mp`` at ``cell`` (the peak a vehicle
@@ -164,6 +218,25 @@ class SearchBelief:
         return best
 
 
+def maxima(merit: FloatGrid) -> NDArray[np.intp]:
+    """Flat indices (row-major over ``[x, y]``, ascending) of the cells where ``merit`` is largest."""
+    flat = merit.ravel()
+    return np.flatnonzero(flat == flat.max())
+
+
+def nearest_of(candidates: NDArray[np.intp], shape: tuple[int, int], near: Sequence[Cell]) -> list[Cell]:
+    """For each cell of ``near``, the candidate cell nearest to it (Euclidean; ties: the
+    lowest index). ``candidates`` are flat indices into an array of ``shape``."""
+    if candidates.size == 1:
+        x, y = divmod(int(candidates[0]), shape[1])
+        return [(x, y)] * len(near)
+    xs, ys = np.divmod(candidates, shape[1])
+    px = np.array([c[0] for c in near])[:, None]
+    py = np.array([c[1] for c in near])[:, None]
+    best = np.argmin((xs[None, :] - px) ** 2 + (ys[None, :] - py) ** 2, axis=1)  # first on ties
+    return [(int(xs[k]), int(ys[k])) for k in best]
+
+
 def argmax_cell(merit: FloatGrid, near: Cell) -> Cell:
     """Seed 001 eq. 9: the cell maximising ``merit``.
 
@@ -171,14 +244,4 @@ def argmax_cell(merit: FloatGrid, near: Cell) -> Cell:
     nearest to ``near`` (Euclidean), then to the lowest ``(x, y)`` in lexicographic order,
     so that the choice is deterministic and does not depend on array memory layout.
     """
-    flat = merit.ravel()
-    best = flat.max()
-    candidates = np.flatnonzero(flat == best)
-    if candidates.size == 1:
-        idx = int(candidates[0])
-    else:
-        xs, ys = np.divmod(candidates, merit.shape[1])
-        d2 = (xs - near[0]) ** 2 + (ys - near[1]) ** 2
-        idx = int(candidates[np.argmin(d2)])  # argmin keeps the first (lowest index) on ties
-    x, y = divmod(idx, merit.shape[1])
-    return (x, y)
+    return nearest_of(maxima(merit), (merit.shape[0], merit.shape[1]), [near])[0]

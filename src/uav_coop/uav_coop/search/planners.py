@@ -18,13 +18,14 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from uav_coop.search.kinematics import Cell, quantize_heading, straight_path
-from uav_coop.search.maps import FloatGrid, SearchBelief, argmax_cell
+from uav_coop.search.maps import FloatGrid, SearchBelief, maxima, nearest_of
 
 if TYPE_CHECKING:
     from uav_coop.scenario import PublicInfo
@@ -52,17 +53,27 @@ class Plan:
 
     ``wanted_heading`` is the control ``u^i(k)`` of seed 001 eq. 8 before saturation (the
     world saturates it, eq. 1); ``trajectory`` is the planned cells after the current one
-    (the quantised straight path to ``goal``); ``behaviour`` names the merit function used:
-    ``C`` (converge on Mp), ``Cj`` (converge on the expanded prior Mp^j), ``DS`` (D),
-    ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep).
+    (the quantised straight path from ``start`` to ``goal``, computed when first asked for);
+    ``behaviour`` names the merit function used: ``C`` (converge on Mp), ``Cj`` (converge on
+    the expanded prior Mp^j), ``DS`` (D), ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep).
     """
 
     vehicle_id: int
     behaviour: str
     goal: Cell
     wanted_heading: int
-    trajectory: tuple[Cell, ...]
+    start: VehicleState
+    grid: tuple[int, int]  # (W, H)
     claimed_peak: int | None = None
+    #: Cells planned after ``goal`` (ES: the rest of the sweep), appended to the trajectory.
+    then: tuple[Cell, ...] = ()
+
+    @cached_property
+    def trajectory(self) -> tuple[Cell, ...]:
+        if self.goal == self.start.cell:
+            return self.then
+        path = straight_path(self.start.cell, self.start.heading, self.goal, *self.grid)
+        return tuple(c for c, _ in path) + self.then
 
 
 class Planner(ABC):
@@ -127,17 +138,15 @@ def plan_toward(
     height: int,
     behaviour: str,
     claimed_peak: int | None = None,
+    then: tuple[Cell, ...] = (),
 ) -> Plan:
-    """Seed 001 eq. 7–9 for a chosen maximum ``goal``: quantised bearing and the planned
-    quantised straight path. On the goal cell itself the vehicle holds its heading."""
-    x, y = vehicle.cell
+    """Seed 001 eq. 7–9 for a chosen maximum ``goal``: the quantised bearing (its planned
+    path is :attr:`Plan.trajectory`). On the goal cell itself the vehicle holds its heading."""
     if goal == vehicle.cell:
         wanted = vehicle.heading
-        trajectory: tuple[Cell, ...] = ()
     else:
-        wanted = quantize_heading(goal[0] - x, goal[1] - y)
-        trajectory = tuple(c for c, _ in straight_path(vehicle.cell, vehicle.heading, goal, width, height))
-    return Plan(vehicle.vehicle_id, behaviour, goal, wanted, trajectory, claimed_peak)
+        wanted = quantize_heading(goal[0] - vehicle.cell[0], goal[1] - vehicle.cell[1])
+    return Plan(vehicle.vehicle_id, behaviour, goal, wanted, vehicle, (width, height), claimed_peak, then)
 
 
 def _chebyshev(a: Cell, b: Cell) -> int:
@@ -158,6 +167,7 @@ class SequentialMeritPlanner(Planner):
 
     def __init__(self, public: PublicInfo, assignment: str = "nearest") -> None:
         super().__init__(public)
+        self._expansion: _ExpandedDistance | None = None
         if assignment not in ("fixed", "nearest"):
             raise PlannerOptionError(f"assignment must be 'fixed' or 'nearest', got {assignment!r}")
         self.assignment = assignment
@@ -170,27 +180,51 @@ class SequentialMeritPlanner(Planner):
     def claim(self, behaviour: str, belief: SearchBelief, goal: Cell, plans: Sequence[Plan]) -> int | None:
         return None
 
+    def _expanded(self, belief: SearchBelief, plans: Sequence[Plan]) -> FloatGrid:
+        """The expanded ``D^i`` over the trajectories of ``plans`` (cumulative within a step)."""
+        if self._expansion is None or self._expansion.belief is not belief or self._expansion.included > len(plans):
+            self._expansion = _ExpandedDistance(belief)
+        return self._expansion.with_plans(plans)
+
     def plan(self, view: TeamView) -> list[Plan]:
+        self._expansion = None
         width, height = self.public.width, self.public.height
         unassigned = sorted(view.vehicles, key=lambda v: v.vehicle_id)
         plans: list[Plan] = []
         for index in range(len(view.vehicles)):
             behaviour, merit = self.merit(index, view.belief, plans)
+            candidates = maxima(merit)
+            shape = (merit.shape[0], merit.shape[1])
             if self.assignment == "fixed":
                 vehicle = unassigned[0]
-                goal = argmax_cell(merit, vehicle.cell)
+                goal = nearest_of(candidates, shape, [vehicle.cell])[0]
             else:
-                goal = argmax_cell(merit, unassigned[0].cell)
-                vehicle = min(unassigned, key=lambda v: (_chebyshev(v.cell, goal), v.vehicle_id))
-                goal = argmax_cell(merit, vehicle.cell)
+                # The vehicle nearest (Chebyshev) to the maxima; its nearest maximum.
+                goals = nearest_of(candidates, shape, [v.cell for v in unassigned])
+                choices = list(zip(goals, unassigned, strict=True))
+                goal, vehicle = min(choices, key=lambda gv: (_chebyshev(gv[1].cell, gv[0]), gv[1].vehicle_id))
             unassigned.remove(vehicle)
             claimed = self.claim(behaviour, view.belief, goal, plans)
             plans.append(plan_toward(vehicle, goal, width, height, behaviour, claimed))
         return plans
 
 
-def _planned_cells(plans: Sequence[Plan]) -> list[Cell]:
-    return [c for p in plans for c in p.trajectory]
+class _ExpandedDistance:
+    """``D^i`` built cumulatively during one team plan: each call adds the trajectories of
+    the plans made since the previous call (seed 001 eq. 10 expanded)."""
+
+    def __init__(self, belief: SearchBelief) -> None:
+        self.belief = belief
+        self.grid: FloatGrid | None = None
+        self.included = 0
+
+    def with_plans(self, plans: Sequence[Plan]) -> FloatGrid:
+        new_cells = [c for p in plans[self.included :] for c in p.trajectory]
+        self.included = len(plans)
+        if self.grid is None:
+            self.grid = self.belief.distance().copy()  # never lower the belief's own D
+        self.belief.lower_distance(self.grid, new_cells)
+        return self.grid
 
 
 @register_planner("ppp")
@@ -206,7 +240,7 @@ class PPPPlanner(SequentialMeritPlanner):
             return "C", belief.prior()
         if index == 1:
             return "DS", belief.distance()
-        return f"DS{index + 1}", belief.distance(_planned_cells(plans))
+        return f"DS{index + 1}", self._expanded(belief, plans)
 
 
 @register_planner("mppp")
@@ -230,7 +264,7 @@ class MPPPPlanner(SequentialMeritPlanner):
             return f"C{index + 1}", belief.prior(excluding=claimed)
         if index == n_remaining:
             return "DS", belief.distance()
-        return f"DS{index + 1}", belief.distance(_planned_cells(plans))
+        return f"DS{index + 1}", self._expanded(belief, plans)
 
     def claim(self, behaviour: str, belief: SearchBelief, goal: Cell, plans: Sequence[Plan]) -> int | None:
         if not behaviour.startswith("C"):
@@ -292,6 +326,9 @@ class ExhaustivePlanner(Planner):
     law first. Keeps a waypoint pointer per vehicle, so ``plan`` must see every step."""
 
     name = "es"
+    #: Waypoints of the sweep reported in each plan's trajectory (the sweep is fixed, so a
+    #: longer horizon says nothing new and costs time every step).
+    PLAN_HORIZON = 64
 
     def __init__(self, public: PublicInfo) -> None:
         super().__init__(public)
@@ -317,12 +354,10 @@ class ExhaustivePlanner(Planner):
                 ptr += 1
             self.pointer[vehicle.vehicle_id] = ptr
             if ptr >= len(route):  # sweep done: hold course
-                plans.append(Plan(vehicle.vehicle_id, "ES", vehicle.cell, vehicle.heading, ()))
+                plans.append(plan_toward(vehicle, vehicle.cell, w, h, "ES"))
                 continue
             goal = route[ptr]
-            plan = plan_toward(vehicle, goal, w, h, "ES")
-            # Planned trajectory: the way to the next waypoint, then the rest of the sweep.
-            plans.append(
-                Plan(vehicle.vehicle_id, "ES", goal, plan.wanted_heading, plan.trajectory + tuple(route[ptr + 1 :]))
-            )
+            # Planned trajectory: the way to the next waypoint, then the next stretch of the sweep.
+            then = tuple(route[ptr + 1 : ptr + 1 + self.PLAN_HORIZON])
+            plans.append(plan_toward(vehicle, goal, w, h, "ES", then=then))
         return plans
