@@ -78,7 +78,8 @@ def _start_times(starts: tuple[tuple[Cell, int], ...], width: int, height: int) 
 
 def reach_times(starts: Sequence[tuple[Cell, int]], width: int, height: int) -> FloatGrid:
     """Earliest step at which any vehicle can stand on each cell, shape (W, H)."""
-    return _start_times(tuple(starts), width, height).min(axis=(0, 1))
+    reach: FloatGrid = _start_times(tuple(starts), width, height).min(axis=(0, 1))
+    return reach
 
 
 def oracle_makespan(starts: Sequence[tuple[Cell, int]], targets: Sequence[Cell], width: int, height: int) -> int | None:
@@ -191,7 +192,8 @@ def ring_distribution(centre: Cell, radius: float, width: int, height: int, n_an
     ok = (cells[:, 0] >= 0) & (cells[:, 0] < width) & (cells[:, 1] >= 0) & (cells[:, 1] < height)
     p = np.zeros((width, height))
     np.add.at(p, (cells[ok, 0], cells[ok, 1]), 1.0)
-    return p / p.sum()
+    p /= p.sum()
+    return p
 
 
 def prior_distributions(components: NDArray[np.float64]) -> list[FloatGrid]:

@@ -75,14 +75,23 @@ class DistanceTable:
         dx = np.arange(-(width - 1), width, dtype=np.float64)[:, None]
         dy = np.arange(-(height - 1), height, dtype=np.float64)[None, :]
         self.table: FloatGrid = np.sqrt(dx**2 + dy**2)
+        # _windows[a, b] is table[a : a + W, b : b + H], a view (no copy).
+        self._windows = np.lib.stride_tricks.sliding_window_view(self.table, (width, height))
 
     def from_cell(self, cell: Cell) -> FloatGrid:
         x0, y0 = self.width - 1 - cell[0], self.height - 1 - cell[1]
         return self.table[x0 : x0 + self.width, y0 : y0 + self.height]
 
     def lower(self, d: FloatGrid, cells: Iterable[Cell]) -> None:
-        for c in cells:
-            np.minimum(d, self.from_cell(c), out=d)
+        cells = list(cells)
+        if len(cells) <= 2:
+            for c in cells:
+                np.minimum(d, self.from_cell(c), out=d)
+            return
+        # One gather of every cell's window and one reduction beat a call per cell.
+        xs = np.array([self.width - 1 - c[0] for c in cells])
+        ys = np.array([self.height - 1 - c[1] for c in cells])
+        np.minimum(d, self._windows[xs, ys].min(axis=0), out=d)
 
 
 class SearchBelief:
@@ -167,7 +176,7 @@ class SearchBelief:
     def _masked_sum(self, indices: Sequence[int]) -> FloatGrid:
         if not indices:
             return np.zeros((self.width, self.height))
-        total = self.components[list(indices)].sum(axis=0)
+        total: FloatGrid = self.components[list(indices)].sum(axis=0)
         total[self.cleared] = 0.0
         return total
 

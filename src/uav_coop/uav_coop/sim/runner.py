@@ -131,7 +131,7 @@ def run_mission(
         record()
         sense()
 
-    steps = max(world.found_step.values()) if world.all_found else pub.k_max
+    steps = max(world.found_step.values(), default=0) if world.all_found else pub.k_max
     targets = [
         {
             "id": t.peak,

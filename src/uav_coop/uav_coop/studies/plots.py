@@ -114,7 +114,7 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
             ylabel="mean steps (k_max if not all found)",
         )
 
-    panels = [
+    panels: list[tuple[str, Any]] = [
         ("credits_low.png", lambda ax: credits(ax, low, "Mission credits vs low uncertainty")),
         ("credits_high.png", lambda ax: credits(ax, high, "Mission credits vs high uncertainty")),
         ("detection.png", detection),

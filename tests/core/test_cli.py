@@ -1,0 +1,62 @@
+"""The uavcoop command as a user runs it: clear errors with status 2, files on success."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+from uav_coop.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "uav_coop.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_malformed_scenario_exits_2_naming_the_field_without_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        (__import__("uav_coop.scenario").scenario.load_scenario("default").source and "")
+        + "grid: {width: 50, height: 50}\nvehicles: [{start: [51, 3]}]\n"
+        "prior: {peaks: [{centre: [6, 46], height: 3}]}\ntargets: [{cell: [7, 46]}]\n"
+    )
+    proc = run_cli("run", str(bad), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert "vehicles[0].start: (51, 3) is outside the 50x50 grid" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()  # nothing written
+
+
+def test_run_default_writes_results_and_plot(tmp_path):
+    proc = run_cli("run", "default", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["all_found"] and doc["algorithm"] == "mppp"
+    assert (tmp_path / "trajectories.png").stat().st_size > 10_000
+    assert "oracle makespan" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "default", "--planner", "astar"], "--planner: unknown planner 'astar'"),
+        (["run", "default", "--option", "assignment=sideways"], "assignment must be 'fixed' or 'nearest'"),
+        (["run", "default", "--option", "noequals"], "--option: expected KEY=VALUE"),
+        (["run", "no/such/file.yaml"], "file not found"),
+        (["montecarlo", "--levels", "1,x"], "--levels: expected comma-separated numbers"),
+        (["montecarlo", "--algorithms", "es,zz"], "--algorithms: unknown zz"),
+        (["montecarlo", "--configs", "0"], "--configs: must be at least 1"),
+        (["--plugin", "no_such_module_xyz", "planners"], "--plugin no_such_module_xyz: cannot import it"),
+    ],
+)
+def test_user_mistakes_exit_2_with_a_message(args, message, capsys, tmp_path):
+    assert main([*args, "--out", str(tmp_path)] if args[0] in ("run", "montecarlo") else args) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_help_explains_every_montecarlo_option():
+    proc = run_cli("montecarlo", "--help")
+    assert proc.returncode == 0
+    for option in ("--configs", "--levels", "--algorithms", "--seed", "--min-separation", "--workers", "--out"):
+        assert option in proc.stdout

@@ -1,0 +1,47 @@
+"""The Monte Carlo study: placement, determinism across worker counts, outputs."""
+
+import csv
+import json
+import math
+
+from uav_coop.scenario import load_scenario
+from uav_coop.studies import montecarlo as mc
+
+
+def test_targets_sit_u_widths_from_their_random_peak_centres():
+    base = load_scenario("default")
+    config = mc.MonteCarloConfig(seed=3)
+    for index in range(5):
+        for level in (0.5, 2.0, 3.0):
+            s = mc.configuration_scenario(base, config, index, level)
+            centres = [p.centre for p in s.public.peaks]
+            for a in range(len(centres)):
+                for b in range(a + 1, len(centres)):
+                    assert math.dist(centres[a], centres[b]) >= config.min_separation
+            for t in s.truth.targets:
+                r = math.dist(t.cell, s.public.peaks[t.peak].centre)
+                assert abs(r - level * 4) <= math.sqrt(2) / 2 + 1e-9
+                assert 0 <= t.cell[0] < 50 and 0 <= t.cell[1] < 50
+
+
+def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_path):
+    base = load_scenario("default")
+    config = mc.MonteCarloConfig(n_configs=2, levels=(0.5, 1.0), seed=11)
+    one = mc.run_montecarlo(base, config, workers=1, progress=False)
+    two = mc.run_montecarlo(base, config, workers=2, progress=False)
+    strip = [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in one]
+    assert strip == [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in two]
+    assert len(one) == 2 * 2 * 3
+    summary = mc.summarise(one)
+    meta = mc.config_meta(base, config, 1, 1.0, len(one))
+    written = mc.write_outputs(tmp_path, one, summary, meta)
+    names = {p.name for p in written}
+    assert {"runs.csv", "summary.json", "summary.md", "figure6.png", "steps.png", "detection.png"} <= names
+    rows = list(csv.DictReader((tmp_path / "runs.csv").open()))
+    assert len(rows) == 12 and {"steps", "oracle_makespan", "coverage_bound"} <= set(rows[0])
+    doc = json.loads((tmp_path / "summary.json").read_text())
+    assert {s["algorithm"] for s in doc["summary"]} == {"es", "ppp", "mppp"}
+    for s in doc["summary"]:
+        assert s["max_credits"] == 2 * 6
+        assert s["found_runs_below_oracle"] == 0
+    assert "| MPPP | 0.5 |" in (tmp_path / "summary.md").read_text()

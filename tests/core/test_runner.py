@@ -1,0 +1,56 @@
+"""The in-process mission: determinism, results.json, consistency with the kinematics."""
+
+import itertools
+import json
+from dataclasses import replace
+
+from uav_coop.scenario import Truth, load_scenario
+from uav_coop.search.kinematics import HEADING_VECTORS, turn_between
+from uav_coop.sim.runner import RESULTS_FORMAT, run_mission
+
+
+def test_same_scenario_and_seed_give_the_same_mission_bit_for_bit():
+    s = load_scenario("default")
+    for algorithm in ("es", "ppp", "mppp"):
+        a = json.dumps(run_mission(s, algorithm).mission_dict(), sort_keys=True)
+        b = json.dumps(run_mission(s, algorithm).mission_dict(), sort_keys=True)
+        assert a == b
+
+
+def test_default_mission_finds_all_targets_and_reports_consistently(tmp_path):
+    s = load_scenario("default")
+    r = run_mission(s, "mppp")
+    assert r.all_found and r.credits == r.max_credits == 6
+    assert r.steps == max(t["found_step"] for t in r.targets)
+    for t in r.targets:  # the finder stood on the target cell at that step
+        x, y, _ = r.trajectories[t["found_by"]][t["found_step"]]
+        assert [x, y] == t["cell"]
+    for traj in r.trajectories:
+        assert len(traj) == r.steps + 1
+        for (x0, y0, h0), (x1, y1, h1) in itertools.pairwise(traj):
+            assert (x1 - x0, y1 - y0) == HEADING_VECTORS[h1 // 45]
+            assert abs(turn_between(h0 // 45, h1 // 45)) <= 3
+    r.write(tmp_path / "results.json")
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["format"] == RESULTS_FORMAT
+    for key in ("scenario", "seed", "algorithm", "steps", "all_found", "credits", "targets", "vehicles", "timing"):
+        assert key in doc
+    assert set(doc["targets"][0]) == {"id", "priority", "cell", "found_step", "found_by"}
+    assert {"planner_ms_per_step_mean", "planner_ms_per_step_p99"} <= set(doc["timing"])
+    assert doc["bounds"]["oracle_makespan"] <= doc["steps"]
+
+
+def test_planners_never_see_the_truth():
+    """Two worlds with the same public information and different targets: the plans are
+    the same step for step until the first detection, which only the world can cause."""
+    s = load_scenario("default")
+    moved = replace(s, truth=Truth(tuple(replace(t, cell=(t.cell[0], t.cell[1] - 2)) for t in s.truth.targets)))
+    plans_a, plans_b = [], []
+    ra = run_mission(s, "mppp", record_plans=plans_a, with_bounds=False)
+    rb = run_mission(moved, "mppp", record_plans=plans_b, with_bounds=False)
+    first = min(min(t["found_step"] for t in ra.targets), min(t["found_step"] for t in rb.targets))
+    for k in range(first):
+        assert [(p.vehicle_id, p.goal, p.wanted_heading) for p in plans_a[k]] == [
+            (p.vehicle_id, p.goal, p.wanted_heading) for p in plans_b[k]
+        ]
+    assert ra.trajectories != rb.trajectories  # and afterwards they do differ
