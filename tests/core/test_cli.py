@@ -15,8 +15,7 @@ def run_cli(*args):
 def test_malformed_scenario_exits_2_naming_the_field_without_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(
-        (__import__("uav_coop.scenario").scenario.load_scenario("default").source and "")
-        + "grid: {width: 50, height: 50}\nvehicles: [{start: [51, 3]}]\n"
+        "grid: {width: 50, height: 50}\nvehicles: [{start: [51, 3]}]\n"
         "prior: {peaks: [{centre: [6, 46], height: 3}]}\ntargets: [{cell: [7, 46]}]\n"
     )
     proc = run_cli("run", str(bad), "--out", str(tmp_path / "out"))
