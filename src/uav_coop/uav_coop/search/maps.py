@@ -67,8 +67,11 @@ class DistanceTable:
     same integer); it is the cheap way to add a few sites to a distance function.
     """
 
-    #: Adding more sites than ``W*H / EDT_BREAK_EVEN`` at once costs more than one EDT.
-    EDT_BREAK_EVEN = 60
+    #: Adding more sites than this at once costs more than one EDT (an EDT costs some
+    #: 50-80 ns per cell, one slice-minimum about 1 ns per cell, whatever the grid size).
+    EDT_BREAK_EVEN = 48
+    #: Largest gather (sites x cells) done at once; beyond it, one slice at a time.
+    MAX_GATHER = 1 << 21
 
     def __init__(self, width: int, height: int) -> None:
         self.width, self.height = width, height
@@ -84,7 +87,7 @@ class DistanceTable:
 
     def lower(self, d: FloatGrid, cells: Iterable[Cell]) -> None:
         cells = list(cells)
-        if len(cells) <= 2:
+        if len(cells) <= 2 or len(cells) * self.width * self.height > self.MAX_GATHER:
             for c in cells:
                 np.minimum(d, self.from_cell(c), out=d)
             return
@@ -189,7 +192,7 @@ class SearchBelief:
         extra = [c for c in dict.fromkeys(extra_sites) if not self.visited[c[0], c[1]]]
         if not extra:
             return d
-        if len(extra) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
+        if len(extra) > DistanceTable.EDT_BREAK_EVEN:
             sites = self.visited.copy()
             xs, ys = zip(*extra, strict=True)
             sites[list(xs), list(ys)] = True
@@ -202,14 +205,14 @@ class SearchBelief:
         """Lower the distance grid ``d`` (a copy of ``D`` or of an expanded ``D^i``) in place
         to include ``cells`` as sites."""
         extra = [c for c in dict.fromkeys(cells) if not self.visited[c[0], c[1]]]
-        if len(extra) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
-            d[...] = np.minimum(d, self.distance(extra))
+        if len(extra) > DistanceTable.EDT_BREAK_EVEN:
+            np.minimum(d, self.distance(extra), out=d)
         else:
             self._table.lower(d, extra)
 
     def _base_distance(self) -> FloatGrid:
         pending = self._pending_sites
-        if self._distance is None or len(pending) * DistanceTable.EDT_BREAK_EVEN > self.width * self.height:
+        if self._distance is None or len(pending) > DistanceTable.EDT_BREAK_EVEN:
             self._distance = distance_function(self.visited)
         else:
             self._table.lower(self._distance, pending)

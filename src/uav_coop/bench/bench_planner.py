@@ -1,0 +1,179 @@
+"""Benchmarks of the core (issue: core search library).
+
+1. Planner time per vehicle-step for PPP and MPPP on grids 50, 200, 1000 with teams of
+   4, 16, 64 vehicles (targets: <= 2 ms at 50x50 and <= 50 ms at 1000x1000 with 4).
+   Each case warms a mission up for a few steps (so that visited sites and plans are
+   realistic), then times the team plan over further steps and divides by the team size.
+2. Wall time of the default Monte Carlo study (900 missions, target <= 60 s on 2 cores).
+
+Writes results/planner.json, results/planner.md and results/montecarlo/ (the study's own
+summary.json, summary.md and figures). Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_planner.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+from uav_coop.scenario import load_scenario, parse_scenario
+from uav_coop.search.kinematics import quantize_heading
+from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planners import TeamView, create_planner
+from uav_coop.sim.world import World
+from uav_coop.studies import montecarlo as mc
+
+HERE = Path(__file__).resolve().parent
+TARGETS_MS = {(50, 4): 2.0, (1000, 4): 50.0}
+
+
+def team_scenario(n: int, m: int):
+    """An n x n grid, m vehicles spread evenly along the border heading inwards, the
+    default's three peaks scaled to the grid."""
+    perimeter = []
+    for x in range(n):
+        perimeter.append((x, 0))
+    for y in range(1, n):
+        perimeter.append((n - 1, y))
+    for x in range(n - 2, -1, -1):
+        perimeter.append((x, n - 1))
+    for y in range(n - 2, 0, -1):
+        perimeter.append((0, y))
+    cells = [perimeter[(k * len(perimeter)) // m] for k in range(m)]
+    vehicles = [
+        {"start": [x + 1, y + 1], "heading": 45 * quantize_heading((n - 1) / 2 - x, (n - 1) / 2 - y)} for x, y in cells
+    ]
+    scale = n / 50
+    peaks = [((40, 40), 3), ((6, 46), 2), ((50, 6), 1)]
+    doc = {
+        "name": f"bench-{n}x{n}-{m}",
+        "grid": {"width": n, "height": n},
+        "k_max": 10 * n,
+        "vehicles": vehicles,
+        "prior": {
+            "peaks": [
+                {"centre": [max(1, round(cx * scale)), max(1, round(cy * scale))], "height": h, "width": 4 * scale}
+                for (cx, cy), h in peaks
+            ]
+        },
+        "targets": [
+            {"cell": [max(1, round(cx * scale)), max(1, round(cy * scale - 4 * scale))], "priority": h}
+            for (cx, cy), h in peaks
+        ],
+    }
+    return parse_scenario(doc, "<bench>")
+
+
+def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_seconds: float) -> dict:
+    scenario = team_scenario(n, m)
+    pub = scenario.public
+    planner = create_planner(name, pub)
+    world = World(pub, scenario.truth)
+    belief = SearchBelief(pub.peaks, pub.width, pub.height)
+    for r in world.sense():
+        belief.sense(r.cell, r.found_peak)
+    samples = []
+    step = 0
+    while step < warm or len(samples) < min_steps or (sum(samples) < min_seconds and len(samples) < 200):
+        view = TeamView(world.step, belief, tuple(world.states[v] for v in sorted(world.states)))
+        t0 = time.perf_counter()
+        plans = planner.plan(view)
+        for p in plans:
+            p.trajectory  # noqa: B018  (planned paths are part of the work: the ROS node publishes them)
+        dt = time.perf_counter() - t0
+        if step >= warm:
+            samples.append(dt)
+        world.advance({p.vehicle_id: p.wanted_heading for p in plans})
+        for r in world.sense():
+            belief.sense(r.cell, r.found_peak)
+        step += 1
+    samples.sort()
+    mean = sum(samples) / len(samples)
+    return {
+        "planner": name,
+        "grid": n,
+        "vehicles": m,
+        "steps_timed": len(samples),
+        "ms_per_vehicle_step_mean": round(1e3 * mean / m, 4),
+        "ms_per_vehicle_step_median": round(1e3 * samples[len(samples) // 2] / m, 4),
+        "ms_per_team_step_mean": round(1e3 * mean, 3),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--grids", default="50,200,1000")
+    parser.add_argument("--teams", default="4,16,64")
+    parser.add_argument("--skip-montecarlo", action="store_true")
+    parser.add_argument("--out", default=str(HERE / "results"))
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    rows = []
+    for n in (int(g) for g in args.grids.split(",")):
+        for m in (int(t) for t in args.teams.split(",")):
+            for name in ("ppp", "mppp"):
+                row = time_planner(name, n, m, warm=10, min_steps=3, min_seconds=1.0)
+                target = TARGETS_MS.get((n, m))
+                row["target_ms"] = target
+                row["meets_target"] = None if target is None else row["ms_per_vehicle_step_mean"] <= target
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+
+    result = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
+        "planner": rows,
+    }
+    if not args.skip_montecarlo:
+        base = load_scenario("default")
+        config = mc.MonteCarloConfig()
+        t0 = time.perf_counter()
+        mc_rows = mc.run_montecarlo(base, config, workers=2, progress=True)
+        wall = time.perf_counter() - t0
+        summary = mc.summarise(mc_rows)
+        meta = mc.config_meta(base, config, 2, wall, len(mc_rows))
+        mc.write_outputs(out / "montecarlo", mc_rows, summary, meta)
+        (out / "montecarlo" / "runs.csv").unlink()  # 900 rows; regenerate with `uavcoop montecarlo`
+        result["montecarlo"] = {
+            "missions": len(mc_rows),
+            "workers": 2,
+            "wall_seconds": round(wall, 2),
+            "target_seconds": 60,
+            "meets_target": wall <= 60,
+        }
+        print(json.dumps(result["montecarlo"]))
+    (out / "planner.json").write_text(json.dumps(result, indent=1) + "\n")
+
+    lines = [
+        "# Core benchmarks",
+        "",
+        f"Machine: {result['machine']['cpus']} CPUs, Python "
+        f"{result['machine']['python']}. Planner time includes the planned trajectories.",
+        "",
+        "| planner | grid | vehicles | ms per vehicle-step (mean) | median | target | met |",
+        "|---|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        target = "" if r["target_ms"] is None else f"≤ {r['target_ms']:g} ms"
+        met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
+        lines.append(
+            f"| {r['planner'].upper()} | {r['grid']} | {r['vehicles']} | {r['ms_per_vehicle_step_mean']:.3f} "
+            f"| {r['ms_per_vehicle_step_median']:.3f} | {target} | {met} |"
+        )
+    if "montecarlo" in result:
+        mcr = result["montecarlo"]
+        lines += [
+            "",
+            f"Default Monte Carlo: {mcr['missions']} missions in {mcr['wall_seconds']:.1f} s on "
+            f"{mcr['workers']} worker processes (target ≤ 60 s: {'met' if mcr['meets_target'] else '**not met**'}).",
+        ]
+    (out / "planner.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
