@@ -120,6 +120,7 @@ class SearchBelief:
         self._distance: FloatGrid | None = None
         self._table = DistanceTable(width, height)
         self._pending_sites: list[Cell] = []
+        self._remaining = list(range(len(self.peaks)))
 
     def copy(self) -> SearchBelief:
         other = SearchBelief.__new__(SearchBelief)
@@ -132,6 +133,7 @@ class SearchBelief:
         other._distance = None if self._distance is None else self._distance.copy()
         other._table = self._table  # read-only
         other._pending_sites = list(self._pending_sites)
+        other._remaining = list(self._remaining)
         return other
 
     # --- updates -------------------------------------------------------------------------
@@ -158,13 +160,14 @@ class SearchBelief:
         """Ideal map flattening: remove peak ``peak_index`` from ``Mp`` once its target is found."""
         if not self.found[peak_index]:
             self.found[peak_index] = True
+            self._remaining = [i for i in self._remaining if i != peak_index]
             self._mp = None
 
     # --- views ---------------------------------------------------------------------------
     @property
     def remaining_peaks(self) -> list[int]:
         """Indices of peaks whose target is not yet found (``N_t`` of MPPP is their count)."""
-        return [i for i in range(len(self.peaks)) if not self.found[i]]
+        return self._remaining
 
     def prior(self, excluding: Iterable[int] = ()) -> FloatGrid:
         """``Mp(k)``, or MPPP's expanded prior map ``Mp^i`` with the ``excluding`` peaks

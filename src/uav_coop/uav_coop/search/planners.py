@@ -195,7 +195,7 @@ class SequentialMeritPlanner(Planner):
             behaviour, merit = self.merit(index, view.belief, plans)
             candidates = maxima(merit)
             shape = (merit.shape[0], merit.shape[1])
-            if self.assignment == "fixed":
+            if self.assignment == "fixed" or len(unassigned) == 1:
                 vehicle = unassigned[0]
                 goal = nearest_of(candidates, shape, [vehicle.cell])[0]
             else:

@@ -169,7 +169,8 @@ def run_montecarlo(
 ) -> list[dict[str, Any]]:
     """All missions of the study, in parallel worker processes. Rows sorted by
     (config, level, algorithm order)."""
-    tasks = [(i, u) for i in range(config.n_configs) for u in config.levels]
+    # Longest first (high uncertainty runs to k_max), so that no worker idles at the end.
+    tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
     workers = workers or os.cpu_count() or 1
     bar = Progress(len(tasks) * len(config.algorithms), "missions", progress)
     rows: list[dict[str, Any]] = []
