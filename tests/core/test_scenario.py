@@ -57,6 +57,8 @@ def test_start_outside_the_grid_is_named():
         (lambda d: d.update(k_max=0), "k_max: must be at least 1, got 0"),
         (lambda d: d.update(colour="red"), "colour: unknown field"),
         (lambda d: d["vehicles"][1].update(speed=3), "vehicles[1].speed: unknown field"),
+        (lambda d: d.update(planner_options={"assignment": "random"}), "planner_options: assignment must be"),
+        (lambda d: d.update(planner_options={"depth": 3}), "planner_options: planner 'mppp': "),
     ],
 )
 def test_each_mistake_is_reported_with_its_field(mutate, expected):

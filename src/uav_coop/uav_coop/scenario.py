@@ -334,6 +334,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     targets.sort(key=lambda t: t.peak)
     priorities = tuple(t.priority for t in targets)
     public = PublicInfo(name, width, height, k_max, tuple(peaks), tuple(vehicles), len(targets), priorities)
+    from uav_coop.search.planners import PlannerOptionError, create_planner
+
+    try:  # a planner option the planner does not take is a mistake in this file
+        create_planner(algorithm, public, **options)
+    except (PlannerOptionError, ValueError) as exc:
+        raise ScenarioError(source, [f"planner_options: {exc}"]) from None
     return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source)
 
 

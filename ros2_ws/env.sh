@@ -1,0 +1,18 @@
+# Source this file in a shell (bash or zsh) to use the workspace by hand:
+#   source ros2_ws/env.sh
+#   uavcoop run default --out out/default
+# It activates ros2_ws/.venv (run ros2_ws/setup.sh first) and puts the package's console
+# scripts on PATH: setup.cfg installs them into lib/<package>, where ROS 2 looks for them.
+_uav_coop_ws="$(cd "$(dirname "${BASH_SOURCE[0]:-${(%):-%x}}")" && pwd)"
+if [ ! -x "$_uav_coop_ws/.venv/bin/python" ]; then
+  echo "env.sh: $_uav_coop_ws/.venv is missing; run ros2_ws/setup.sh first" >&2
+else
+  # shellcheck disable=SC1091
+  . "$_uav_coop_ws/.venv/bin/activate"
+  for _uav_coop_dir in "$_uav_coop_ws"/.venv/lib/*/; do
+    case "$_uav_coop_dir" in */python3*/) continue ;; esac
+    case ":$PATH:" in *":${_uav_coop_dir%/}:"*) ;; *) PATH="${_uav_coop_dir%/}:$PATH" ;; esac
+  done
+  export PATH
+fi
+unset _uav_coop_ws _uav_coop_dir
