@@ -173,6 +173,30 @@ def main() -> None:
         ]
     (out / "planner.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    if Path(args.out).resolve() == (HERE / "results").resolve():
+        update_readme(lines, out)
+
+
+def update_readme(bench_lines: list[str], out: Path) -> None:
+    """Rewrite the README's generated tables from the results just written."""
+    readme = HERE.parents[2] / "README.md"
+    text = readme.read_text()
+    rows = [line for line in bench_lines if line.startswith("|")]
+    notes = [line for line in bench_lines if line.startswith("Default Monte Carlo")]
+    tables = {"benchmark": "\n".join([*rows, "", *notes]) + "\n"}
+    summary = out / "montecarlo" / "summary.md"
+    if summary.exists():
+        md = summary.read_text().splitlines()
+        tables["montecarlo"] = (
+            "\n".join([*(r for r in md if r.startswith("|")), "", *(r for r in md if r.startswith("Wall time"))]) + "\n"
+        )
+    for name, body in tables.items():
+        begin = f"<!-- begin: {name} table (written by bench_planner.py) -->\n"
+        end = f"<!-- end: {name} table -->"
+        if begin in text and end in text:
+            head, rest = text.split(begin, 1)
+            text = head + begin + body + end + rest.split(end, 1)[1]
+    readme.write_text(text)
 
 
 if __name__ == "__main__":
