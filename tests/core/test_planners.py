@@ -137,3 +137,16 @@ def test_plan_trajectory_is_the_straight_path_to_the_goal():
     assert isinstance(p, Plan)
     assert p.trajectory[-1] == (5, 2)
     assert len(p.trajectory) == 5  # Chebyshev distance, no turn needed beyond 45°
+
+
+def test_expanded_distance_follows_the_plans_it_is_given():
+    """merit() called outside plan(), with different plans, never returns a stale D^i."""
+    s = load_scenario("default")
+    view, belief = team_view(s)
+    planner = create_planner("ppp", s.public)
+    plans = planner.plan(view)
+    other = [plan_toward(v, (25, 25), 50, 50, "X") for v in view.vehicles[:2]]
+    for given in (plans[:2], other, plans[:3], [*other, plans[2]]):  # index >= 2: D^i
+        _, grid = planner.merit(len(given), belief, given)
+        expected = belief.distance([c for p in given for c in p.trajectory])
+        np.testing.assert_array_equal(grid, expected)

@@ -181,8 +181,10 @@ class SequentialMeritPlanner(Planner):
         return None
 
     def _expanded(self, belief: SearchBelief, plans: Sequence[Plan]) -> FloatGrid:
-        """The expanded ``D^i`` over the trajectories of ``plans`` (cumulative within a step)."""
-        if self._expansion is None or self._expansion.belief is not belief or self._expansion.included > len(plans):
+        """The expanded ``D^i`` over the trajectories of ``plans``: built on the previous
+        call's grid when that one covered a prefix of these very plans (as within one team
+        plan), from ``D`` otherwise. The grid is reused by the next call: do not keep it."""
+        if self._expansion is None or not self._expansion.extends(belief, plans):
             self._expansion = _ExpandedDistance(belief)
         return self._expansion.with_plans(plans)
 
@@ -216,11 +218,19 @@ class _ExpandedDistance:
     def __init__(self, belief: SearchBelief) -> None:
         self.belief = belief
         self.grid: FloatGrid | None = None
-        self.included = 0
+        self.included: list[Plan] = []
+
+    def extends(self, belief: SearchBelief, plans: Sequence[Plan]) -> bool:
+        n = len(self.included)
+        return (
+            belief is self.belief
+            and len(plans) >= n
+            and all(a is b for a, b in zip(self.included, plans[:n], strict=True))
+        )
 
     def with_plans(self, plans: Sequence[Plan]) -> FloatGrid:
-        new_cells = [c for p in plans[self.included :] for c in p.trajectory]
-        self.included = len(plans)
+        new_cells = [c for p in plans[len(self.included) :] for c in p.trajectory]
+        self.included = list(plans)
         if self.grid is None:
             self.grid = self.belief.distance().copy()  # never lower the belief's own D
         self.belief.lower_distance(self.grid, new_cells)
