@@ -1,7 +1,8 @@
 # Source this file in a shell (bash or zsh) to use the workspace by hand:
 #   source ros2_ws/env.sh
 #   uavcoop run default --out out/default
-# It activates ros2_ws/.venv (run ros2_ws/setup.sh first) and puts the package's console
+# It activates ros2_ws/.venv (run ros2_ws/setup.sh first), sources the colcon install
+# (ros2_ws/install: the interface packages and the nodes) and puts the packages' console
 # scripts on PATH: setup.cfg installs them into lib/<package>, where ROS 2 looks for them.
 _uav_coop_ws="$(cd "$(dirname "${BASH_SOURCE[0]:-${(%):-%x}}")" && pwd)"
 if [ ! -x "$_uav_coop_ws/.venv/bin/python" ]; then
@@ -14,5 +15,14 @@ else
     case ":$PATH:" in *":${_uav_coop_dir%/}:"*) ;; *) PATH="${_uav_coop_dir%/}:$PATH" ;; esac
   done
   export PATH
+  if [ -n "${ZSH_VERSION:-}" ] && [ -f "$_uav_coop_ws/install/setup.zsh" ]; then
+    # shellcheck disable=SC1091
+    . "$_uav_coop_ws/install/setup.zsh"
+  elif [ -f "$_uav_coop_ws/install/setup.bash" ]; then
+    # shellcheck disable=SC1091
+    . "$_uav_coop_ws/install/setup.bash"
+  fi
+  # colcon's setup names only the workspace; the ROS packages themselves live in the venv.
+  case ":${AMENT_PREFIX_PATH:-}:" in *":$VIRTUAL_ENV:"*) ;; *) export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$VIRTUAL_ENV" ;; esac
 fi
 unset _uav_coop_ws _uav_coop_dir
