@@ -1,0 +1,19 @@
+cmake_minimum_required(VERSION 3.8)
+project(uav_coop_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/Observation.msg"
+  "msg/TeamMessage.msg"
+  "msg/RelayComplete.msg"
+  "msg/Command.msg"
+  "msg/LinkStats.msg"
+  "msg/MissionStatus.msg"
+  DEPENDENCIES std_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
