@@ -20,6 +20,7 @@ from typing import Any
 
 import yaml
 
+from uav_coop.comms.channels import CommsSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
@@ -79,6 +80,7 @@ class Scenario:
     planner_options: dict[str, Any] = field(default_factory=dict)
     seed: int = 0
     source: str = "<memory>"
+    comms: CommsSpec = field(default_factory=CommsSpec)  # the world's channel model
 
     @property
     def name(self) -> str:
@@ -205,6 +207,7 @@ _TOP_FIELDS = {
     "prior",
     "targets",
     "description",
+    "comms",
 }
 
 
@@ -328,6 +331,19 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         check.fail("planner_options", f"must be a mapping, got {_describe(options)}")
         options = {}
 
+    comms = CommsSpec()
+    raw_comms = doc.get("comms")
+    if raw_comms is not None and check.mapping(raw_comms, "comms", {"range", "loss"}) is not None:
+        radius = math.inf
+        if raw_comms.get("range") is not None:
+            r = check.number(raw_comms["range"], "comms.range", positive=True)
+            radius = math.inf if r is None else r
+        loss = check.number(raw_comms.get("loss", 0.0), "comms.loss")
+        if loss is not None and not 0.0 <= loss <= 1.0:
+            check.fail("comms.loss", f"must be a probability in [0, 1], got {loss:g}")
+            loss = None
+        comms = CommsSpec(radius, 0.0 if loss is None else loss)
+
     if check.problems:
         raise ScenarioError(source, check.problems)
     assert width is not None and height is not None and k_max is not None and seed is not None
@@ -340,7 +356,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         create_planner(algorithm, public, **options)
     except (PlannerOptionError, ValueError) as exc:
         raise ScenarioError(source, [f"planner_options: {exc}"]) from None
-    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source)
+    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms)
 
 
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
@@ -356,4 +372,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "vehicles": [{"start": to_paper(v.start), "heading": v.heading * 45} for v in pub.vehicles],
         "prior": {"peaks": [{"centre": to_paper(p.centre), "height": p.height, "width": p.width} for p in pub.peaks]},
         "targets": [{"cell": to_paper(t.cell), "priority": t.priority, "peak": t.peak} for t in scenario.truth.targets],
+        "comms": {
+            "range": None if math.isinf(scenario.comms.range) else scenario.comms.range,
+            "loss": scenario.comms.loss,
+        },
     }

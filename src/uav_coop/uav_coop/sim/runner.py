@@ -43,6 +43,9 @@ class MissionResult:
     trajectories: list[list[list[int]]]  # per vehicle: [[x, y, heading_deg], ...] from k = 0
     bounds: dict[str, Any] = field(default_factory=dict)
     timing: dict[str, float] = field(default_factory=dict)
+    #: Radio ground truth (totals and per directed link); ``None`` for the shared runner,
+    #: which exchanges no messages.
+    messages: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -58,6 +61,7 @@ class MissionResult:
             "targets": self.targets,
             "vehicles": [{"id": i, "trajectory": t} for i, t in enumerate(self.trajectories)],
             "bounds": self.bounds,
+            "messages": self.messages,
             "timing": self.timing,
         }
 
@@ -98,9 +102,23 @@ def run_mission(
     with_bounds: bool = True,
     distributions: list[np.ndarray] | None = None,
     record_plans: list[list[Plan]] | None = None,
+    mode: str = "auto",
 ) -> MissionResult:
     """Run one mission in process. ``algorithm``/``planner_options`` override the
-    scenario's. ``record_plans``, if given, receives every step's plans (for inspection)."""
+    scenario's. ``record_plans``, if given, receives every step's plans (for inspection).
+
+    ``mode``: ``"shared"`` plans once per step on one shared belief (perfect communication
+    only); ``"agents"`` runs one :class:`~uav_coop.sim.agent.Agent` per vehicle that talks
+    through the scenario's channel models, exactly the exchange of the ROS system;
+    ``"auto"`` (default) takes ``shared`` for perfect links and ``agents`` otherwise. Under
+    perfect links both give the same mission.
+    """
+    if mode not in ("auto", "shared", "agents"):
+        raise ValueError(f"mode must be 'auto', 'shared' or 'agents', got {mode!r}")
+    if mode == "shared" and not scenario.comms.perfect:
+        raise ValueError("mode 'shared' assumes perfect communication; this scenario's links are not perfect")
+    if mode == "agents" or (mode == "auto" and not scenario.comms.perfect):
+        return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans)
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
@@ -109,15 +127,11 @@ def run_mission(
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
 
-    def record() -> None:
-        for vid, state in world.states.items():
-            trajectories[vid].append([*to_paper(state.cell), state.heading * 45])
-
     def sense() -> None:
         for reading in world.sense():
             belief.sense(reading.cell, reading.found_peak)
 
-    record()
+    _record(world, trajectories)
     sense()
     plan_seconds: list[float] = []
     while not world.all_found and world.step < pub.k_max:
@@ -128,9 +142,74 @@ def run_mission(
         if record_plans is not None:
             record_plans.append(plans)
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
-        record()
+        _record(world, trajectories)
         sense()
+    return _result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, None)
 
+
+def _run_agents(
+    scenario: Scenario,
+    algorithm: str | None,
+    planner_options: dict[str, Any] | None,
+    with_bounds: bool,
+    distributions: list[np.ndarray] | None,
+    record_plans: list[list[Plan]] | None,
+) -> MissionResult:
+    """One agent per vehicle, radio through the relay; the lock-step exchange of the ROS
+    system: observe (own reading) → radio → relay → plan → command → advance."""
+    from uav_coop.sim.agent import Agent
+    from uav_coop.sim.relay import Relay
+
+    pub = scenario.public
+    name = (algorithm or scenario.algorithm).lower()
+    options = scenario.planner_options if planner_options is None else planner_options
+    agents = [Agent(pub, i, name, dict(options)) for i in range(len(pub.vehicles))]
+    relay = Relay(scenario.comms, scenario.seed, len(agents))
+    world = World(pub, scenario.truth)
+    trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
+    plan_seconds: list[float] = []
+    _record(world, trajectories)
+    while True:
+        readings = world.sense()
+        reports = {
+            r.vehicle_id: agents[r.vehicle_id].observe(
+                world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak
+            )
+            for r in readings
+        }
+        positions = {vid: state.cell for vid, state in world.states.items()}
+        for sender in sorted(reports):
+            for receiver in relay.offer(sender, world.step, positions, range(len(agents))):
+                agents[receiver].receive(reports[sender])
+        if world.all_found or world.step >= pub.k_max:
+            break
+        t0 = time.perf_counter()
+        plans = [agent.decide() for agent in agents]
+        plan_seconds.append(time.perf_counter() - t0)
+        if record_plans is not None:
+            record_plans.append(plans)
+        world.advance({p.vehicle_id: p.wanted_heading for p in plans})
+        _record(world, trajectories)
+    links = {"totals": relay.totals(), "links": relay.to_dict()}
+    return _result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
+
+
+def _record(world: World, trajectories: list[list[list[int]]]) -> None:
+    for vid, state in world.states.items():
+        trajectories[vid].append([*to_paper(state.cell), state.heading * 45])
+
+
+def _result(
+    scenario: Scenario,
+    name: str,
+    world: World,
+    trajectories: list[list[list[int]]],
+    plan_seconds: list[float],
+    with_bounds: bool,
+    distributions: list[np.ndarray] | None,
+    messages: dict[str, Any] | None,
+) -> MissionResult:
+    pub = scenario.public
     steps = max(world.found_step.values(), default=0) if world.all_found else pub.k_max
     targets = [
         {
@@ -161,4 +240,5 @@ def run_mission(
         trajectories=trajectories,
         bounds=mission_bounds(scenario, distributions) if with_bounds else {},
         timing=timing,
+        messages=messages,
     )

@@ -1,0 +1,140 @@
+"""Agents, channels and the relay: the distributed mission in process."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, Transmission
+from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.sim.agent import Agent, TeamReport
+from uav_coop.sim.relay import Relay
+from uav_coop.sim.runner import run_mission
+from uav_coop.sim.world import World
+from uav_coop.studies import montecarlo as mc
+
+
+@pytest.mark.parametrize("algorithm", ["es", "ppp", "mppp"])
+def test_agents_under_perfect_links_fly_the_shared_mission(algorithm):
+    base = load_scenario("default")
+    scenarios = [base] + [mc.configuration_scenario(base, mc.MonteCarloConfig(seed=5), i, 1.0) for i in range(2)]
+    for s in scenarios:
+        shared = run_mission(s, algorithm, mode="shared", with_bounds=False)
+        agents = run_mission(s, algorithm, mode="agents", with_bounds=False)
+        assert agents.trajectories == shared.trajectories
+        assert agents.targets == shared.targets and agents.steps == shared.steps
+        totals = agents.messages["totals"]
+        assert totals["sent"] == totals["delivered"] > 0
+
+
+def fly(scenario, steps):
+    """Agents, world and relay by hand, so that the agents can be inspected afterwards."""
+    pub = scenario.public
+    agents = [Agent(pub, i, "mppp") for i in range(len(pub.vehicles))]
+    relay = Relay(scenario.comms, scenario.seed, len(agents))
+    world = World(pub, scenario.truth)
+    own = {i: set() for i in range(len(agents))}
+    received = {i: [] for i in range(len(agents))}
+    distances = []  # the true distance of every delivery
+    for _ in range(steps):
+        reports = {}
+        for r in world.sense():
+            own[r.vehicle_id].add(r.cell)
+            reports[r.vehicle_id] = agents[r.vehicle_id].observe(
+                world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak
+            )
+        positions = {v: s.cell for v, s in world.states.items()}
+        for sender, report in sorted(reports.items()):
+            for receiver in relay.offer(sender, world.step, positions, range(len(agents))):
+                agents[receiver].receive(report)
+                received[receiver].append(report)
+                distances.append(math.dist(positions[sender], positions[receiver]))
+        world.advance({a.vehicle_id: a.decide().wanted_heading for a in agents})
+    return agents, relay, own, received, distances
+
+
+@pytest.mark.parametrize("comms", [CommsSpec(loss=1.0), CommsSpec(range=12.0), CommsSpec(range=20.0, loss=0.4)])
+def test_an_agent_knows_only_its_own_readings_and_what_it_received(comms):
+    s = replace(load_scenario("default"), comms=comms)
+    agents, _, own, received, _ = fly(s, 60)
+    for agent in agents:
+        i = agent.vehicle_id
+        heard = {cell for report in received[i] for cell, _ in report.sensed}
+        expected = np.zeros((50, 50), bool)
+        for x, y in own[i] | heard:
+            expected[x, y] = True
+        np.testing.assert_array_equal(agent.belief.visited, expected)
+        for j, state in agent.team.items():  # teammates' states: from received reports only
+            if j != i:
+                from_reports = [r for r in received[i] if r.sender == j]
+                start = s.public.vehicles[j].start
+                assert state.cell == (from_reports[-1].cell if from_reports else start)
+
+
+def test_no_message_crosses_a_link_longer_than_the_range():
+    radius = 12.0
+    s = replace(load_scenario("default"), comms=CommsSpec(range=radius))
+    _, relay, _, _, distances = fly(s, 80)
+    assert distances and max(distances) <= radius
+    totals = relay.totals()
+    assert totals["dropped_range"] > 0
+    assert totals["sent"] == totals["delivered"] + totals["dropped_range"] == 80 * 4 * 3
+    assert totals["delivered"] == len(distances)
+
+
+def test_receiver_counts_gaps_and_ignores_duplicates_and_stale_states():
+    pub = load_scenario("default").public
+    agent = Agent(pub, 0, "mppp")
+
+    def report(seq, step, cell):
+        return TeamReport(sender=1, seq=seq, step=step, cell=cell, heading=2, sensed=((cell, None),))
+
+    assert agent.receive(report(0, 0, (49, 0)))
+    assert agent.receive(report(3, 3, (46, 3)))  # seq 1 and 2 lost
+    assert not agent.receive(report(3, 3, (46, 3)))  # duplicate
+    assert not agent.receive(report(2, 2, (47, 2)))  # late, older than what we have
+    stats = agent.reception[1]
+    assert (stats.received, stats.gaps, stats.duplicates) == (2, 2, 2)
+    assert agent.team[1].cell == (46, 3)
+    assert not agent.belief.visited[47, 2]  # a dropped duplicate changes nothing
+    with pytest.raises(ValueError, match="unknown sender"):
+        agent.receive(replace(report(9, 9, (1, 1)), sender=0))
+
+
+def test_bernoulli_loss_rate_and_per_link_determinism():
+    spec = CommsSpec(loss=0.3)
+    msg = Transmission(0, 1, 0, 1.0)
+    link = spec.link(42, 0, 1)
+    outcomes = np.array([link.transmit(msg) == DROP_LOSS for _ in range(20000)])
+    assert abs(outcomes.mean() - 0.3) < 3 * math.sqrt(0.3 * 0.7 / 20000)
+    again = spec.link(42, 0, 1)
+    assert [again.transmit(msg) for _ in range(500)] == [DROP_LOSS if o else None for o in outcomes[:500]]
+    other = spec.link(42, 1, 0)  # the reverse link has its own stream
+    assert [other.transmit(msg) for _ in range(500)] != [DROP_LOSS if o else None for o in outcomes[:500]]
+
+
+def test_disk_range_is_inclusive():
+    link = CommsSpec(range=5.0).link(0, 0, 1)
+    assert link.transmit(Transmission(0, 1, 0, 5.0)) is None
+    assert link.transmit(Transmission(0, 1, 0, 5.0001)) == DROP_RANGE
+
+
+def test_comms_section_is_validated():
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["comms"] = {"range": -3, "loss": 1.5}
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc)
+    assert "comms.range: must be positive, got -3" in str(info.value)
+    assert "comms.loss: must be a probability in [0, 1], got 1.5" in str(info.value)
+    doc["comms"] = {"range": 15, "loss": 0.2}
+    assert parse_scenario(doc).comms == CommsSpec(15.0, 0.2)
+    doc["comms"] = {"range": None}
+    assert parse_scenario(doc).comms.perfect
+
+
+def test_shared_mode_refuses_lossy_links():
+    s = replace(load_scenario("default"), comms=CommsSpec(loss=0.5))
+    with pytest.raises(ValueError, match="perfect communication"):
+        run_mission(s, mode="shared")
+    result = run_mission(s, with_bounds=False)  # auto: agents
+    assert result.messages["totals"]["dropped_loss"] > 0
