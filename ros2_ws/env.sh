@@ -15,6 +15,8 @@ else
     case ":$PATH:" in *":${_uav_coop_dir%/}:"*) ;; *) PATH="${_uav_coop_dir%/}:$PATH" ;; esac
   done
   export PATH
+  # colcon's setup scripts read unset variables: lift `set -u` for them, then restore it.
+  case $- in *u*) _uav_coop_nounset=1; set +u ;; *) _uav_coop_nounset=0 ;; esac
   if [ -n "${ZSH_VERSION:-}" ] && [ -f "$_uav_coop_ws/install/setup.zsh" ]; then
     # shellcheck disable=SC1091
     . "$_uav_coop_ws/install/setup.zsh"
@@ -22,7 +24,8 @@ else
     # shellcheck disable=SC1091
     . "$_uav_coop_ws/install/setup.bash"
   fi
+  [ "$_uav_coop_nounset" = 1 ] && set -u
   # colcon's setup names only the workspace; the ROS packages themselves live in the venv.
   case ":${AMENT_PREFIX_PATH:-}:" in *":$VIRTUAL_ENV:"*) ;; *) export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$VIRTUAL_ENV" ;; esac
 fi
-unset _uav_coop_ws _uav_coop_dir
+unset _uav_coop_ws _uav_coop_dir _uav_coop_nounset

@@ -131,7 +131,7 @@ def run_mission(
         for reading in world.sense():
             belief.sense(reading.cell, reading.found_peak)
 
-    _record(world, trajectories)
+    record_states(world, trajectories)
     sense()
     plan_seconds: list[float] = []
     while not world.all_found and world.step < pub.k_max:
@@ -142,9 +142,9 @@ def run_mission(
         if record_plans is not None:
             record_plans.append(plans)
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
-        _record(world, trajectories)
+        record_states(world, trajectories)
         sense()
-    return _result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, None)
+    return build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, None)
 
 
 def _run_agents(
@@ -168,9 +168,11 @@ def _run_agents(
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
-    _record(world, trajectories)
+    record_states(world, trajectories)
     while True:
         readings = world.sense()
+        if world.all_found or world.step >= pub.k_max:
+            break  # as the ROS world: the last observation ends the mission, nobody radios
         reports = {
             r.vehicle_id: agents[r.vehicle_id].observe(
                 world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak
@@ -181,25 +183,24 @@ def _run_agents(
         for sender in sorted(reports):
             for receiver in relay.offer(sender, world.step, positions, range(len(agents))):
                 agents[receiver].receive(reports[sender])
-        if world.all_found or world.step >= pub.k_max:
-            break
         t0 = time.perf_counter()
         plans = [agent.decide() for agent in agents]
         plan_seconds.append(time.perf_counter() - t0)
         if record_plans is not None:
             record_plans.append(plans)
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
-        _record(world, trajectories)
+        record_states(world, trajectories)
     links = {"totals": relay.totals(), "links": relay.to_dict()}
-    return _result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
+    return build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
 
 
-def _record(world: World, trajectories: list[list[list[int]]]) -> None:
+def record_states(world: World, trajectories: list[list[list[int]]]) -> None:
+    """Append every vehicle's current ``[x, y, heading_deg]`` (paper coordinates)."""
     for vid, state in world.states.items():
         trajectories[vid].append([*to_paper(state.cell), state.heading * 45])
 
 
-def _result(
+def build_result(
     scenario: Scenario,
     name: str,
     world: World,
@@ -209,6 +210,8 @@ def _result(
     distributions: list[np.ndarray] | None,
     messages: dict[str, Any] | None,
 ) -> MissionResult:
+    """The :class:`MissionResult` of a finished world (shared by the runners and the ROS
+    world node). ``plan_seconds``: per-step planning (or step) times, seconds."""
     pub = scenario.public
     steps = max(world.found_step.values(), default=0) if world.all_found else pub.k_max
     targets = [

@@ -38,6 +38,12 @@ class World:
         self.priorities = {t.peak: t.priority for t in truth.targets}
         self.found_step: dict[int, int] = {}
         self.found_by: dict[int, int] = {}
+        self.lost: set[int] = set()
+
+    def mark_lost(self, vehicle_id: int) -> None:
+        """Take a vehicle out of the mission (its process stopped answering): it neither
+        moves nor senses from now on."""
+        self.lost.add(vehicle_id)
 
     @property
     def all_found(self) -> bool:
@@ -52,6 +58,8 @@ class World:
         Two vehicles on one target at once: the lower id is credited."""
         readings = []
         for vid in sorted(self.states):
+            if vid in self.lost:
+                continue
             cell = self.states[vid].cell
             target = self._target_at.get(cell)
             if target is not None and target not in self.found_step:
@@ -65,6 +73,8 @@ class World:
         rule) and advance time by one step. A vehicle without a command holds its heading."""
         w, h = self.public.width, self.public.height
         for vid, state in self.states.items():
+            if vid in self.lost:
+                continue
             wanted = wanted_headings.get(vid, state.heading)
             cell, heading = step(state.cell, state.heading, wanted, w, h)
             self.states[vid] = VehicleState(vid, cell, heading)

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# The main job: one search mission as a distributed ROS 2 system. Bootstraps the workspace
+# if needed, picks a free ROS domain (loopback only), starts the world and one process per
+# UAV, waits for the mission to end, stops every child on exit or Ctrl-C, prints a summary
+# and leaves results.json, trajectories.png and the nodes' logs in DIR.
+#
+#   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
+#                          [--deadline SECONDS] [--timeout SECONDS]
+#
+# Defaults: --scenario default, --out out/mission, the scenario's seed and planner,
+# --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds).
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+scenario=default out=out/mission seed="" planner="" deadline=2 timeout=600
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
+    --out) out="${2:?--out needs a value}"; shift 2 ;;
+    --seed) seed="${2:?--seed needs a value}"; shift 2 ;;
+    --planner) planner="${2:?--planner needs a value}"; shift 2 ;;
+    --deadline) deadline="${2:?--deadline needs a value}"; shift 2 ;;
+    --timeout) timeout="${2:?--timeout needs a value}"; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
+  esac
+done
+case "$seed" in ''|[0-9]*) ;; *) echo "run_mission.sh: --seed must be a non-negative integer" >&2; exit 2 ;; esac
+
+"$WS/setup.sh" --quiet
+# shellcheck disable=SC1091
+source "$WS/env.sh"
+
+# Validate before any node starts: a bad scenario exits 2 with the problem named.
+uavcoop check "$scenario" >/dev/null || exit 2
+if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
+  echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
+  exit 2
+fi
+n="$(uavcoop check "$scenario" --vehicles)"
+
+# A free domain: one whose lock no other run_mission.sh on this machine holds.
+lockdir="${TMPDIR:-/tmp}/uav_coop_domains"
+mkdir -p "$lockdir"
+domain=""
+for d in $(shuf -i 1-101); do
+  exec {lockfd}>"$lockdir/$d.lock"
+  if flock -n "$lockfd"; then domain="$d"; break; fi
+  exec {lockfd}>&-
+done
+[ -n "$domain" ] || { echo "run_mission.sh: no free ROS domain in 1..101" >&2; exit 1; }
+export ROS_DOMAIN_ID="$domain"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+
+mkdir -p "$out/logs"
+rm -f "$out/results.json"
+pids=()
+cleanup() {
+  trap - EXIT INT TERM
+  for pid in ${pids[@]+"${pids[@]}"}; do kill -TERM -- "-$pid" 2>/dev/null || true; done
+  for _ in $(seq 50); do
+    alive=0
+    for pid in ${pids[@]+"${pids[@]}"}; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
+  for pid in ${pids[@]+"${pids[@]}"}; do kill -KILL -- "-$pid" 2>/dev/null || true; done
+}
+trap cleanup EXIT
+trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
+
+world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline")
+[ -n "$seed" ] && world_args+=(--seed "$seed")
+[ -n "$planner" ] && world_args+=(-- -p "algorithm:=$planner")
+uav_args=(--scenario "$scenario")
+[ -n "$planner" ] && uav_args+=(--planner "$planner")
+
+started=$(date +%s.%N)
+setsid "$WS/start_world.sh" "${world_args[@]}" > "$out/logs/world.log" 2>&1 &
+world_pid=$!
+pids+=("$world_pid")
+for ((i = 0; i < n; i++)); do
+  setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$out/logs/uav$i.log" 2>&1 &
+  pids+=("$!")
+done
+echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes; logs in $out/logs" >&2
+
+rc=0
+if command -v timeout >/dev/null; then
+  # Poll the world; a mission that outlives --timeout is stopped.
+  deadline_at=$(( $(date +%s) + timeout ))
+  while kill -0 "$world_pid" 2>/dev/null; do
+    if [ "$(date +%s)" -ge "$deadline_at" ]; then
+      echo "run_mission.sh: the mission did not end within $timeout s; stopping it" >&2
+      rc=1; break
+    fi
+    sleep 0.2
+  done
+fi
+if [ "$rc" = 0 ]; then wait "$world_pid" || rc=$?; fi
+wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
+if [ "$rc" != 0 ] || [ ! -f "$out/results.json" ]; then
+  echo "run_mission.sh: the world exited with status $rc; its log:" >&2
+  tail -20 "$out/logs/world.log" >&2
+  exit "$(( rc == 0 ? 1 : rc ))"
+fi
+uavcoop report "$out/results.json" --scenario "$scenario" --out "$out"
+echo "  results: $out/results.json (process wall time $wall s)"

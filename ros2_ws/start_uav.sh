@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Start one UAV node (uav_agent) on the current ROS domain; usable alone, e.g. on its own host.
+#   ros2_ws/start_uav.sh ID [--scenario FILE|NAME] [--planner NAME] [--option KEY=VALUE ...]
+#                           [--publish-every N] [-- ROS_ARGS...]
+# The scenario must be the world's (the UAV reads only its public part).
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+if [ $# -lt 1 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
+  sed -n '2,5p' "$0" | sed 's/^# \{0,1\}//'; [ $# -ge 1 ] && exit 0 || exit 2
+fi
+id="$1"; shift
+case "$id" in ''|*[!0-9]*) echo "start_uav.sh: ID must be a UAV index (0, 1, ...), got '$id'" >&2; exit 2 ;; esac
+scenario=default params=() options=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario="$2"; shift 2 ;;
+    --planner) params+=(-p "planner:=$2"); shift 2 ;;
+    --option) options+=("$2"); shift 2 ;;
+    --publish-every) params+=(-p "publish_every:=$2"); shift 2 ;;
+    --) shift; break ;;
+    *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+"$WS/setup.sh" --quiet
+# shellcheck disable=SC1091
+source "$WS/env.sh"
+if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi
+if [ ${#options[@]} -gt 0 ]; then
+  json="$(python -c 'import json, sys
+out = {}
+for kv in sys.argv[1:]:
+    k, sep, v = kv.partition("=")
+    if not sep or not k:
+        sys.exit(f"start_uav.sh: --option expects KEY=VALUE, got {kv!r}")
+    try:
+        out[k] = json.loads(v)
+    except ValueError:
+        out[k] = v
+print(json.dumps(out))' "${options[@]}")"
+  params+=(-p "planner_options:='$json'")  # a YAML string, not a YAML mapping
+fi
+exec "$WS/install/lib/uav_agent/agent_node" --ros-args -r "__node:=uav$id" -p "uav_id:=$id" \
+  -p "scenario:=$scenario" ${params[@]+"${params[@]}"} "$@"

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Start the world node (world_sim) on the current ROS domain; usable alone, e.g. on another
+# host of the same domain as the UAVs.
+#   ros2_ws/start_world.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--deadline S]
+#                          [--max-missed N] [--stay-up] [-- ROS_ARGS...]
+# Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+scenario=default out="" params=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --seed) params+=(-p "seed:=$2"); shift 2 ;;
+    --deadline) v="$2"; case "$v" in *.*) ;; *) v="$v.0" ;; esac  # a double parameter
+                params+=(-p "step_deadline_s:=$v"); shift 2 ;;
+    --max-missed) params+=(-p "max_missed:=$2"); shift 2 ;;
+    --stay-up) params+=(-p "stay_up:=true"); shift ;;
+    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --) shift; break ;;
+    *) echo "start_world.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+"$WS/setup.sh" --quiet
+# shellcheck disable=SC1091
+source "$WS/env.sh"
+# A file name is made absolute: the node may run from another folder.
+if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi
+if [ -n "$out" ]; then mkdir -p "$out"; out="$(cd "$out" && pwd)"; params+=(-p "out_dir:=$out"); fi
+exec "$WS/install/lib/world_sim/world_node" --ros-args -r __node:=world_sim -p "scenario:=$scenario" \
+  ${params[@]+"${params[@]}"} "$@"

@@ -1,0 +1,166 @@
+"""The UAV node: one process per UAV, a thin adapter over :class:`uav_coop.sim.agent.Agent`.
+
+Per step k (see :mod:`uav_coop.protocol`): on its Observation it updates its own belief and
+radios a TeamMessage; it applies the teammates' messages the world relays to it; once the
+world's RelayComplete for k has come and every message it lists is in, it plans and sends
+its Command for k. It never subscribes to another UAV's topics.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import rclpy
+from nav_msgs.msg import OccupancyGrid, Path
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
+
+from uav_agent import conversions as conv
+from uav_coop import protocol
+from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.search.planners import PlannerOptionError, available_planners
+from uav_coop.sim.agent import Agent
+
+
+class AgentNode(Node):
+    def __init__(self, node_name: str = "uav_agent", **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        self.declare_parameter("uav_id", 0, ParameterDescriptor(
+            description="this UAV's index in the scenario's vehicle list",
+            integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)]))
+        self.declare_parameter("scenario", "default", ParameterDescriptor(
+            description="scenario file (YAML) or built-in name; the UAV reads only its public part"))
+        self.declare_parameter("planner", "", ParameterDescriptor(
+            description=f"planner ({', '.join(available_planners())}); empty: the scenario's algorithm"))
+        self.declare_parameter("planner_options", "{}", ParameterDescriptor(
+            description='planner options as a JSON object, e.g. {"assignment": "fixed"}'))
+        self.declare_parameter("step_period_s", 1.0, ParameterDescriptor(
+            description="simulated seconds per step (message stamps)"))
+        self.declare_parameter("publish_every", 10, ParameterDescriptor(
+            description="publish the belief map and plan every N steps (0: never)",
+            integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)]))
+        self.add_on_set_parameters_callback(self._refuse_changes)
+
+        uav_id = self.get_parameter("uav_id").value
+        scenario = load_scenario(self.get_parameter("scenario").value)
+        planner = self.get_parameter("planner").value or scenario.algorithm
+        try:
+            options = json.loads(self.get_parameter("planner_options").value)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"parameter planner_options: not JSON ({exc})") from None
+        if not isinstance(options, dict):
+            raise ValueError("parameter planner_options: must be a JSON object")
+        self.step_period = float(self.get_parameter("step_period_s").value)
+        if self.step_period <= 0:
+            raise ValueError("parameter step_period_s: must be positive")
+        self.publish_every = int(self.get_parameter("publish_every").value)
+        self.agent = Agent(scenario.public, uav_id, planner, options)
+        self.uav_id = uav_id
+
+        lockstep = conv.qos_profile(protocol.LOCKSTEP)
+        latched = conv.qos_profile(protocol.LATCHED)
+        self.radio_pub = self.create_publisher(TeamMessage, protocol.radio_out_topic(uav_id), lockstep)
+        self.command_pub = self.create_publisher(Command, protocol.command_topic(uav_id), lockstep)
+        self.belief_pub = self.create_publisher(OccupancyGrid, protocol.belief_topic(uav_id), latched)
+        self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
+        self.create_subscription(Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep)
+        self.create_subscription(TeamMessage, protocol.radio_in_topic(uav_id), self._on_radio, lockstep)
+        self.create_subscription(RelayComplete, protocol.relay_complete_topic(uav_id), self._on_relay_complete,
+                                 lockstep)
+
+        self.current_step = -1
+        self.expected: frozenset[int] | None = None  # senders listed by RelayComplete(current_step)
+        self.heard: set[int] = set()  # senders whose message for current_step has arrived
+        self.early: list[TeamMessage] = []  # teammates' messages for a step not yet observed
+        self.finished = False
+        self.get_logger().info(f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}")
+
+    def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
+        return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
+
+    def _on_observation(self, msg: Observation) -> None:
+        try:
+            obs = conv.observation_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().error(f"ignored a malformed observation: {exc}")
+            return
+        if obs.mission_over:
+            self.get_logger().info(f"mission over at step {obs.step}")
+            self.finished = True
+            return
+        if obs.step <= self.current_step:
+            return  # a repeat
+        self.current_step = obs.step
+        self.expected = None
+        self.heard = set()
+        report = self.agent.observe(obs.step, obs.cell, obs.heading, obs.found_peak)
+        self.radio_pub.publish(conv.report_to_msg(report, self._stamp()))
+        early, self.early = self.early, []
+        for m in early:
+            self._on_radio(m)
+
+    def _on_radio(self, msg: TeamMessage) -> None:
+        if msg.step > self.current_step:
+            self.early.append(msg)  # relayed before our own observation was processed
+            return
+        try:
+            report = conv.report_from_msg(msg)
+            self.agent.receive(report)
+        except ValueError as exc:
+            self.get_logger().error(f"ignored a malformed team message: {exc}")
+            return
+        if report.step == self.current_step:
+            self.heard.add(report.sender)
+        self._try_plan()
+
+    def _on_relay_complete(self, msg: RelayComplete) -> None:
+        step, senders = conv.relay_complete_from_msg(msg)
+        if step != self.current_step:
+            return
+        self.expected = senders
+        self._try_plan()
+
+    def _try_plan(self) -> None:
+        if self.expected is None or not self.expected <= self.heard:
+            return
+        self.expected = None  # plan once per step
+        plan = self.agent.decide()
+        stamp = self._stamp()
+        self.command_pub.publish(conv.command_to_msg(plan, self.current_step, stamp))
+        if self.publish_every and self.current_step % self.publish_every == 0:
+            self.belief_pub.publish(conv.belief_to_msg(self.agent.belief, stamp))
+            self.plan_pub.publish(conv.plan_to_msg(plan, stamp))
+
+    def _stamp(self):
+        return conv.sim_time(max(self.current_step, 0), self.step_period)
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = AgentNode()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.5)
+        return 0
+    except ParameterException as exc:  # a parameter of the wrong type or out of its range
+        print(f"uav_agent: bad parameter: {exc}", file=sys.stderr)
+        return 2
+    except (ScenarioError, PlannerOptionError, ValueError, KeyError) as exc:
+        print(f"uav_agent: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

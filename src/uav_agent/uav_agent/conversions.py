@@ -1,0 +1,180 @@
+"""Pure conversions between uav_coop's core types and ROS messages, for the UAV node.
+
+Cells in messages are the paper's 1-based coordinates, in the core 0-based; headings in
+messages are degrees, in the core 45° units. A malformed message raises ``ValueError``
+naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
+
+from uav_coop.protocol import QosSpec
+from uav_coop.search.kinematics import Cell
+from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planners import Plan
+from uav_coop.sim.agent import TeamReport
+
+FRAME_ID = "map"
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+def sim_time(step: int, step_period_s: float) -> Time:
+    """Simulated time of step ``k``: ``k * step_period_s`` seconds."""
+    nanoseconds = round(step * step_period_s * 1e9)
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def heading_from_deg(degrees: int, field: str) -> int:
+    if degrees % 45 != 0:
+        raise ValueError(f"{field}: {degrees} is not a multiple of 45 degrees")
+    return (degrees // 45) % 8
+
+
+def cell_from_msg(x: int, y: int, field: str) -> Cell:
+    if x < 1 or y < 1:
+        raise ValueError(f"{field}: ({x}, {y}) is not a 1-based grid cell")
+    return (x - 1, y - 1)
+
+
+@dataclass(frozen=True)
+class ObservationData:
+    step: int
+    uav_id: int
+    cell: Cell  # 0-based
+    heading: int  # 45° units
+    found_peak: int | None
+    mission_over: bool
+
+
+def observation_from_msg(msg: Observation) -> ObservationData:
+    found = None if msg.found_target == Observation.NO_TARGET else int(msg.found_target)
+    return ObservationData(
+        step=int(msg.step),
+        uav_id=int(msg.uav_id),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "Observation.cell"),
+        heading=heading_from_deg(int(msg.heading_deg), "Observation.heading_deg"),
+        found_peak=found,
+        mission_over=bool(msg.mission_over),
+    )
+
+
+def report_to_msg(report: TeamReport, stamp: Time) -> TeamMessage:
+    msg = TeamMessage()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.sender = report.sender
+    msg.seq = report.seq
+    msg.step = report.step
+    msg.cell_x, msg.cell_y = report.cell[0] + 1, report.cell[1] + 1
+    msg.heading_deg = report.heading * 45
+    msg.sensed_x = [c[0] + 1 for c, _ in report.sensed]
+    msg.sensed_y = [c[1] + 1 for c, _ in report.sensed]
+    msg.sensed_target = [Observation.NO_TARGET if f is None else f for _, f in report.sensed]
+    if report.goal is not None:
+        msg.goal_x, msg.goal_y = report.goal[0] + 1, report.goal[1] + 1
+    msg.plan_x = [c[0] + 1 for c in report.plan]
+    msg.plan_y = [c[1] + 1 for c in report.plan]
+    return msg
+
+
+def report_from_msg(msg: TeamMessage) -> TeamReport:
+    n = len(msg.sensed_x)
+    if len(msg.sensed_y) != n or len(msg.sensed_target) != n:
+        raise ValueError(
+            f"TeamMessage from UAV {msg.sender}: sensed_x, sensed_y and sensed_target differ in length "
+            f"({n}, {len(msg.sensed_y)}, {len(msg.sensed_target)})"
+        )
+    if len(msg.plan_x) != len(msg.plan_y):
+        raise ValueError(f"TeamMessage from UAV {msg.sender}: plan_x and plan_y differ in length")
+    sensed = tuple(
+        (cell_from_msg(int(x), int(y), "TeamMessage.sensed"), None if t == Observation.NO_TARGET else int(t))
+        for x, y, t in zip(msg.sensed_x, msg.sensed_y, msg.sensed_target, strict=True)
+    )
+    goal = None if (msg.goal_x, msg.goal_y) == (0, 0) else cell_from_msg(msg.goal_x, msg.goal_y, "TeamMessage.goal")
+    plan = tuple(cell_from_msg(int(x), int(y), "TeamMessage.plan") for x, y in zip(msg.plan_x, msg.plan_y, strict=True))
+    return TeamReport(
+        sender=int(msg.sender),
+        seq=int(msg.seq),
+        step=int(msg.step),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "TeamMessage.cell"),
+        heading=heading_from_deg(int(msg.heading_deg), "TeamMessage.heading_deg"),
+        sensed=sensed,
+        goal=goal,
+        plan=plan,
+    )
+
+
+def relay_complete_from_msg(msg: RelayComplete) -> tuple[int, frozenset[int]]:
+    return int(msg.step), frozenset(int(s) for s in msg.delivered_from)
+
+
+def command_to_msg(plan: Plan, step: int, stamp: Time) -> Command:
+    msg = Command()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.step = step
+    msg.uav_id = plan.vehicle_id
+    msg.wanted_heading_deg = plan.wanted_heading * 45
+    msg.goal_x, msg.goal_y = plan.goal[0] + 1, plan.goal[1] + 1
+    msg.behaviour = plan.behaviour
+    return msg
+
+
+def belief_to_msg(belief: SearchBelief, stamp: Time) -> OccupancyGrid:
+    """The UAV's surrogate map ``Mp(k)`` as an occupancy grid: 0..100, scaled to the map's
+    maximum (100 = the most likely cell). One cell per metre; cell (x, y) (1-based) is
+    centred at (x, y) m, so the origin is (0.5, 0.5)."""
+    mp = belief.prior()
+    top = float(mp.max())
+    scaled = np.zeros_like(mp) if top <= 0 else np.rint(100.0 * mp / top)
+    msg = OccupancyGrid()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.info.map_load_time = stamp
+    msg.info.resolution = 1.0
+    msg.info.width = belief.width
+    msg.info.height = belief.height
+    msg.info.origin.position.x = 0.5
+    msg.info.origin.position.y = 0.5
+    msg.info.origin.orientation.w = 1.0
+    # OccupancyGrid is row-major with x fastest: data[y * width + x]; our arrays are [x, y].
+    msg.data = scaled.T.astype(np.int8).ravel().tolist()
+    return msg
+
+
+def plan_to_msg(plan: Plan, stamp: Time) -> Path:
+    """The planned trajectory as a path of cell centres (metres = 1-based cells)."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    cells = (plan.start.cell, *plan.trajectory)
+    headings = [plan.start.heading]
+    for a, b in zip(cells, cells[1:], strict=False):
+        headings.append(round(math.atan2(b[1] - a[1], b[0] - a[0]) / (math.pi / 4)) % 8)
+    for cell, heading in zip(cells, headings, strict=True):
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position.x = float(cell[0] + 1)
+        pose.pose.position.y = float(cell[1] + 1)
+        yaw = heading * math.pi / 4
+        pose.pose.orientation.z = math.sin(yaw / 2)
+        pose.pose.orientation.w = math.cos(yaw / 2)
+        msg.poses.append(pose)
+    return msg

@@ -1,0 +1,137 @@
+"""Pure conversions between uav_coop's core types and ROS messages, for the world node.
+
+Cells in messages are the paper's 1-based coordinates; headings are degrees.
+"""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import ColorRGBA
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete
+from visualization_msgs.msg import Marker, MarkerArray
+
+from uav_coop.protocol import QosSpec
+from uav_coop.scenario import Scenario
+from uav_coop.search.planners import VehicleState
+from uav_coop.sim.relay import LinkCounts
+from uav_coop.sim.world import Reading, World
+
+FRAME_ID = "map"
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+def sim_time(step: int, step_period_s: float) -> Time:
+    """Simulated time of step ``k``: ``k * step_period_s`` seconds."""
+    nanoseconds = round(step * step_period_s * 1e9)
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def clock_to_msg(step: int, step_period_s: float) -> Clock:
+    return Clock(clock=sim_time(step, step_period_s))
+
+
+def observation_to_msg(state: VehicleState, reading: Reading | None, step: int, mission_over: bool,
+                       stamp: Time) -> Observation:
+    msg = Observation()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.step = step
+    msg.uav_id = state.vehicle_id
+    msg.cell_x, msg.cell_y = state.cell[0] + 1, state.cell[1] + 1
+    msg.heading_deg = state.heading * 45
+    found = None if reading is None else reading.found_peak
+    msg.found_target = Observation.NO_TARGET if found is None else found
+    msg.mission_over = mission_over
+    return msg
+
+
+def command_from_msg(msg: Command) -> tuple[int, int, int]:
+    """``(step, uav_id, wanted_heading)`` (heading in 45° units); ``ValueError`` if malformed."""
+    degrees = int(msg.wanted_heading_deg)
+    if degrees % 45 != 0:
+        raise ValueError(f"Command from UAV {msg.uav_id}: wanted_heading_deg {degrees} is not a multiple of 45")
+    return int(msg.step), int(msg.uav_id), (degrees // 45) % 8
+
+
+def relay_complete_to_msg(step: int, delivered_from: list[int], stamp: Time) -> RelayComplete:
+    msg = RelayComplete()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.step = step
+    msg.delivered_from = sorted(delivered_from)
+    return msg
+
+
+def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts, stamp: Time) -> LinkStats:
+    msg = LinkStats()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.sender, msg.receiver, msg.step = sender, receiver, step
+    msg.sent, msg.delivered = counts.sent, counts.delivered
+    msg.dropped_range = counts.dropped["range"]
+    msg.dropped_loss = counts.dropped["loss"]
+    msg.dropped_receiver_lost = counts.dropped["receiver_lost"]
+    return msg
+
+
+def mission_status_to_msg(scenario: Scenario, world: World, done: bool, late_commands: int,
+                          stamp: Time) -> MissionStatus:
+    msg = MissionStatus()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.scenario = scenario.name
+    msg.step = world.step
+    msg.k_max = scenario.public.k_max
+    msg.state = MissionStatus.STATE_DONE if done else MissionStatus.STATE_RUNNING
+    msg.targets_found = len(world.found_step)
+    msg.targets_total = len(scenario.truth.targets)
+    msg.credits = world.credits
+    msg.max_credits = sum(t.priority for t in scenario.truth.targets)
+    msg.live_uavs = sorted(set(world.states) - world.lost)
+    msg.lost_uavs = sorted(world.lost)
+    msg.late_commands = late_commands
+    return msg
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def truth_markers(scenario: Scenario, world: World, stamp: Time) -> MarkerArray:
+    """Ground truth for a viewer: targets (green once found), prior peak centres, vehicles."""
+    out = MarkerArray()
+
+    def marker(ns: str, ident: int, kind: int, x: float, y: float, scale: float, color: ColorRGBA) -> Marker:
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = FRAME_ID
+        m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
+        m.pose.position = Point(x=x, y=y, z=0.0)
+        m.pose.orientation.w = 1.0
+        m.scale.x = m.scale.y = m.scale.z = scale
+        m.color = color
+        m.lifetime = Duration(sec=0, nanosec=0)
+        return m
+
+    for t in scenario.truth.targets:
+        found = t.peak in world.found_step
+        color = _color(0.1, 0.8, 0.1) if found else _color(0.9, 0.1, 0.1)
+        out.markers.append(marker("targets", t.peak, Marker.SPHERE, t.cell[0] + 1.0, t.cell[1] + 1.0, 1.2, color))
+    for i, p in enumerate(scenario.public.peaks):
+        out.markers.append(marker("prior_peaks", i, Marker.CYLINDER, p.centre[0] + 1.0, p.centre[1] + 1.0,
+                                  2 * p.width, _color(0.2, 0.4, 0.9, 0.25)))
+    for vid, state in world.states.items():
+        color = _color(0.5, 0.5, 0.5) if vid in world.lost else _color(1.0, 0.6, 0.0)
+        out.markers.append(marker("uavs", vid, Marker.CUBE, state.cell[0] + 1.0, state.cell[1] + 1.0, 0.9, color))
+    return out

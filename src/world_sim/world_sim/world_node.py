@@ -1,0 +1,275 @@
+"""The world node: owns the truth, integrates kinematics, senses, keeps lock-step time and
+relays the radio through the scenario's channel models (a thin adapter over
+:class:`uav_coop.sim.world.World` and :class:`uav_coop.sim.relay.Relay`).
+
+The step cycle is in :mod:`uav_coop.protocol`. Everything is driven by callbacks and one
+short timer that checks deadlines: nothing blocks. A UAV that misses ``max_missed``
+deadlines in a row is marked lost and the mission goes on without it; a command for an
+old step is counted and never applied.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from enum import Enum
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete, TeamMessage
+from visualization_msgs.msg import MarkerArray
+
+from uav_coop import protocol
+from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.sim.relay import Relay
+from uav_coop.sim.runner import MissionResult, build_result, record_states
+from uav_coop.sim.world import World
+from world_sim import conversions as conv
+
+
+class Phase(Enum):
+    WAITING = "waiting for UAVs"
+    RADIO = "collecting radio"
+    COMMAND = "collecting commands"
+    DONE = "done"
+
+
+def _seconds(descr: str, low: float, high: float) -> ParameterDescriptor:
+    return ParameterDescriptor(description=descr, floating_point_range=[
+        FloatingPointRange(from_value=low, to_value=high, step=0.0)])
+
+
+class WorldNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("world_sim", **kwargs)
+        self.declare_parameter("scenario", "default", ParameterDescriptor(
+            description="scenario file (YAML) or built-in name"))
+        self.declare_parameter("seed", -1, ParameterDescriptor(
+            description="seed of the channel models; -1: the scenario's",
+            integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
+        self.declare_parameter("algorithm", "", ParameterDescriptor(
+            description="the UAVs' planner, recorded in results.json; empty: the scenario's"))
+        self.declare_parameter("out_dir", "", ParameterDescriptor(
+            description="folder for results.json at the end; empty: write nothing"))
+        self.declare_parameter("step_deadline_s", 2.0, _seconds(
+            "wall seconds to wait for each phase of a step before going on without the late UAVs", 0.01, 3600.0))
+        self.declare_parameter("max_missed", 3, ParameterDescriptor(
+            description="deadlines a UAV may miss in a row before it is marked lost",
+            integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)]))
+        self.declare_parameter("startup_timeout_s", 60.0, _seconds(
+            "wall seconds to wait for every UAV to connect before step 0", 0.1, 3600.0))
+        self.declare_parameter("step_period_s", 1.0, _seconds("simulated seconds per step (/clock)", 1e-6, 3600.0))
+        self.declare_parameter("stay_up", False, ParameterDescriptor(
+            description="keep the node (and its latched topics) up after the mission ends"))
+
+        self.scenario = load_scenario(self.get_parameter("scenario").value)
+        seed = int(self.get_parameter("seed").value)
+        if seed >= 0:
+            from dataclasses import replace
+
+            self.scenario = replace(self.scenario, seed=seed)
+        self.algorithm = (self.get_parameter("algorithm").value or self.scenario.algorithm).lower()
+        out_dir = self.get_parameter("out_dir").value
+        self.out_dir = Path(out_dir) if out_dir else None
+        self.deadline_s = float(self.get_parameter("step_deadline_s").value)
+        self.max_missed = int(self.get_parameter("max_missed").value)
+        self.startup_timeout_s = float(self.get_parameter("startup_timeout_s").value)
+        self.step_period = float(self.get_parameter("step_period_s").value)
+        self.stay_up = bool(self.get_parameter("stay_up").value)
+
+        pub = self.scenario.public
+        self.n = len(pub.vehicles)
+        self.world = World(pub, self.scenario.truth)
+        self.relay = Relay(self.scenario.comms, self.scenario.seed, self.n)
+        self.trajectories: list[list[list[int]]] = [[] for _ in range(self.n)]
+        record_states(self.world, self.trajectories)
+
+        lockstep = conv.qos_profile(protocol.LOCKSTEP)
+        latched = conv.qos_profile(protocol.LATCHED)
+        self.observation_pubs = [self.create_publisher(Observation, protocol.observation_topic(i), lockstep)
+                                 for i in range(self.n)]
+        self.radio_in_pubs = [self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep)
+                              for i in range(self.n)]
+        self.relay_complete_pubs = [self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep)
+                                    for i in range(self.n)]
+        for i in range(self.n):
+            self.create_subscription(TeamMessage, protocol.radio_out_topic(i), self._on_radio, lockstep)
+            self.create_subscription(Command, protocol.command_topic(i), self._on_command, lockstep)
+        self.clock_pub = self.create_publisher(Clock, protocol.CLOCK_TOPIC, conv.qos_profile(protocol.CLOCK))
+        self.status_pub = self.create_publisher(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
+        self.link_pub = self.create_publisher(LinkStats, protocol.LINK_STATS_TOPIC, conv.qos_profile(protocol.STATS))
+        self.marker_pub = self.create_publisher(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
+
+        self.phase = Phase.WAITING
+        self.started = time.monotonic()
+        self.deadline = self.started + self.startup_timeout_s
+        self.readings: dict[int, object] = {}
+        self.radios: dict[int, TeamMessage] = {}
+        self.commands: dict[int, int] = {}
+        self.missed_in_a_row = dict.fromkeys(range(self.n), 0)
+        self.answered: set[int] = set()
+        self.late_commands = 0
+        self.late_radio = 0
+        self.step_started = 0.0
+        self.step_seconds: list[float] = []
+        self.result: MissionResult | None = None
+        self.done = False
+        self.timer = self.create_timer(0.01, self._tick)
+        self.get_logger().info(f"world ready: scenario {self.scenario.name}, {self.n} UAVs, waiting for them")
+
+    # --- lock-step machine -----------------------------------------------------------------
+    @property
+    def live(self) -> set[int]:
+        return set(range(self.n)) - self.world.lost
+
+    def _connected(self, i: int) -> bool:
+        return (self.observation_pubs[i].get_subscription_count() > 0
+                and self.relay_complete_pubs[i].get_subscription_count() > 0
+                and self.radio_in_pubs[i].get_subscription_count() > 0
+                and self.count_publishers(protocol.command_topic(i)) > 0
+                and self.count_publishers(protocol.radio_out_topic(i)) > 0)
+
+    def _tick(self) -> None:
+        now = time.monotonic()
+        if self.phase is Phase.WAITING:
+            ready = [i for i in range(self.n) if self._connected(i)]
+            if len(ready) == self.n or now > self.deadline:
+                for i in set(range(self.n)) - set(ready):
+                    self.get_logger().warning(f"UAV {i} did not connect within {self.startup_timeout_s} s: lost")
+                    self.world.mark_lost(i)
+                self.get_logger().info(f"{len(ready)} of {self.n} UAVs connected; starting")
+                self._begin_step()
+        elif self.phase is Phase.RADIO and now > self.deadline:
+            self._relay()
+        elif self.phase is Phase.COMMAND and now > self.deadline:
+            self._advance()
+
+    def _mission_over(self) -> bool:
+        return self.world.all_found or self.world.step >= self.scenario.public.k_max or not self.live
+
+    def _begin_step(self) -> None:
+        k = self.world.step
+        self.step_started = time.monotonic()
+        self.readings = {r.vehicle_id: r for r in self.world.sense()}
+        over = self._mission_over()
+        stamp = conv.sim_time(k, self.step_period)
+        self.clock_pub.publish(conv.clock_to_msg(k, self.step_period))
+        for i in sorted(self.live):
+            msg = conv.observation_to_msg(self.world.states[i], self.readings.get(i), k, over, stamp)
+            self.observation_pubs[i].publish(msg)
+        if over:
+            self._finish()
+            return
+        self.radios = {}
+        self.answered = set()
+        self.phase = Phase.RADIO
+        self.deadline = time.monotonic() + self.deadline_s
+
+    def _on_radio(self, msg: TeamMessage) -> None:
+        sender = int(msg.sender)
+        if self.phase is not Phase.RADIO or msg.step != self.world.step or sender not in self.live:
+            self.late_radio += 1
+            return
+        self.radios[sender] = msg
+        if self.live <= set(self.radios):
+            self._relay()
+
+    def _relay(self) -> None:
+        k = self.world.step
+        positions = {vid: state.cell for vid, state in self.world.states.items()}
+        delivered_to: dict[int, list[int]] = {i: [] for i in range(self.n)}
+        for sender in sorted(self.radios):
+            msg = self.radios[sender]
+            for receiver in self.relay.offer(sender, k, positions, range(self.n), frozenset(self.world.lost)):
+                self.radio_in_pubs[receiver].publish(msg)
+                delivered_to[receiver].append(sender)
+        stamp = conv.sim_time(k, self.step_period)
+        for i in sorted(self.live):
+            self.relay_complete_pubs[i].publish(conv.relay_complete_to_msg(k, delivered_to[i], stamp))
+        self.answered = set(self.radios)
+        self.commands = {}
+        self.phase = Phase.COMMAND
+        self.deadline = time.monotonic() + self.deadline_s
+
+    def _on_command(self, msg: Command) -> None:
+        try:
+            step, uav, heading = conv.command_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().error(f"ignored a malformed command: {exc}")
+            return
+        if self.phase is not Phase.COMMAND or step != self.world.step or uav not in self.live:
+            self.late_commands += 1  # never applied to another step
+            return
+        self.commands[uav] = heading
+        if self.live <= set(self.commands):
+            self._advance()
+
+    def _advance(self) -> None:
+        for i in sorted(self.live):
+            if i in self.commands and i in self.answered:
+                self.missed_in_a_row[i] = 0
+                continue
+            self.missed_in_a_row[i] += 1
+            if self.missed_in_a_row[i] >= self.max_missed:
+                self.get_logger().warning(f"UAV {i} missed {self.max_missed} deadlines in a row: marked lost")
+                self.world.mark_lost(i)
+        self.world.advance(self.commands)
+        record_states(self.world, self.trajectories)
+        self.step_seconds.append(time.monotonic() - self.step_started)
+        stamp = conv.sim_time(self.world.step, self.step_period)
+        self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, False, self.late_commands, stamp))
+        for (s, r), counts in sorted(self.relay.counts.items()):
+            self.link_pub.publish(conv.link_stats_to_msg(s, r, self.world.step, counts, stamp))
+        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+        self._begin_step()
+
+    def _finish(self) -> None:
+        self.phase = Phase.DONE
+        stamp = conv.sim_time(self.world.step, self.step_period)
+        self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
+        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+        messages = {"totals": self.relay.totals(), "links": self.relay.to_dict(),
+                    "late_commands": self.late_commands, "late_radio": self.late_radio,
+                    "lost_uavs": sorted(self.world.lost)}
+        result = build_result(self.scenario, self.algorithm, self.world, self.trajectories, [], True, None, messages)
+        wall = sum(self.step_seconds)
+        result.timing = {"wall_s": round(wall, 3), "steps": len(self.step_seconds),
+                         "steps_per_s": round(len(self.step_seconds) / wall, 2) if wall > 0 else 0.0}
+        self.result = result
+        if self.out_dir is not None:
+            result.write(self.out_dir / "results.json")
+        self.get_logger().info(
+            f"mission over at step {self.world.step}: {len(self.world.found_step)}/{len(self.scenario.truth.targets)}"
+            f" targets, credits {self.world.credits}, lost UAVs {sorted(self.world.lost) or 'none'}")
+        self.done = not self.stay_up
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = WorldNode()
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        return 0
+    except ScenarioError as exc:
+        print(f"world_sim: {exc}", file=sys.stderr)
+        return 2
+    except ParameterException as exc:  # a parameter of the wrong type or out of its range
+        print(f"world_sim: bad parameter: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
