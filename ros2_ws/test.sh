@@ -5,5 +5,9 @@ set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(dirname "$WS")"
 "$WS/setup.sh" --quiet
+# shellcheck disable=SC1091
+source "$WS/env.sh"
+# Tests talk over loopback only; tests/conftest.py gives this run its own ROS domain.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 cd "$REPO"
-exec "$WS/.venv/bin/python" -m pytest "$@"
+exec python -m pytest "$@"

@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
 from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, Transmission
 from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.agent import Agent, TeamReport

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+
 from uav_coop.scenario import load_scenario
 from uav_coop.search import bounds
 from uav_coop.search.kinematics import admissible_moves

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+
 from uav_coop.cli import main
 
 

@@ -2,6 +2,7 @@
 
 from hypothesis import given
 from hypothesis import strategies as st
+
 from uav_coop.search.kinematics import (
     HEADING_VECTORS,
     admissible_moves,

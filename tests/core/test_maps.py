@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+
 from uav_coop.search.maps import Peak, SearchBelief, argmax_cell, distance_function, prior_map
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from uav_coop.scenario import Truth, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import (

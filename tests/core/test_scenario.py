@@ -1,6 +1,7 @@
 """Scenario loading and validation: every problem named by its field."""
 
 import pytest
+
 from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
 
 

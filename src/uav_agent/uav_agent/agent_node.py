@@ -18,32 +18,56 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
 
 from uav_agent import conversions as conv
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
+from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
 
 
 class AgentNode(Node):
     def __init__(self, node_name: str = "uav_agent", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
-        self.declare_parameter("uav_id", 0, ParameterDescriptor(
-            description="this UAV's index in the scenario's vehicle list",
-            integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)]))
-        self.declare_parameter("scenario", "default", ParameterDescriptor(
-            description="scenario file (YAML) or built-in name; the UAV reads only its public part"))
-        self.declare_parameter("planner", "", ParameterDescriptor(
-            description=f"planner ({', '.join(available_planners())}); empty: the scenario's algorithm"))
-        self.declare_parameter("planner_options", "{}", ParameterDescriptor(
-            description='planner options as a JSON object, e.g. {"assignment": "fixed"}'))
-        self.declare_parameter("step_period_s", 1.0, ParameterDescriptor(
-            description="simulated seconds per step (message stamps)"))
-        self.declare_parameter("publish_every", 10, ParameterDescriptor(
-            description="publish the belief map and plan every N steps (0: never)",
-            integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)]))
+        self.declare_parameter(
+            "uav_id",
+            0,
+            ParameterDescriptor(
+                description="this UAV's index in the scenario's vehicle list",
+                integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)],
+            ),
+        )
+        self.declare_parameter(
+            "scenario",
+            "default",
+            ParameterDescriptor(
+                description="scenario file (YAML) or built-in name; the UAV reads only its public part"
+            ),
+        )
+        self.declare_parameter(
+            "planner",
+            "",
+            ParameterDescriptor(
+                description=f"planner ({', '.join(available_planners())}); empty: the scenario's algorithm"
+            ),
+        )
+        self.declare_parameter(
+            "planner_options",
+            "{}",
+            ParameterDescriptor(description='planner options as a JSON object, e.g. {"assignment": "fixed"}'),
+        )
+        self.declare_parameter(
+            "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
+        )
+        self.declare_parameter(
+            "publish_every",
+            10,
+            ParameterDescriptor(
+                description="publish the belief map and plan every N steps (0: never)",
+                integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)],
+            ),
+        )
         self.add_on_set_parameters_callback(self._refuse_changes)
 
         uav_id = self.get_parameter("uav_id").value
@@ -70,8 +94,9 @@ class AgentNode(Node):
         self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
         self.create_subscription(Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep)
         self.create_subscription(TeamMessage, protocol.radio_in_topic(uav_id), self._on_radio, lockstep)
-        self.create_subscription(RelayComplete, protocol.relay_complete_topic(uav_id), self._on_relay_complete,
-                                 lockstep)
+        self.create_subscription(
+            RelayComplete, protocol.relay_complete_topic(uav_id), self._on_relay_complete, lockstep
+        )
 
         self.current_step = -1
         self.expected: frozenset[int] | None = None  # senders listed by RelayComplete(current_step)

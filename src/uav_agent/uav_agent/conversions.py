@@ -7,6 +7,7 @@ naming the field.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -15,13 +16,13 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
 
 from uav_coop.protocol import QosSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeamReport
+from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
 
 FRAME_ID = "map"
 
@@ -166,7 +167,7 @@ def plan_to_msg(plan: Plan, stamp: Time) -> Path:
     msg.header.frame_id = FRAME_ID
     cells = (plan.start.cell, *plan.trajectory)
     headings = [plan.start.heading]
-    for a, b in zip(cells, cells[1:], strict=False):
+    for a, b in itertools.pairwise(cells):
         headings.append(round(math.atan2(b[1] - a[1], b[0] - a[0]) / (math.pi / 4)) % 8)
     for cell, heading in zip(cells, headings, strict=True):
         pose = PoseStamped()

@@ -137,9 +137,13 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.vehicles:
         print(len(pub.vehicles))
         return 0
-    comms = "perfect" if scenario.comms.perfect else f"range {scenario.comms.range:g} cells, loss {scenario.comms.loss:g}"
-    print(f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
-          f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, links {comms}: valid")
+    comms = (
+        "perfect" if scenario.comms.perfect else f"range {scenario.comms.range:g} cells, loss {scenario.comms.loss:g}"
+    )
+    print(
+        f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
+        f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, links {comms}: valid"
+    )
     return 0
 
 
@@ -158,14 +162,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise UsageError(f"{path}: not a uav_coop results file (no format uav_coop.results/1)")
     found = [t for t in doc["targets"] if t["found_step"] is not None]
     print(f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}")
-    print(f"  steps {doc['steps']} of k_max {doc['k_max']}; targets found {len(found)}/{len(doc['targets'])}; "
-          f"credits {doc['credits']}/{doc['max_credits']}")
+    print(
+        f"  steps {doc['steps']} of k_max {doc['k_max']}; targets found {len(found)}/{len(doc['targets'])}; "
+        f"credits {doc['credits']}/{doc['max_credits']}"
+    )
     messages = doc.get("messages") or {}
     totals = messages.get("totals")
     if totals:
-        dropped = {k[len("dropped_"):]: v for k, v in totals.items() if k.startswith("dropped_")}
-        print(f"  messages sent {totals['sent']}, delivered {totals['delivered']}, dropped "
-              + ", ".join(f"{v} ({k})" for k, v in dropped.items()))
+        dropped = {k[len("dropped_") :]: v for k, v in totals.items() if k.startswith("dropped_")}
+        print(
+            f"  messages sent {totals['sent']}, delivered {totals['delivered']}, dropped "
+            + ", ".join(f"{v} ({k})" for k, v in dropped.items())
+        )
     if messages.get("lost_uavs"):
         print(f"  lost UAVs: {messages['lost_uavs']}")
     timing = doc.get("timing") or {}
@@ -174,9 +182,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.scenario:
         scenario = load_scenario(args.scenario)
         result = MissionResult(
-            scenario=doc["scenario"], seed=doc["seed"], algorithm=doc["algorithm"], steps=doc["steps"],
-            k_max=doc["k_max"], all_found=doc["all_found"], credits=doc["credits"], max_credits=doc["max_credits"],
-            targets=doc["targets"], trajectories=[v["trajectory"] for v in doc["vehicles"]],
+            scenario=doc["scenario"],
+            seed=doc["seed"],
+            algorithm=doc["algorithm"],
+            steps=doc["steps"],
+            k_max=doc["k_max"],
+            all_found=doc["all_found"],
+            credits=doc["credits"],
+            max_credits=doc["max_credits"],
+            targets=doc["targets"],
+            trajectories=[v["trajectory"] for v in doc["vehicles"]],
         )
         out = Path(args.out) if args.out else path.parent
         print(f"  wrote {trajectory_plot(scenario, result, out / 'trajectories.png')}")
@@ -281,9 +296,12 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
     chk.set_defaults(func=_cmd_check)
 
-    rep = sub.add_parser("report", help="summarise a results.json (and plot it)",
-                         description="Print the summary of a mission's results.json; with --scenario also write "
-                                     "the trajectory plot over the prior map.")
+    rep = sub.add_parser(
+        "report",
+        help="summarise a results.json (and plot it)",
+        description="Print the summary of a mission's results.json; with --scenario also write "
+        "the trajectory plot over the prior map.",
+    )
     rep.add_argument("results", help="a results.json written by `uavcoop run` or the world node")
     rep.add_argument("--scenario", help="the mission's scenario, for the plot")
     rep.add_argument("--out", help="folder for trajectories.png (default: beside results.json)")

@@ -10,7 +10,6 @@ from geometry_msgs.msg import Point
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop.protocol import QosSpec
@@ -18,6 +17,7 @@ from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete
 
 FRAME_ID = "map"
 
@@ -41,8 +41,9 @@ def clock_to_msg(step: int, step_period_s: float) -> Clock:
     return Clock(clock=sim_time(step, step_period_s))
 
 
-def observation_to_msg(state: VehicleState, reading: Reading | None, step: int, mission_over: bool,
-                       stamp: Time) -> Observation:
+def observation_to_msg(
+    state: VehicleState, reading: Reading | None, step: int, mission_over: bool, stamp: Time
+) -> Observation:
     msg = Observation()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
@@ -85,8 +86,9 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     return msg
 
 
-def mission_status_to_msg(scenario: Scenario, world: World, done: bool, late_commands: int,
-                          stamp: Time) -> MissionStatus:
+def mission_status_to_msg(
+    scenario: Scenario, world: World, done: bool, late_commands: int, stamp: Time
+) -> MissionStatus:
     msg = MissionStatus()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
@@ -129,8 +131,17 @@ def truth_markers(scenario: Scenario, world: World, stamp: Time) -> MarkerArray:
         color = _color(0.1, 0.8, 0.1) if found else _color(0.9, 0.1, 0.1)
         out.markers.append(marker("targets", t.peak, Marker.SPHERE, t.cell[0] + 1.0, t.cell[1] + 1.0, 1.2, color))
     for i, p in enumerate(scenario.public.peaks):
-        out.markers.append(marker("prior_peaks", i, Marker.CYLINDER, p.centre[0] + 1.0, p.centre[1] + 1.0,
-                                  2 * p.width, _color(0.2, 0.4, 0.9, 0.25)))
+        out.markers.append(
+            marker(
+                "prior_peaks",
+                i,
+                Marker.CYLINDER,
+                p.centre[0] + 1.0,
+                p.centre[1] + 1.0,
+                2 * p.width,
+                _color(0.2, 0.4, 0.9, 0.25),
+            )
+        )
     for vid, state in world.states.items():
         color = _color(0.5, 0.5, 0.5) if vid in world.lost else _color(1.0, 0.6, 0.0)
         out.markers.append(marker("uavs", vid, Marker.CUBE, state.cell[0] + 1.0, state.cell[1] + 1.0, 0.9, color))

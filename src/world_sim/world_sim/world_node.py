@@ -21,7 +21,6 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete, TeamMessage
 from visualization_msgs.msg import MarkerArray
 
 from uav_coop import protocol
@@ -29,6 +28,7 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.runner import MissionResult, build_result, record_states
 from uav_coop.sim.world import World
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete, TeamMessage
 from world_sim import conversions as conv
 
 
@@ -40,32 +40,59 @@ class Phase(Enum):
 
 
 def _seconds(descr: str, low: float, high: float) -> ParameterDescriptor:
-    return ParameterDescriptor(description=descr, floating_point_range=[
-        FloatingPointRange(from_value=low, to_value=high, step=0.0)])
+    return ParameterDescriptor(
+        description=descr, floating_point_range=[FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    )
 
 
 class WorldNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("world_sim", **kwargs)
-        self.declare_parameter("scenario", "default", ParameterDescriptor(
-            description="scenario file (YAML) or built-in name"))
-        self.declare_parameter("seed", -1, ParameterDescriptor(
-            description="seed of the channel models; -1: the scenario's",
-            integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)]))
-        self.declare_parameter("algorithm", "", ParameterDescriptor(
-            description="the UAVs' planner, recorded in results.json; empty: the scenario's"))
-        self.declare_parameter("out_dir", "", ParameterDescriptor(
-            description="folder for results.json at the end; empty: write nothing"))
-        self.declare_parameter("step_deadline_s", 2.0, _seconds(
-            "wall seconds to wait for each phase of a step before going on without the late UAVs", 0.01, 3600.0))
-        self.declare_parameter("max_missed", 3, ParameterDescriptor(
-            description="deadlines a UAV may miss in a row before it is marked lost",
-            integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)]))
-        self.declare_parameter("startup_timeout_s", 60.0, _seconds(
-            "wall seconds to wait for every UAV to connect before step 0", 0.1, 3600.0))
+        self.declare_parameter(
+            "scenario", "default", ParameterDescriptor(description="scenario file (YAML) or built-in name")
+        )
+        self.declare_parameter(
+            "seed",
+            -1,
+            ParameterDescriptor(
+                description="seed of the channel models; -1: the scenario's",
+                integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)],
+            ),
+        )
+        self.declare_parameter(
+            "algorithm",
+            "",
+            ParameterDescriptor(description="the UAVs' planner, recorded in results.json; empty: the scenario's"),
+        )
+        self.declare_parameter(
+            "out_dir", "", ParameterDescriptor(description="folder for results.json at the end; empty: write nothing")
+        )
+        self.declare_parameter(
+            "step_deadline_s",
+            2.0,
+            _seconds(
+                "wall seconds to wait for each phase of a step before going on without the late UAVs", 0.01, 3600.0
+            ),
+        )
+        self.declare_parameter(
+            "max_missed",
+            3,
+            ParameterDescriptor(
+                description="deadlines a UAV may miss in a row before it is marked lost",
+                integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)],
+            ),
+        )
+        self.declare_parameter(
+            "startup_timeout_s",
+            60.0,
+            _seconds("wall seconds to wait for every UAV to connect before step 0", 0.1, 3600.0),
+        )
         self.declare_parameter("step_period_s", 1.0, _seconds("simulated seconds per step (/clock)", 1e-6, 3600.0))
-        self.declare_parameter("stay_up", False, ParameterDescriptor(
-            description="keep the node (and its latched topics) up after the mission ends"))
+        self.declare_parameter(
+            "stay_up",
+            False,
+            ParameterDescriptor(description="keep the node (and its latched topics) up after the mission ends"),
+        )
 
         self.scenario = load_scenario(self.get_parameter("scenario").value)
         seed = int(self.get_parameter("seed").value)
@@ -91,12 +118,15 @@ class WorldNode(Node):
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
         latched = conv.qos_profile(protocol.LATCHED)
-        self.observation_pubs = [self.create_publisher(Observation, protocol.observation_topic(i), lockstep)
-                                 for i in range(self.n)]
-        self.radio_in_pubs = [self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep)
-                              for i in range(self.n)]
-        self.relay_complete_pubs = [self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep)
-                                    for i in range(self.n)]
+        self.observation_pubs = [
+            self.create_publisher(Observation, protocol.observation_topic(i), lockstep) for i in range(self.n)
+        ]
+        self.radio_in_pubs = [
+            self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep) for i in range(self.n)
+        ]
+        self.relay_complete_pubs = [
+            self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep) for i in range(self.n)
+        ]
         for i in range(self.n):
             self.create_subscription(TeamMessage, protocol.radio_out_topic(i), self._on_radio, lockstep)
             self.create_subscription(Command, protocol.command_topic(i), self._on_command, lockstep)
@@ -128,11 +158,13 @@ class WorldNode(Node):
         return set(range(self.n)) - self.world.lost
 
     def _connected(self, i: int) -> bool:
-        return (self.observation_pubs[i].get_subscription_count() > 0
-                and self.relay_complete_pubs[i].get_subscription_count() > 0
-                and self.radio_in_pubs[i].get_subscription_count() > 0
-                and self.count_publishers(protocol.command_topic(i)) > 0
-                and self.count_publishers(protocol.radio_out_topic(i)) > 0)
+        return (
+            self.observation_pubs[i].get_subscription_count() > 0
+            and self.relay_complete_pubs[i].get_subscription_count() > 0
+            and self.radio_in_pubs[i].get_subscription_count() > 0
+            and self.count_publishers(protocol.command_topic(i)) > 0
+            and self.count_publishers(protocol.radio_out_topic(i)) > 0
+        )
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -233,19 +265,27 @@ class WorldNode(Node):
         stamp = conv.sim_time(self.world.step, self.step_period)
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
         self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
-        messages = {"totals": self.relay.totals(), "links": self.relay.to_dict(),
-                    "late_commands": self.late_commands, "late_radio": self.late_radio,
-                    "lost_uavs": sorted(self.world.lost)}
+        messages = {
+            "totals": self.relay.totals(),
+            "links": self.relay.to_dict(),
+            "late_commands": self.late_commands,
+            "late_radio": self.late_radio,
+            "lost_uavs": sorted(self.world.lost),
+        }
         result = build_result(self.scenario, self.algorithm, self.world, self.trajectories, [], True, None, messages)
         wall = sum(self.step_seconds)
-        result.timing = {"wall_s": round(wall, 3), "steps": len(self.step_seconds),
-                         "steps_per_s": round(len(self.step_seconds) / wall, 2) if wall > 0 else 0.0}
+        result.timing = {
+            "wall_s": round(wall, 3),
+            "steps": len(self.step_seconds),
+            "steps_per_s": round(len(self.step_seconds) / wall, 2) if wall > 0 else 0.0,
+        }
         self.result = result
         if self.out_dir is not None:
             result.write(self.out_dir / "results.json")
         self.get_logger().info(
             f"mission over at step {self.world.step}: {len(self.world.found_step)}/{len(self.scenario.truth.targets)}"
-            f" targets, credits {self.world.credits}, lost UAVs {sorted(self.world.lost) or 'none'}")
+            f" targets, credits {self.world.credits}, lost UAVs {sorted(self.world.lost) or 'none'}"
+        )
         self.done = not self.stay_up
 
 

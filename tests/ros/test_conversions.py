@@ -1,0 +1,109 @@
+"""Conversions between core types and messages, built in memory."""
+
+import numpy as np
+import pytest
+
+from uav_agent import conversions as agent_conv
+from uav_coop import protocol
+from uav_coop.scenario import load_scenario
+from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planners import VehicleState, plan_toward
+from uav_coop.sim.agent import TeamReport
+from uav_coop.sim.relay import LinkCounts
+from uav_coop.sim.world import Reading, World
+from uav_coop_msgs.msg import Command, Observation, TeamMessage
+from world_sim import conversions as world_conv
+
+
+def test_team_report_round_trips():
+    report = TeamReport(
+        sender=2,
+        seq=7,
+        step=11,
+        cell=(0, 49),
+        heading=7,
+        sensed=(((3, 4), None), ((5, 6), 1)),
+        goal=(10, 12),
+        plan=((1, 48), (2, 47)),
+    )
+    msg = agent_conv.report_to_msg(report, agent_conv.sim_time(11, 1.0))
+    assert (msg.cell_x, msg.cell_y, msg.heading_deg) == (1, 50, 315)  # paper coordinates, degrees
+    assert list(msg.sensed_target) == [Observation.NO_TARGET, 1]
+    assert agent_conv.report_from_msg(msg) == report
+    empty = TeamReport(sender=0, seq=0, step=0, cell=(0, 0), heading=1, sensed=((((0, 0)), None),))
+    assert agent_conv.report_from_msg(agent_conv.report_to_msg(empty, agent_conv.sim_time(0, 1.0))) == empty
+
+
+def test_malformed_team_message_names_the_field():
+    msg = TeamMessage(sender=3, cell_x=1, cell_y=1, heading_deg=0)
+    msg.sensed_x, msg.sensed_y, msg.sensed_target = [1, 2], [1], [-1, -1]
+    with pytest.raises(ValueError, match="sensed_x, sensed_y and sensed_target differ in length"):
+        agent_conv.report_from_msg(msg)
+    msg = TeamMessage(sender=3, cell_x=0, cell_y=4, heading_deg=0)
+    with pytest.raises(ValueError, match=r"TeamMessage.cell: \(0, 4\) is not a 1-based grid cell"):
+        agent_conv.report_from_msg(msg)
+    msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=30)
+    with pytest.raises(ValueError, match="heading_deg: 30 is not a multiple of 45"):
+        agent_conv.report_from_msg(msg)
+
+
+def test_observation_and_command_round_trip_between_world_and_agent():
+    state = VehicleState(1, (49, 0), 3)
+    msg = world_conv.observation_to_msg(state, Reading(1, 4, (49, 0), 2), 4, False, world_conv.sim_time(4, 0.5))
+    obs = agent_conv.observation_from_msg(msg)
+    assert (obs.step, obs.uav_id, obs.cell, obs.heading, obs.found_peak, obs.mission_over) == (
+        4,
+        1,
+        (49, 0),
+        3,
+        2,
+        False,
+    )
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (2, 0)
+    plan = plan_toward(state, (40, 10), 50, 50, "C2")
+    cmd = agent_conv.command_to_msg(plan, 4, agent_conv.sim_time(4, 1.0))
+    assert world_conv.command_from_msg(cmd) == (4, 1, plan.wanted_heading)
+    with pytest.raises(ValueError, match="not a multiple of 45"):
+        world_conv.command_from_msg(Command(step=1, uav_id=0, wanted_heading_deg=10))
+
+
+def test_belief_grid_is_row_major_with_x_fastest():
+    s = load_scenario("default")
+    belief = SearchBelief(s.public.peaks, 50, 50)
+    grid = agent_conv.belief_to_msg(belief, agent_conv.sim_time(0, 1.0))
+    data = np.array(grid.data, dtype=np.int8).reshape(grid.info.height, grid.info.width)
+    assert data.max() == 100 and data[39, 39] == 100  # the (40, 40) peak, row y then column x
+    assert data[45, 5] > data[5, 45]  # (6, 46) holds a peak, (46, 6) does not
+    assert (grid.info.origin.position.x, grid.info.resolution) == (0.5, 1.0)
+
+
+def test_plan_path_starts_at_the_vehicle_and_ends_at_the_goal():
+    plan = plan_toward(VehicleState(0, (0, 0), 1), (6, 3), 50, 50, "DS")
+    path = agent_conv.plan_to_msg(plan, agent_conv.sim_time(3, 1.0))
+    xy = [(p.pose.position.x, p.pose.position.y) for p in path.poses]
+    assert xy[0] == (1.0, 1.0) and xy[-1] == (7.0, 4.0)
+    assert len(xy) == len(plan.trajectory) + 1
+
+
+def test_status_links_and_markers():
+    s = load_scenario("default")
+    world = World(s.public, s.truth)
+    world.mark_lost(2)
+    status = world_conv.mission_status_to_msg(s, world, False, 3, world_conv.sim_time(0, 1.0))
+    assert (list(status.live_uavs), list(status.lost_uavs), status.late_commands) == ([0, 1, 3], [2], 3)
+    counts = LinkCounts(sent=5, delivered=3)
+    counts.dropped["range"] = 2
+    link = world_conv.link_stats_to_msg(0, 1, 9, counts, world_conv.sim_time(9, 1.0))
+    assert (link.sent, link.delivered, link.dropped_range, link.dropped_loss) == (5, 3, 2, 0)
+    markers = world_conv.truth_markers(s, world, world_conv.sim_time(0, 1.0))
+    assert {m.ns for m in markers.markers} == {"targets", "prior_peaks", "uavs"}
+
+
+def test_qos_profiles_follow_the_protocol():
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    lockstep = world_conv.qos_profile(protocol.LOCKSTEP)
+    assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 100
+    latched = agent_conv.qos_profile(protocol.LATCHED)
+    assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
+    assert world_conv.qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT

@@ -1,0 +1,138 @@
+"""The real nodes as separate processes, started by the project's own shell scripts."""
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy.executors import SingleThreadedExecutor
+
+from uav_agent import conversions as conv
+from uav_coop import protocol
+from uav_coop.comms.channels import CommsSpec
+from uav_coop.scenario import load_scenario, scenario_to_dict
+from uav_coop.sim.runner import run_mission
+from uav_coop_msgs.msg import MissionStatus
+
+WS = Path(__file__).resolve().parents[2] / "ros2_ws"
+
+
+def run_mission_sh(*args, timeout=300):
+    return subprocess.run([str(WS / "run_mission.sh"), *args], capture_output=True, text=True, timeout=timeout)
+
+
+def write(tmp_path, scenario, name="scenario.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(scenario_to_dict(scenario)))
+    return str(path)
+
+
+def test_run_mission_finds_all_targets_and_equals_uavcoop_run(tmp_path):
+    proc = run_mission_sh("--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    doc = json.loads((tmp_path / "results.json").read_text())
+    core = run_mission(load_scenario("default")).to_dict()
+    assert doc["all_found"]
+    assert doc["vehicles"] == core["vehicles"] and doc["targets"] == core["targets"] and doc["steps"] == core["steps"]
+    assert (tmp_path / "trajectories.png").exists() and (tmp_path / "logs" / "uav3.log").exists()
+    assert "targets found 3/3" in proc.stdout and "steps/s" in proc.stdout
+
+
+def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path):
+    """Two missions at once (each run_mission.sh takes its own domain): each equals its own
+    in-process run, so neither heard the other; with a 12-cell disk no message crossed a
+    longer link (the core run checks every delivery's distance)."""
+    limited = replace(load_scenario("default"), comms=CommsSpec(range=12.0))
+    lossy = replace(load_scenario("default"), comms=CommsSpec(loss=0.5), seed=9)
+    runs = {}
+
+    def go(name, scenario):
+        out = tmp_path / name
+        runs[name] = (run_mission_sh("--scenario", write(tmp_path, scenario, f"{name}.yaml"), "--out", str(out)), out)
+
+    threads = [threading.Thread(target=go, args=a) for a in (("limited", limited), ("lossy", lossy))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for name, scenario in (("limited", limited), ("lossy", lossy)):
+        proc, out = runs[name]
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        doc = json.loads((out / "results.json").read_text())
+        core = run_mission(scenario, mode="agents")
+        assert doc["vehicles"] == core.to_dict()["vehicles"], name
+        assert doc["messages"]["links"] == core.messages["links"], name
+    limited_doc = json.loads((tmp_path / "limited" / "results.json").read_text())
+    assert limited_doc["messages"]["totals"]["dropped_range"] > 0
+
+
+def watch_status(domain, until, timeout):
+    """Subscribe to /mission_status on `domain` until `until(msg)` holds."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("test_watcher", context=ctx)
+    seen = []
+    node.create_subscription(
+        MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, conv.qos_profile(protocol.LATCHED)
+    )
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    end = time.monotonic() + timeout
+    try:
+        while time.monotonic() < end and not (seen and until(seen[-1])):
+            executor.spin_once(timeout_sec=0.05)
+        return seen[-1] if seen else None
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_a_killed_uav_is_marked_lost_and_the_mission_still_ends(tmp_path, domain):
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["k_max"] = 200
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "out"
+
+    def start(*cmd):
+        return subprocess.Popen(
+            [str(c) for c in cmd], env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
+
+    world = start(WS / "start_world.sh", "--scenario", scenario, "--out", out, "--deadline", "0.3", "--max-missed", "2")
+    uavs = [start(WS / "start_uav.sh", i, "--scenario", scenario) for i in range(4)]
+    try:
+        status = watch_status(domain, lambda m: m.step >= 10, timeout=60)
+        assert status is not None and status.step >= 10, "the mission did not get going"
+        os.killpg(uavs[2].pid, signal.SIGKILL)
+        assert world.wait(timeout=120) == 0
+    finally:
+        for p in (world, *uavs):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+    result = json.loads((out / "results.json").read_text())
+    assert result["messages"]["lost_uavs"] == [2]
+    trajectory = result["vehicles"][2]["trajectory"]
+    assert trajectory[-1] == trajectory[-2]  # frozen once lost
+    assert result["steps"] <= 200
+
+
+def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        "grid: {width: 50, height: 50}\nvehicles: [{start: [51, 3]}]\n"
+        "prior: {peaks: [{centre: [6, 46], height: 3}]}\ntargets: [{cell: [7, 46]}]\n"
+    )
+    proc = run_mission_sh("--scenario", str(bad), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert "vehicles[0].start: (51, 3) is outside the 50x50 grid" in proc.stderr
+    assert not (tmp_path / "out").exists()
+    assert run_mission_sh("--scenario", str(tmp_path / "missing.yaml")).returncode == 2
+    assert run_mission_sh("--planner", "nope", "--out", str(tmp_path / "o2")).returncode == 2

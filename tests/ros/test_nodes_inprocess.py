@@ -1,0 +1,123 @@
+"""The world and UAV nodes in one process: private context, one executor, poll to a deadline."""
+
+import time
+from dataclasses import replace
+
+import pytest
+import rclpy
+import yaml
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from uav_agent.agent_node import AgentNode
+from uav_coop.comms.channels import CommsSpec
+from uav_coop.scenario import load_scenario, scenario_to_dict
+from uav_coop.sim.runner import run_mission
+from world_sim.world_node import WorldNode
+
+
+@pytest.fixture
+def ros_context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0):
+    world = WorldNode(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("scenario", value=scenario_ref),
+            Parameter("startup_timeout_s", value=30.0),
+            *world_params,
+        ],
+    )
+    agents = [
+        AgentNode(
+            node_name=f"uav{i}",
+            context=ctx,
+            parameter_overrides=[
+                Parameter("uav_id", value=i),
+                Parameter("scenario", value=scenario_ref),
+                *agent_params,
+            ],
+        )
+        for i in range(n)
+    ]
+    executor = SingleThreadedExecutor(context=ctx)
+    for node in (world, *agents):
+        executor.add_node(node)
+    end = time.monotonic() + deadline_s
+    while not world.done and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.1)
+    assert world.done, f"mission did not end within {deadline_s} s (phase {world.phase})"
+    for _ in range(20):  # let the agents take their last observation
+        executor.spin_once(timeout_sec=0.01)
+    finished = [a.finished for a in agents]
+    for node in (world, *agents):
+        executor.remove_node(node)
+        node.destroy_node()
+    return world.result, finished
+
+
+def write(tmp_path, scenario):
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(scenario_to_dict(scenario)))
+    return str(path)
+
+
+def test_default_mission_equals_the_in_process_core(ros_context):
+    result, finished = fly(ros_context, "default", 4)
+    core = run_mission(load_scenario("default"))
+    assert result.all_found
+    assert result.trajectories == core.trajectories and result.targets == core.targets
+    assert all(finished)  # every UAV saw the end of the mission
+
+
+def test_lossy_range_limited_mission_matches_the_core_link_for_link(ros_context, tmp_path):
+    scenario = replace(load_scenario("default"), comms=CommsSpec(range=15.0, loss=0.3), seed=3)
+    result, _ = fly(ros_context, write(tmp_path, scenario), 4)
+    core = run_mission(scenario, mode="agents")
+    assert result.trajectories == core.trajectories
+    assert result.messages["links"] == core.messages["links"]
+    assert result.messages["totals"]["dropped_range"] > 0 and result.messages["totals"]["dropped_loss"] > 0
+
+
+def test_planner_parameter_is_used(ros_context):
+    result, _ = fly(
+        ros_context,
+        "default",
+        4,
+        world_params=[Parameter("algorithm", value="ppp")],
+        agent_params=[Parameter("planner", value="ppp")],
+    )
+    core = run_mission(load_scenario("default"), "ppp")
+    assert result.algorithm == "ppp" and result.trajectories == core.trajectories
+
+
+def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_path):
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["k_max"] = 40
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    # Only UAVs 0..2 run: UAV 3 never connects, so the world goes on without it.
+    result, _ = fly(
+        ros_context,
+        str(path),
+        3,
+        world_params=[Parameter("startup_timeout_s", value=2.0), Parameter("step_deadline_s", value=0.2)],
+    )
+    assert result.messages["lost_uavs"] == [3]
+    assert result.steps <= 40
+    stuck = result.trajectories[3]
+    assert all(p == stuck[0] for p in stuck)  # a lost UAV neither moves nor senses
+
+
+def test_bad_parameters_are_refused_with_a_message(ros_context):
+    with pytest.raises(ValueError, match="uav_id 7 is not in the scenario's team of 4"):
+        AgentNode(context=ros_context, parameter_overrides=[Parameter("uav_id", value=7)])
+    with pytest.raises(ValueError, match="planner_options: not JSON"):
+        AgentNode(context=ros_context, parameter_overrides=[Parameter("planner_options", value="{oops")])
+    with pytest.raises(rclpy.exceptions.ParameterException):
+        WorldNode(context=ros_context, parameter_overrides=[Parameter("max_missed", value=0)])
