@@ -5,14 +5,15 @@
 # and leaves results.json, trajectories.png and the nodes' logs in DIR.
 #
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
-#                          [--deadline SECONDS] [--timeout SECONDS]
+#                          [--deadline SECONDS] [--timeout SECONDS] [--pace SECONDS]
 #
 # Defaults: --scenario default, --out out/mission, the scenario's seed and planner,
-# --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds).
+# --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds); --pace S
+# makes each step last at least S wall seconds, to watch the mission with topic.sh.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-scenario=default out=out/mission seed="" planner="" deadline=2 timeout=600
-usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+scenario=default out=out/mission seed="" planner="" deadline=2 timeout=600 pace=0
+usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
@@ -21,6 +22,7 @@ while [ $# -gt 0 ]; do
     --planner) planner="${2:?--planner needs a value}"; shift 2 ;;
     --deadline) deadline="${2:?--deadline needs a value}"; shift 2 ;;
     --timeout) timeout="${2:?--timeout needs a value}"; shift 2 ;;
+    --pace) pace="${2:?--pace needs a value}"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
@@ -69,7 +71,7 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 
-world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline")
+world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline" --pace "$pace")
 [ -n "$seed" ] && world_args+=(--seed "$seed")
 [ -n "$planner" ] && world_args+=(-- -p "algorithm:=$planner")
 uav_args=(--scenario "$scenario")
@@ -84,6 +86,7 @@ for ((i = 0; i < n; i++)); do
   pids+=("$!")
 done
 echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes; logs in $out/logs" >&2
+echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2
 
 rc=0
 if command -v timeout >/dev/null; then

@@ -2,7 +2,9 @@
 # Start the world node (world_sim) on the current ROS domain; usable alone, e.g. on another
 # host of the same domain as the UAVs.
 #   ros2_ws/start_world.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--deadline S]
-#                          [--max-missed N] [--stay-up] [-- ROS_ARGS...]
+#                          [--max-missed N] [--pace SECONDS] [--stay-up] [-- ROS_ARGS...]
+# --pace: at least this many wall seconds per step (watch it live); --stay-up: keep the
+# world and its latched topics up after the mission, until Ctrl-C.
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -16,7 +18,9 @@ while [ $# -gt 0 ]; do
                 params+=(-p "step_deadline_s:=$v"); shift 2 ;;
     --max-missed) params+=(-p "max_missed:=$2"); shift 2 ;;
     --stay-up) params+=(-p "stay_up:=true"); shift ;;
-    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --pace) v="$2"; case "$v" in *.*) ;; *) v="$v.0" ;; esac
+            params+=(-p "pace_s:=$v"); shift 2 ;;
+    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) echo "start_world.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

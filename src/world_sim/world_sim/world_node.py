@@ -34,6 +34,7 @@ from world_sim import conversions as conv
 
 class Phase(Enum):
     WAITING = "waiting for UAVs"
+    PACING = "pacing to pace_s"
     RADIO = "collecting radio"
     COMMAND = "collecting commands"
     DONE = "done"
@@ -89,6 +90,13 @@ class WorldNode(Node):
         )
         self.declare_parameter("step_period_s", 1.0, _seconds("simulated seconds per step (/clock)", 1e-6, 3600.0))
         self.declare_parameter(
+            "pace_s",
+            0.0,
+            _seconds(
+                "least wall seconds per step, to watch a mission live; 0: as fast as the UAVs answer", 0.0, 3600.0
+            ),
+        )
+        self.declare_parameter(
             "stay_up",
             False,
             ParameterDescriptor(description="keep the node (and its latched topics) up after the mission ends"),
@@ -108,6 +116,7 @@ class WorldNode(Node):
         self.startup_timeout_s = float(self.get_parameter("startup_timeout_s").value)
         self.step_period = float(self.get_parameter("step_period_s").value)
         self.stay_up = bool(self.get_parameter("stay_up").value)
+        self.pace_s = float(self.get_parameter("pace_s").value)
 
         pub = self.scenario.public
         self.n = len(pub.vehicles)
@@ -180,6 +189,8 @@ class WorldNode(Node):
             self._relay()
         elif self.phase is Phase.COMMAND and now > self.deadline:
             self._advance()
+        elif self.phase is Phase.PACING and now >= self.deadline:
+            self._begin_step()
 
     def _mission_over(self) -> bool:
         return self.world.all_found or self.world.step >= self.scenario.public.k_max or not self.live
@@ -258,7 +269,11 @@ class WorldNode(Node):
         for (s, r), counts in sorted(self.relay.counts.items()):
             self.link_pub.publish(conv.link_stats_to_msg(s, r, self.world.step, counts, stamp))
         self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
-        self._begin_step()
+        if self.pace_s > 0:  # the timer starts the next step when its time has come
+            self.phase = Phase.PACING
+            self.deadline = self.step_started + self.pace_s
+        else:
+            self._begin_step()
 
     def _finish(self) -> None:
         self.phase = Phase.DONE
