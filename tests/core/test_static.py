@@ -7,6 +7,7 @@ import sys
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 CORE = REPO / "src" / "uav_coop" / "uav_coop"
+LINTED = ["src", "tests", "ros2_ws/tools"]
 
 
 def test_mypy_strict_on_the_core():
@@ -15,12 +16,10 @@ def test_mypy_strict_on_the_core():
 
 
 def test_ruff_lint_and_format():
-    lint = subprocess.run(
-        [sys.executable, "-m", "ruff", "check", "src", "tests"], capture_output=True, text=True, cwd=REPO
-    )
+    lint = subprocess.run([sys.executable, "-m", "ruff", "check", *LINTED], capture_output=True, text=True, cwd=REPO)
     assert lint.returncode == 0, lint.stdout
     fmt = subprocess.run(
-        [sys.executable, "-m", "ruff", "format", "--check", "src", "tests"], capture_output=True, text=True, cwd=REPO
+        [sys.executable, "-m", "ruff", "format", "--check", *LINTED], capture_output=True, text=True, cwd=REPO
     )
     assert fmt.returncode == 0, fmt.stdout
 
