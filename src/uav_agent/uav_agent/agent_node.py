@@ -14,8 +14,9 @@ import sys
 import rclpy
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -25,6 +26,12 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
 from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
+
+# The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
+# so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
+# with them cost a quarter of every step.
+QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 class AgentNode(Node):
@@ -88,14 +95,26 @@ class AgentNode(Node):
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
         latched = conv.qos_profile(protocol.LATCHED)
-        self.radio_pub = self.create_publisher(TeamMessage, protocol.radio_out_topic(uav_id), lockstep)
-        self.command_pub = self.create_publisher(Command, protocol.command_topic(uav_id), lockstep)
+        self.radio_pub = self.create_publisher(
+            TeamMessage, protocol.radio_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
+        )
+        self.command_pub = self.create_publisher(
+            Command, protocol.command_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
+        )
         self.belief_pub = self.create_publisher(OccupancyGrid, protocol.belief_topic(uav_id), latched)
         self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
-        self.create_subscription(Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep)
-        self.create_subscription(TeamMessage, protocol.radio_in_topic(uav_id), self._on_radio, lockstep)
         self.create_subscription(
-            RelayComplete, protocol.relay_complete_topic(uav_id), self._on_relay_complete, lockstep
+            Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
+        )
+        self.create_subscription(
+            TeamMessage, protocol.radio_in_topic(uav_id), self._on_radio, lockstep, event_callbacks=QUIET_SUB
+        )
+        self.create_subscription(
+            RelayComplete,
+            protocol.relay_complete_topic(uav_id),
+            self._on_relay_complete,
+            lockstep,
+            event_callbacks=QUIET_SUB,
         )
 
         self.current_step = -1
@@ -170,8 +189,10 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = AgentNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
         while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.5)
+            executor.spin_once(timeout_sec=0.5)
         return 0
     except ParameterException as exc:  # a parameter of the wrong type or out of its range
         print(f"uav_agent: bad parameter: {exc}", file=sys.stderr)

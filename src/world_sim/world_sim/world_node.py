@@ -17,8 +17,9 @@ from pathlib import Path
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -30,6 +31,12 @@ from uav_coop.sim.runner import MissionResult, build_result, record_states
 from uav_coop.sim.world import World
 from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete, TeamMessage
 from world_sim import conversions as conv
+
+# The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
+# so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
+# with them cost a quarter of every step.
+QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 class Phase(Enum):
@@ -90,6 +97,14 @@ class WorldNode(Node):
         )
         self.declare_parameter("step_period_s", 1.0, _seconds("simulated seconds per step (/clock)", 1e-6, 3600.0))
         self.declare_parameter(
+            "stats_every",
+            10,
+            ParameterDescriptor(
+                description="publish per-link stats and ground-truth markers every N steps (and at the end)",
+                integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)],
+            ),
+        )
+        self.declare_parameter(
             "pace_s",
             0.0,
             _seconds(
@@ -117,6 +132,7 @@ class WorldNode(Node):
         self.step_period = float(self.get_parameter("step_period_s").value)
         self.stay_up = bool(self.get_parameter("stay_up").value)
         self.pace_s = float(self.get_parameter("pace_s").value)
+        self.stats_every = int(self.get_parameter("stats_every").value)
 
         pub = self.scenario.public
         self.n = len(pub.vehicles)
@@ -128,17 +144,24 @@ class WorldNode(Node):
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
         latched = conv.qos_profile(protocol.LATCHED)
         self.observation_pubs = [
-            self.create_publisher(Observation, protocol.observation_topic(i), lockstep) for i in range(self.n)
+            self.create_publisher(Observation, protocol.observation_topic(i), lockstep, event_callbacks=QUIET_PUB)
+            for i in range(self.n)
         ]
         self.radio_in_pubs = [
-            self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep) for i in range(self.n)
+            self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep, event_callbacks=QUIET_PUB)
+            for i in range(self.n)
         ]
         self.relay_complete_pubs = [
-            self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep) for i in range(self.n)
+            self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep, event_callbacks=QUIET_PUB)
+            for i in range(self.n)
         ]
         for i in range(self.n):
-            self.create_subscription(TeamMessage, protocol.radio_out_topic(i), self._on_radio, lockstep)
-            self.create_subscription(Command, protocol.command_topic(i), self._on_command, lockstep)
+            self.create_subscription(
+                TeamMessage, protocol.radio_out_topic(i), self._on_radio, lockstep, event_callbacks=QUIET_SUB
+            )
+            self.create_subscription(
+                Command, protocol.command_topic(i), self._on_command, lockstep, event_callbacks=QUIET_SUB
+            )
         self.clock_pub = self.create_publisher(Clock, protocol.CLOCK_TOPIC, conv.qos_profile(protocol.CLOCK))
         self.status_pub = self.create_publisher(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
         self.link_pub = self.create_publisher(LinkStats, protocol.LINK_STATS_TOPIC, conv.qos_profile(protocol.STATS))
@@ -266,20 +289,24 @@ class WorldNode(Node):
         self.step_seconds.append(time.monotonic() - self.step_started)
         stamp = conv.sim_time(self.world.step, self.step_period)
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, False, self.late_commands, stamp))
-        for (s, r), counts in sorted(self.relay.counts.items()):
-            self.link_pub.publish(conv.link_stats_to_msg(s, r, self.world.step, counts, stamp))
-        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+        if self.world.step % self.stats_every == 0:
+            self._publish_stats(stamp)
         if self.pace_s > 0:  # the timer starts the next step when its time has come
             self.phase = Phase.PACING
             self.deadline = self.step_started + self.pace_s
         else:
             self._begin_step()
 
+    def _publish_stats(self, stamp) -> None:
+        for (s, r), counts in sorted(self.relay.counts.items()):
+            self.link_pub.publish(conv.link_stats_to_msg(s, r, self.world.step, counts, stamp))
+        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+
     def _finish(self) -> None:
         self.phase = Phase.DONE
         stamp = conv.sim_time(self.world.step, self.step_period)
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
-        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+        self._publish_stats(stamp)
         messages = {
             "totals": self.relay.totals(),
             "links": self.relay.to_dict(),
@@ -309,8 +336,10 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = WorldNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
         while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         return 0
     except ScenarioError as exc:
         print(f"world_sim: {exc}", file=sys.stderr)
