@@ -1,0 +1,30 @@
+"""Echo side of the rclpy loopback round-trip measurement: republishes /bench/ping on
+/bench/pong with the lock-step QoS, until killed."""
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from uav_agent import conversions as conv
+from uav_coop import protocol
+from uav_coop_msgs.msg import TeamMessage
+
+
+def main() -> None:
+    rclpy.init()
+    node = rclpy.create_node("bench_echo")
+    qos = conv.qos_profile(protocol.LOCKSTEP)
+    pub = node.create_publisher(TeamMessage, "/bench/pong", qos)
+    node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
