@@ -151,3 +151,25 @@ def test_expanded_distance_follows_the_plans_it_is_given():
         _, grid = planner.merit(len(given), belief, given)
         expected = belief.distance([c for p in given for c in p.trajectory])
         np.testing.assert_array_equal(grid, expected)
+
+
+@pytest.mark.parametrize("name", ["es", "ppp", "mppp"])
+def test_plan_for_one_vehicle_equals_its_part_of_the_team_plan(name):
+    s = load_scenario("default")
+    team_planner, own_planners = create_planner(name, s.public), [create_planner(name, s.public) for _ in range(4)]
+    world = World(s.public, s.truth)
+    belief = SearchBelief(s.public.peaks, 50, 50)
+    for _ in range(40):
+        for r in world.sense():
+            belief.sense(r.cell, r.found_peak)
+        view = TeamView(world.step, belief, tuple(world.states[v] for v in sorted(world.states)))
+        team = {p.vehicle_id: p for p in team_planner.plan(view)}
+        for vid, planner in enumerate(own_planners):
+            mine = planner.plan_for(view, vid)
+            assert (mine.goal, mine.wanted_heading, mine.behaviour, mine.trajectory) == (
+                team[vid].goal,
+                team[vid].wanted_heading,
+                team[vid].behaviour,
+                team[vid].trajectory,
+            )
+        world.advance({v: p.wanted_heading for v, p in team.items()})

@@ -91,6 +91,11 @@ class Planner(ABC):
         Called once per step, in step order: a planner may keep state between calls.
         """
 
+    def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
+        """Only ``vehicle_id``'s plan, as :meth:`plan` would make it: what one UAV process
+        needs. Planners may override it to skip work; by default it filters :meth:`plan`."""
+        return next(p for p in self.plan(view) if p.vehicle_id == vehicle_id)
+
 
 PlannerFactory = Callable[..., Planner]
 _REGISTRY: dict[str, PlannerFactory] = {}
@@ -189,6 +194,14 @@ class SequentialMeritPlanner(Planner):
         return self._expansion.with_plans(plans)
 
     def plan(self, view: TeamView) -> list[Plan]:
+        return self._negotiate(view, None)
+
+    def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
+        """The negotiation stops once ``vehicle_id`` has its merit function: later merits
+        depend on its plan, never the other way round."""
+        return next(p for p in self._negotiate(view, vehicle_id) if p.vehicle_id == vehicle_id)
+
+    def _negotiate(self, view: TeamView, stop_after: int | None) -> list[Plan]:
         self._expansion = None
         width, height = self.public.width, self.public.height
         unassigned = sorted(view.vehicles, key=lambda v: v.vehicle_id)
@@ -208,6 +221,8 @@ class SequentialMeritPlanner(Planner):
             unassigned.remove(vehicle)
             claimed = self.claim(behaviour, view.belief, goal, plans)
             plans.append(plan_toward(vehicle, goal, width, height, behaviour, claimed))
+            if vehicle.vehicle_id == stop_after:
+                break
         return plans
 
 
@@ -355,19 +370,21 @@ class ExhaustivePlanner(Planner):
         self.pointer = {vid: 0 for vid in self.routes}
 
     def plan(self, view: TeamView) -> list[Plan]:
-        plans = []
+        return [self._sweep(vehicle) for vehicle in view.vehicles]
+
+    def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
+        return self._sweep(next(v for v in view.vehicles if v.vehicle_id == vehicle_id))
+
+    def _sweep(self, vehicle: VehicleState) -> Plan:
+        """One vehicle's step along its sweep (advances its waypoint pointer)."""
         w, h = self.public.width, self.public.height
-        for vehicle in view.vehicles:
-            route = self.routes[vehicle.vehicle_id]
-            ptr = self.pointer[vehicle.vehicle_id]
-            while ptr < len(route) and route[ptr] == vehicle.cell:
-                ptr += 1
-            self.pointer[vehicle.vehicle_id] = ptr
-            if ptr >= len(route):  # sweep done: hold course
-                plans.append(plan_toward(vehicle, vehicle.cell, w, h, "ES"))
-                continue
-            goal = route[ptr]
-            # Planned trajectory: the way to the next waypoint, then the next stretch of the sweep.
-            then = tuple(route[ptr + 1 : ptr + 1 + self.PLAN_HORIZON])
-            plans.append(plan_toward(vehicle, goal, w, h, "ES", then=then))
-        return plans
+        route = self.routes[vehicle.vehicle_id]
+        ptr = self.pointer[vehicle.vehicle_id]
+        while ptr < len(route) and route[ptr] == vehicle.cell:
+            ptr += 1
+        self.pointer[vehicle.vehicle_id] = ptr
+        if ptr >= len(route):  # sweep done: hold course
+            return plan_toward(vehicle, vehicle.cell, w, h, "ES")
+        # Planned trajectory: the way to the next waypoint, then the next stretch of the sweep.
+        then = tuple(route[ptr + 1 : ptr + 1 + self.PLAN_HORIZON])
+        return plan_toward(vehicle, route[ptr], w, h, "ES", then=then)

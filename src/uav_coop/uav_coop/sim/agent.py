@@ -131,7 +131,6 @@ class Agent:
         """Plan the team on this agent's own belief and view (the sequential PPP/MPPP
         negotiation played out locally) and keep this UAV's part."""
         vehicles = tuple(self.team[i] for i in sorted(self.team))
-        plans = self.planner.plan(TeamView(self.step, self.belief, vehicles))
-        own = next(p for p in plans if p.vehicle_id == self.vehicle_id)
+        own = self.planner.plan_for(TeamView(self.step, self.belief, vehicles), self.vehicle_id)
         self.last_plan = own
         return own
