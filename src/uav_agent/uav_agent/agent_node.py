@@ -16,7 +16,8 @@ from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -189,7 +190,9 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = AgentNode()
-        executor = SingleThreadedExecutor()
+        # rclpy's EventsExecutor (C++, no wait-set rebuild per callback) doubles the lock-step
+        # rate of the Python SingleThreadedExecutor (tests/bench/results/lockstep.md).
+        executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=0.5)

@@ -19,7 +19,8 @@ import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -336,7 +337,9 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = WorldNode()
-        executor = SingleThreadedExecutor()
+        # rclpy's EventsExecutor (C++, no wait-set rebuild per callback) doubles the lock-step
+        # rate of the Python SingleThreadedExecutor (tests/bench/results/lockstep.md).
+        executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.done:
             executor.spin_once(timeout_sec=0.1)
