@@ -25,6 +25,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 DISCOVERY_S = 2.0  # how long to let discovery run before answering "which topics exist"
+TOPIC_WAIT_S = 10.0  # how long to wait for a named topic to appear (returns as soon as it does)
 
 
 def message_class(type_name: str) -> Any:
@@ -84,7 +85,8 @@ class TopicTool(Node):
         end = time.monotonic() + wait_s
         while True:
             topics = dict(self.get_topic_names_and_types())
-            if (topic is not None and topic in topics) or time.monotonic() >= end:
+            # A named topic counts once a publisher is known: its QoS decides the subscription's.
+            if (topic is not None and topic in topics and self.count_publishers(topic) > 0) or time.monotonic() >= end:
                 return topics
             rclpy.spin_once(self, timeout_sec=0.05)
 
@@ -100,7 +102,7 @@ class TopicTool(Node):
 
 
 def resolve(tool: TopicTool, topic: str) -> tuple[str, Any]:
-    topics = tool.discover(topic)
+    topics = tool.discover(topic, wait_s=TOPIC_WAIT_S)
     if topic not in topics:
         raise LookupError(f"topic {topic} is not on ROS domain; try `topic.sh list`")
     type_name = topics[topic][0]

@@ -106,11 +106,25 @@ def test_a_killed_uav_is_marked_lost_and_the_mission_still_ends(tmp_path, domain
             [str(c) for c in cmd], env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
         )
 
-    world = start(WS / "start_world.sh", "--scenario", scenario, "--out", out, "--deadline", "0.3", "--max-missed", "2")
+    # Paced (>= 0.05 s per step) so that the kill lands mid-mission however fast the nodes are.
+    world = start(
+        WS / "start_world.sh",
+        "--scenario",
+        scenario,
+        "--out",
+        out,
+        "--deadline",
+        "0.3",
+        "--max-missed",
+        "2",
+        "--pace",
+        "0.05",
+    )
     uavs = [start(WS / "start_uav.sh", i, "--scenario", scenario) for i in range(4)]
     try:
         status = watch_status(domain, lambda m: m.step >= 10, timeout=60)
         assert status is not None and status.step >= 10, "the mission did not get going"
+        assert status.state == MissionStatus.STATE_RUNNING, "the mission ended before the kill"
         os.killpg(uavs[2].pid, signal.SIGKILL)
         assert world.wait(timeout=120) == 0
     finally:

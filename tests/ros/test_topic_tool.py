@@ -86,13 +86,14 @@ def test_list_shows_every_topic_of_the_readme_table_with_its_type(live_mission):
 
 def test_info_echo_and_hz(live_mission):
     info = topic("info", "/uav1/command", "-v")
-    assert info.returncode == 0 and "Type: uav_coop_msgs/msg/Command" in info.stdout
-    assert "Publisher count: 1" in info.stdout and "RELIABLE" in info.stdout
+    assert info.returncode == 0, info.stderr
+    assert "Type: uav_coop_msgs/msg/Command" in info.stdout, info.stdout
+    assert "Publisher count: 1" in info.stdout and "RELIABLE" in info.stdout, info.stdout
     echo = topic("echo", "/mission_status", "--once")  # latched: the final status arrives
     assert echo.returncode == 0, echo.stderr
-    assert "state: 1" in echo.stdout and "targets_found: 3" in echo.stdout and "scenario: default" in echo.stdout
-    assert "stamp:\n    sec:" in echo.stdout
+    for expected in ("state: 1", "targets_found: 3", "scenario: default", "stamp:\n    sec:"):
+        assert expected in echo.stdout, echo.stdout
     hz = topic("hz", "/world/markers", "--timeout", "2")
-    assert hz.returncode == 0
+    assert hz.returncode == 0, hz.stderr
     missing = topic("echo", "/no/such/topic", "--once")
     assert missing.returncode == 1 and "is not on ROS domain" in missing.stderr
