@@ -150,3 +150,30 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
     assert not (tmp_path / "out").exists()
     assert run_mission_sh("--scenario", str(tmp_path / "missing.yaml")).returncode == 2
     assert run_mission_sh("--planner", "nope", "--out", str(tmp_path / "o2")).returncode == 2
+
+
+def processes_mentioning(text):
+    out = subprocess.run(["pgrep", "-f", text], capture_output=True, text=True).stdout.split()
+    return [int(p) for p in out if int(p) != os.getpid()]
+
+
+def test_ctrl_c_stops_every_child(tmp_path):
+    scenario = write(tmp_path, load_scenario("default"), "ctrl_c.yaml")  # a path only these nodes name
+    proc = subprocess.Popen(
+        [str(WS / "run_mission.sh"), "--scenario", scenario, "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    world_log = tmp_path / "out" / "logs" / "world.log"
+    end = time.monotonic() + 60
+    while time.monotonic() < end and not (world_log.exists() and "starting" in world_log.read_text()):
+        time.sleep(0.1)
+    assert len(processes_mentioning(f"scenario:={scenario}")) == 5  # the world and 4 UAVs are up
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130
+    end = time.monotonic() + 10
+    while time.monotonic() < end and processes_mentioning(f"scenario:={scenario}"):
+        time.sleep(0.1)
+    assert processes_mentioning(f"scenario:={scenario}") == []
+    assert "interrupted" in proc.stderr.read()
