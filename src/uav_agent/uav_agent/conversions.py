@@ -17,6 +17,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from uav_coop import protocol
 from uav_coop.protocol import QosSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
@@ -37,9 +38,9 @@ def qos_profile(spec: QosSpec) -> QoSProfile:
 
 
 def sim_time(step: int, step_period_s: float) -> Time:
-    """Simulated time of step ``k``: ``k * step_period_s`` seconds."""
-    nanoseconds = round(step * step_period_s * 1e9)
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
+    sec, nanosec = protocol.sim_time(step, step_period_s)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def heading_from_deg(degrees: int, field: str) -> int:

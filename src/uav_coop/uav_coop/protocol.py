@@ -41,6 +41,13 @@ STATS = QosSpec(reliable=True, transient_local=False, depth=100)
 #: /clock, as ROS 2 publishes it: newest only, best effort.
 CLOCK = QosSpec(reliable=False, transient_local=False, depth=1)
 
+
+def sim_time(step: int, step_period_s: float) -> tuple[int, int]:
+    """Simulated time of step ``k`` as ``(sec, nanosec)``: ``k * step_period_s`` seconds."""
+    nanoseconds = round(step * step_period_s * 1e9)
+    return nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000
+
+
 CLOCK_TOPIC = "/clock"
 MISSION_STATUS_TOPIC = "/mission_status"
 LINK_STATS_TOPIC = "/link_stats"

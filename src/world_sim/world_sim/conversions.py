@@ -12,6 +12,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from uav_coop import protocol
 from uav_coop.protocol import QosSpec
 from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
@@ -32,9 +33,9 @@ def qos_profile(spec: QosSpec) -> QoSProfile:
 
 
 def sim_time(step: int, step_period_s: float) -> Time:
-    """Simulated time of step ``k``: ``k * step_period_s`` seconds."""
-    nanoseconds = round(step * step_period_s * 1e9)
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
+    sec, nanosec = protocol.sim_time(step, step_period_s)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def clock_to_msg(step: int, step_period_s: float) -> Clock:
