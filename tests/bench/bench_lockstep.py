@@ -29,8 +29,7 @@ from rclpy.serialization import serialize_message
 
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
-from uav_coop.scenario import load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.search.kinematics import quantize_heading
+from uav_coop.scenario import border_team, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.world import World
@@ -46,13 +45,7 @@ STATS_EVERY = 10  # the world node's default
 def team_scenario(m: int, k_max: int):
     """The default scenario with m vehicles spread along the border, heading inwards."""
     doc = scenario_to_dict(load_scenario("default"))
-    n = 50
-    perimeter = [(x, 0) for x in range(n)] + [(n - 1, y) for y in range(1, n)]
-    perimeter += [(x, n - 1) for x in range(n - 2, -1, -1)] + [(0, y) for y in range(n - 2, 0, -1)]
-    cells = [perimeter[(k * len(perimeter)) // m] for k in range(m)]
-    doc["vehicles"] = [
-        {"start": [x + 1, y + 1], "heading": 45 * quantize_heading(24.5 - x, 24.5 - y)} for x, y in cells
-    ]
+    doc["vehicles"] = border_team(50, 50, m)
     doc["k_max"] = k_max
     doc["name"] = f"bench-{m}-uavs"
     return parse_scenario(doc, "<bench>")

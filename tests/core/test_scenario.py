@@ -88,3 +88,22 @@ def test_files_bad_yaml_missing_and_not_a_mapping(tmp_path):
         load_scenario(listy)
     with pytest.raises(ScenarioError, match="is a directory"):
         load_scenario(tmp_path)
+
+
+def test_border_team_spreads_vehicles_on_the_border_heading_inwards():
+    from uav_coop.scenario import border_team
+
+    team = border_team(30, 20, 6)
+    starts = [tuple(v["start"]) for v in team]
+    assert len(set(starts)) == 6
+    assert all(x in (1, 30) or y in (1, 20) for x, y in starts)
+    doc = default_doc()
+    doc["grid"] = {"width": 30, "height": 20}
+    doc["vehicles"] = team
+    doc["prior"]["peaks"] = [{"centre": [5, 5], "height": 1}]
+    doc["targets"] = [{"cell": [6, 6], "priority": 1}]
+    doc["k_max"] = 100
+    s = parse_scenario(doc)
+    for v in s.public.vehicles:  # the first step along the heading stays on the grid
+        dx, dy = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)][v.heading]
+        assert 0 <= v.start[0] + dx < 30 and 0 <= v.start[1] + dy < 20

@@ -19,8 +19,7 @@ import platform
 import time
 from pathlib import Path
 
-from uav_coop.scenario import load_scenario, parse_scenario
-from uav_coop.search.kinematics import quantize_heading
+from uav_coop.scenario import border_team, load_scenario, parse_scenario
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import TeamView, create_planner
 from uav_coop.sim.world import World
@@ -33,19 +32,7 @@ TARGETS_MS = {(50, 4): 2.0, (1000, 4): 50.0}
 def team_scenario(n: int, m: int):
     """An n x n grid, m vehicles spread evenly along the border heading inwards, the
     default's three peaks scaled to the grid."""
-    perimeter = []
-    for x in range(n):
-        perimeter.append((x, 0))
-    for y in range(1, n):
-        perimeter.append((n - 1, y))
-    for x in range(n - 2, -1, -1):
-        perimeter.append((x, n - 1))
-    for y in range(n - 2, 0, -1):
-        perimeter.append((0, y))
-    cells = [perimeter[(k * len(perimeter)) // m] for k in range(m)]
-    vehicles = [
-        {"start": [x + 1, y + 1], "heading": 45 * quantize_heading((n - 1) / 2 - x, (n - 1) / 2 - y)} for x, y in cells
-    ]
+    vehicles = border_team(n, n, m)
     scale = n / 50
     peaks = [((40, 40), 3), ((6, 46), 2), ((50, 6), 1)]
     doc = {

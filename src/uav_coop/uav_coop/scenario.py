@@ -359,6 +359,19 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms)
 
 
+def border_team(width: int, height: int, m: int) -> list[dict[str, Any]]:
+    """``vehicles`` entries (scenario-file form) for ``m`` vehicles spread evenly along the
+    grid's border, counter-clockwise from (1, 1), each heading toward the grid centre."""
+    from uav_coop.search.kinematics import quantize_heading
+
+    w, h = width, height
+    border = [(x, 0) for x in range(w)] + [(w - 1, y) for y in range(1, h)]
+    border += [(x, h - 1) for x in range(w - 2, -1, -1)] + [(0, y) for y in range(h - 2, 0, -1)]
+    cells = [border[(k * len(border)) // m] for k in range(m)]
+    centre = ((w - 1) / 2, (h - 1) / 2)
+    return [{"start": to_paper(c), "heading": 45 * quantize_heading(centre[0] - c[0], centre[1] - c[1])} for c in cells]
+
+
 def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
     """The scenario as a document :func:`parse_scenario` accepts (paper coordinates)."""
     pub = scenario.public
