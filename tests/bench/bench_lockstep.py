@@ -3,8 +3,10 @@
 Lock-step steps per second of a search mission with 4, 8 and 16 UAV processes (plus the
 world process), started by ros2_ws/run_mission.sh exactly as a user would; messages and
 bytes per step; and, in the same run, the rclpy loopback round-trip time between two
-processes with the same QoS, the floor of any exchange. Targets: >= 200 steps/s with 4 UAVs
-on 2 cores, >= 50 with 16.
+processes with the same QoS, the floor of any exchange, and the protocol floor: the same
+lock-step exchange against null UAVs that plan nothing (null_uav.py). Per-process CPU per
+step comes from results.json (world) and the UAVs' logs. Targets: >= 200 steps/s with 4
+UAVs on 2 cores, >= 50 with 16.
 
 Writes tests/bench/results/lockstep.json and lockstep.md.
 Run: ros2_ws/test.sh is not needed; `source ros2_ws/env.sh && python tests/bench/bench_lockstep.py`.
@@ -15,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -25,7 +28,9 @@ from pathlib import Path
 import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.serialization import serialize_message
+from std_msgs.msg import Header
 
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
@@ -33,13 +38,14 @@ from uav_coop.scenario import border_team, load_scenario, parse_scenario, scenar
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.world import World
-from uav_coop_msgs.msg import TeamMessage
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
 from world_sim import conversions as world_conv
 
 HERE = Path(__file__).resolve().parent
 WS = HERE.parents[1] / "ros2_ws"
 TARGETS = {4: 200.0, 16: 50.0}
 STATS_EVERY = 10  # the world node's default
+REPEATS = 5
 
 
 def team_scenario(m: int, k_max: int):
@@ -67,17 +73,19 @@ def rtt_floor(n_pings: int = 400) -> dict:
             pub.get_subscription_count() == 0 or node.count_publishers("/bench/pong") == 0
         ) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        rtts = []
+        rtts, publish_calls = [], []
         for seq in range(n_pings):
             msg = TeamMessage(seq=seq)
             t0 = time.perf_counter()
             pub.publish(msg)
+            publish_calls.append(time.perf_counter() - t0)
             while seq not in got:
                 executor.spin_once(timeout_sec=1.0)
             rtts.append(time.perf_counter() - t0)
-        rtts = rtts[50:]  # warm-up
+        rtts, publish_calls = rtts[50:], publish_calls[50:]  # warm-up
         return {
             "pings": len(rtts),
+            "publish_call_us_median": round(1e6 * statistics.median(publish_calls), 1),
             "rtt_ms_median": round(1e3 * statistics.median(rtts), 3),
             "rtt_ms_mean": round(1e3 * statistics.fmean(rtts), 3),
         }
@@ -88,26 +96,105 @@ def rtt_floor(n_pings: int = 400) -> dict:
         echo.wait()
 
 
+def protocol_floor(m: int, steps: int = 300) -> dict:
+    """The lock-step protocol alone: this process plays the world (same topics, types, QoS
+    and executor as world_sim, no simulation) against ``m`` null_uav.py processes (no
+    belief, no planner). Its rate bounds what any planner can reach on this machine."""
+    echoes = [subprocess.Popen([sys.executable, str(HERE / "null_uav.py"), str(i)]) for i in range(m)]
+    rclpy.init()
+    node = rclpy.create_node("bench_world")
+    qos = world_conv.qos_profile(protocol.LOCKSTEP)
+    obs_pubs = [node.create_publisher(Observation, protocol.observation_topic(i), qos) for i in range(m)]
+    delivery_pubs = [node.create_publisher(RadioDelivery, protocol.radio_in_topic(i), qos) for i in range(m)]
+    state = {"step": -1, "radios": {}, "commands": set()}
+
+    def begin_step() -> None:
+        state["step"] += 1
+        state["radios"], state["commands"] = {}, set()
+        stamp = world_conv.sim_time(state["step"], 1.0)
+        for i, pub in enumerate(obs_pubs):
+            pub.publish(Observation(header=Header(stamp=stamp), step=state["step"], uav_id=i, cell_x=1, cell_y=1))
+
+    def on_radio(msg: TeamMessage) -> None:
+        if msg.step == state["step"]:
+            state["radios"][msg.sender] = msg
+            if len(state["radios"]) == m:
+                stamp = world_conv.sim_time(state["step"], 1.0)
+                for i, pub in enumerate(delivery_pubs):
+                    others = [r for s, r in state["radios"].items() if s != i]
+                    pub.publish(world_conv.radio_delivery_to_msg(state["step"], i, others, stamp))
+
+    def on_command(msg: Command) -> None:
+        if msg.step == state["step"]:
+            state["commands"].add(msg.uav_id)
+            if len(state["commands"]) == m and state["step"] < steps:
+                begin_step()
+
+    for i in range(m):
+        node.create_subscription(TeamMessage, protocol.radio_out_topic(i), on_radio, qos)
+        node.create_subscription(Command, protocol.command_topic(i), on_command, qos)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + 120
+        while any(p.get_subscription_count() == 0 for p in obs_pubs + delivery_pubs) or any(
+            node.count_publishers(protocol.command_topic(i)) == 0 for i in range(m)
+        ):
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > end:
+                raise RuntimeError(f"the {m} null UAVs did not connect")
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        begin_step()
+        end = time.monotonic() + 300
+        while state["step"] < steps or len(state["commands"]) < m:
+            executor.spin_once(timeout_sec=1.0)
+            if time.monotonic() > end:
+                raise RuntimeError(f"protocol floor with {m} null UAVs stalled at step {state['step']}")
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        return {
+            "uavs": m,
+            "steps": steps,
+            "steps_per_s": round(steps / wall, 1),
+            "world_cpu_ms_per_step": round(1e3 * cpu / steps, 3),
+        }
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for echo in echoes:
+            echo.terminate()
+        for echo in echoes:
+            try:
+                echo.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                echo.kill()
+                echo.wait()
+
+
 def message_sizes(scenario, steps: int = 40) -> dict:
     """Mean serialized sizes (bytes) of each lock-step message, from the core's agents."""
     pub = scenario.public
-    agents = [Agent(pub, i, "mppp") for i in range(len(pub.vehicles))]
+    m = len(pub.vehicles)
+    agents = [Agent(pub, i, "mppp") for i in range(m)]
     world = World(pub, scenario.truth)
-    relay = Relay(scenario.comms, scenario.seed, len(agents))
-    sizes: dict[str, list[int]] = {"Observation": [], "TeamMessage": [], "RelayComplete": [], "Command": []}
+    relay = Relay(scenario.comms, scenario.seed, m)
+    sizes: dict[str, list[int]] = {"Observation": [], "TeamMessage": [], "RadioDelivery": [], "Command": []}
     stamp = world_conv.sim_time(0, 1.0)
     for _ in range(steps):
+        delivered: dict[int, list] = {i: [] for i in range(m)}
         for r in world.sense():
             obs = world_conv.observation_to_msg(world.states[r.vehicle_id], r, world.step, False, stamp)
             sizes["Observation"].append(len(serialize_message(obs)))
             report = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
-            sizes["TeamMessage"].append(len(serialize_message(agent_conv.report_to_msg(report, stamp))))
+            radio = agent_conv.report_to_msg(report, stamp)
+            sizes["TeamMessage"].append(len(serialize_message(radio)))
             for receiver in relay.offer(
-                r.vehicle_id, world.step, {v: s.cell for v, s in world.states.items()}, range(len(agents))
+                r.vehicle_id, world.step, {v: s.cell for v, s in world.states.items()}, range(m)
             ):
                 agents[receiver].receive(report)
-        senders = list(range(len(agents) - 1))
-        sizes["RelayComplete"].append(len(serialize_message(world_conv.relay_complete_to_msg(0, senders, stamp))))
+                delivered[receiver].append(radio)
+        for receiver, radios in delivered.items():
+            delivery = world_conv.radio_delivery_to_msg(world.step, receiver, radios, stamp)
+            sizes["RadioDelivery"].append(len(serialize_message(delivery)))
         plans = [a.decide() for a in agents]
         for p in plans:
             sizes["Command"].append(len(serialize_message(agent_conv.command_to_msg(p, world.step, stamp))))
@@ -115,48 +202,58 @@ def message_sizes(scenario, steps: int = 40) -> dict:
     return {k: statistics.fmean(v) for k, v in sizes.items()}
 
 
-def mission(m: int, k_max: int) -> dict:
+AGENT_CPU = re.compile(r"this UAV used ([0-9.]+) ms CPU per step")
+
+
+def one_run(m: int, path: Path, out: Path) -> dict:
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    process_wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"run_mission.sh failed for {m} UAVs:\n{proc.stderr[-2000:]}")
+    timing = json.loads((out / "results.json").read_text())["timing"]
+    agent_cpu = [float(AGENT_CPU.search(log.read_text()).group(1)) for log in sorted((out / "logs").glob("uav*.log"))]
+    return {
+        "steps": timing["steps"],
+        "wall_s": timing["wall_s"],
+        "steps_per_s": timing["steps_per_s"],
+        "world_cpu_ms_per_step": timing["world_cpu_ms_per_step"],
+        "uav_cpu_ms_per_step_mean": round(statistics.fmean(agent_cpu), 3),
+        "cpu_ms_per_step_total": round(timing["world_cpu_ms_per_step"] + sum(agent_cpu), 2),
+        "process_wall_s": round(process_wall, 2),
+    }
+
+
+def mission(m: int, k_max: int, repeats: int) -> dict:
+    """``repeats`` runs of the same mission; the median run's figures, and every run's rate
+    (a mission of this size lasts well under a second: one run is noisy)."""
     scenario = team_scenario(m, k_max)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "s.yaml"
         path.write_text(yaml.safe_dump(scenario_to_dict(scenario)))
-        t0 = time.perf_counter()
-        proc = subprocess.run(
-            [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", f"{tmp}/out"],
-            capture_output=True,
-            text=True,
-            timeout=900,
-        )
-        process_wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            raise RuntimeError(f"run_mission.sh failed for {m} UAVs:\n{proc.stderr[-2000:]}")
-        doc = json.loads(Path(f"{tmp}/out/results.json").read_text())
-    steps, wall = doc["timing"]["steps"], doc["timing"]["wall_s"]
-    totals = doc["messages"]["totals"]
+        runs = [one_run(m, path, Path(tmp) / f"out{r}") for r in range(repeats)]
+    runs.sort(key=lambda r: r["steps_per_s"])
+    median = runs[len(runs) // 2]
     sizes = message_sizes(scenario)
-    relayed_per_step = totals["delivered"] / max(steps, 1)
     per_step = {  # messages the protocol publishes per step
         "Observation": m,
         "TeamMessage (radio_out)": m,
-        "TeamMessage (radio_in)": relayed_per_step,
-        "RelayComplete": m,
+        "RadioDelivery (radio_in)": m,
         "Command": m,
         "MissionStatus + Clock": 2,
         "LinkStats + markers (every 10 steps)": (m * (m - 1) + 1) / STATS_EVERY,
     }
-    lockstep_bytes = (
-        m * sizes["Observation"]
-        + (m + relayed_per_step) * sizes["TeamMessage"]
-        + m * sizes["RelayComplete"]
-        + m * sizes["Command"]
-    )
+    lockstep_bytes = m * (sizes["Observation"] + sizes["TeamMessage"] + sizes["RadioDelivery"] + sizes["Command"])
     return {
         "uavs": m,
-        "steps": steps,
-        "wall_s": wall,
-        "steps_per_s": doc["timing"]["steps_per_s"],
-        "step_period_ms": round(1e3 * wall / steps, 3),
-        "process_wall_s": round(process_wall, 2),
+        **median,
+        "steps_per_s_runs": [r["steps_per_s"] for r in runs],
+        "step_period_ms": round(1e3 * median["wall_s"] / median["steps"], 3),
         "messages_per_step": round(sum(per_step.values()), 1),
         "lockstep_bytes_per_step": round(lockstep_bytes),
         "message_bytes": {k: round(v, 1) for k, v in sizes.items()},
@@ -170,7 +267,11 @@ def main() -> None:
     print(json.dumps(floor), flush=True)
     rows = []
     for m in (4, 8, 16):
-        row = mission(m, k_max=150)
+        row = mission(m, k_max=150, repeats=REPEATS)
+        floor_run = protocol_floor(m)
+        row["protocol_floor_steps_per_s"] = floor_run["steps_per_s"]
+        row["protocol_floor_world_cpu_ms_per_step"] = floor_run["world_cpu_ms_per_step"]
+        row["share_of_floor"] = round(row["steps_per_s"] / floor_run["steps_per_s"], 3)
         row["period_over_rtt"] = round(row["step_period_ms"] / floor["rtt_ms_median"], 2)
         target = TARGETS.get(m)
         row["target_steps_per_s"] = target
@@ -191,16 +292,29 @@ def main() -> None:
         f"{result['machine']['cpus']} CPUs. rclpy loopback round trip between two processes (same QoS as "
         f"the lock-step topics): median {floor['rtt_ms_median']:.3f} ms over {floor['pings']} pings.",
         "",
-        "| UAV processes | steps | steps/s | step period (ms) | period ÷ RTT | messages/step "
+        f"One `publish()` call of a small message to one subscriber: median {floor['publish_call_us_median']:.0f} µs. "
+        f"Each mission ran {REPEATS} times; the median run is shown, with every run's rate. "
+        "CPU is per step: the world's, and the sum over all processes.",
+        "",
+        "*Protocol floor*: this process plays the world against m `null_uav.py` processes that answer "
+        "each message like a UAV but keep no belief and plan nothing (same topics, types, QoS and "
+        "executor). No planner can make a mission faster than that on this machine.",
+        "",
+        "| UAV processes | steps | steps/s (median) | runs (steps/s) | protocol floor (steps/s) | share of floor "
+        "| step period (ms) | period ÷ RTT "
+        "| CPU ms/step, all | world CPU ms/step | UAV CPU ms/step (mean) | messages/step "
         "| lock-step bytes/step | target | met |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         target = "" if r["target_steps_per_s"] is None else f"≥ {r['target_steps_per_s']:g}"
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
+        runs = ", ".join(f"{x:.0f}" for x in r["steps_per_s_runs"])
         lines.append(
-            f"| {r['uavs']} | {r['steps']} | {r['steps_per_s']:.1f} | {r['step_period_ms']:.2f} "
-            f"| {r['period_over_rtt']:.1f} | {r['messages_per_step']:.0f} | {r['lockstep_bytes_per_step']} "
+            f"| {r['uavs']} | {r['steps']} | {r['steps_per_s']:.1f} | {runs} | {r['protocol_floor_steps_per_s']:.0f} "
+            f"| {r['share_of_floor']:.0%} | {r['step_period_ms']:.2f} "
+            f"| {r['period_over_rtt']:.1f} | {r['cpu_ms_per_step_total']:.1f} | {r['world_cpu_ms_per_step']:.1f} "
+            f"| {r['uav_cpu_ms_per_step_mean']:.2f} | {r['messages_per_step']:.0f} | {r['lockstep_bytes_per_step']} "
             f"| {target} | {met} |"
         )
     (out / "lockstep.md").write_text("\n".join(lines) + "\n")

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message, serialize_message
 
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
@@ -11,7 +12,7 @@ from uav_coop.search.planners import VehicleState, plan_toward
 from uav_coop.sim.agent import TeamReport
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
-from uav_coop_msgs.msg import Command, Observation, TeamMessage
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
 from world_sim import conversions as world_conv
 
 
@@ -44,6 +45,12 @@ def test_malformed_team_message_names_the_field():
         agent_conv.report_from_msg(msg)
     msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=30)
     with pytest.raises(ValueError, match="heading_deg: 30 is not a multiple of 45"):
+        agent_conv.report_from_msg(msg)
+    msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=0, plan_x=[3, 4, 5], plan_y=[3, 0, 1])
+    with pytest.raises(ValueError, match=r"UAV 3: plan\[1\]: \(4, 0\) is not a 1-based grid cell"):
+        agent_conv.report_from_msg(msg)
+    msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=0, plan_x=[3, 4], plan_y=[3])
+    with pytest.raises(ValueError, match="UAV 3: plan: x and y differ in length"):
         agent_conv.report_from_msg(msg)
 
 
@@ -107,3 +114,21 @@ def test_qos_profiles_follow_the_protocol():
     latched = agent_conv.qos_profile(protocol.LATCHED)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
     assert world_conv.qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
+
+
+def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():
+    radios = [
+        agent_conv.report_to_msg(
+            TeamReport(sender=s, seq=s + 10, step=4, cell=(s, 2 * s), heading=s, sensed=(((s, 1), None),)),
+            agent_conv.sim_time(4, 1.0),
+        )
+        for s in (3, 0, 2)
+    ]
+    msg = world_conv.radio_delivery_to_msg(4, 1, radios, world_conv.sim_time(4, 1.0))
+    assert (msg.step, msg.receiver) == (4, 1)
+    assert [m.sender for m in msg.messages] == [0, 2, 3]
+    back = deserialize_message(serialize_message(msg), RadioDelivery)
+    assert [agent_conv.report_from_msg(m) for m in back.messages] == [
+        agent_conv.report_from_msg(r) for r in sorted(radios, key=lambda m: m.sender)
+    ]
+    assert world_conv.radio_delivery_to_msg(5, 2, [], world_conv.sim_time(5, 1.0)).messages == []

@@ -9,10 +9,17 @@ import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
+from uav_agent import conversions as agent_conv
 from uav_agent.agent_node import AgentNode
+from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
+from uav_coop.search.planners import VehicleState
+from uav_coop.sim.agent import TeamReport
 from uav_coop.sim.runner import run_mission
+from uav_coop.sim.world import Reading
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from world_sim import conversions as world_conv
 from world_sim.world_node import WorldNode
 
 
@@ -121,3 +128,55 @@ def test_bad_parameters_are_refused_with_a_message(ros_context):
         AgentNode(context=ros_context, parameter_overrides=[Parameter("planner_options", value="{oops")])
     with pytest.raises(rclpy.exceptions.ParameterException):
         WorldNode(context=ros_context, parameter_overrides=[Parameter("max_missed", value=0)])
+
+
+def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ros_context):
+    """The world's topics are not ordered against each other: a RadioDelivery may be taken
+    before the Observation of its step. The agent must keep it, apply it after observing,
+    answer exactly one Command for the step, and skip a malformed message without losing
+    the good ones delivered with it."""
+    scenario = load_scenario("default")
+    agent = AgentNode(node_name="uav0", context=ros_context, parameter_overrides=[Parameter("uav_id", value=0)])
+    driver = rclpy.create_node("test_world_side", context=ros_context)
+    qos = world_conv.qos_profile(protocol.LOCKSTEP)
+    obs_pub = driver.create_publisher(Observation, protocol.observation_topic(0), qos)
+    delivery_pub = driver.create_publisher(RadioDelivery, protocol.radio_in_topic(0), qos)
+    commands: list[Command] = []
+    driver.create_subscription(Command, protocol.command_topic(0), commands.append, qos)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(agent)
+    executor.add_node(driver)
+
+    def spin_until(condition, what, timeout_s=20.0):
+        end = time.monotonic() + timeout_s
+        while not condition() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert condition(), what
+
+    try:
+        spin_until(lambda: obs_pub.get_subscription_count() and delivery_pub.get_subscription_count(), "discovery")
+        stamp = world_conv.sim_time(0, 1.0)
+        teammate = TeamReport(sender=1, seq=0, step=0, cell=(20, 30), heading=2, sensed=(((20, 30), None),))
+        good = agent_conv.report_to_msg(teammate, stamp)
+        bad = TeamMessage(sender=2, step=0, cell_x=0, cell_y=4)  # cell (0, 4) is not 1-based
+        delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good, bad], stamp))
+        spin_until(lambda: len(agent.early) == 1, "the early delivery is kept")
+        assert commands == []  # nothing to answer before the observation
+        spec = scenario.public.vehicles[0]
+        me = VehicleState(0, spec.start, spec.heading)
+        obs_pub.publish(world_conv.observation_to_msg(me, Reading(0, 0, me.cell, None), 0, False, stamp))
+        spin_until(lambda: commands, "a command for step 0")
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+        assert [c.step for c in commands] == [0]
+        assert agent.agent.team[1].cell == (20, 30)  # the good message was applied
+        assert agent.agent.belief.visited[20, 30]
+        assert agent.agent.reception[2].received == 0  # the malformed one was not
+        delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [], stamp))  # a repeat of step 0
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+        assert [c.step for c in commands] == [0]  # planned once per step
+    finally:
+        for node in (agent, driver):
+            executor.remove_node(node)
+            node.destroy_node()

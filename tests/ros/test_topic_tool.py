@@ -28,8 +28,7 @@ EXPECTED = {
         for name, kind in (
             ("observation", "uav_coop_msgs/msg/Observation"),
             ("radio_out", "uav_coop_msgs/msg/TeamMessage"),
-            ("radio_in", "uav_coop_msgs/msg/TeamMessage"),
-            ("relay_complete", "uav_coop_msgs/msg/RelayComplete"),
+            ("radio_in", "uav_coop_msgs/msg/RadioDelivery"),
             ("command", "uav_coop_msgs/msg/Command"),
             ("belief", "nav_msgs/msg/OccupancyGrid"),
             ("plan", "nav_msgs/msg/Path"),

@@ -1,15 +1,16 @@
 """The UAV node: one process per UAV, a thin adapter over :class:`uav_coop.sim.agent.Agent`.
 
 Per step k (see :mod:`uav_coop.protocol`): on its Observation it updates its own belief and
-radios a TeamMessage; it applies the teammates' messages the world relays to it; once the
-world's RelayComplete for k has come and every message it lists is in, it plans and sends
-its Command for k. It never subscribes to another UAV's topics.
+radios a TeamMessage; on the world's RadioDelivery for k it applies the teammates' messages
+the channel let through, plans and sends its Command for k. It never subscribes to another
+UAV's topics.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+import time
 
 import rclpy
 from nav_msgs.msg import OccupancyGrid, Path
@@ -26,7 +27,7 @@ from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
-from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -108,20 +109,15 @@ class AgentNode(Node):
             Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
         )
         self.create_subscription(
-            TeamMessage, protocol.radio_in_topic(uav_id), self._on_radio, lockstep, event_callbacks=QUIET_SUB
-        )
-        self.create_subscription(
-            RelayComplete,
-            protocol.relay_complete_topic(uav_id),
-            self._on_relay_complete,
-            lockstep,
-            event_callbacks=QUIET_SUB,
+            RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery, lockstep, event_callbacks=QUIET_SUB
         )
 
         self.current_step = -1
-        self.expected: frozenset[int] | None = None  # senders listed by RelayComplete(current_step)
-        self.heard: set[int] = set()  # senders whose message for current_step has arrived
-        self.early: list[TeamMessage] = []  # teammates' messages for a step not yet observed
+        self.planned_step = -1
+        self.cpu_at_step0 = time.process_time()
+        # A delivery for a step whose observation has not been processed yet: topics are
+        # not ordered against each other.
+        self.early: list[RadioDelivery] = []
         self.finished = False
         self.get_logger().info(f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}")
 
@@ -135,45 +131,35 @@ class AgentNode(Node):
             self.get_logger().error(f"ignored a malformed observation: {exc}")
             return
         if obs.mission_over:
-            self.get_logger().info(f"mission over at step {obs.step}")
+            cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(self.current_step + 1, 1)
+            self.get_logger().info(f"mission over at step {obs.step}; this UAV used {cpu_ms:.2f} ms CPU per step")
             self.finished = True
             return
         if obs.step <= self.current_step:
             return  # a repeat
+        if self.current_step < 0:
+            self.cpu_at_step0 = time.process_time()
         self.current_step = obs.step
-        self.expected = None
-        self.heard = set()
         report = self.agent.observe(obs.step, obs.cell, obs.heading, obs.found_peak)
         self.radio_pub.publish(conv.report_to_msg(report, self._stamp()))
         early, self.early = self.early, []
-        for m in early:
-            self._on_radio(m)
+        for delivery in early:
+            self._on_delivery(delivery)
 
-    def _on_radio(self, msg: TeamMessage) -> None:
+    def _on_delivery(self, msg: RadioDelivery) -> None:
         if msg.step > self.current_step:
-            self.early.append(msg)  # relayed before our own observation was processed
+            self.early.append(msg)
             return
-        try:
-            report = conv.report_from_msg(msg)
-            self.agent.receive(report)
-        except ValueError as exc:
-            self.get_logger().error(f"ignored a malformed team message: {exc}")
-            return
-        if report.step == self.current_step:
-            self.heard.add(report.sender)
-        self._try_plan()
+        for team_msg in msg.messages:  # a late delivery still informs the belief
+            try:
+                self.agent.receive(conv.report_from_msg(team_msg))
+            except ValueError as exc:
+                self.get_logger().error(f"ignored a malformed team message: {exc}")
+        if msg.step == self.current_step and self.planned_step < msg.step:
+            self.planned_step = msg.step  # plan once per step
+            self._plan()
 
-    def _on_relay_complete(self, msg: RelayComplete) -> None:
-        step, senders = conv.relay_complete_from_msg(msg)
-        if step != self.current_step:
-            return
-        self.expected = senders
-        self._try_plan()
-
-    def _try_plan(self) -> None:
-        if self.expected is None or not self.expected <= self.heard:
-            return
-        self.expected = None  # plan once per step
+    def _plan(self) -> None:
         plan = self.agent.decide()
         stamp = self._stamp()
         self.command_pub.publish(conv.command_to_msg(plan, self.current_step, stamp))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeamReport
-from uav_coop_msgs.msg import Command, Observation, RelayComplete, TeamMessage
+from uav_coop_msgs.msg import Command, Observation, TeamMessage
 
 FRAME_ID = "map"
 
@@ -96,21 +97,30 @@ def report_to_msg(report: TeamReport, stamp: Time) -> TeamMessage:
     return msg
 
 
+def cells_from_msg(xs: Sequence[int], ys: Sequence[int], field: str) -> tuple[Cell, ...]:
+    """Parallel 1-based coordinate arrays as 0-based cells; ``ValueError`` naming the first
+    bad one. Checked in bulk: a TeamMessage carries a whole planned path."""
+    if len(xs) != len(ys):
+        raise ValueError(f"{field}: x and y differ in length ({len(xs)}, {len(ys)})")
+    if xs and (min(xs) < 1 or min(ys) < 1):
+        bad = next(k for k, (x, y) in enumerate(zip(xs, ys, strict=True)) if x < 1 or y < 1)
+        cell_from_msg(int(xs[bad]), int(ys[bad]), f"{field}[{bad}]")
+    return tuple(zip([x - 1 for x in xs], [y - 1 for y in ys], strict=True))  # array.array items are ints
+
+
 def report_from_msg(msg: TeamMessage) -> TeamReport:
-    n = len(msg.sensed_x)
-    if len(msg.sensed_y) != n or len(msg.sensed_target) != n:
+    if not len(msg.sensed_x) == len(msg.sensed_y) == len(msg.sensed_target):
         raise ValueError(
             f"TeamMessage from UAV {msg.sender}: sensed_x, sensed_y and sensed_target differ in length "
-            f"({n}, {len(msg.sensed_y)}, {len(msg.sensed_target)})"
+            f"({len(msg.sensed_x)}, {len(msg.sensed_y)}, {len(msg.sensed_target)})"
         )
-    if len(msg.plan_x) != len(msg.plan_y):
-        raise ValueError(f"TeamMessage from UAV {msg.sender}: plan_x and plan_y differ in length")
+    sensed_cells = cells_from_msg(msg.sensed_x, msg.sensed_y, f"TeamMessage from UAV {msg.sender}: sensed")
     sensed = tuple(
-        (cell_from_msg(int(x), int(y), "TeamMessage.sensed"), None if t == Observation.NO_TARGET else int(t))
-        for x, y, t in zip(msg.sensed_x, msg.sensed_y, msg.sensed_target, strict=True)
+        (cell, None if t == Observation.NO_TARGET else int(t))
+        for cell, t in zip(sensed_cells, msg.sensed_target, strict=True)
     )
     goal = None if (msg.goal_x, msg.goal_y) == (0, 0) else cell_from_msg(msg.goal_x, msg.goal_y, "TeamMessage.goal")
-    plan = tuple(cell_from_msg(int(x), int(y), "TeamMessage.plan") for x, y in zip(msg.plan_x, msg.plan_y, strict=True))
+    plan = cells_from_msg(msg.plan_x, msg.plan_y, f"TeamMessage from UAV {msg.sender}: plan")
     return TeamReport(
         sender=int(msg.sender),
         seq=int(msg.seq),
@@ -121,10 +131,6 @@ def report_from_msg(msg: TeamMessage) -> TeamReport:
         goal=goal,
         plan=plan,
     )
-
-
-def relay_complete_from_msg(msg: RelayComplete) -> tuple[int, frozenset[int]]:
-    return int(msg.step), frozenset(int(s) for s in msg.delivered_from)
 
 
 def command_to_msg(plan: Plan, step: int, stamp: Time) -> Command:

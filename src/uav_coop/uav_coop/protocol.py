@@ -8,13 +8,13 @@ One step ``k``:
 1. world → ``/uavN/observation`` (``Observation``): N's pose after step ``k``'s move and its
    sensor reading there;
 2. UAV N → ``/uavN/radio_out`` (``TeamMessage``): what N radios at step ``k``;
-3. world → ``/uavM/radio_in``: a copy of each radio message, for each teammate M the channel
-   model lets it reach;
-4. world → ``/uavN/relay_complete`` (``RelayComplete``): all of step ``k``'s radio traffic is
-   relayed; the senders delivered to N are listed, since topics are not ordered against
-   each other;
-5. UAV N → ``/uavN/command`` (``Command``): its control for step ``k``; the world advances
+3. world → ``/uavM/radio_in`` (``RadioDelivery``): one per live UAV M, holding a copy of
+   each step-``k`` radio message the channel model lets reach M (possibly none); it closes
+   step ``k``'s radio traffic for M;
+4. UAV M → ``/uavM/command`` (``Command``): its control for step ``k``; the world advances
    once every live UAV answered or the deadline passed.
+
+That is four messages per UAV and step, whatever the team size.
 """
 
 from __future__ import annotations
@@ -68,10 +68,6 @@ def radio_out_topic(uav_id: int) -> str:
 
 def radio_in_topic(uav_id: int) -> str:
     return f"{uav_ns(uav_id)}/radio_in"
-
-
-def relay_complete_topic(uav_id: int) -> str:
-    return f"{uav_ns(uav_id)}/relay_complete"
 
 
 def command_topic(uav_id: int) -> str:

@@ -18,7 +18,7 @@ from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
 
 FRAME_ID = "map"
 
@@ -66,12 +66,15 @@ def command_from_msg(msg: Command) -> tuple[int, int, int]:
     return int(msg.step), int(msg.uav_id), (degrees // 45) % 8
 
 
-def relay_complete_to_msg(step: int, delivered_from: list[int], stamp: Time) -> RelayComplete:
-    msg = RelayComplete()
+def radio_delivery_to_msg(step: int, receiver: int, messages: list[TeamMessage], stamp: Time) -> RadioDelivery:
+    """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
+    were radioed (not copied field by field), ordered by sender."""
+    msg = RadioDelivery()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.step = step
-    msg.delivered_from = sorted(delivered_from)
+    msg.receiver = receiver
+    msg.messages = sorted(messages, key=lambda m: m.sender)
     return msg
 
 

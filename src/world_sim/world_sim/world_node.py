@@ -30,7 +30,7 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.runner import MissionResult, build_result, record_states
 from uav_coop.sim.world import World
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RelayComplete, TeamMessage
+from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
 from world_sim import conversions as conv
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
@@ -149,11 +149,7 @@ class WorldNode(Node):
             for i in range(self.n)
         ]
         self.radio_in_pubs = [
-            self.create_publisher(TeamMessage, protocol.radio_in_topic(i), lockstep, event_callbacks=QUIET_PUB)
-            for i in range(self.n)
-        ]
-        self.relay_complete_pubs = [
-            self.create_publisher(RelayComplete, protocol.relay_complete_topic(i), lockstep, event_callbacks=QUIET_PUB)
+            self.create_publisher(RadioDelivery, protocol.radio_in_topic(i), lockstep, event_callbacks=QUIET_PUB)
             for i in range(self.n)
         ]
         for i in range(self.n):
@@ -179,6 +175,7 @@ class WorldNode(Node):
         self.late_commands = 0
         self.late_radio = 0
         self.step_started = 0.0
+        self.cpu_at_step0 = time.process_time()
         self.step_seconds: list[float] = []
         self.result: MissionResult | None = None
         self.done = False
@@ -193,7 +190,6 @@ class WorldNode(Node):
     def _connected(self, i: int) -> bool:
         return (
             self.observation_pubs[i].get_subscription_count() > 0
-            and self.relay_complete_pubs[i].get_subscription_count() > 0
             and self.radio_in_pubs[i].get_subscription_count() > 0
             and self.count_publishers(protocol.command_topic(i)) > 0
             and self.count_publishers(protocol.radio_out_topic(i)) > 0
@@ -222,13 +218,16 @@ class WorldNode(Node):
     def _begin_step(self) -> None:
         k = self.world.step
         self.step_started = time.monotonic()
+        if k == 0:
+            self.cpu_at_step0 = time.process_time()
         self.readings = {r.vehicle_id: r for r in self.world.sense()}
         over = self._mission_over()
         stamp = conv.sim_time(k, self.step_period)
-        self.clock_pub.publish(conv.clock_to_msg(k, self.step_period))
+        # The observations first: they start the UAVs' work; the bookkeeping below overlaps it.
         for i in sorted(self.live):
             msg = conv.observation_to_msg(self.world.states[i], self.readings.get(i), k, over, stamp)
             self.observation_pubs[i].publish(msg)
+        self.clock_pub.publish(conv.clock_to_msg(k, self.step_period))
         if over:
             self._finish()
             return
@@ -236,6 +235,9 @@ class WorldNode(Node):
         self.answered = set()
         self.phase = Phase.RADIO
         self.deadline = time.monotonic() + self.deadline_s
+        self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, False, self.late_commands, stamp))
+        if k > 0 and k % self.stats_every == 0:
+            self._publish_stats(stamp)
 
     def _on_radio(self, msg: TeamMessage) -> None:
         sender = int(msg.sender)
@@ -249,15 +251,14 @@ class WorldNode(Node):
     def _relay(self) -> None:
         k = self.world.step
         positions = {vid: state.cell for vid, state in self.world.states.items()}
-        delivered_to: dict[int, list[int]] = {i: [] for i in range(self.n)}
+        delivered: dict[int, list[TeamMessage]] = {i: [] for i in range(self.n)}
         for sender in sorted(self.radios):
             msg = self.radios[sender]
             for receiver in self.relay.offer(sender, k, positions, range(self.n), frozenset(self.world.lost)):
-                self.radio_in_pubs[receiver].publish(msg)
-                delivered_to[receiver].append(sender)
+                delivered[receiver].append(msg)
         stamp = conv.sim_time(k, self.step_period)
-        for i in sorted(self.live):
-            self.relay_complete_pubs[i].publish(conv.relay_complete_to_msg(k, delivered_to[i], stamp))
+        for i in sorted(self.live):  # one delivery per live UAV, even an empty one: it closes the step
+            self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered[i], stamp))
         self.answered = set(self.radios)
         self.commands = {}
         self.phase = Phase.COMMAND
@@ -288,10 +289,6 @@ class WorldNode(Node):
         self.world.advance(self.commands)
         record_states(self.world, self.trajectories)
         self.step_seconds.append(time.monotonic() - self.step_started)
-        stamp = conv.sim_time(self.world.step, self.step_period)
-        self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, False, self.late_commands, stamp))
-        if self.world.step % self.stats_every == 0:
-            self._publish_stats(stamp)
         if self.pace_s > 0:  # the timer starts the next step when its time has come
             self.phase = Phase.PACING
             self.deadline = self.step_started + self.pace_s
@@ -304,6 +301,7 @@ class WorldNode(Node):
         self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
 
     def _finish(self) -> None:
+        cpu_s = time.process_time() - self.cpu_at_step0  # before the bounds in build_result
         self.phase = Phase.DONE
         stamp = conv.sim_time(self.world.step, self.step_period)
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
@@ -321,6 +319,7 @@ class WorldNode(Node):
             "wall_s": round(wall, 3),
             "steps": len(self.step_seconds),
             "steps_per_s": round(len(self.step_seconds) / wall, 2) if wall > 0 else 0.0,
+            "world_cpu_ms_per_step": round(1e3 * cpu_s / max(len(self.step_seconds), 1), 3),
         }
         self.result = result
         if self.out_dir is not None:

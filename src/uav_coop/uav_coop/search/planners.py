@@ -22,6 +22,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from uav_coop.search.kinematics import Cell, quantize_heading, straight_path
@@ -158,6 +159,21 @@ def _chebyshev(a: Cell, b: Cell) -> int:
     return max(abs(a[0] - b[0]), abs(a[1] - b[1]))
 
 
+def _nearest_vehicle(
+    candidates: NDArray[np.intp], shape: tuple[int, int], vehicles: Sequence[VehicleState]
+) -> tuple[Cell, VehicleState]:
+    """The ``"nearest"`` assignment: each vehicle's nearest maximum (:func:`nearest_of`),
+    then the vehicle fewest Chebyshev steps from its own; ties go to the earlier vehicle
+    (``vehicles`` is in id order). Vectorised: it runs m²/2 times per team plan."""
+    xs, ys = np.divmod(candidates, shape[1])
+    px = np.array([v.cell[0] for v in vehicles])
+    py = np.array([v.cell[1] for v in vehicles])
+    best = np.argmin((xs[None, :] - px[:, None]) ** 2 + (ys[None, :] - py[:, None]) ** 2, axis=1)
+    gx, gy = xs[best], ys[best]
+    j = int(np.argmin(np.maximum(np.abs(gx - px), np.abs(gy - py))))  # first on ties
+    return (int(gx[j]), int(gy[j])), vehicles[j]
+
+
 class SequentialMeritPlanner(Planner):
     """PPP-family planners: vehicle ``i`` heads for the maximum of ``merit^i``, built in
     sequence from the plans of vehicles ``1..i-1`` (seed 001 §3–4).
@@ -214,10 +230,7 @@ class SequentialMeritPlanner(Planner):
                 vehicle = unassigned[0]
                 goal = nearest_of(candidates, shape, [vehicle.cell])[0]
             else:
-                # The vehicle nearest (Chebyshev) to the maxima; its nearest maximum.
-                goals = nearest_of(candidates, shape, [v.cell for v in unassigned])
-                choices = list(zip(goals, unassigned, strict=True))
-                goal, vehicle = min(choices, key=lambda gv: (_chebyshev(gv[1].cell, gv[0]), gv[1].vehicle_id))
+                goal, vehicle = _nearest_vehicle(candidates, shape, unassigned)
             unassigned.remove(vehicle)
             claimed = self.claim(behaviour, view.belief, goal, plans)
             plans.append(plan_toward(vehicle, goal, width, height, behaviour, claimed))
