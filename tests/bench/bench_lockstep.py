@@ -187,9 +187,10 @@ def message_sizes(scenario, steps: int = 40) -> dict:
             report = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
             radio = agent_conv.report_to_msg(report, stamp)
             sizes["TeamMessage"].append(len(serialize_message(radio)))
-            for receiver in relay.offer(
-                r.vehicle_id, world.step, {v: s.cell for v, s in world.states.items()}, range(m)
-            ):
+            positions = {v: s.cell for v, s in world.states.items()}
+            relay.offer(r.vehicle_id, world.step, positions, range(m), (report, radio))
+        for receiver, got in relay.collect(world.step).items():
+            for report, radio in got:
                 agents[receiver].receive(report)
                 delivered[receiver].append(radio)
         for receiver, radios in delivered.items():

@@ -46,10 +46,12 @@ def fly(scenario, steps):
             )
         positions = {v: s.cell for v, s in world.states.items()}
         for sender, report in sorted(reports.items()):
-            for receiver in relay.offer(sender, world.step, positions, range(len(agents))):
+            relay.offer(sender, world.step, positions, range(len(agents)), (report, positions), seq=report.seq)
+        for receiver, delivered in sorted(relay.collect(world.step).items()):
+            for report, sent_positions in delivered:
                 agents[receiver].receive(report)
                 received[receiver].append(report)
-                distances.append(math.dist(positions[sender], positions[receiver]))
+                distances.append(math.dist(sent_positions[report.sender], sent_positions[receiver]))
         world.advance({a.vehicle_id: a.decide().wanted_heading for a in agents})
     return agents, relay, own, received, distances
 
@@ -106,18 +108,18 @@ def test_bernoulli_loss_rate_and_per_link_determinism():
     spec = CommsSpec(loss=0.3)
     msg = Transmission(0, 1, 0, 1.0)
     link = spec.link(42, 0, 1)
-    outcomes = np.array([link.transmit(msg) == DROP_LOSS for _ in range(20000)])
+    outcomes = np.array([link.transmit(msg).dropped == DROP_LOSS for _ in range(20000)])
     assert abs(outcomes.mean() - 0.3) < 3 * math.sqrt(0.3 * 0.7 / 20000)
     again = spec.link(42, 0, 1)
-    assert [again.transmit(msg) for _ in range(500)] == [DROP_LOSS if o else None for o in outcomes[:500]]
+    assert [again.transmit(msg).dropped for _ in range(500)] == [DROP_LOSS if o else None for o in outcomes[:500]]
     other = spec.link(42, 1, 0)  # the reverse link has its own stream
-    assert [other.transmit(msg) for _ in range(500)] != [DROP_LOSS if o else None for o in outcomes[:500]]
+    assert [other.transmit(msg).dropped for _ in range(500)] != [DROP_LOSS if o else None for o in outcomes[:500]]
 
 
 def test_disk_range_is_inclusive():
     link = CommsSpec(range=5.0).link(0, 0, 1)
-    assert link.transmit(Transmission(0, 1, 0, 5.0)) is None
-    assert link.transmit(Transmission(0, 1, 0, 5.0001)) == DROP_RANGE
+    assert link.transmit(Transmission(0, 1, 0, 5.0)).delivered
+    assert link.transmit(Transmission(0, 1, 0, 5.0001)).dropped == DROP_RANGE
 
 
 def test_comms_section_is_validated():

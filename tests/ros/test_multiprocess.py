@@ -15,7 +15,7 @@ from rclpy.executors import SingleThreadedExecutor
 
 from uav_agent import conversions as conv
 from uav_coop import protocol
-from uav_coop.comms.channels import CommsSpec
+from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop.sim.runner import run_mission
 from uav_coop_msgs.msg import MissionStatus
@@ -49,7 +49,10 @@ def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path)
     in-process run, so neither heard the other; with a 12-cell disk no message crossed a
     longer link (the core run checks every delivery's distance)."""
     limited = replace(load_scenario("default"), comms=CommsSpec(range=12.0))
-    lossy = replace(load_scenario("default"), comms=CommsSpec(loss=0.5), seed=9)
+    bursty = GilbertElliottSpec(p_good_to_bad=0.1, p_bad_to_good=0.3, loss_good=0.0, loss_bad=0.9)
+    lossy = replace(
+        load_scenario("default"), comms=CommsSpec(range=25.0, gilbert_elliott=bursty, delay=DelaySpec(0, 2)), seed=9
+    )
     runs = {}
 
     def go(name, scenario):
@@ -68,8 +71,11 @@ def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path)
         core = run_mission(scenario, mode="agents")
         assert doc["vehicles"] == core.to_dict()["vehicles"], name
         assert doc["messages"]["links"] == core.messages["links"], name
+        assert doc["messages"]["records"] == core.messages["records"], name
     limited_doc = json.loads((tmp_path / "limited" / "results.json").read_text())
     assert limited_doc["messages"]["totals"]["dropped_range"] > 0
+    lossy_totals = json.loads((tmp_path / "lossy" / "results.json").read_text())["messages"]["totals"]
+    assert lossy_totals["dropped_loss"] > 0 and lossy_totals["dropped_range"] > 0
 
 
 def watch_status(domain, until, timeout):
@@ -164,6 +170,9 @@ def test_ctrl_c_stops_every_child(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A shell cannot trap a signal ignored when it started: restore SIGINT in case the
+        # suite itself runs as a background job (which ignores it), as a terminal's Ctrl-C would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     world_log = tmp_path / "out" / "logs" / "world.log"
     end = time.monotonic() + 60

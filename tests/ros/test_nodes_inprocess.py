@@ -12,7 +12,7 @@ from rclpy.parameter import Parameter
 from uav_agent import conversions as agent_conv
 from uav_agent.agent_node import AgentNode
 from uav_coop import protocol
-from uav_coop.comms.channels import CommsSpec
+from uav_coop.comms.channels import CommsSpec, DelaySpec, PathLossSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.agent import TeamReport
@@ -82,13 +82,24 @@ def test_default_mission_equals_the_in_process_core(ros_context):
     assert all(finished)  # every UAV saw the end of the mission
 
 
-def test_lossy_range_limited_mission_matches_the_core_link_for_link(ros_context, tmp_path):
-    scenario = replace(load_scenario("default"), comms=CommsSpec(range=15.0, loss=0.3), seed=3)
+@pytest.mark.parametrize(
+    "comms",
+    [
+        CommsSpec(range=15.0, loss=0.3),
+        CommsSpec(path_loss=PathLossSpec(), delay=DelaySpec(1, 3), bandwidth_bytes_per_step=140),
+    ],
+    ids=["disk+bernoulli", "pathloss+delay+bandwidth"],
+)
+def test_lossy_range_limited_mission_matches_the_core_link_for_link(ros_context, tmp_path, comms):
+    scenario = replace(load_scenario("default"), comms=comms, seed=3)
     result, _ = fly(ros_context, write(tmp_path, scenario), 4)
     core = run_mission(scenario, mode="agents")
     assert result.trajectories == core.trajectories
     assert result.messages["links"] == core.messages["links"]
-    assert result.messages["totals"]["dropped_range"] > 0 and result.messages["totals"]["dropped_loss"] > 0
+    assert result.messages["records"] == core.messages["records"]
+    totals = result.messages["totals"]
+    assert totals["dropped_loss"] > 0
+    assert totals["dropped_range"] > 0 or totals["dropped_bandwidth"] > 0
 
 
 def test_planner_parameter_is_used(ros_context):

@@ -80,3 +80,40 @@ def belief_topic(uav_id: int) -> str:
 
 def plan_topic(uav_id: int) -> str:
     return f"{uav_ns(uav_id)}/plan"
+
+
+#: ``header.frame_id`` of every lock-step message.
+FRAME_ID = "map"
+
+
+def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> int:
+    """Serialized size in bytes of a ``uav_coop_msgs/TeamMessage`` with ``n_sensed`` sensed
+    cells and ``n_plan`` plan cells, as DDS sends it: the 4-byte encapsulation header plus
+    the CDR body (each field aligned to its own size). The bandwidth and path-loss models
+    charge this size, so the in-process runner and the ROS relay charge the same."""
+    offset = 0
+
+    def put(size: int, count: int = 1) -> None:
+        nonlocal offset
+        offset += -offset % size  # CDR aligns each primitive to its size
+        offset += size * count
+
+    put(4)  # header.stamp.sec
+    put(4)  # header.stamp.nanosec
+    put(4)  # frame_id length
+    put(1, len(frame_id.encode()) + 1)  # frame_id + NUL
+    put(2)  # sender
+    put(4)  # seq
+    put(4)  # step
+    put(4, 2)  # cell_x, cell_y
+    put(2)  # heading_deg
+    for size, count in ((4, n_sensed), (4, n_sensed), (2, n_sensed)):  # sensed_x, sensed_y, sensed_target
+        put(4)
+        if count:
+            put(size, count)
+    put(4, 2)  # goal_x, goal_y
+    for _ in range(2):  # plan_x, plan_y
+        put(4)
+        if n_plan:
+            put(4, n_plan)
+    return 4 + offset

@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from uav_coop.comms.channels import CommsSpec
+from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
@@ -189,6 +189,93 @@ class _Checker:
         return int(degrees // 45) % 8
 
 
+def _probability(check: _Checker, value: Any, where: str) -> float | None:
+    p = check.number(value, where)
+    if p is not None and not 0.0 <= p <= 1.0:
+        check.fail(where, f"must be a probability in [0, 1], got {p:g}")
+        return None
+    return p
+
+
+def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
+    """The ``comms`` section (all optional; absent: perfect links)::
+
+    comms:
+      range: 15                 # disk radius, cells (null: unlimited)
+      loss: 0.1                 # Bernoulli loss probability per message
+      gilbert_elliott: {p_good_to_bad: 0.05, p_bad_to_good: 0.25, loss_good: 0.0, loss_bad: 0.9}
+      path_loss: {tx_power_dbm: 20, reference_loss_db: 40, reference_distance_m: 1, exponent: 2.7,
+                  shadowing_sigma_db: 4, noise_floor_dbm: -95, cell_size_m: 10}
+      delay: {min_steps: 0, max_steps: 2}   # uniform integer delay; equal bounds: fixed
+      bandwidth_bytes_per_step: 400         # per directed link
+    """
+    allowed = {"range", "loss", "gilbert_elliott", "path_loss", "delay", "bandwidth_bytes_per_step"}
+    if raw is None or check.mapping(raw, "comms", allowed) is None:
+        return CommsSpec()
+    radius = math.inf
+    if raw.get("range") is not None:
+        r = check.number(raw["range"], "comms.range", positive=True)
+        radius = math.inf if r is None else r
+    loss = _probability(check, raw.get("loss", 0.0), "comms.loss")
+
+    ge = None
+    if raw.get("gilbert_elliott") is not None:
+        where = "comms.gilbert_elliott"
+        fields = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
+        section = check.mapping(raw["gilbert_elliott"], where, set(fields))
+        if section is not None:
+            for key in fields[:2]:
+                if key not in section:
+                    check.fail(f"{where}.{key}", "is required")
+            defaults = {"loss_good": 0.0, "loss_bad": 1.0}
+            values = {k: _probability(check, section.get(k, defaults.get(k)), f"{where}.{k}") for k in fields}
+            if all(v is not None for v in values.values()):
+                if values["p_good_to_bad"] + values["p_bad_to_good"] == 0:  # type: ignore[operator]
+                    check.fail(where, "p_good_to_bad and p_bad_to_good cannot both be 0 (the chain never moves)")
+                else:
+                    ge = GilbertElliottSpec(**values)  # type: ignore[arg-type]
+
+    path_loss = None
+    if raw.get("path_loss") is not None:
+        where = "comms.path_loss"
+        names = set(PathLossSpec.__dataclass_fields__)
+        section = check.mapping(raw["path_loss"], where, names)
+        if section is not None:
+            ok = True
+            for key, value in section.items():
+                if key not in names:
+                    ok = False
+                    continue
+                positive = key in ("reference_distance_m", "exponent", "cell_size_m")
+                number = check.number(value, f"{where}.{key}", positive=positive)
+                if number is None:
+                    ok = False
+                elif key == "shadowing_sigma_db" and number < 0:
+                    check.fail(f"{where}.{key}", f"must be at least 0, got {number:g}")
+                    ok = False
+            if ok:
+                path_loss = PathLossSpec(**{k: float(v) for k, v in section.items()})
+
+    delay = None
+    if raw.get("delay") is not None:
+        where = "comms.delay"
+        section = check.mapping(raw["delay"], where, {"min_steps", "max_steps"})
+        if section is not None:
+            lo = check.integer(section.get("min_steps", 0), f"{where}.min_steps", minimum=0)
+            hi = check.integer(section.get("max_steps", lo if lo is not None else 0), f"{where}.max_steps", minimum=0)
+            if lo is not None and hi is not None:
+                if hi < lo:
+                    check.fail(f"{where}.max_steps", f"must be at least min_steps ({lo}), got {hi}")
+                else:
+                    delay = DelaySpec(lo, hi)
+
+    bandwidth = None
+    if raw.get("bandwidth_bytes_per_step") is not None:
+        bandwidth = check.integer(raw["bandwidth_bytes_per_step"], "comms.bandwidth_bytes_per_step", minimum=1)
+
+    return CommsSpec(radius, 0.0 if loss is None else loss, ge, path_loss, delay, bandwidth)
+
+
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing"
@@ -331,18 +418,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         check.fail("planner_options", f"must be a mapping, got {_describe(options)}")
         options = {}
 
-    comms = CommsSpec()
-    raw_comms = doc.get("comms")
-    if raw_comms is not None and check.mapping(raw_comms, "comms", {"range", "loss"}) is not None:
-        radius = math.inf
-        if raw_comms.get("range") is not None:
-            r = check.number(raw_comms["range"], "comms.range", positive=True)
-            radius = math.inf if r is None else r
-        loss = check.number(raw_comms.get("loss", 0.0), "comms.loss")
-        if loss is not None and not 0.0 <= loss <= 1.0:
-            check.fail("comms.loss", f"must be a probability in [0, 1], got {loss:g}")
-            loss = None
-        comms = CommsSpec(radius, 0.0 if loss is None else loss)
+    comms = _parse_comms(doc.get("comms"), check)
 
     if check.problems:
         raise ScenarioError(source, check.problems)
@@ -385,8 +461,5 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "vehicles": [{"start": to_paper(v.start), "heading": v.heading * 45} for v in pub.vehicles],
         "prior": {"peaks": [{"centre": to_paper(p.centre), "height": p.height, "width": p.width} for p in pub.peaks]},
         "targets": [{"cell": to_paper(t.cell), "priority": t.priority, "peak": t.peak} for t in scenario.truth.targets],
-        "comms": {
-            "range": None if math.isinf(scenario.comms.range) else scenario.comms.range,
-            "loss": scenario.comms.loss,
-        },
+        "comms": scenario.comms.to_dict(),
     }

@@ -68,13 +68,14 @@ def command_from_msg(msg: Command) -> tuple[int, int, int]:
 
 def radio_delivery_to_msg(step: int, receiver: int, messages: list[TeamMessage], stamp: Time) -> RadioDelivery:
     """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
-    were radioed (not copied field by field), ordered by sender."""
+    were radioed (not copied field by field), ordered by sent step, then sender (delayed
+    messages from earlier steps first)."""
     msg = RadioDelivery()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.step = step
     msg.receiver = receiver
-    msg.messages = sorted(messages, key=lambda m: m.sender)
+    msg.messages = sorted(messages, key=lambda m: (m.step, m.sender))
     return msg
 
 
@@ -86,7 +87,9 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     msg.sent, msg.delivered = counts.sent, counts.delivered
     msg.dropped_range = counts.dropped["range"]
     msg.dropped_loss = counts.dropped["loss"]
+    msg.dropped_bandwidth = counts.dropped["bandwidth"]
     msg.dropped_receiver_lost = counts.dropped["receiver_lost"]
+    msg.in_flight = counts.in_flight
     return msg
 
 

@@ -28,7 +28,7 @@ from visualization_msgs.msg import MarkerArray
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.relay import Relay
-from uav_coop.sim.runner import MissionResult, build_result, record_states
+from uav_coop.sim.runner import MissionResult, build_result, record_states, relay_summary
 from uav_coop.sim.world import World
 from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
 from world_sim import conversions as conv
@@ -138,7 +138,7 @@ class WorldNode(Node):
         pub = self.scenario.public
         self.n = len(pub.vehicles)
         self.world = World(pub, self.scenario.truth)
-        self.relay = Relay(self.scenario.comms, self.scenario.seed, self.n)
+        self.relay: Relay[TeamMessage] = Relay(self.scenario.comms, self.scenario.seed, self.n)
         self.trajectories: list[list[list[int]]] = [[] for _ in range(self.n)]
         record_states(self.world, self.trajectories)
 
@@ -251,14 +251,15 @@ class WorldNode(Node):
     def _relay(self) -> None:
         k = self.world.step
         positions = {vid: state.cell for vid, state in self.world.states.items()}
-        delivered: dict[int, list[TeamMessage]] = {i: [] for i in range(self.n)}
+        lost = frozenset(self.world.lost)
         for sender in sorted(self.radios):
             msg = self.radios[sender]
-            for receiver in self.relay.offer(sender, k, positions, range(self.n), frozenset(self.world.lost)):
-                delivered[receiver].append(msg)
+            size = protocol.team_message_size(len(msg.sensed_x), len(msg.plan_x))
+            self.relay.offer(sender, k, positions, range(self.n), msg, lost, size, seq=int(msg.seq))
+        delivered = self.relay.collect(k, lost)  # this step's and delayed earlier ones
         stamp = conv.sim_time(k, self.step_period)
         for i in sorted(self.live):  # one delivery per live UAV, even an empty one: it closes the step
-            self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered[i], stamp))
+            self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered.get(i, []), stamp))
         self.answered = set(self.radios)
         self.commands = {}
         self.phase = Phase.COMMAND
@@ -307,8 +308,7 @@ class WorldNode(Node):
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
         self._publish_stats(stamp)
         messages = {
-            "totals": self.relay.totals(),
-            "links": self.relay.to_dict(),
+            **relay_summary(self.relay, self.world.step),
             "late_commands": self.late_commands,
             "late_radio": self.late_radio,
             "lost_uavs": sorted(self.world.lost),

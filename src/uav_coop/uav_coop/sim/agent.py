@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from uav_coop.protocol import team_message_size
 from uav_coop.scenario import PublicInfo
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
@@ -34,6 +35,12 @@ class TeamReport:
     sensed: tuple[tuple[Cell, int | None], ...]
     goal: Cell | None = None
     plan: tuple[Cell, ...] = ()
+
+
+def report_size(report: TeamReport) -> int:
+    """Bytes the report takes on the radio: its ``TeamMessage``'s serialized size
+    (:func:`uav_coop.protocol.team_message_size`)."""
+    return team_message_size(len(report.sensed), len(report.plan))
 
 
 @dataclass

@@ -13,7 +13,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -22,6 +22,9 @@ from uav_coop.search import bounds
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, create_planner
 from uav_coop.sim.world import World
+
+if TYPE_CHECKING:
+    from uav_coop.sim.relay import Relay
 
 RESULTS_FORMAT = "uav_coop.results/1"
 
@@ -157,14 +160,14 @@ def _run_agents(
 ) -> MissionResult:
     """One agent per vehicle, radio through the relay; the lock-step exchange of the ROS
     system: observe (own reading) → radio → relay → plan → command → advance."""
-    from uav_coop.sim.agent import Agent
+    from uav_coop.sim.agent import Agent, TeamReport, report_size
     from uav_coop.sim.relay import Relay
 
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
     agents = [Agent(pub, i, name, dict(options)) for i in range(len(pub.vehicles))]
-    relay = Relay(scenario.comms, scenario.seed, len(agents))
+    relay: Relay[TeamReport] = Relay(scenario.comms, scenario.seed, len(agents))
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
@@ -181,8 +184,19 @@ def _run_agents(
         }
         positions = {vid: state.cell for vid, state in world.states.items()}
         for sender in sorted(reports):
-            for receiver in relay.offer(sender, world.step, positions, range(len(agents))):
-                agents[receiver].receive(reports[sender])
+            report = reports[sender]
+            relay.offer(
+                sender,
+                world.step,
+                positions,
+                range(len(agents)),
+                report,
+                size_bytes=report_size(report),
+                seq=report.seq,
+            )
+        for receiver, delivered in sorted(relay.collect(world.step).items()):
+            for report in delivered:
+                agents[receiver].receive(report)
         t0 = time.perf_counter()
         plans = [agent.decide() for agent in agents]
         plan_seconds.append(time.perf_counter() - t0)
@@ -190,8 +204,18 @@ def _run_agents(
             record_plans.append(plans)
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
         record_states(world, trajectories)
-    links = {"totals": relay.totals(), "links": relay.to_dict()}
+    links = relay_summary(relay, world.step)
     return build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
+
+
+def relay_summary(relay: Relay[Any], end_step: int) -> dict[str, Any]:
+    """The ``messages`` section of results: totals, per-link counts and timing, and every
+    message's record (shared by the in-process runner and the ROS world node)."""
+    return {
+        "totals": relay.totals(),
+        "links": relay.to_dict(end_step),
+        "records": relay.records_to_dict(),
+    }
 
 
 def record_states(world: World, trajectories: list[list[list[int]]]) -> None:
