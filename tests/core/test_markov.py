@@ -80,9 +80,9 @@ def test_estimates_converge_to_the_true_transition_matrix(order):
     matrix, states = random_chain(order, 4, 60_000, rng)
     p = FuzzyMarkovPredictor(STATES, max_order=2, order=order)
     feed(p, states)
-    estimated = np.array(
-        [p.transition_probabilities(order, ctx) for ctx in np.ndindex(*(4,) * order)]
-    ).reshape(matrix.shape)
+    estimated = np.array([p.transition_probabilities(order, ctx) for ctx in np.ndindex(*(4,) * order)]).reshape(
+        matrix.shape
+    )
     assert np.abs(estimated - matrix).max() < 0.03
 
 
@@ -120,3 +120,35 @@ def test_update_time_predictor_counts_intervals_between_updates():
     assert u.predictor.predict().state == 0
     assert u.horizon(15) == 1
     assert u.horizon(19) == 4  # four silent steps already: the horizon is at least that
+
+
+def test_oracle_distributions_by_hand():
+    from uav_coop.comms.channels import GilbertElliottSpec
+    from uav_coop.comms.oracle import (
+        bernoulli_state_distribution,
+        gilbert_elliott_state_distribution,
+        most_likely,
+    )
+
+    states = IntervalStates((1, 3))  # t = 1 | t >= 2
+    # Bernoulli p = 0.3: P(T = 1) = 0.7, the rest 0.3.
+    np.testing.assert_allclose(bernoulli_state_distribution(0.3, states), [0.7, 0.3])
+    # Gilbert-Elliott from good: the chain moves first, then the message is sent:
+    # P(T = 1) = (1 - p_gb)(1 - l_g) + p_gb (1 - l_b) = 0.9 * 0.9 + 0.1 * 0.2 = 0.83.
+    ge = GilbertElliottSpec(p_good_to_bad=0.1, p_bad_to_good=0.4, loss_good=0.1, loss_bad=0.8)
+    np.testing.assert_allclose(gilbert_elliott_state_distribution(ge, states, False), [0.83, 0.17])
+    # From bad: 0.4 * 0.9 + 0.6 * 0.2 = 0.48 -> the longer state is as likely as not: tie rule.
+    from_bad = gilbert_elliott_state_distribution(ge, states, True)
+    np.testing.assert_allclose(from_bad, [0.48, 0.52])
+    assert most_likely(from_bad) == 1 and most_likely(np.array([0.5, 0.5])) == 1
+
+
+def test_learned_predictor_catches_up_with_the_oracle_on_a_bursty_link():
+    from uav_coop.studies.predictor import BENCH_MODELS, score
+
+    scores = score(BENCH_MODELS[2], n_intervals=400, seeds=6, seed=3)
+    learned, oracle = scores["learned"], scores["oracle"]
+    assert oracle.accuracy(200) - learned.accuracy(200) < 0.03
+    assert learned.accuracy(0, 20) < learned.accuracy(200)  # it learns
+    again = score(BENCH_MODELS[2], n_intervals=400, seeds=6, seed=3)["learned"]
+    np.testing.assert_array_equal(again.hits, learned.hits)  # deterministic in the seed

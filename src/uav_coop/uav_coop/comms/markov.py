@@ -127,7 +127,7 @@ class FuzzyMarkovPredictor:
         samples = int(self.counts[order].sum())
         q = self.states.count
         parameters = q**order * (q - 1)
-        return -2.0 * self.log_likelihood(order) + parameters * math.log(max(samples, 1))
+        return float(-2.0 * self.log_likelihood(order) + parameters * math.log(max(samples, 1)))
 
     def select_order(self) -> int:
         """The order of least BIC among ``0..max_order`` that the history supports; ties go to
@@ -135,7 +135,7 @@ class FuzzyMarkovPredictor:
         usable = [n for n in range(self.max_order + 1) if self.counts[n].sum() > 0]
         if not usable:
             return 0
-        return min(usable, key=lambda n: (self.bic(n), n))
+        return int(min(usable, key=lambda n: (self.bic(n), n)))
 
     @property
     def order(self) -> int:
