@@ -85,7 +85,7 @@ def test_no_message_crosses_a_link_longer_than_the_range():
     assert totals["delivered"] == len(distances)
 
 
-def test_receiver_counts_gaps_and_ignores_duplicates_and_stale_states():
+def test_receiver_counts_gaps_ignores_duplicates_and_uses_late_news_without_rolling_back():
     pub = load_scenario("default").public
     agent = Agent(pub, 0, "mppp")
 
@@ -95,11 +95,16 @@ def test_receiver_counts_gaps_and_ignores_duplicates_and_stale_states():
     assert agent.receive(report(0, 0, (49, 0)))
     assert agent.receive(report(3, 3, (46, 3)))  # seq 1 and 2 lost
     assert not agent.receive(report(3, 3, (46, 3)))  # duplicate
-    assert not agent.receive(report(2, 2, (47, 2)))  # late, older than what we have
     stats = agent.reception[1]
-    assert (stats.received, stats.gaps, stats.duplicates) == (2, 2, 2)
-    assert agent.team[1].cell == (46, 3)
-    assert not agent.belief.visited[47, 2]  # a dropped duplicate changes nothing
+    assert (stats.received, stats.gaps, stats.duplicates, stats.reordered) == (2, 2, 1, 0)
+    before = agent.belief.visited.copy()
+    assert not agent.receive(report(3, 3, (46, 3)))  # a duplicate changes nothing
+    np.testing.assert_array_equal(agent.belief.visited, before)
+    assert agent.receive(report(2, 2, (47, 2)))  # delayed, overtaken: still news
+    assert (stats.received, stats.gaps, stats.duplicates, stats.reordered) == (3, 1, 2, 1)
+    assert agent.belief.visited[47, 2]  # its reading counts ...
+    assert agent.team[1].cell == (46, 3)  # ... but it does not roll the teammate back
+    assert not agent.receive(report(2, 2, (47, 2)))  # and it is a duplicate the second time
     with pytest.raises(ValueError, match="unknown sender"):
         agent.receive(replace(report(9, 9, (1, 1)), sender=0))
 

@@ -156,6 +156,14 @@ class SearchBelief:
         else:
             self.flatten(found_peak)
 
+    def assume_visited(self, cells: Iterable[Cell]) -> None:
+        """Make ``cells`` sites of ``D`` without sensing them (``Mp`` is unchanged): cells a
+        teammate out of contact is predicted to cover (OLFO). For a planning copy only."""
+        for x, y in cells:
+            if not self.visited[x, y]:
+                self.visited[x, y] = True
+                self._pending_sites.append((x, y))
+
     def flatten(self, peak_index: int) -> None:
         """Ideal map flattening: remove peak ``peak_index`` from ``Mp`` once its target is found."""
         if not self.found[peak_index]:

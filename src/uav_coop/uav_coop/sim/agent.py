@@ -8,9 +8,12 @@ belief's updates commute), so the distributed mission equals the shared one step
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from uav_coop.comms.markov import FuzzyMarkovPredictor, IntervalStates, UpdateTimePredictor
+from uav_coop.estimation.teammates import TeammateEstimator, TeammateModel
 from uav_coop.protocol import team_message_size
 from uav_coop.scenario import PublicInfo
 from uav_coop.search.kinematics import Cell
@@ -45,18 +48,27 @@ def report_size(report: TeamReport) -> int:
 
 @dataclass
 class ReceptionStats:
-    """Per-teammate reception as the receiver sees it (gaps found by sequence number)."""
+    """Per-teammate reception as the receiver sees it, from sequence numbers alone: a
+    repeated seq is a duplicate; a seq below the highest seen arrived out of order (a
+    delayed message, still news); ``gaps`` counts the seqs below the highest never received
+    (so far: a late arrival fills one)."""
 
     received: int = 0
     duplicates: int = 0
-    gaps: int = 0  # messages missing between consecutive received sequence numbers
-    last_seq: int = -1
-    last_step: int = -1
+    reordered: int = 0
+    max_seq: int = -1
+    last_step: int = -1  # sent step of the newest report received
+    seen: set[int] = field(default_factory=set)
+
+    @property
+    def gaps(self) -> int:
+        return self.max_seq + 1 - self.received
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "received": self.received,
             "duplicates": self.duplicates,
+            "reordered": self.reordered,
             "gaps": self.gaps,
             "last_step": self.last_step,
         }
@@ -71,6 +83,7 @@ class Agent:
     vehicle_id: int
     planner_name: str = "mppp"
     planner_options: dict[str, Any] = field(default_factory=dict)
+    teammates: TeammateModel = field(default_factory=TeammateModel)
 
     def __post_init__(self) -> None:
         pub = self.public
@@ -85,6 +98,19 @@ class Agent:
         self.reception: dict[int, ReceptionStats] = {
             i: ReceptionStats() for i in range(len(pub.vehicles)) if i != self.vehicle_id
         }
+        states = IntervalStates(self.teammates.thresholds)
+        self.predictors: dict[int, UpdateTimePredictor] = {
+            i: UpdateTimePredictor(FuzzyMarkovPredictor(states, self.teammates.max_order, self.teammates.order))
+            for i in self.reception
+        }
+        self.estimators: dict[int, TeammateEstimator] = {}
+        if self.teammates.policy == "olfo":
+            self.estimators = {
+                i: TeammateEstimator(
+                    pub.vehicles[i].start, pub.vehicles[i].heading, pub.width, pub.height, self.teammates.estimator
+                )
+                for i in self.reception
+            }
         self.seq = 0
         self.step = -1
         self.last_plan: Plan | None = None
@@ -121,23 +147,56 @@ class Agent:
         if report.sender == self.vehicle_id or report.sender not in self.reception:
             raise ValueError(f"UAV {self.vehicle_id} got a report from unknown sender {report.sender}")
         stats = self.reception[report.sender]
-        if report.seq <= stats.last_seq:
+        if report.seq in stats.seen:
             stats.duplicates += 1
             return False
-        stats.gaps += report.seq - stats.last_seq - 1
-        stats.last_seq = report.seq
+        stats.seen.add(report.seq)
         stats.received += 1
-        if report.step >= stats.last_step:
+        if report.seq < stats.max_seq:
+            stats.reordered += 1  # late, but news: its readings still count
+        stats.max_seq = max(stats.max_seq, report.seq)
+        if report.step >= stats.last_step:  # a late report never rolls the teammate back
             stats.last_step = report.step
             self.team[report.sender] = VehicleState(report.sender, report.cell, report.heading)
         for cell, found in report.sensed:
             self.belief.sense(cell, found)
+        self._heard(report)
         return True
+
+    def _heard(self, report: TeamReport) -> None:
+        self.predictors[report.sender].heard(self.step)  # news arrived now, whatever its age
+        if report.sender in self.estimators:
+            self.estimators[report.sender].update(report.step, report.cell, report.heading, report.plan)
+
+    def planning_view(self) -> TeamView:
+        """The team and belief this UAV plans on at its current step: the last received
+        states (naive), or with stale teammates predicted (OLFO, :class:`TeammateModel`)."""
+        vehicles = []
+        predicted_sites: list[Cell] = []
+        for i in sorted(self.team):
+            stats = self.reception.get(i)
+            if stats is None or i not in self.estimators or stats.last_step >= self.step:
+                vehicles.append(self.team[i])
+                continue
+            estimator = self.estimators[i]
+            cell, heading = estimator.predict(self.step)
+            vehicles.append(VehicleState(i, cell, heading))
+            # Cells it covers from its last report until the next update is due (eq. 16's
+            # worst case), as far as its announced plan (and a short extrapolation) reach.
+            last = max(stats.last_step, 0)
+            due = last + math.ceil(self.predictors[i].horizon(self.step))
+            reach = last + len(estimator.plan) + estimator.max_extrapolation
+            if self.teammates.predicted_sites:
+                predicted_sites += estimator.path(last + 1, min(max(self.step, due), reach))
+        belief = self.belief
+        if predicted_sites:
+            belief = self.belief.copy()
+            belief.assume_visited(predicted_sites)
+        return TeamView(self.step, belief, tuple(vehicles))
 
     def decide(self) -> Plan:
         """Plan the team on this agent's own belief and view (the sequential PPP/MPPP
         negotiation played out locally) and keep this UAV's part."""
-        vehicles = tuple(self.team[i] for i in sorted(self.team))
-        own = self.planner.plan_for(TeamView(self.step, self.belief, vehicles), self.vehicle_id)
+        own = self.planner.plan_for(self.planning_view(), self.vehicle_id)
         self.last_plan = own
         return own

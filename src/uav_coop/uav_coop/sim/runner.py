@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import Scenario, to_paper
 from uav_coop.search import bounds
 from uav_coop.search.maps import SearchBelief
@@ -106,6 +107,7 @@ def run_mission(
     distributions: list[np.ndarray] | None = None,
     record_plans: list[list[Plan]] | None = None,
     mode: str = "auto",
+    teammates: TeammateModel | None = None,
 ) -> MissionResult:
     """Run one mission in process. ``algorithm``/``planner_options`` override the
     scenario's. ``record_plans``, if given, receives every step's plans (for inspection).
@@ -114,14 +116,18 @@ def run_mission(
     only); ``"agents"`` runs one :class:`~uav_coop.sim.agent.Agent` per vehicle that talks
     through the scenario's channel models, exactly the exchange of the ROS system;
     ``"auto"`` (default) takes ``shared`` for perfect links and ``agents`` otherwise. Under
-    perfect links both give the same mission.
+    perfect links both give the same mission. ``teammates`` (agents only): how each UAV
+    treats teammates between updates, naive (default) or OLFO.
     """
     if mode not in ("auto", "shared", "agents"):
         raise ValueError(f"mode must be 'auto', 'shared' or 'agents', got {mode!r}")
     if mode == "shared" and not scenario.comms.perfect:
         raise ValueError("mode 'shared' assumes perfect communication; this scenario's links are not perfect")
-    if mode == "agents" or (mode == "auto" and not scenario.comms.perfect):
-        return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans)
+    if teammates is not None and teammates.policy != "naive" and mode == "shared":
+        raise ValueError("mode 'shared' has no teammates to estimate; use mode 'agents' for OLFO")
+    if mode == "agents" or (mode == "auto" and (not scenario.comms.perfect or teammates is not None)):
+        model = teammates or TeammateModel()
+        return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans, model)
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
@@ -157,6 +163,7 @@ def _run_agents(
     with_bounds: bool,
     distributions: list[np.ndarray] | None,
     record_plans: list[list[Plan]] | None,
+    teammates: TeammateModel,
 ) -> MissionResult:
     """One agent per vehicle, radio through the relay; the lock-step exchange of the ROS
     system: observe (own reading) → radio → relay → plan → command → advance."""
@@ -166,7 +173,7 @@ def _run_agents(
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
-    agents = [Agent(pub, i, name, dict(options)) for i in range(len(pub.vehicles))]
+    agents = [Agent(pub, i, name, dict(options), teammates) for i in range(len(pub.vehicles))]
     relay: Relay[TeamReport] = Relay(scenario.comms, scenario.seed, len(agents))
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]

@@ -1,0 +1,116 @@
+"""Teammate estimation (Kalman + announced plan) and the OLFO policy of the agents."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
+from uav_coop.estimation.teammates import EstimatorConfig, TeammateEstimator, TeammateModel
+from uav_coop.scenario import load_scenario
+from uav_coop.sim.agent import Agent
+from uav_coop.sim.relay import Relay
+from uav_coop.sim.runner import run_mission
+from uav_coop.sim.world import World
+
+
+def test_the_filter_tracks_a_straight_flyer_between_sparse_reports():
+    """Reports every 4 steps of a UAV flying east at one cell per step, no plan: the
+    filter's prediction beats holding the last report at every step in between."""
+    est = TeammateEstimator((0, 10), 0, 50, 50, EstimatorConfig(max_extrapolation=10))
+    for k in range(0, 24, 4):
+        est.update(k, (k, 10), 0, ())
+    errors_filter, errors_naive = [], []
+    for k in range(21, 24):
+        cell, heading = est.predict(k)
+        errors_filter.append(math.dist(cell, (k, 10)))
+        errors_naive.append(math.dist((20, 10), (k, 10)))
+        assert heading == 0
+    assert max(errors_filter) <= 1.0 < min(errors_naive) + 1e-9
+
+
+def test_the_announced_plan_predicts_exactly_while_it_lasts_then_extrapolation_is_capped():
+    plan = ((11, 11), (12, 12), (13, 13))
+    est = TeammateEstimator((10, 10), 1, 50, 50, EstimatorConfig(max_extrapolation=2))
+    est.update(0, (10, 10), 1, plan)
+    assert [est.predict(k) for k in (0, 1, 2, 3)] == [((10, 10), 1), ((11, 11), 1), ((12, 12), 1), ((13, 13), 1)]
+    far = [est.predict(k)[0] for k in (10, 20, 40)]
+    assert far[0] == far[1] == far[2]  # no unbounded straight line past the plan
+    assert math.dist(far[0], (13, 13)) <= 2 * math.sqrt(2) + 1
+    corner = TeammateEstimator((48, 48), 1, 50, 50, EstimatorConfig(max_extrapolation=10))
+    corner.update(0, (48, 48), 1, ((49, 49),))
+    assert corner.predict(8)[0] == (49, 49)  # clamped to the grid
+    est.update(0, (30, 30), 1, ())  # an older report than the newest is ignored... (same step: accepted)
+    est.update(-1, (0, 0), 1, ())
+    assert est.report_cell == (30, 30)
+
+
+def lossy(seed=4):
+    ge = GilbertElliottSpec(p_good_to_bad=0.2, p_bad_to_good=0.2, loss_good=0.0, loss_bad=1.0)
+    return replace(load_scenario("default"), comms=CommsSpec(range=15.0, gilbert_elliott=ge), seed=seed)
+
+
+def fly_and_score(scenario, policy, steps=120, max_gap=12):
+    """Agents by hand; per step, the error of every stale teammate's planned position
+    against the truth (the UAV's estimate during a gap of at most ``max_gap`` steps since
+    its last report: longer silences are beyond any prediction, and the Markov horizon)."""
+    pub = scenario.public
+    model = TeammateModel(policy)
+    agents = [Agent(pub, i, "mppp", {}, model) for i in range(len(pub.vehicles))]
+    relay = Relay(scenario.comms, scenario.seed, len(agents))
+    world = World(pub, scenario.truth)
+    own = {i: set() for i in range(len(agents))}
+    heard = {i: set() for i in range(len(agents))}
+    squared = []
+    for _ in range(steps):
+        readings = world.sense()
+        if world.all_found:
+            break
+        positions = {v: s.cell for v, s in world.states.items()}
+        for r in readings:
+            own[r.vehicle_id].add(r.cell)
+            report = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
+            relay.offer(r.vehicle_id, world.step, positions, range(len(agents)), report)
+        for receiver, got in relay.collect(world.step).items():
+            for report in got:
+                agents[receiver].receive(report)
+                heard[receiver] |= {c for c, _ in report.sensed}
+        for a in agents:
+            view = a.planning_view()
+            for v in view.vehicles:
+                last = a.reception[v.vehicle_id].last_step if v.vehicle_id != a.vehicle_id else world.step
+                if 0 <= last < world.step and world.step - last <= max_gap:
+                    squared.append(math.dist(v.cell, positions[v.vehicle_id]) ** 2)
+        world.advance({a.vehicle_id: a.decide().wanted_heading for a in agents})
+    return agents, own, heard, math.sqrt(np.mean(squared))
+
+
+def test_olfo_estimates_stale_teammates_better_than_the_naive_policy():
+    _, _, _, rmse_naive = fly_and_score(lossy(), "naive")
+    _, _, _, rmse_olfo = fly_and_score(lossy(), "olfo")
+    assert rmse_olfo < 0.8 * rmse_naive  # measured: 5.2 vs 7.1 cells
+
+
+@pytest.mark.parametrize("predicted_sites", [False, True])
+def test_an_olfo_agent_still_knows_only_its_own_readings_and_what_it_received(predicted_sites):
+    scenario = lossy(seed=8)
+    pub = scenario.public
+    agents, own, heard, _ = fly_and_score(scenario, "olfo", steps=80)
+    for a in agents:
+        expected = np.zeros((pub.width, pub.height), bool)
+        for x, y in own[a.vehicle_id] | heard[a.vehicle_id]:
+            expected[x, y] = True
+        np.testing.assert_array_equal(a.belief.visited, expected)  # predictions never leak into it
+
+
+def test_olfo_missions_are_deterministic_and_equal_naive_under_perfect_links():
+    s = load_scenario("default")
+    naive = run_mission(s, "mppp", with_bounds=False, mode="agents")
+    olfo = run_mission(s, "mppp", with_bounds=False, mode="agents", teammates=TeammateModel("olfo"))
+    assert olfo.trajectories == naive.trajectories  # nobody is ever stale
+    a = run_mission(lossy(), "mppp", with_bounds=False, teammates=TeammateModel("olfo"))
+    b = run_mission(lossy(), "mppp", with_bounds=False, teammates=TeammateModel("olfo"))
+    assert a.mission_dict() == b.mission_dict()
+    with pytest.raises(ValueError, match="teammate policy must be one of naive, olfo"):
+        TeammateModel("psychic")
