@@ -5,21 +5,24 @@
 # and leaves results.json, trajectories.png and the nodes' logs in DIR.
 #
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
-#                          [--deadline SECONDS] [--timeout SECONDS] [--pace SECONDS]
+#                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
+#                          [--pace SECONDS]
 #
-# Defaults: --scenario default, --out out/mission, the scenario's seed and planner,
+# Defaults: --scenario default, --out out/mission, the scenario's seed, planner and
+# teammate policy,
 # --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds); --pace S
 # makes each step last at least S wall seconds, to watch the mission with topic.sh.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-scenario=default out=out/mission seed="" planner="" deadline=2 timeout=600 pace=0
-usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
+scenario=default out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
     --out) out="${2:?--out needs a value}"; shift 2 ;;
     --seed) seed="${2:?--seed needs a value}"; shift 2 ;;
     --planner) planner="${2:?--planner needs a value}"; shift 2 ;;
+    --teammates) teammates="${2:?--teammates needs a value}"; shift 2 ;;
     --deadline) deadline="${2:?--deadline needs a value}"; shift 2 ;;
     --timeout) timeout="${2:?--timeout needs a value}"; shift 2 ;;
     --pace) pace="${2:?--pace needs a value}"; shift 2 ;;
@@ -28,6 +31,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 case "$seed" in ''|[0-9]*) ;; *) echo "run_mission.sh: --seed must be a non-negative integer" >&2; exit 2 ;; esac
+case "$teammates" in ''|naive|olfo) ;; *) echo "run_mission.sh: --teammates must be naive or olfo, got '$teammates'" >&2; exit 2 ;; esac
 
 "$WS/setup.sh" --quiet
 # shellcheck disable=SC1091
@@ -76,6 +80,7 @@ world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline" --pace "$
 [ -n "$planner" ] && world_args+=(-- -p "algorithm:=$planner")
 uav_args=(--scenario "$scenario")
 [ -n "$planner" ] && uav_args+=(--planner "$planner")
+[ -n "$teammates" ] && uav_args+=(--teammates "$teammates")
 
 started=$(date +%s.%N)
 setsid "$WS/start_world.sh" "${world_args[@]}" > "$out/logs/world.log" 2>&1 &

@@ -114,3 +114,26 @@ def test_olfo_missions_are_deterministic_and_equal_naive_under_perfect_links():
     assert a.mission_dict() == b.mission_dict()
     with pytest.raises(ValueError, match="teammate policy must be one of naive, olfo"):
         TeammateModel("psychic")
+
+
+def test_teammates_scenario_section_round_trips_and_names_bad_fields():
+    from uav_coop.scenario import ScenarioError, parse_scenario, scenario_to_dict
+
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["teammates"] = {"policy": "olfo", "thresholds": [2, 4, 8], "max_order": 3, "order": 1}
+    model = parse_scenario(doc).teammates
+    assert model == TeammateModel("olfo", (2.0, 4.0, 8.0), 3, 1)
+    assert parse_scenario(scenario_to_dict(replace(load_scenario("default"), teammates=model))).teammates == model
+    doc["teammates"] = {"policy": "psychic", "thresholds": [3, 2], "max_order": 0, "predicted_sites": "yes"}
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc)
+    for expected in (
+        "teammates.policy: must be one of naive, olfo, got str 'psychic'",
+        "teammates.thresholds: must increase strictly, got [3, 2]",
+        "teammates.max_order: must be at least 1, got 0",
+        "teammates.predicted_sites: must be true or false, got str 'yes'",
+    ):
+        assert expected in str(info.value)
+    doc["teammates"] = {"order": 3}
+    with pytest.raises(ScenarioError, match=r"teammates.order: must be at most max_order \(2\), got 3"):
+        parse_scenario(doc)

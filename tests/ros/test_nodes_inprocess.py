@@ -12,7 +12,8 @@ from rclpy.parameter import Parameter
 from uav_agent import conversions as agent_conv
 from uav_agent.agent_node import AgentNode
 from uav_coop import protocol
-from uav_coop.comms.channels import CommsSpec, DelaySpec, PathLossSpec
+from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
+from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.agent import TeamReport
@@ -191,3 +192,15 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         for node in (agent, driver):
             executor.remove_node(node)
             node.destroy_node()
+
+
+def test_olfo_agents_fly_the_core_olfo_mission(ros_context, tmp_path):
+    bursty = GilbertElliottSpec(p_good_to_bad=0.2, p_bad_to_good=0.2, loss_good=0.0, loss_bad=1.0)
+    scenario = replace(load_scenario("default"), comms=CommsSpec(range=15.0, gilbert_elliott=bursty), seed=4)
+    result, _ = fly(
+        ros_context, write(tmp_path, scenario), 4, agent_params=[Parameter("teammate_policy", value="olfo")]
+    )
+    olfo = run_mission(scenario, mode="agents", teammates=TeammateModel("olfo"))
+    naive = run_mission(scenario, mode="agents")
+    assert result.trajectories == olfo.trajectories
+    assert olfo.trajectories != naive.trajectories  # the policy made a difference here

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from dataclasses import replace
 
 import rclpy
 from nav_msgs.msg import OccupancyGrid, Path
@@ -24,6 +25,7 @@ from rclpy.parameter import Parameter
 
 from uav_agent import conversions as conv
 from uav_coop import protocol
+from uav_coop.estimation.teammates import POLICIES
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
@@ -77,6 +79,22 @@ class AgentNode(Node):
                 integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)],
             ),
         )
+        self.declare_parameter(
+            "teammate_policy",
+            "",
+            ParameterDescriptor(
+                description="teammates between updates: naive (last received state) or olfo (predicted); "
+                "empty: the scenario's"
+            ),
+        )
+        self.declare_parameter(
+            "markov_order",
+            -1,
+            ParameterDescriptor(
+                description="order of the update-time Markov chain; -1: the scenario's (null there: chosen by BIC)",
+                integer_range=[IntegerRange(from_value=-1, to_value=8, step=1)],
+            ),
+        )
         self.add_on_set_parameters_callback(self._refuse_changes)
 
         uav_id = self.get_parameter("uav_id").value
@@ -92,7 +110,16 @@ class AgentNode(Node):
         if self.step_period <= 0:
             raise ValueError("parameter step_period_s: must be positive")
         self.publish_every = int(self.get_parameter("publish_every").value)
-        self.agent = Agent(scenario.public, uav_id, planner, options)
+        teammates = scenario.teammates
+        policy = self.get_parameter("teammate_policy").value
+        if policy:
+            if policy not in POLICIES:
+                raise ValueError(f"parameter teammate_policy: must be one of {', '.join(POLICIES)}, got {policy!r}")
+            teammates = replace(teammates, policy=policy)
+        order = int(self.get_parameter("markov_order").value)
+        if order >= 0:
+            teammates = replace(teammates, order=order, max_order=max(order, teammates.max_order, 1))
+        self.agent = Agent(scenario.public, uav_id, planner, options, teammates)
         self.uav_id = uav_id
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
@@ -119,7 +146,9 @@ class AgentNode(Node):
         # not ordered against each other.
         self.early: list[RadioDelivery] = []
         self.finished = False
-        self.get_logger().info(f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}")
+        self.get_logger().info(
+            f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}, teammates {teammates.policy}"
+        )
 
     def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")

@@ -55,10 +55,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     options = dict(scenario.planner_options)
     options.update(dict(_parse_option(o) for o in args.option))
     create_planner(algorithm, scenario.public, **options)  # reject bad options before any work
-    if args.seed is not None:
-        from dataclasses import replace
+    from dataclasses import replace
 
+    if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)
+    if args.teammates is not None:
+        scenario = replace(scenario, teammates=replace(scenario.teammates, policy=args.teammates))
     t0 = time.perf_counter()
     result = run_mission(scenario, algorithm, options)
     wall = time.perf_counter() - t0
@@ -68,7 +70,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_plot:
         written.append(trajectory_plot(scenario, result, out / "trajectories.png"))
     b = result.bounds
-    print(f"scenario {result.scenario} ({scenario.source}), planner {algorithm.upper()}, seed {result.seed}")
+    print(
+        f"scenario {result.scenario} ({scenario.source}), planner {algorithm.upper()}, seed {result.seed}, "
+        f"teammates {scenario.teammates.policy}"
+    )
     print(
         f"  steps {result.steps} of k_max {result.k_max}; all targets found: {'yes' if result.all_found else 'no'}; "
         f"credits {result.credits}/{result.max_credits}"
@@ -241,6 +246,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="planner option, e.g. assignment=fixed (PPP/MPPP); repeatable",
     )
     run.add_argument("--seed", type=int, help="override the scenario's seed")
+    run.add_argument(
+        "--teammates",
+        choices=["naive", "olfo"],
+        help="how a UAV treats teammates it has no fresh news from: their last received state (naive) "
+        "or OLFO prediction; overrides the scenario's 'teammates.policy' (matters only on imperfect links)",
+    )
     run.add_argument("--out", default="out/run", help="output folder (default: %(default)s)")
     run.add_argument("--no-plot", action="store_true", help="skip the trajectory plot")
     run.set_defaults(func=_cmd_run)

@@ -12,6 +12,7 @@ world and the bounds read.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -21,6 +22,7 @@ from typing import Any
 import yaml
 
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
+from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
@@ -81,6 +83,7 @@ class Scenario:
     seed: int = 0
     source: str = "<memory>"
     comms: CommsSpec = field(default_factory=CommsSpec)  # the world's channel model
+    teammates: TeammateModel = field(default_factory=TeammateModel)  # the UAVs' policy between updates
 
     @property
     def name(self) -> str:
@@ -276,6 +279,54 @@ def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
     return CommsSpec(radius, 0.0 if loss is None else loss, ge, path_loss, delay, bandwidth)
 
 
+def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
+    """The ``teammates`` section (all optional; absent: naive)::
+
+    teammates:
+      policy: olfo              # naive | olfo
+      thresholds: [1, 3, 6, 12] # fuzzy interval states l_1..l_max, steps (seed 000 eq. 5)
+      max_order: 2              # Markov chain orders considered
+      order: null               # fixed order, or null: chosen from data (BIC)
+      predicted_sites: false    # OLFO: predicted coverage also lowers D
+    """
+    allowed = {"policy", "thresholds", "max_order", "order", "predicted_sites"}
+    if raw is None or check.mapping(raw, "teammates", allowed) is None:
+        return TeammateModel()
+    default = TeammateModel()
+    policy = raw.get("policy", default.policy)
+    if policy not in POLICIES:
+        check.fail("teammates.policy", f"must be one of {', '.join(POLICIES)}, got {_describe(policy)}")
+        policy = default.policy
+    thresholds = default.thresholds
+    if "thresholds" in raw:
+        values = raw["thresholds"]
+        numbers = (
+            [check.number(v, f"teammates.thresholds[{i}]", positive=True) for i, v in enumerate(values)]
+            if isinstance(values, list) and values
+            else None
+        )
+        if numbers is None:
+            check.fail("teammates.thresholds", f"must be a non-empty list of numbers, got {_describe(values)}")
+        elif all(n is not None for n in numbers):
+            if any(b <= a for a, b in itertools.pairwise(numbers)):  # type: ignore[operator]
+                check.fail("teammates.thresholds", f"must increase strictly, got {values}")
+            else:
+                thresholds = tuple(float(n) for n in numbers)  # type: ignore[arg-type]
+    max_order = check.integer(raw.get("max_order", default.max_order), "teammates.max_order", minimum=1)
+    max_order = default.max_order if max_order is None else max_order
+    order = raw.get("order")
+    if order is not None:
+        order = check.integer(order, "teammates.order", minimum=0)
+        if order is not None and order > max_order:
+            check.fail("teammates.order", f"must be at most max_order ({max_order}), got {order}")
+            order = None
+    sites = raw.get("predicted_sites", default.predicted_sites)
+    if not isinstance(sites, bool):
+        check.fail("teammates.predicted_sites", f"must be true or false, got {_describe(sites)}")
+        sites = default.predicted_sites
+    return TeammateModel(policy, thresholds, max_order, order, predicted_sites=sites)
+
+
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing"
@@ -295,6 +346,7 @@ _TOP_FIELDS = {
     "targets",
     "description",
     "comms",
+    "teammates",
 }
 
 
@@ -419,6 +471,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         options = {}
 
     comms = _parse_comms(doc.get("comms"), check)
+    teammates = _parse_teammates(doc.get("teammates"), check)
 
     if check.problems:
         raise ScenarioError(source, check.problems)
@@ -432,7 +485,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         create_planner(algorithm, public, **options)
     except (PlannerOptionError, ValueError) as exc:
         raise ScenarioError(source, [f"planner_options: {exc}"]) from None
-    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms)
+    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms, teammates)
 
 
 def border_team(width: int, height: int, m: int) -> list[dict[str, Any]]:
@@ -462,4 +515,11 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "prior": {"peaks": [{"centre": to_paper(p.centre), "height": p.height, "width": p.width} for p in pub.peaks]},
         "targets": [{"cell": to_paper(t.cell), "priority": t.priority, "peak": t.peak} for t in scenario.truth.targets],
         "comms": scenario.comms.to_dict(),
+        "teammates": {
+            "policy": scenario.teammates.policy,
+            "thresholds": list(scenario.teammates.thresholds),
+            "max_order": scenario.teammates.max_order,
+            "order": scenario.teammates.order,
+            "predicted_sites": scenario.teammates.predicted_sites,
+        },
     }

@@ -116,17 +116,16 @@ def run_mission(
     only); ``"agents"`` runs one :class:`~uav_coop.sim.agent.Agent` per vehicle that talks
     through the scenario's channel models, exactly the exchange of the ROS system;
     ``"auto"`` (default) takes ``shared`` for perfect links and ``agents`` otherwise. Under
-    perfect links both give the same mission. ``teammates`` (agents only): how each UAV
-    treats teammates between updates, naive (default) or OLFO.
+    perfect links both give the same mission (nobody is ever stale, so the teammate policy
+    makes no difference there). ``teammates`` overrides the scenario's policy for teammates
+    between updates (naive or OLFO).
     """
     if mode not in ("auto", "shared", "agents"):
         raise ValueError(f"mode must be 'auto', 'shared' or 'agents', got {mode!r}")
     if mode == "shared" and not scenario.comms.perfect:
         raise ValueError("mode 'shared' assumes perfect communication; this scenario's links are not perfect")
-    if teammates is not None and teammates.policy != "naive" and mode == "shared":
-        raise ValueError("mode 'shared' has no teammates to estimate; use mode 'agents' for OLFO")
-    if mode == "agents" or (mode == "auto" and (not scenario.comms.perfect or teammates is not None)):
-        model = teammates or TeammateModel()
+    model = scenario.teammates if teammates is None else teammates
+    if mode == "agents" or (mode == "auto" and not scenario.comms.perfect):
         return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans, model)
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
