@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Command.msg"
   "msg/LinkStats.msg"
   "msg/MissionStatus.msg"
+  "msg/TeammateEstimate.msg"
   DEPENDENCIES std_msgs
 )
 

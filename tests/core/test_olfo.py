@@ -89,7 +89,7 @@ def fly_and_score(scenario, policy, steps=120, max_gap=12):
 def test_olfo_estimates_stale_teammates_better_than_the_naive_policy():
     _, _, _, rmse_naive = fly_and_score(lossy(), "naive")
     _, _, _, rmse_olfo = fly_and_score(lossy(), "olfo")
-    assert rmse_olfo < 0.8 * rmse_naive  # measured: 5.2 vs 7.1 cells
+    assert rmse_olfo < 0.8 * rmse_naive  # measured: 4.8 vs 7.1 cells
 
 
 @pytest.mark.parametrize("predicted_sites", [False, True])

@@ -132,3 +132,37 @@ def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():
         agent_conv.report_from_msg(r) for r in sorted(radios, key=lambda m: m.sender)
     ]
     assert world_conv.radio_delivery_to_msg(5, 2, [], world_conv.sim_time(5, 1.0)).messages == []
+
+
+def test_teammate_estimates_and_markers_show_the_agents_view():
+    from dataclasses import replace as dc_replace
+
+    from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
+    from uav_coop.estimation.teammates import TeammateModel
+    from uav_coop.sim.agent import Agent
+
+    pub = load_scenario("default").public
+    agent = Agent(pub, 0, "mppp", {}, TeammateModel("olfo", order=1))
+    agent.observe(0, pub.vehicles[0].start, pub.vehicles[0].heading, None)
+    plan = ((47, 3), (46, 4))
+    agent.receive(TeamReport(sender=1, seq=0, step=0, cell=(48, 2), heading=3, sensed=(((48, 2), None),), plan=plan))
+    agent.observe(2, (2, 2), 1, None)  # two steps later, nothing new from anyone
+    views = agent.teammate_views()
+    assert [v.teammate for v in views] == [1, 2, 3]
+    msg = agent_conv.teammate_estimate_to_msg(views[0], 0, agent_conv.sim_time(2, 1.0))
+    assert (msg.observer, msg.teammate, msg.policy, msg.last_update_step, msg.last_report_step) == (0, 1, "olfo", 0, 0)
+    assert (msg.cell_x, msg.cell_y) == (47, 5)  # OLFO: the second cell of its plan, 1-based
+    assert msg.received == 1 and sum(msg.state_probabilities) == pytest.approx(1.0)
+    never = agent_conv.teammate_estimate_to_msg(views[1], 0, agent_conv.sim_time(2, 1.0))
+    assert (never.last_update_step, never.received) == (-1, 0)
+    markers = agent_conv.teammate_markers(views, 0, 2, agent_conv.sim_time(2, 1.0)).markers
+    assert len(markers) == 6 and markers[0].ns == "uav0/teammates"
+    assert (markers[0].pose.position.x, markers[0].pose.position.y) == (47.0, 5.0)
+    assert markers[1].text.startswith("uav1: 2 steps old")
+    assert "never heard" in markers[3].text
+    naive = Agent(pub, 0, "mppp", {}, dc_replace(TeammateModel(), policy="naive"))
+    naive.observe(0, pub.vehicles[0].start, pub.vehicles[0].heading, None)
+    naive.receive(TeamReport(sender=1, seq=0, step=0, cell=(48, 2), heading=3, sensed=(), plan=plan))
+    naive.observe(2, (2, 2), 1, None)
+    assert naive.teammate_views()[0].planned.cell == (48, 2)  # naive: the last report as is
+    assert CommsSpec(gilbert_elliott=GilbertElliottSpec(0.1, 0.1)).max_delay == 0

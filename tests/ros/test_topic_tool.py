@@ -32,6 +32,8 @@ EXPECTED = {
             ("command", "uav_coop_msgs/msg/Command"),
             ("belief", "nav_msgs/msg/OccupancyGrid"),
             ("plan", "nav_msgs/msg/Path"),
+            ("teammates", "uav_coop_msgs/msg/TeammateEstimate"),
+            ("teammate_markers", "visualization_msgs/msg/MarkerArray"),
         )
     },
 }

@@ -22,6 +22,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from visualization_msgs.msg import MarkerArray
 
 from uav_agent import conversions as conv
 from uav_coop import protocol
@@ -29,7 +30,7 @@ from uav_coop.estimation.teammates import POLICIES
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
-from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeammateEstimate, TeamMessage
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -132,6 +133,10 @@ class AgentNode(Node):
         )
         self.belief_pub = self.create_publisher(OccupancyGrid, protocol.belief_topic(uav_id), latched)
         self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
+        # Every update of every teammate matters to a recorder, none to a late joiner.
+        stats = conv.qos_profile(protocol.STATS)
+        self.teammates_pub = self.create_publisher(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
+        self.teammate_markers_pub = self.create_publisher(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
         self.create_subscription(
             Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
         )
@@ -195,6 +200,10 @@ class AgentNode(Node):
         if self.publish_every and self.current_step % self.publish_every == 0:
             self.belief_pub.publish(conv.belief_to_msg(self.agent.belief, stamp))
             self.plan_pub.publish(conv.plan_to_msg(plan, stamp))
+            views = self.agent.teammate_views()
+            for view in views:
+                self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
+            self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, self.current_step, stamp))
 
     def _stamp(self):
         return conv.sim_time(max(self.current_step, 0), self.step_period)

@@ -17,14 +17,15 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop import protocol
 from uav_coop.protocol import QosSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
-from uav_coop.sim.agent import TeamReport
-from uav_coop_msgs.msg import Command, Observation, TeamMessage
+from uav_coop.sim.agent import TeammateView, TeamReport
+from uav_coop_msgs.msg import Command, Observation, TeammateEstimate, TeamMessage
 
 FRAME_ID = "map"
 
@@ -186,3 +187,64 @@ def plan_to_msg(plan: Plan, stamp: Time) -> Path:
         pose.pose.orientation.w = math.cos(yaw / 2)
         msg.poses.append(pose)
     return msg
+
+
+def teammate_estimate_to_msg(view: TeammateView, observer: int, stamp: Time) -> TeammateEstimate:
+    msg = TeammateEstimate()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.observer = observer
+    msg.teammate = view.teammate
+    msg.policy = view.policy
+    msg.last_update_step = view.last_update_step
+    msg.last_report_step = view.last_report_step
+    msg.predicted_state = view.predicted_state
+    msg.predicted_interval = float(view.predicted_interval)
+    msg.markov_order = view.markov_order
+    msg.state_probabilities = list(view.state_probabilities)
+    msg.cell_x, msg.cell_y = view.planned.cell[0] + 1, view.planned.cell[1] + 1
+    msg.heading_deg = view.planned.heading * 45
+    r = view.reception
+    msg.received, msg.gaps, msg.duplicates, msg.reordered = r.received, r.gaps, r.duplicates, r.reordered
+    return msg
+
+
+def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, stamp: Time) -> MarkerArray:
+    """An arrow per teammate at the pose this UAV plans it at (cell centres in metres, as the
+    belief grid), and a label with how old its news is; namespace ``uav<observer>``."""
+    out = MarkerArray()
+    for view in views:
+        cell, heading = view.planned.cell, view.planned.heading
+        yaw = heading * math.pi / 4
+        arrow = Marker()
+        arrow.header.stamp = stamp
+        arrow.header.frame_id = FRAME_ID
+        arrow.ns = f"uav{observer}/teammates"
+        arrow.id = 2 * view.teammate
+        arrow.type = Marker.ARROW
+        arrow.action = Marker.ADD
+        arrow.pose.position.x, arrow.pose.position.y = float(cell[0] + 1), float(cell[1] + 1)
+        arrow.pose.orientation.z, arrow.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        arrow.scale.x, arrow.scale.y, arrow.scale.z = 2.0, 0.4, 0.4
+        stale = view.last_report_step < step
+        arrow.color.r, arrow.color.g, arrow.color.b, arrow.color.a = (
+            (1.0, 0.5, 0.0, 0.9) if stale else (0.0, 0.6, 1.0, 0.9)
+        )
+        label = Marker()
+        label.header = arrow.header
+        label.ns = arrow.ns
+        label.id = 2 * view.teammate + 1
+        label.type = Marker.TEXT_VIEW_FACING
+        label.action = Marker.ADD
+        label.pose.position.x, label.pose.position.y, label.pose.position.z = (
+            arrow.pose.position.x,
+            arrow.pose.position.y + 1.5,
+            1.0,
+        )
+        label.scale.z = 1.2
+        age = "never heard" if view.last_report_step < 0 else f"{step - view.last_report_step} steps old"
+        label.text = f"uav{view.teammate}: {age}, next in <= {view.predicted_interval:g}"
+        label.color.r = label.color.g = label.color.b = label.color.a = 1.0
+        out.markers.append(arrow)
+        out.markers.append(label)
+    return out

@@ -117,3 +117,11 @@ def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> i
         if n_plan:
             put(4, n_plan)
     return 4 + offset
+
+
+def teammates_topic(uav_id: int) -> str:
+    return f"{uav_ns(uav_id)}/teammates"
+
+
+def teammate_markers_topic(uav_id: int) -> str:
+    return f"{uav_ns(uav_id)}/teammate_markers"

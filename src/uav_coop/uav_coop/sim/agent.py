@@ -40,6 +40,22 @@ class TeamReport:
     plan: tuple[Cell, ...] = ()
 
 
+@dataclass(frozen=True)
+class TeammateView:
+    """What one UAV knows and predicts of one teammate at its current step (for inspection)."""
+
+    teammate: int
+    policy: str
+    last_update_step: int  # -1: never heard
+    last_report_step: int
+    predicted_state: int
+    predicted_interval: float
+    markov_order: int
+    state_probabilities: tuple[float, ...]
+    planned: VehicleState  # where this UAV plans it now
+    reception: ReceptionStats
+
+
 def report_size(report: TeamReport) -> int:
     """Bytes the report takes on the radio: its ``TeamMessage``'s serialized size
     (:func:`uav_coop.protocol.team_message_size`)."""
@@ -193,6 +209,28 @@ class Agent:
             belief = self.belief.copy()
             belief.assume_visited(predicted_sites)
         return TeamView(self.step, belief, tuple(vehicles))
+
+    def teammate_views(self) -> list[TeammateView]:
+        view = {v.vehicle_id: v for v in self.planning_view().vehicles}
+        out = []
+        for i, stats in sorted(self.reception.items()):
+            predictor = self.predictors[i]
+            prediction = predictor.predictor.predict()
+            out.append(
+                TeammateView(
+                    teammate=i,
+                    policy=self.teammates.policy,
+                    last_update_step=-1 if predictor.last_update is None else predictor.last_update,
+                    last_report_step=stats.last_step,
+                    predicted_state=prediction.state,
+                    predicted_interval=prediction.horizon,
+                    markov_order=prediction.order,
+                    state_probabilities=prediction.probabilities,
+                    planned=view[i],
+                    reception=stats,
+                )
+            )
+        return out
 
     def decide(self) -> Plan:
         """Plan the team on this agent's own belief and view (the sequential PPP/MPPP
