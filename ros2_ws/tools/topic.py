@@ -24,7 +24,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-DISCOVERY_S = 2.0  # how long to let discovery run before answering "which topics exist"
+DISCOVERY_S = 2.0  # least time to let discovery run before answering "which topics exist"
+SETTLE_S = 1.0  # ... and until the topic set has not changed for this long
+DISCOVERY_MAX_S = 10.0  # (a busy machine discovers a large graph slowly)
 TOPIC_WAIT_S = 10.0  # how long to wait for a named topic to appear (returns as soon as it does)
 
 
@@ -82,11 +84,20 @@ class TopicTool(Node):
     def discover(self, topic: str | None = None, wait_s: float = DISCOVERY_S) -> dict[str, list[str]]:
         """Topic → types; waits for ``topic`` to appear (up to ``wait_s``) or, with none, for
         ``wait_s`` so that discovery completes."""
-        end = time.monotonic() + wait_s
+        start = time.monotonic()
+        end = start + wait_s
+        seen: dict[str, list[str]] = {}
+        changed = start
         while True:
             topics = dict(self.get_topic_names_and_types())
-            # A named topic counts once a publisher is known: its QoS decides the subscription's.
-            if (topic is not None and topic in topics and self.count_publishers(topic) > 0) or time.monotonic() >= end:
+            now = time.monotonic()
+            if topics != seen:
+                seen, changed = topics, now
+            if topic is not None:
+                # A named topic counts once a publisher is known: its QoS decides the subscription's.
+                if (topic in topics and self.count_publishers(topic) > 0) or now >= end:
+                    return topics
+            elif (now >= end and now - changed >= SETTLE_S) or now - start >= DISCOVERY_MAX_S:
                 return topics
             rclpy.spin_once(self, timeout_sec=0.05)
 
