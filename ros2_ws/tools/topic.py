@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 DISCOVERY_S = 2.0  # least time to let discovery run before answering "which topics exist"
 SETTLE_S = 1.0  # ... and until the topic set has not changed for this long
 DISCOVERY_MAX_S = 10.0  # (a busy machine discovers a large graph slowly)
+NO_PEER_WAIT_S = 5.0  # an empty domain: answer after this long without any other node
 TOPIC_WAIT_S = 10.0  # how long to wait for a named topic to appear (returns as soon as it does)
 
 
@@ -97,8 +98,14 @@ class TopicTool(Node):
                 # A named topic counts once a publisher is known: its QoS decides the subscription's.
                 if (topic in topics and self.count_publishers(topic) > 0) or now >= end:
                     return topics
-            elif (now >= end and now - changed >= SETTLE_S) or now - start >= DISCOVERY_MAX_S:
-                return topics
+            else:
+                # Settled: other nodes are known and their topics stopped changing. Until a
+                # first peer shows up (its announcement may come a period late), keep waiting.
+                peers = [n for n in self.get_node_names() if n != self.get_name()]
+                if peers and now >= end and now - changed >= SETTLE_S:
+                    return topics
+                if (not peers and now - start >= NO_PEER_WAIT_S) or now - start >= DISCOVERY_MAX_S:
+                    return topics
             rclpy.spin_once(self, timeout_sec=0.05)
 
     def qos_for(self, topic: str) -> QoSProfile:

@@ -82,7 +82,7 @@ def test_list_shows_every_topic_of_the_readme_table_with_its_type(live_mission):
     assert proc.returncode == 0, proc.stderr
     listed = dict(line.rsplit(" [", 1) for line in proc.stdout.splitlines())
     for name, kind in EXPECTED.items():
-        assert listed.get(name, "").rstrip("]") == kind, name
+        assert listed.get(name, "").rstrip("]") == kind, f"{name} missing or mistyped; listed:\n{proc.stdout}"
 
 
 def test_info_echo_and_hz(live_mission):
