@@ -137,3 +137,20 @@ def test_teammates_scenario_section_round_trips_and_names_bad_fields():
     doc["teammates"] = {"order": 3}
     with pytest.raises(ScenarioError, match=r"teammates.order: must be at most max_order \(2\), got 3"):
         parse_scenario(doc)
+
+
+def test_belief_divergence_is_zero_on_perfect_links_and_grows_with_loss():
+    from uav_coop.sim.runner import belief_divergence
+
+    a = np.zeros((4, 4), bool)
+    b = np.zeros((4, 4), bool)
+    a[0, 0] = a[1, 1] = True
+    b[1, 1] = b[2, 2] = True
+    # union 3 cells; a misses 1, b misses 1: gap 1/3; pair: xor 2 / or 3
+    assert belief_divergence([a, b]) == pytest.approx((2 / 3, 1 / 3))
+    assert belief_divergence([a, a.copy()]) == (0.0, 0.0)
+    perfect = run_mission(load_scenario("default"), "mppp", with_bounds=False, mode="agents")
+    assert perfect.beliefs["divergence_max"] == 0.0 and perfect.beliefs["knowledge_gap_mean"] == 0.0
+    bad = run_mission(lossy(), "mppp", with_bounds=False)
+    assert 0.0 < bad.beliefs["knowledge_gap_mean"] < 1.0
+    assert len(bad.beliefs["knowledge_gap_series"]) == bad.to_dict()["vehicles"][0]["trajectory"].__len__() - 1

@@ -50,6 +50,8 @@ class MissionResult:
     #: Radio ground truth (totals and per directed link); ``None`` for the shared runner,
     #: which exchanges no messages.
     messages: dict[str, Any] | None = None
+    #: How far the UAVs' maps drifted apart (:func:`belief_divergence`), per step; agents only.
+    beliefs: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -66,6 +68,7 @@ class MissionResult:
             "vehicles": [{"id": i, "trajectory": t} for i, t in enumerate(self.trajectories)],
             "bounds": self.bounds,
             "messages": self.messages,
+            "beliefs": self.beliefs,
             "timing": self.timing,
         }
 
@@ -177,6 +180,7 @@ def _run_agents(
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
+    divergence: list[tuple[float, float]] = []
     record_states(world, trajectories)
     while True:
         readings = world.sense()
@@ -206,12 +210,47 @@ def _run_agents(
         t0 = time.perf_counter()
         plans = [agent.decide() for agent in agents]
         plan_seconds.append(time.perf_counter() - t0)
+        divergence.append(belief_divergence([a.belief.visited for a in agents]))
         if record_plans is not None:
             record_plans.append(plans)
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
         record_states(world, trajectories)
     links = relay_summary(relay, world.step)
-    return build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
+    result = build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
+    result.beliefs = divergence_summary(divergence)
+    result.beliefs["teammate_policy"] = teammates.policy
+    return result
+
+
+def belief_divergence(visited: list[np.ndarray]) -> tuple[float, float]:
+    """How far the UAVs' maps are apart at one step, from their visited masks (each (W, H)
+    bool): ``(divergence, knowledge_gap)``. Divergence: the mean over pairs of the Jaccard
+    distance ``|V_i xor V_j| / |V_i or V_j|``. Knowledge gap: the mean over UAVs of the share
+    of the team's sensed cells (the union) that UAV does not know. Both are 0 under perfect
+    links and at most 1."""
+    union = np.logical_or.reduce(visited)
+    total = int(union.sum())
+    if total == 0 or len(visited) < 2:
+        return 0.0, 0.0
+    gap = float(np.mean([(total - int(v.sum())) / total for v in visited]))
+    pairs = []
+    for i in range(len(visited)):
+        for j in range(i + 1, len(visited)):
+            either = int(np.logical_or(visited[i], visited[j]).sum())
+            pairs.append(int(np.logical_xor(visited[i], visited[j]).sum()) / either if either else 0.0)
+    return float(np.mean(pairs)), gap
+
+
+def divergence_summary(series: list[tuple[float, float]]) -> dict[str, Any]:
+    div = [d for d, _ in series] or [0.0]
+    gap = [g for _, g in series] or [0.0]
+    return {
+        "divergence_mean": round(float(np.mean(div)), 4),
+        "divergence_max": round(max(div), 4),
+        "knowledge_gap_mean": round(float(np.mean(gap)), 4),
+        "knowledge_gap_final": round(gap[-1], 4),
+        "knowledge_gap_series": [round(g, 4) for g in gap],
+    }
 
 
 def relay_summary(relay: Relay[Any], end_step: int) -> dict[str, Any]:
