@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
 import time
@@ -91,9 +92,67 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_numbers(text: str, flag: str) -> tuple[float, ...]:
+    try:
+        values = tuple(
+            math.inf if x.strip().lower() in ("inf", "unlimited") else float(x) for x in text.split(",") if x.strip()
+        )
+    except ValueError:
+        raise UsageError(f"{flag}: expected comma-separated numbers (inf: unlimited), got {text!r}") from None
+    if not values:
+        raise UsageError(f"{flag}: expected at least one number")
+    return values
+
+
+def _cmd_comms_sweep(args: argparse.Namespace) -> int:
+    from uav_coop.studies import comms_study as cs
+
+    base = load_scenario(args.scenario)
+    try:
+        algorithms = tuple(a for a in args.algorithms.split(",") if a.strip() and a.strip().lower() != "es")
+        from uav_coop.studies import montecarlo as mc
+
+        algorithms = mc.check_algorithms(algorithms or ("ppp", "mppp"), available_planners())
+        config = cs.CommsStudyConfig(
+            n_configs=args.configs,
+            level=args.level,
+            ranges=_parse_numbers(args.ranges, "--ranges") if args.ranges else cs.DEFAULT_RANGES,
+            losses=_parse_numbers(args.losses, "--losses") if args.losses else cs.DEFAULT_LOSSES,
+            burst=args.burst,
+            algorithms=algorithms,
+            policies=tuple(p.strip() for p in args.teammates.split(",") if p.strip()),
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    workers = args.workers or os.cpu_count() or 1
+    n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.algorithms) * len(config.policies)
+    print(
+        f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
+        f"{len(config.losses)} loss levels x {len(config.algorithms)} planners x {len(config.policies)} policies "
+        f"= {n} missions on {workers} worker(s)",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    rows = cs.run_comms_study(base, config, workers=workers, progress=not args.quiet)
+    meta = {
+        "scenario": base.name,
+        "workers": workers,
+        "wall_seconds": round(time.perf_counter() - t0, 2),
+        "missions": n,
+    }
+    written = cs.write_outputs(Path(args.out), rows, config, meta, plots=not args.no_plots)
+    print(cs.summary_markdown(cs.summarise(rows), config))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
     from uav_coop.studies import montecarlo as mc
 
+    if args.ranges or args.losses:
+        return _cmd_comms_sweep(args)
     base = load_scenario(args.scenario)
     try:
         levels = mc.parse_levels(args.levels)
@@ -297,6 +356,21 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="worker processes (default: one per core); results do not depend on it",
     )
+    sweep = mcp.add_argument_group(
+        "communication sweep",
+        "With --ranges or --losses: the agents fly every configuration at one uncertainty level (--level) "
+        "under each range and bursty loss level, with each teammate policy; writes comms_runs.csv, "
+        "comms_summary.{json,md} and detection/steps-vs-range PNGs. ES is left out (it does not use the radio).",
+    )
+    sweep.add_argument(
+        "--ranges", help="communication ranges, cells, comma-separated; inf: unlimited (e.g. 5,10,15,25,50,inf)"
+    )
+    sweep.add_argument("--losses", help="mean bursty loss levels in [0, 1), comma-separated (e.g. 0,0.25,0.5)")
+    sweep.add_argument("--burst", type=float, default=5.0, help="mean loss burst length, steps (default: %(default)s)")
+    sweep.add_argument(
+        "--level", type=float, default=1.0, help="uncertainty level u of the sweep (default: %(default)s)"
+    )
+    sweep.add_argument("--teammates", default="naive,olfo", help="teammate policies to compare (default: %(default)s)")
     mcp.add_argument("--out", default="out/montecarlo", help="output folder (default: %(default)s)")
     mcp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     mcp.add_argument("--quiet", action="store_true", help="no progress bar")

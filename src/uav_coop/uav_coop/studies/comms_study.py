@@ -1,0 +1,228 @@
+"""How much a bad link costs, and how much prediction buys back: the Monte Carlo sweep over
+communication range and bursty loss (issue: intermittent communication, item 7).
+
+Every mission runs the distributed agents (each UAV its own belief, radio through the
+channel models) on the Figure-6 configurations at one uncertainty level. Per (planner,
+teammate policy, range, loss): detection probability, mean steps, credits, messages sent
+and delivered per step, and the mean knowledge gap between the UAVs' maps.
+
+Loss is Gilbert–Elliott with the given mean loss and mean bursts of ``burst`` steps (loss
+1 in the bad state, 0 in the good: ``p_bad_to_good = 1 / burst``,
+``p_good_to_bad = loss · p_bad_to_good / (1 − loss)``). Common random numbers: the same
+configurations, the same per-link seeds, for every cell of the sweep.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
+from uav_coop.estimation.teammates import POLICIES, TeammateModel
+from uav_coop.scenario import Scenario
+from uav_coop.sim.runner import run_mission
+from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
+
+DEFAULT_RANGES = (5.0, 10.0, 15.0, 25.0, 50.0, math.inf)
+DEFAULT_LOSSES = (0.0, 0.25, 0.5)
+
+
+@dataclass(frozen=True)
+class CommsStudyConfig:
+    n_configs: int = 20
+    level: float = 1.0
+    ranges: tuple[float, ...] = DEFAULT_RANGES
+    losses: tuple[float, ...] = DEFAULT_LOSSES
+    burst: float = 5.0
+    algorithms: tuple[str, ...] = ("ppp", "mppp")
+    policies: tuple[str, ...] = ("naive", "olfo")
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if any(not 0.0 <= loss < 1.0 for loss in self.losses):
+            raise ValueError(f"--losses: each must be in [0, 1), got {list(self.losses)}")
+        if any(r <= 0 for r in self.ranges):
+            raise ValueError(f"--ranges: each must be positive (inf: unlimited), got {list(self.ranges)}")
+        if self.burst < 1.0:
+            raise ValueError(f"--burst: mean burst length must be at least 1 step, got {self.burst}")
+        bad = [p for p in self.policies if p not in POLICIES]
+        if bad or not self.policies:
+            raise ValueError(f"--teammates: unknown {', '.join(bad) or '(none)'} (available: {', '.join(POLICIES)})")
+
+
+def link_spec(radius: float, loss: float, burst: float) -> CommsSpec:
+    if loss == 0.0:
+        return CommsSpec(range=radius)
+    p_bg = 1.0 / burst
+    ge = GilbertElliottSpec(p_good_to_bad=loss * p_bg / (1.0 - loss), p_bad_to_good=p_bg, loss_good=0.0, loss_bad=1.0)
+    return CommsSpec(range=radius, gilbert_elliott=ge)
+
+
+def run_cell(base: Scenario, config: CommsStudyConfig, index: int, radius: float, loss: float) -> list[dict[str, Any]]:
+    """One configuration under one link: every planner and teammate policy."""
+    mc = MonteCarloConfig(n_configs=config.n_configs, seed=config.seed)
+    scenario = replace(
+        configuration_scenario(base, mc, index, config.level), comms=link_spec(radius, loss, config.burst)
+    )
+    rows = []
+    for algorithm in config.algorithms:
+        for policy in config.policies:
+            r = run_mission(scenario, algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
+            totals = (r.messages or {}).get("totals", {})
+            steps = max(r.steps, 1)
+            rows.append(
+                {
+                    "config": index,
+                    "algorithm": algorithm,
+                    "teammates": policy,
+                    "range": radius,
+                    "loss": loss,
+                    "steps": r.steps,
+                    "all_found": r.all_found,
+                    "credits": r.credits,
+                    "max_credits": r.max_credits,
+                    "sent_per_step": round(totals.get("sent", 0) / steps, 3),
+                    "delivered_per_step": round(totals.get("delivered", 0) / steps, 3),
+                    "knowledge_gap_mean": (r.beliefs or {}).get("knowledge_gap_mean", 0.0),
+                }
+            )
+    return rows
+
+
+def _run_cell(args: tuple[Scenario, CommsStudyConfig, int, float, float]) -> list[dict[str, Any]]:
+    return run_cell(*args)
+
+
+def run_comms_study(
+    base: Scenario, config: CommsStudyConfig, workers: int | None = None, progress: bool = True
+) -> list[dict[str, Any]]:
+    tasks = [
+        (base, config, i, r, loss) for loss in config.losses for r in config.ranges for i in range(config.n_configs)
+    ]
+    per_task = len(config.algorithms) * len(config.policies)
+    bar = Progress(len(tasks) * per_task, "missions", progress)
+    rows: list[dict[str, Any]] = []
+    workers = workers or os.cpu_count() or 1
+    if workers == 1:
+        for t in tasks:
+            rows += _run_cell(t)
+            bar.advance(per_task)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for got in pool.map(_run_cell, tasks):
+                rows += got
+                bar.advance(per_task)
+    rows.sort(key=lambda r: (r["algorithm"], r["teammates"], r["loss"], r["range"], r["config"]))
+    return rows
+
+
+def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    groups: dict[tuple[str, str, float, float], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["algorithm"], r["teammates"], r["loss"], r["range"]), []).append(r)
+    out = []
+    for (algorithm, policy, loss, radius), g in sorted(groups.items()):
+        out.append(
+            {
+                "algorithm": algorithm,
+                "teammates": policy,
+                "loss": loss,
+                "range": radius,
+                "runs": len(g),
+                "detection_probability": float(np.mean([r["all_found"] for r in g])),
+                "mean_steps": float(np.mean([r["steps"] for r in g])),
+                "credits": int(sum(r["credits"] for r in g)),
+                "max_credits": int(sum(r["max_credits"] for r in g)),
+                "sent_per_step": float(np.mean([r["sent_per_step"] for r in g])),
+                "delivered_per_step": float(np.mean([r["delivered_per_step"] for r in g])),
+                "knowledge_gap_mean": float(np.mean([r["knowledge_gap_mean"] for r in g])),
+            }
+        )
+    return out
+
+
+def _range_label(radius: float) -> str:
+    return "∞" if math.isinf(radius) else f"{radius:g}"
+
+
+def summary_markdown(summary: list[dict[str, Any]], config: CommsStudyConfig) -> str:
+    lines = [
+        f"# Communication sweep ({config.n_configs} configurations at u = {config.level:g}, seed {config.seed})",
+        "",
+        f"Bursty loss: Gilbert–Elliott, mean bursts of {config.burst:g} steps. Range in cells (∞: unlimited).",
+        "",
+        "| planner | teammates | loss | range | detection | mean steps | credits | sent/step | delivered/step "
+        "| knowledge gap |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for s in summary:
+        lines.append(
+            f"| {s['algorithm'].upper()} | {s['teammates']} | {100 * s['loss']:.0f} % | {_range_label(s['range'])} "
+            f"| {100 * s['detection_probability']:.0f} % | {s['mean_steps']:.1f} | {s['credits']}/{s['max_credits']} "
+            f"| {s['sent_per_step']:.1f} | {s['delivered_per_step']:.1f} | {s['knowledge_gap_mean']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    for metric, label in (("detection_probability", "detection probability"), ("mean_steps", "mean steps")):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        keys = sorted({(s["algorithm"], s["teammates"], s["loss"]) for s in summary})
+        for algorithm, policy, loss in keys:
+            pts = sorted(
+                (s["range"], s[metric])
+                for s in summary
+                if (s["algorithm"], s["teammates"], s["loss"]) == (algorithm, policy, loss)
+            )
+            finite = [r for r, _ in pts if not math.isinf(r)]
+            cap = (max(finite) * 1.5) if finite else 1.0
+            xs = [cap if math.isinf(r) else r for r, _ in pts]
+            ax.plot(
+                xs,
+                [v for _, v in pts],
+                marker="o",
+                linestyle="-" if policy == "olfo" else "--",
+                label=f"{algorithm.upper()} {policy}, loss {100 * loss:.0f} %",
+            )
+        ax.set_xlabel("communication range (cells; rightmost point: unlimited)")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=6, ncol=2)
+        fig.tight_layout()
+        path = out / f"comms_{metric}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def write_outputs(
+    out: Path, rows: list[dict[str, Any]], config: CommsStudyConfig, meta: dict[str, Any], plots: bool = True
+) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    summary = summarise(rows)
+    runs = out / "comms_runs.csv"
+    with runs.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    doc = {"meta": {**meta, **asdict(config)}, "summary": summary}
+    (out / "comms_summary.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    (out / "comms_summary.md").write_text(summary_markdown(summary, config))
+    written = [runs, out / "comms_summary.json", out / "comms_summary.md"]
+    if plots:
+        written += plot(summary, out)
+    return written
