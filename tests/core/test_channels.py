@@ -241,3 +241,15 @@ def test_lossy_delayed_missions_are_deterministic_and_account_for_every_message(
     assert all(row["aoi_mean"] is None or row["aoi_mean"] >= 0 for row in a.messages["links"])
     other = run_mission(replace(s, seed=s.seed + 1), "mppp", with_bounds=False)
     assert other.messages["records"] != a.messages["records"]
+
+
+def test_builtin_lossy_scenario_and_link_descriptions():
+    lossy = load_scenario("lossy")
+    assert lossy.teammates.policy == "olfo" and lossy.comms.gilbert_elliott.mean_loss == pytest.approx(0.5)
+    assert replace(lossy.public, name="default") == load_scenario("default").public  # same team, prior, horizon
+    assert lossy.comms.describe() == "range 15 cells, Gilbert–Elliott loss 50 % (bursts of 5 steps)"
+    assert CommsSpec().describe() == "perfect"
+    mixed = CommsSpec(loss=0.1, path_loss=PathLossSpec(), delay=DelaySpec(1, 3), bandwidth_bytes_per_step=300)
+    assert mixed.describe() == (
+        "Bernoulli loss 10 %, path loss (exponent 2.7, σ 4 dB), delay 1-3 steps, 300 bytes/step per link"
+    )

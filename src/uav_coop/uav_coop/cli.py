@@ -201,12 +201,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.vehicles:
         print(len(pub.vehicles))
         return 0
-    comms = (
-        "perfect" if scenario.comms.perfect else f"range {scenario.comms.range:g} cells, loss {scenario.comms.loss:g}"
-    )
     print(
         f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
-        f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, links {comms}: valid"
+        f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, "
+        f"links {scenario.comms.describe()}, teammates {scenario.teammates.policy}: valid"
     )
     return 0
 
@@ -411,6 +409,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("uavcoop: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `uavcoop run ... | head`: the reader left; nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     return EXIT_USAGE
 
 

@@ -301,6 +301,31 @@ class CommsSpec:
             return PerfectChannel()
         return parts[0] if len(parts) == 1 else ComposedChannel(parts)
 
+    def describe(self) -> str:
+        """One line for summaries, e.g. ``range 15 cells, Gilbert–Elliott loss 50 %``."""
+        if self.perfect:
+            return "perfect"
+        parts = []
+        if not math.isinf(self.range):
+            parts.append(f"range {self.range:g} cells")
+        if self.loss > 0:
+            parts.append(f"Bernoulli loss {100 * self.loss:g} %")
+        if self.gilbert_elliott is not None:
+            ge = self.gilbert_elliott
+            parts.append(
+                f"Gilbert–Elliott loss {100 * ge.mean_loss:.3g} % (bursts of {1 / ge.p_bad_to_good:.3g} steps)"
+            )
+        if self.path_loss is not None:
+            parts.append(
+                f"path loss (exponent {self.path_loss.exponent:g}, σ {self.path_loss.shadowing_sigma_db:g} dB)"
+            )
+        if self.delay is not None and self.delay.max_steps > 0:
+            lo, hi = self.delay.min_steps, self.delay.max_steps
+            parts.append(f"delay {lo} steps" if lo == hi else f"delay {lo}-{hi} steps")
+        if self.bandwidth_bytes_per_step is not None:
+            parts.append(f"{self.bandwidth_bytes_per_step} bytes/step per link")
+        return ", ".join(parts)
+
     def to_dict(self) -> dict[str, Any]:
         """The scenario-file form (see :func:`uav_coop.scenario.parse_scenario`)."""
         doc: dict[str, Any] = {"range": None if math.isinf(self.range) else self.range, "loss": self.loss}
