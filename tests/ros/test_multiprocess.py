@@ -38,7 +38,7 @@ def test_run_mission_finds_all_targets_and_equals_uavcoop_run(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     doc = json.loads((tmp_path / "results.json").read_text())
     core = run_mission(load_scenario("default")).to_dict()
-    assert doc["all_found"]
+    assert doc["all_found"] and doc["teammates"] == "naive"
     assert doc["vehicles"] == core["vehicles"] and doc["targets"] == core["targets"] and doc["steps"] == core["steps"]
     assert (tmp_path / "trajectories.png").exists() and (tmp_path / "logs" / "uav3.log").exists()
     assert "targets found 3/3" in proc.stdout and "steps/s" in proc.stdout

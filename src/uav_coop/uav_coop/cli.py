@@ -223,7 +223,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if not isinstance(doc, dict) or doc.get("format") != "uav_coop.results/1":
         raise UsageError(f"{path}: not a uav_coop results file (no format uav_coop.results/1)")
     found = [t for t in doc["targets"] if t["found_step"] is not None]
-    print(f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}")
+    print(
+        f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}, "
+        f"teammates {doc.get('teammates', 'naive')}"
+    )
     print(
         f"  steps {doc['steps']} of k_max {doc['k_max']}; targets found {len(found)}/{len(doc['targets'])}; "
         f"credits {doc['credits']}/{doc['max_credits']}"

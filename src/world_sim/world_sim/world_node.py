@@ -74,6 +74,13 @@ class WorldNode(Node):
             ParameterDescriptor(description="the UAVs' planner, recorded in results.json; empty: the scenario's"),
         )
         self.declare_parameter(
+            "teammates",
+            "",
+            ParameterDescriptor(
+                description="the UAVs' teammate policy (naive, olfo), recorded in results.json; empty: the scenario's"
+            ),
+        )
+        self.declare_parameter(
             "out_dir", "", ParameterDescriptor(description="folder for results.json at the end; empty: write nothing")
         )
         self.declare_parameter(
@@ -125,6 +132,7 @@ class WorldNode(Node):
 
             self.scenario = replace(self.scenario, seed=seed)
         self.algorithm = (self.get_parameter("algorithm").value or self.scenario.algorithm).lower()
+        self.teammates = self.get_parameter("teammates").value or self.scenario.teammates.policy
         out_dir = self.get_parameter("out_dir").value
         self.out_dir = Path(out_dir) if out_dir else None
         self.deadline_s = float(self.get_parameter("step_deadline_s").value)
@@ -314,6 +322,7 @@ class WorldNode(Node):
             "lost_uavs": sorted(self.world.lost),
         }
         result = build_result(self.scenario, self.algorithm, self.world, self.trajectories, [], True, None, messages)
+        result.teammates = self.teammates
         wall = sum(self.step_seconds)
         result.timing = {
             "wall_s": round(wall, 3),

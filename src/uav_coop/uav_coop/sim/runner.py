@@ -52,6 +52,8 @@ class MissionResult:
     messages: dict[str, Any] | None = None
     #: How far the UAVs' maps drifted apart (:func:`belief_divergence`), per step; agents only.
     beliefs: dict[str, Any] | None = None
+    #: The UAVs' policy for teammates between updates (naive or olfo).
+    teammates: str = "naive"
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -59,6 +61,7 @@ class MissionResult:
             "scenario": self.scenario,
             "seed": self.seed,
             "algorithm": self.algorithm,
+            "teammates": self.teammates,
             "steps": self.steps,
             "k_max": self.k_max,
             "all_found": self.all_found,
@@ -218,7 +221,7 @@ def _run_agents(
     links = relay_summary(relay, world.step)
     result = build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
     result.beliefs = divergence_summary(divergence)
-    result.beliefs["teammate_policy"] = teammates.policy
+    result.teammates = teammates.policy
     return result
 
 
