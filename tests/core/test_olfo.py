@@ -154,3 +154,36 @@ def test_belief_divergence_is_zero_on_perfect_links_and_grows_with_loss():
     bad = run_mission(lossy(), "mppp", with_bounds=False)
     assert 0.0 < bad.beliefs["knowledge_gap_mean"] < 1.0
     assert len(bad.beliefs["knowledge_gap_series"]) == bad.to_dict()["vehicles"][0]["trajectory"].__len__() - 1
+
+
+def test_a_resend_window_repeats_recent_readings_so_short_bursts_lose_nothing():
+    pub = load_scenario("default").public
+    sender = Agent(pub, 1, "mppp", {}, TeammateModel(), resend_window=3)
+    receiver = Agent(pub, 0, "mppp")
+    reports = [sender.observe(k, (40 - k, 0), 4, None) for k in range(5)]
+    assert [c for c, _ in reports[4].sensed] == [(38, 0), (37, 0), (36, 0)]  # the last 3 steps
+    receiver.observe(0, (0, 0), 0, None)
+    receiver.receive(reports[1])  # reports 2 and 3 are lost in a burst ...
+    receiver.receive(reports[4])  # ... and report 4 repeats their readings
+    for k in range(5):
+        assert receiver.belief.visited[40 - k, 0]
+    assert receiver.reception[1].gaps == 3  # seq 0, 2, 3 never arrived; their cells did (but 0's)
+    with pytest.raises(ValueError, match="resend_window must be at least 0"):
+        Agent(pub, 0, "mppp", resend_window=-1)
+
+
+def test_resend_window_in_scenarios_and_missions():
+    from uav_coop.scenario import ScenarioError, parse_scenario, scenario_to_dict
+
+    doc = scenario_to_dict(load_scenario("lossy"))
+    doc["radio"] = {"resend_window": 12}
+    s = parse_scenario(doc)
+    assert s.resend_window == 12 and parse_scenario(scenario_to_dict(s)).resend_window == 12
+    windowed = run_mission(s, "mppp", with_bounds=False)
+    plain = run_mission(load_scenario("lossy"), "mppp", with_bounds=False)
+    assert windowed.beliefs["knowledge_gap_mean"] < plain.beliefs["knowledge_gap_mean"]
+    doc["radio"] = {"resend_window": -2, "fec": 1}
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc)
+    assert "radio.resend_window: must be at least 0, got -2" in str(info.value)
+    assert "radio.fec: unknown field" in str(info.value)

@@ -196,7 +196,9 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
 
 def test_olfo_agents_fly_the_core_olfo_mission(ros_context, tmp_path):
     bursty = GilbertElliottSpec(p_good_to_bad=0.2, p_bad_to_good=0.2, loss_good=0.0, loss_bad=1.0)
-    scenario = replace(load_scenario("default"), comms=CommsSpec(range=15.0, gilbert_elliott=bursty), seed=4)
+    scenario = replace(
+        load_scenario("default"), comms=CommsSpec(range=15.0, gilbert_elliott=bursty), seed=4, resend_window=12
+    )
     olfo_param = Parameter("teammate_policy", value="olfo")
     recorded = Parameter("teammates", value="olfo")
     result, _ = fly(ros_context, write(tmp_path, scenario), 4, world_params=[recorded], agent_params=[olfo_param])

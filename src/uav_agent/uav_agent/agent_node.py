@@ -120,7 +120,7 @@ class AgentNode(Node):
         order = int(self.get_parameter("markov_order").value)
         if order >= 0:
             teammates = replace(teammates, order=order, max_order=max(order, teammates.max_order, 1))
-        self.agent = Agent(scenario.public, uav_id, planner, options, teammates)
+        self.agent = Agent(scenario.public, uav_id, planner, options, teammates, scenario.resend_window)
         self.uav_id = uav_id
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)

@@ -4,8 +4,9 @@
    and the plan on the predicted team) at 50x50 with 4 and 16 vehicles on bursty,
    range-limited links. Target: <= 5 ms.
 2. Search steps with 50 % bursty loss (Gilbert–Elliott, bursts of 5 steps) and a 15-cell
-   range: naive and OLFO against perfect links, over the Monte Carlo configurations (random
-   targets at 1v). Target: OLFO mean steps within 1.25x of perfect links.
+   range: naive and OLFO, without and with a resend window (each report repeats the
+   sender's last W readings), against perfect links, over the Monte Carlo configurations
+   (random targets at 1v). Target: OLFO mean steps within 1.25x of perfect links.
 
 Writes results/olfo.json and results/olfo.md.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_olfo.py [--configs N]
@@ -81,17 +82,26 @@ def planning_time(m: int, policy: str, steps: int = 60) -> dict:
     }
 
 
-def _mission(args: tuple[str, str, int, int]) -> int:
+#: (label, teammate policy, resend window): perfect links first, the yardstick.
+VARIANTS = (
+    ("perfect links", "naive", 0),
+    ("naive", "naive", 0),
+    ("OLFO", "olfo", 0),
+    ("naive, resend window 12", "naive", 12),
+    ("OLFO, resend window 12", "olfo", 12),
+    ("OLFO, resend window 50", "olfo", 50),
+)
+
+
+def _mission(args: tuple[str, int, int, int]) -> int:
     from uav_coop.sim.runner import run_mission
 
     algorithm, variant, index, seed = args
+    _, policy, window = VARIANTS[variant]
     base = load_scenario("default")
     s = mc.configuration_scenario(base, mc.MonteCarloConfig(seed=seed), index, 1.0)
-    comms = CommsSpec() if variant == "perfect" else LOSSY
-    policy = "olfo" if variant == "olfo" else "naive"
-    r = run_mission(
-        replace(s, comms=comms), algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy)
-    )
+    s = replace(s, comms=CommsSpec() if variant == 0 else LOSSY, resend_window=window)
+    r = run_mission(s, algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
     return r.steps if r.all_found else s.public.k_max
 
 
@@ -99,22 +109,26 @@ def search_steps(configs: int, seed: int) -> list[dict]:
     rows = []
     with ProcessPoolExecutor(2) as pool:
         for algorithm in ("ppp", "mppp"):
-            means = {}
-            for variant in ("perfect", "naive", "olfo"):
+            perfect = None
+            for v, (label, policy, window) in enumerate(VARIANTS):
                 t0 = time.perf_counter()
-                steps = list(pool.map(_mission, [(algorithm, variant, i, seed) for i in range(configs)]))
-                means[variant] = statistics.fmean(steps)
-                print(f"{algorithm} {variant}: mean steps {means[variant]:.1f} ({time.perf_counter() - t0:.1f} s)")
-            rows.append(
-                {
-                    "algorithm": algorithm,
-                    "configs": configs,
-                    "mean_steps": {k: round(v, 2) for k, v in means.items()},
-                    "naive_over_perfect": round(means["naive"] / means["perfect"], 3),
-                    "olfo_over_perfect": round(means["olfo"] / means["perfect"], 3),
-                    "meets_target": means["olfo"] / means["perfect"] <= TARGET_RATIO,
-                }
-            )
+                steps = list(pool.map(_mission, [(algorithm, v, i, seed) for i in range(configs)]))
+                mean = statistics.fmean(steps)
+                perfect = mean if perfect is None else perfect
+                olfo = policy == "olfo"
+                rows.append(
+                    {
+                        "algorithm": algorithm,
+                        "variant": label,
+                        "teammates": policy,
+                        "resend_window": window,
+                        "configs": configs,
+                        "mean_steps": round(mean, 2),
+                        "over_perfect": round(mean / perfect, 3),
+                        "meets_target": (mean / perfect <= TARGET_RATIO) if olfo else None,
+                    }
+                )
+                print(f"{algorithm} {label}: mean steps {mean:.1f} ({time.perf_counter() - t0:.1f} s)", flush=True)
     return rows
 
 
@@ -162,15 +176,15 @@ def main() -> None:
         f"Search steps over {args.configs} random target configurations (1v, seed {args.seed}); a mission "
         "that misses a target counts k_max.",
         "",
-        "| planner | perfect links | naive | OLFO | naive ÷ perfect | OLFO ÷ perfect | target | met |",
-        "|---|---:|---:|---:|---:|---:|---:|---|",
+        "| planner | links and policy | mean steps | ÷ perfect links | target | met |",
+        "|---|---|---:|---:|---:|---|",
     ]
     for r in steps:
-        s = r["mean_steps"]
+        target = f"≤ {TARGET_RATIO:g}" if r["meets_target"] is not None else ""
+        met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         lines.append(
-            f"| {r['algorithm'].upper()} | {s['perfect']:.1f} | {s['naive']:.1f} | {s['olfo']:.1f} "
-            f"| {r['naive_over_perfect']:.2f} | {r['olfo_over_perfect']:.2f} | ≤ {TARGET_RATIO:g} "
-            f"| {'yes' if r['meets_target'] else '**no**'} |"
+            f"| {r['algorithm'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.2f} "
+            f"| {target} | {met} |"
         )
     (out / "olfo.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

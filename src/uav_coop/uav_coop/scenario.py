@@ -84,6 +84,7 @@ class Scenario:
     source: str = "<memory>"
     comms: CommsSpec = field(default_factory=CommsSpec)  # the world's channel model
     teammates: TeammateModel = field(default_factory=TeammateModel)  # the UAVs' policy between updates
+    resend_window: int = 0  # radio.resend_window: steps of readings each report repeats
 
     @property
     def name(self) -> str:
@@ -347,6 +348,7 @@ _TOP_FIELDS = {
     "description",
     "comms",
     "teammates",
+    "radio",
 }
 
 
@@ -472,6 +474,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
     comms = _parse_comms(doc.get("comms"), check)
     teammates = _parse_teammates(doc.get("teammates"), check)
+    resend_window = 0
+    radio = doc.get("radio")
+    if radio is not None and check.mapping(radio, "radio", {"resend_window"}) is not None:
+        window = check.integer(radio.get("resend_window", 0), "radio.resend_window", minimum=0)
+        resend_window = 0 if window is None else window
 
     if check.problems:
         raise ScenarioError(source, check.problems)
@@ -485,7 +492,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         create_planner(algorithm, public, **options)
     except (PlannerOptionError, ValueError) as exc:
         raise ScenarioError(source, [f"planner_options: {exc}"]) from None
-    return Scenario(public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms, teammates)
+    return Scenario(
+        public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms, teammates, resend_window
+    )
 
 
 def border_team(width: int, height: int, m: int) -> list[dict[str, Any]]:
@@ -522,4 +531,5 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "order": scenario.teammates.order,
             "predicted_sites": scenario.teammates.predicted_sites,
         },
+        "radio": {"resend_window": scenario.resend_window},
     }

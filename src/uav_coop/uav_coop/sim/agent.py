@@ -100,6 +100,10 @@ class Agent:
     planner_name: str = "mppp"
     planner_options: dict[str, Any] = field(default_factory=dict)
     teammates: TeammateModel = field(default_factory=TeammateModel)
+    #: Radio redundancy: each report repeats this UAV's readings of its last ``resend_window``
+    #: steps (0: only those since its previous report), so a loss burst shorter than the
+    #: window costs no readings. Larger messages: bandwidth and path-loss models charge them.
+    resend_window: int = 0
 
     def __post_init__(self) -> None:
         pub = self.public
@@ -130,7 +134,10 @@ class Agent:
         self.seq = 0
         self.step = -1
         self.last_plan: Plan | None = None
+        if self.resend_window < 0:
+            raise ValueError(f"resend_window must be at least 0, got {self.resend_window}")
         self._unsent: list[tuple[Cell, int | None]] = []
+        self._recent: list[tuple[Cell, int | None]] = []  # the last resend_window readings
 
     @property
     def state(self) -> VehicleState:
@@ -142,6 +149,8 @@ class Agent:
         self.team[self.vehicle_id] = VehicleState(self.vehicle_id, cell, heading)
         self.belief.sense(cell, found_peak)
         self._unsent.append((cell, found_peak))
+        if self.resend_window:
+            self._recent = [*self._recent, (cell, found_peak)][-self.resend_window :]
         plan = self.last_plan
         report = TeamReport(
             sender=self.vehicle_id,
@@ -149,7 +158,7 @@ class Agent:
             step=step,
             cell=cell,
             heading=heading,
-            sensed=tuple(self._unsent),
+            sensed=tuple(self._unsent if self.resend_window == 0 else self._recent),
             goal=None if plan is None else plan.goal,
             plan=() if plan is None else plan.trajectory,
         )

@@ -178,7 +178,7 @@ def _run_agents(
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
-    agents = [Agent(pub, i, name, dict(options), teammates) for i in range(len(pub.vehicles))]
+    agents = [Agent(pub, i, name, dict(options), teammates, scenario.resend_window) for i in range(len(pub.vehicles))]
     relay: Relay[TeamReport] = Relay(scenario.comms, scenario.seed, len(agents))
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
