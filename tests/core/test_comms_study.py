@@ -77,3 +77,16 @@ def test_cli_sweep_writes_its_outputs_and_refuses_bad_levels(tmp_path):
     )
     assert bad.returncode == 2 and "--losses: each must be in [0, 1)" in bad.stderr
     assert not (tmp_path / "x").exists()
+    for args, message in (
+        (["--configs", "0", "--losses", "0"], "--configs: must be at least 1, got 0"),
+        (["--workers", "-1", "--losses", "0"], "--workers: must be at least 1, got -1"),
+        (["--level", "-1", "--losses", "0"], "--level: must be a non-negative number of peak widths, got -1.0"),
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-m", "uav_coop.cli", "montecarlo", *args, "--out", str(tmp_path / "y")],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert not (tmp_path / "y").exists()

@@ -126,6 +126,8 @@ def _cmd_comms_sweep(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     workers = args.workers or os.cpu_count() or 1
+    if workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {args.workers}")
     n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.algorithms) * len(config.policies)
     print(
         f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "

@@ -47,6 +47,12 @@ class CommsStudyConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        if self.n_configs < 1:
+            raise ValueError(f"--configs: must be at least 1, got {self.n_configs}")
+        if not (math.isfinite(self.level) and self.level >= 0):
+            raise ValueError(f"--level: must be a non-negative number of peak widths, got {self.level}")
+        if not self.ranges or not self.losses:
+            raise ValueError("--ranges and --losses: each needs at least one value")
         if any(not 0.0 <= loss < 1.0 for loss in self.losses):
             raise ValueError(f"--losses: each must be in [0, 1), got {list(self.losses)}")
         if any(r <= 0 for r in self.ranges):
