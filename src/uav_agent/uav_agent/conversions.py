@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
@@ -27,7 +27,7 @@ from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeammateView, TeamReport
 from uav_coop_msgs.msg import Command, Observation, TeammateEstimate, TeamMessage
 
-FRAME_ID = "map"
+FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
 
 def qos_profile(spec: QosSpec) -> QoSProfile:
@@ -168,6 +168,18 @@ def belief_to_msg(belief: SearchBelief, stamp: Time) -> OccupancyGrid:
     return msg
 
 
+def cell_pose(cell: Cell, heading: int) -> Pose:
+    """A 0-based cell and heading (45° units) as a pose in metres: the cell's centre
+    (1-based coordinates) and the heading as a yaw quaternion."""
+    pose = Pose()
+    pose.position.x = float(cell[0] + 1)
+    pose.position.y = float(cell[1] + 1)
+    yaw = heading * math.pi / 4
+    pose.orientation.z = math.sin(yaw / 2)
+    pose.orientation.w = math.cos(yaw / 2)
+    return pose
+
+
 def plan_to_msg(plan: Plan, stamp: Time) -> Path:
     """The planned trajectory as a path of cell centres (metres = 1-based cells)."""
     msg = Path()
@@ -180,11 +192,7 @@ def plan_to_msg(plan: Plan, stamp: Time) -> Path:
     for cell, heading in zip(cells, headings, strict=True):
         pose = PoseStamped()
         pose.header = msg.header
-        pose.pose.position.x = float(cell[0] + 1)
-        pose.pose.position.y = float(cell[1] + 1)
-        yaw = heading * math.pi / 4
-        pose.pose.orientation.z = math.sin(yaw / 2)
-        pose.pose.orientation.w = math.cos(yaw / 2)
+        pose.pose = cell_pose(cell, heading)
         msg.poses.append(pose)
     return msg
 
@@ -215,7 +223,6 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
     out = MarkerArray()
     for view in views:
         cell, heading = view.planned.cell, view.planned.heading
-        yaw = heading * math.pi / 4
         arrow = Marker()
         arrow.header.stamp = stamp
         arrow.header.frame_id = FRAME_ID
@@ -223,8 +230,7 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
         arrow.id = 2 * view.teammate
         arrow.type = Marker.ARROW
         arrow.action = Marker.ADD
-        arrow.pose.position.x, arrow.pose.position.y = float(cell[0] + 1), float(cell[1] + 1)
-        arrow.pose.orientation.z, arrow.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        arrow.pose = cell_pose(cell, heading)
         arrow.scale.x, arrow.scale.y, arrow.scale.z = 2.0, 0.4, 0.4
         stale = view.last_report_step < step
         arrow.color.r, arrow.color.g, arrow.color.b, arrow.color.a = (

@@ -20,7 +20,7 @@ from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
 from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
 
-FRAME_ID = "map"
+FRAME_ID = protocol.FRAME_ID
 
 
 def qos_profile(spec: QosSpec) -> QoSProfile:

@@ -206,12 +206,12 @@ class Agent:
             estimator = self.estimators[i]
             cell, heading = estimator.predict(self.step)
             vehicles.append(VehicleState(i, cell, heading))
-            # Cells it covers from its last report until the next update is due (eq. 16's
-            # worst case), as far as its announced plan (and a short extrapolation) reach.
-            last = max(stats.last_step, 0)
-            due = last + math.ceil(self.predictors[i].horizon(self.step))
-            reach = last + len(estimator.plan) + estimator.max_extrapolation
             if self.teammates.predicted_sites:
+                # Cells it covers from its last report until the next update is due (eq. 16's
+                # worst case), as far as its announced plan (and a short extrapolation) reach.
+                last = max(stats.last_step, 0)
+                due = last + math.ceil(self.predictors[i].horizon(self.step))
+                reach = last + len(estimator.plan) + estimator.max_extrapolation
                 predicted_sites += estimator.path(last + 1, min(max(self.step, due), reach))
         belief = self.belief
         if predicted_sites:

@@ -58,14 +58,13 @@ class Relay(Generic[Payload]):
     (sent step, sender), the order they were offered in.
     """
 
-    def __init__(self, spec: CommsSpec, seed: int, n_vehicles: int, keep_records: bool = True) -> None:
+    def __init__(self, spec: CommsSpec, seed: int, n_vehicles: int) -> None:
         self.spec = spec
         self.links: dict[tuple[int, int], Channel] = {
             (s, r): spec.link(seed, s, r) for s in range(n_vehicles) for r in range(n_vehicles) if s != r
         }
         self.counts: dict[tuple[int, int], LinkCounts] = {key: LinkCounts() for key in self.links}
         self.records: list[MessageRecord] = []
-        self.keep_records = keep_records
         self._pending: list[tuple[int, int, int, int, MessageRecord, Payload]] = []  # heap
         self._order = 0
         self._arrivals: dict[tuple[int, int], list[tuple[int, int]]] = {key: [] for key in self.links}
@@ -92,8 +91,7 @@ class Relay(Generic[Payload]):
             counts = self.counts[(sender, receiver)]
             counts.sent += 1
             record = MessageRecord(sender, receiver, seq, step)
-            if self.keep_records:
-                self.records.append(record)
+            self.records.append(record)
             if receiver in lost:
                 counts.dropped[DROP_RECEIVER_LOST] += 1
                 record.dropped = DROP_RECEIVER_LOST
