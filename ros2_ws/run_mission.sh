@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job: one search mission as a distributed ROS 2 system. Bootstraps the workspace
 # if needed, picks a free ROS domain (loopback only), starts the world and one process per
-# UAV, waits for the mission to end, stops every child on exit or Ctrl-C, prints a summary
-# and leaves results.json, trajectories.png and the nodes' logs in DIR.
+# UAV (and the ground station if the scenario has one), waits for the mission to end, stops
+# every child on exit or Ctrl-C, prints a summary and leaves results.json, trajectories.png
+# and the nodes' logs in DIR.
 #
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
@@ -44,6 +45,7 @@ if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$plann
   exit 2
 fi
 n="$(uavcoop check "$scenario" --vehicles)"
+ground="$(uavcoop check "$scenario" --ground)"
 
 # A free domain: one whose lock no other run_mission.sh on this machine holds.
 lockdir="${TMPDIR:-/tmp}/uav_coop_domains"
@@ -93,7 +95,13 @@ for ((i = 0; i < n; i++)); do
   setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$out/logs/uav$i.log" 2>&1 &
   pids+=("$!")
 done
-echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes; logs in $out/logs" >&2
+station=""
+if [ "$ground" = yes ]; then
+  setsid "$WS/start_ground.sh" --scenario "$scenario" > "$out/logs/ground.log" 2>&1 &
+  pids+=("$!")
+  station=" + ground station"
+fi
+echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes$station; logs in $out/logs" >&2
 echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2
 
 rc=0

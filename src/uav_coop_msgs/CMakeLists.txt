@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Observation.msg"
   "msg/TeamMessage.msg"
+  "msg/GroundReport.msg"
   "msg/RadioDelivery.msg"
   "msg/Command.msg"
   "msg/LinkStats.msg"

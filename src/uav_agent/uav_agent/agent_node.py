@@ -30,7 +30,7 @@ from uav_coop.estimation.teammates import POLICIES
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
-from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeammateEstimate, TeamMessage
+from uav_coop_msgs.msg import Command, GroundReport, Observation, RadioDelivery, TeammateEstimate, TeamMessage
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -120,7 +120,8 @@ class AgentNode(Node):
         order = int(self.get_parameter("markov_order").value)
         if order >= 0:
             teammates = replace(teammates, order=order, max_order=max(order, teammates.max_order, 1))
-        self.agent = Agent(scenario.public, uav_id, planner, options, teammates, scenario.resend_window)
+        ground_cell = None if scenario.ground is None else scenario.ground.cell
+        self.agent = Agent(scenario.public, uav_id, planner, options, teammates, scenario.resend_window, ground_cell)
         self.uav_id = uav_id
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
@@ -184,11 +185,18 @@ class AgentNode(Node):
         if msg.step > self.current_step:
             self.early.append(msg)
             return
-        for team_msg in msg.messages:  # a late delivery still informs the belief
+        # A late delivery still informs the belief. The relay's order: sent step, then sender
+        # (the ground station, id N, after the UAVs), as in the in-process runner.
+        arrivals = [(int(m.step), int(m.sender), k, m) for k, m in enumerate(msg.messages)]
+        arrivals += [(int(g.step), int(g.sender), k, g) for k, g in enumerate(msg.ground_reports)]
+        for _, _, _, radio in sorted(arrivals, key=lambda a: a[:3]):
             try:
-                self.agent.receive(conv.report_from_msg(team_msg))
+                if isinstance(radio, GroundReport):
+                    self.agent.receive_ground(conv.ground_report_from_msg(radio))
+                else:
+                    self.agent.receive(conv.report_from_msg(radio))
             except ValueError as exc:
-                self.get_logger().error(f"ignored a malformed team message: {exc}")
+                self.get_logger().error(f"ignored a malformed radio message: {exc}")
         if msg.step == self.current_step and self.planned_step < msg.step:
             self.planned_step = msg.step  # plan once per step
             self._plan()

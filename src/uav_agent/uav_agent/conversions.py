@@ -25,7 +25,8 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeammateView, TeamReport
-from uav_coop_msgs.msg import Command, Observation, TeammateEstimate, TeamMessage
+from uav_coop.sim.ground import GroundReport as CoreGroundReport
+from uav_coop_msgs.msg import Command, GroundReport, Observation, TeammateEstimate, TeamMessage
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
@@ -131,6 +132,24 @@ def report_from_msg(msg: TeamMessage) -> TeamReport:
         sensed=sensed,
         goal=goal,
         plan=plan,
+    )
+
+
+def ground_report_from_msg(msg: GroundReport) -> CoreGroundReport[TeamReport]:
+    """The ground station's transmission; ``ValueError`` naming the first bad field (of the
+    station's own, or of a report it repeats)."""
+    relayed = []
+    for k, team_msg in enumerate(msg.relayed):
+        try:
+            relayed.append(report_from_msg(team_msg))
+        except ValueError as exc:
+            raise ValueError(f"GroundReport {msg.seq}: relayed[{k}]: {exc}") from None
+    return CoreGroundReport(
+        sender=int(msg.sender),
+        seq=int(msg.seq),
+        step=int(msg.step),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "GroundReport.cell"),
+        relayed=tuple(relayed),
     )
 
 

@@ -5,8 +5,10 @@
    range-limited links. Target: <= 5 ms.
 2. Search steps with 50 % bursty loss (Gilbert–Elliott, bursts of 5 steps) and a 15-cell
    range: naive and OLFO, without and with a resend window (each report repeats the
-   sender's last W readings), against perfect links, over the Monte Carlo configurations
-   (random targets at 1v). Target: OLFO mean steps within 1.25x of perfect links.
+   sender's last W readings), and with a ground station repeating what it hears (its links
+   reach the whole grid, as bursty), against perfect links, over the Monte Carlo
+   configurations (random targets at 1v). Target: OLFO mean steps within 1.25x of perfect
+   links.
 
 Writes results/olfo.json and results/olfo.md.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_olfo.py [--configs N]
@@ -26,7 +28,7 @@ from pathlib import Path
 
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import TeammateModel
-from uav_coop.scenario import Scenario, border_team, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.scenario import GroundSpec, Scenario, border_team, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.world import World
@@ -82,14 +84,21 @@ def planning_time(m: int, policy: str, steps: int = 60) -> dict:
     }
 
 
-#: (label, teammate policy, resend window): perfect links first, the yardstick.
-VARIANTS = (
-    ("perfect links", "naive", 0),
-    ("naive", "naive", 0),
-    ("OLFO", "olfo", 0),
-    ("naive, resend window 12", "naive", 12),
-    ("OLFO, resend window 12", "olfo", 12),
-    ("OLFO, resend window 50", "olfo", 50),
+#: A ground station at the grid's centre repeating what it hears; its links reach the whole
+#: grid (36 cells) with the same bursty loss as the UAVs' (the built-in ``relay`` scenario).
+STATION = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=BURSTY))
+
+#: (label, teammate policy, resend window, ground station): perfect links first, the yardstick.
+VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
+    ("perfect links", "naive", 0, None),
+    ("naive", "naive", 0, None),
+    ("OLFO", "olfo", 0, None),
+    ("naive, resend window 12", "naive", 12, None),
+    ("OLFO, resend window 12", "olfo", 12, None),
+    ("OLFO, resend window 50", "olfo", 50, None),
+    ("naive, ground station, resend window 12", "naive", 12, STATION),
+    ("OLFO, ground station, resend window 12", "olfo", 12, STATION),
+    ("OLFO, ground station, resend window 50", "olfo", 50, STATION),
 )
 
 
@@ -97,10 +106,10 @@ def _mission(args: tuple[str, int, int, int]) -> int:
     from uav_coop.sim.runner import run_mission
 
     algorithm, variant, index, seed = args
-    _, policy, window = VARIANTS[variant]
+    _, policy, window, station = VARIANTS[variant]
     base = load_scenario("default")
     s = mc.configuration_scenario(base, mc.MonteCarloConfig(seed=seed), index, 1.0)
-    s = replace(s, comms=CommsSpec() if variant == 0 else LOSSY, resend_window=window)
+    s = replace(s, comms=CommsSpec() if variant == 0 else LOSSY, resend_window=window, ground=station)
     r = run_mission(s, algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
     return r.steps if r.all_found else s.public.k_max
 
@@ -110,7 +119,7 @@ def search_steps(configs: int, seed: int) -> list[dict]:
     with ProcessPoolExecutor(2) as pool:
         for algorithm in ("ppp", "mppp"):
             perfect = None
-            for v, (label, policy, window) in enumerate(VARIANTS):
+            for v, (label, policy, window, station) in enumerate(VARIANTS):
                 t0 = time.perf_counter()
                 steps = list(pool.map(_mission, [(algorithm, v, i, seed) for i in range(configs)]))
                 mean = statistics.fmean(steps)
@@ -122,6 +131,7 @@ def search_steps(configs: int, seed: int) -> list[dict]:
                         "variant": label,
                         "teammates": policy,
                         "resend_window": window,
+                        "ground_station": None if station is None else station.to_dict(),
                         "configs": configs,
                         "mean_steps": round(mean, 2),
                         "over_perfect": round(mean / perfect, 3),
@@ -152,6 +162,7 @@ def main() -> None:
     result = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "links": "range 15 cells, Gilbert-Elliott p_gb 0.2 p_bg 0.2 loss 0/1 (50 % loss, bursts of 5 steps)",
+        "ground_station": "cell (25, 25); its links: range 36 cells, the same Gilbert-Elliott loss",
         "planning": timing,
         "search": steps,
     }
@@ -159,7 +170,8 @@ def main() -> None:
     lines = [
         "# OLFO teammate estimation",
         "",
-        f"Links: {result['links']}. Planner MPPP for the timing.",
+        f"Links: {result['links']}. Ground station (rows that name it): {result['ground_station']}. "
+        "Planner MPPP for the timing.",
         "",
         "| vehicles | policy | ms per vehicle-step (mean) | median | stale teammates per agent-step | target | met |",
         "|---:|---|---:|---:|---:|---:|---|",

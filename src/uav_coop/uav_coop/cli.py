@@ -203,10 +203,19 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.vehicles:
         print(len(pub.vehicles))
         return 0
+    if args.ground:
+        print("yes" if scenario.ground is not None else "no")
+        return 0
+    ground = scenario.ground
+    station = (
+        ""
+        if ground is None
+        else f", ground station at ({ground.cell[0] + 1}, {ground.cell[1] + 1}) with links {ground.comms.describe()}"
+    )
     print(
         f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
         f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, "
-        f"links {scenario.comms.describe()}, teammates {scenario.teammates.policy}: valid"
+        f"links {scenario.comms.describe()}{station}, teammates {scenario.teammates.policy}: valid"
     )
     return 0
 
@@ -382,6 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check", help="validate a scenario file (exit 2 naming the problem)")
     chk.add_argument("scenario", help="scenario file (YAML) or built-in name")
     chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
+    chk.add_argument("--ground", action="store_true", help="print only whether it has a ground station (yes/no)")
     chk.set_defaults(func=_cmd_check)
 
     rep = sub.add_parser(

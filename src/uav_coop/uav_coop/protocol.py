@@ -15,6 +15,12 @@ One step ``k``:
    once every live UAV answered or the deadline passed.
 
 That is four messages per UAV and step, whatever the team size.
+
+With a ground station (scenario ``ground:``) it is one more radio node, id ``N``: it gets
+its step-``k`` delivery on ``/ground/radio_in`` (the UAV reports its links let through)
+and answers at once on ``/ground/radio_out`` with its ``GroundReport`` for step ``k + 1``,
+which repeats them; the world offers that report to the UAVs in step ``k + 1``'s radio
+phase, inside their ``RadioDelivery``.
 """
 
 from __future__ import annotations
@@ -86,37 +92,67 @@ def plan_topic(uav_id: int) -> str:
 FRAME_ID = "map"
 
 
+class _CdrSize:
+    """Running offset of a CDR body (XCDR1, as Fast DDS sends ROS 2 messages): each primitive
+    aligned to its own size, counted from the start of the body."""
+
+    def __init__(self) -> None:
+        self.offset = 0
+
+    def put(self, size: int, count: int = 1) -> None:
+        self.offset += -self.offset % size
+        self.offset += size * count
+
+    def header(self, frame_id: str) -> None:
+        self.put(4)  # stamp.sec
+        self.put(4)  # stamp.nanosec
+        self.put(4)  # frame_id length
+        self.put(1, len(frame_id.encode()) + 1)  # frame_id + NUL
+
+    def sequence(self, size: int, count: int) -> None:
+        self.put(4)  # length
+        if count:
+            self.put(size, count)
+
+    def team_message(self, n_sensed: int, n_plan: int, frame_id: str) -> None:
+        self.header(frame_id)
+        self.put(2)  # sender
+        self.put(4)  # seq
+        self.put(4)  # step
+        self.put(4, 2)  # cell_x, cell_y
+        self.put(2)  # heading_deg
+        self.sequence(4, n_sensed)  # sensed_x
+        self.sequence(4, n_sensed)  # sensed_y
+        self.sequence(2, n_sensed)  # sensed_target
+        self.put(4, 2)  # goal_x, goal_y
+        self.sequence(4, n_plan)  # plan_x
+        self.sequence(4, n_plan)  # plan_y
+
+
 def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> int:
     """Serialized size in bytes of a ``uav_coop_msgs/TeamMessage`` with ``n_sensed`` sensed
     cells and ``n_plan`` plan cells, as DDS sends it: the 4-byte encapsulation header plus
     the CDR body (each field aligned to its own size). The bandwidth and path-loss models
     charge this size, so the in-process runner and the ROS relay charge the same."""
-    offset = 0
+    cdr = _CdrSize()
+    cdr.team_message(n_sensed, n_plan, frame_id)
+    return 4 + cdr.offset
 
-    def put(size: int, count: int = 1) -> None:
-        nonlocal offset
-        offset += -offset % size  # CDR aligns each primitive to its size
-        offset += size * count
 
-    put(4)  # header.stamp.sec
-    put(4)  # header.stamp.nanosec
-    put(4)  # frame_id length
-    put(1, len(frame_id.encode()) + 1)  # frame_id + NUL
-    put(2)  # sender
-    put(4)  # seq
-    put(4)  # step
-    put(4, 2)  # cell_x, cell_y
-    put(2)  # heading_deg
-    for size, count in ((4, n_sensed), (4, n_sensed), (2, n_sensed)):  # sensed_x, sensed_y, sensed_target
-        put(4)
-        if count:
-            put(size, count)
-    put(4, 2)  # goal_x, goal_y
-    for _ in range(2):  # plan_x, plan_y
-        put(4)
-        if n_plan:
-            put(4, n_plan)
-    return 4 + offset
+def ground_report_size(relayed: list[tuple[int, int]], frame_id: str = FRAME_ID) -> int:
+    """Serialized size in bytes of a ``uav_coop_msgs/GroundReport`` repeating one
+    ``TeamMessage`` per ``(n_sensed, n_plan)`` in ``relayed`` (see :func:`team_message_size`;
+    nested messages align to the body's start, so their sizes do not simply add)."""
+    cdr = _CdrSize()
+    cdr.header(frame_id)
+    cdr.put(2)  # sender
+    cdr.put(4)  # seq
+    cdr.put(4)  # step
+    cdr.put(4, 2)  # cell_x, cell_y
+    cdr.put(4)  # relayed: length
+    for n_sensed, n_plan in relayed:
+        cdr.team_message(n_sensed, n_plan, frame_id)
+    return 4 + cdr.offset
 
 
 def teammates_topic(uav_id: int) -> str:
@@ -125,3 +161,14 @@ def teammates_topic(uav_id: int) -> str:
 
 def teammate_markers_topic(uav_id: int) -> str:
     return f"{uav_ns(uav_id)}/teammate_markers"
+
+
+#: The ground station's namespace; its id on the radio is the team size N (UAVs are 0..N-1).
+GROUND_NS = "/ground"
+GROUND_RADIO_OUT_TOPIC = f"{GROUND_NS}/radio_out"
+GROUND_RADIO_IN_TOPIC = f"{GROUND_NS}/radio_in"
+
+
+def ground_id(n_uavs: int) -> int:
+    """The ground station's node id on the radio: the first id after the UAVs'."""
+    return n_uavs

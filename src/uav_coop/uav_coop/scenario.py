@@ -27,7 +27,7 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
 #: Built-in scenarios, loadable by name instead of a path.
-BUILTIN_SCENARIOS = ("default", "lossy")
+BUILTIN_SCENARIOS = ("default", "lossy", "relay")
 
 
 class ScenarioError(ValueError):
@@ -75,6 +75,19 @@ class Truth:
 
 
 @dataclass(frozen=True)
+class GroundSpec:
+    """The ground station (scenario ``ground:``): a radio node fixed at ``cell`` that repeats
+    every UAV report it hears to the whole team (:mod:`uav_coop.sim.ground`). Its links to and
+    from each UAV follow ``comms``, their own link class."""
+
+    cell: Cell
+    comms: CommsSpec = field(default_factory=CommsSpec)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"cell": to_paper(self.cell), "comms": self.comms.to_dict()}
+
+
+@dataclass(frozen=True)
 class Scenario:
     public: PublicInfo
     truth: Truth
@@ -85,6 +98,7 @@ class Scenario:
     comms: CommsSpec = field(default_factory=CommsSpec)  # the world's channel model
     teammates: TeammateModel = field(default_factory=TeammateModel)  # the UAVs' policy between updates
     resend_window: int = 0  # radio.resend_window: steps of readings each report repeats
+    ground: GroundSpec | None = None  # the ground station, if the scenario has one
 
     @property
     def name(self) -> str:
@@ -201,8 +215,9 @@ def _probability(check: _Checker, value: Any, where: str) -> float | None:
     return p
 
 
-def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
-    """The ``comms`` section (all optional; absent: perfect links)::
+def _parse_comms(raw: Any, check: _Checker, section_name: str = "comms") -> CommsSpec:
+    """The ``comms`` section (all optional; absent: perfect links); ``ground.comms`` has the
+    same fields (``section_name`` names it in errors)::
 
     comms:
       range: 15                 # disk radius, cells (null: unlimited)
@@ -214,17 +229,17 @@ def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
       bandwidth_bytes_per_step: 400         # per directed link
     """
     allowed = {"range", "loss", "gilbert_elliott", "path_loss", "delay", "bandwidth_bytes_per_step"}
-    if raw is None or check.mapping(raw, "comms", allowed) is None:
+    if raw is None or check.mapping(raw, section_name, allowed) is None:
         return CommsSpec()
     radius = math.inf
     if raw.get("range") is not None:
-        r = check.number(raw["range"], "comms.range", positive=True)
+        r = check.number(raw["range"], f"{section_name}.range", positive=True)
         radius = math.inf if r is None else r
-    loss = _probability(check, raw.get("loss", 0.0), "comms.loss")
+    loss = _probability(check, raw.get("loss", 0.0), f"{section_name}.loss")
 
     ge = None
     if raw.get("gilbert_elliott") is not None:
-        where = "comms.gilbert_elliott"
+        where = f"{section_name}.gilbert_elliott"
         fields = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
         section = check.mapping(raw["gilbert_elliott"], where, set(fields))
         if section is not None:
@@ -241,7 +256,7 @@ def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
 
     path_loss = None
     if raw.get("path_loss") is not None:
-        where = "comms.path_loss"
+        where = f"{section_name}.path_loss"
         names = set(PathLossSpec.__dataclass_fields__)
         section = check.mapping(raw["path_loss"], where, names)
         if section is not None:
@@ -262,7 +277,7 @@ def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
 
     delay = None
     if raw.get("delay") is not None:
-        where = "comms.delay"
+        where = f"{section_name}.delay"
         section = check.mapping(raw["delay"], where, {"min_steps", "max_steps"})
         if section is not None:
             lo = check.integer(section.get("min_steps", 0), f"{where}.min_steps", minimum=0)
@@ -275,9 +290,31 @@ def _parse_comms(raw: Any, check: _Checker) -> CommsSpec:
 
     bandwidth = None
     if raw.get("bandwidth_bytes_per_step") is not None:
-        bandwidth = check.integer(raw["bandwidth_bytes_per_step"], "comms.bandwidth_bytes_per_step", minimum=1)
+        bandwidth = check.integer(
+            raw["bandwidth_bytes_per_step"], f"{section_name}.bandwidth_bytes_per_step", minimum=1
+        )
 
     return CommsSpec(radius, 0.0 if loss is None else loss, ge, path_loss, delay, bandwidth)
+
+
+def _parse_ground(
+    raw: Any, check: _Checker, width: int | None, height: int | None, comms: CommsSpec
+) -> GroundSpec | None:
+    """The ``ground`` section (absent: no ground station)::
+
+    ground:
+      cell: [25, 25]            # where the station stands, 1-based; it never moves
+      comms: {range: 30, gilbert_elliott: {...}}   # its links' model (fields as in comms);
+                                                   # absent: the same as the UAV links
+    """
+    if raw is None or check.mapping(raw, "ground", {"cell", "comms"}) is None:
+        return None
+    if "cell" not in raw:
+        check.fail("ground.cell", "is required")
+        return None
+    cell = check.cell(raw["cell"], "ground.cell", width, height)
+    links = comms if raw.get("comms") is None else _parse_comms(raw["comms"], check, "ground.comms")
+    return None if cell is None else GroundSpec(cell, links)
 
 
 def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
@@ -349,6 +386,7 @@ _TOP_FIELDS = {
     "comms",
     "teammates",
     "radio",
+    "ground",
 }
 
 
@@ -479,6 +517,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     if radio is not None and check.mapping(radio, "radio", {"resend_window"}) is not None:
         window = check.integer(radio.get("resend_window", 0), "radio.resend_window", minimum=0)
         resend_window = 0 if window is None else window
+    ground = _parse_ground(doc.get("ground"), check, width, height, comms)
 
     if check.problems:
         raise ScenarioError(source, check.problems)
@@ -493,7 +532,16 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     except (PlannerOptionError, ValueError) as exc:
         raise ScenarioError(source, [f"planner_options: {exc}"]) from None
     return Scenario(
-        public, Truth(tuple(targets)), algorithm.lower(), dict(options), seed, source, comms, teammates, resend_window
+        public,
+        Truth(tuple(targets)),
+        algorithm.lower(),
+        dict(options),
+        seed,
+        source,
+        comms,
+        teammates,
+        resend_window,
+        ground,
     )
 
 
@@ -532,4 +580,5 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             "predicted_sites": scenario.teammates.predicted_sites,
         },
         "radio": {"resend_window": scenario.resend_window},
+        **({} if scenario.ground is None else {"ground": scenario.ground.to_dict()}),
     }

@@ -7,3 +7,8 @@ std_msgs/Header header      # stamp: simulated time of step k
 uint32 step                 # k: the step during which these messages were delivered
 uint16 receiver             # this UAV's id
 TeamMessage[] messages      # the delivered copies; a receiver finds gaps and duplicates by seq
+GroundReport[] ground_reports  # the ground station's transmissions delivered to this UAV during
+                            #   step k (none without a station); their repeats are news only
+                            #   once: by sender and seq they may duplicate a direct copy
+# To the ground station (topic /ground/radio_in) it carries the UAV reports its uplinks let
+# through, receiver = N, and no ground_reports.

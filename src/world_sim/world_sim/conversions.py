@@ -5,6 +5,8 @@ Cells in messages are the paper's 1-based coordinates; headings are degrees.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -18,7 +20,7 @@ from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import Command, GroundReport, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
 
 FRAME_ID = protocol.FRAME_ID
 
@@ -66,16 +68,19 @@ def command_from_msg(msg: Command) -> tuple[int, int, int]:
     return int(msg.step), int(msg.uav_id), (degrees // 45) % 8
 
 
-def radio_delivery_to_msg(step: int, receiver: int, messages: list[TeamMessage], stamp: Time) -> RadioDelivery:
+def radio_delivery_to_msg(
+    step: int, receiver: int, messages: Sequence[TeamMessage | GroundReport], stamp: Time
+) -> RadioDelivery:
     """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
-    were radioed (not copied field by field), ordered by sent step, then sender (delayed
-    messages from earlier steps first)."""
+    were radioed (not copied field by field), UAV reports and ground-station reports apart,
+    each ordered by sent step, then sender (delayed messages from earlier steps first)."""
     msg = RadioDelivery()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.step = step
     msg.receiver = receiver
-    msg.messages = sorted(messages, key=lambda m: (m.step, m.sender))
+    msg.messages = sorted((m for m in messages if isinstance(m, TeamMessage)), key=lambda m: (m.step, m.sender))
+    msg.ground_reports = sorted((m for m in messages if isinstance(m, GroundReport)), key=lambda m: (m.step, m.seq))
     return msg
 
 

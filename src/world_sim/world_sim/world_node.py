@@ -30,7 +30,15 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.runner import MissionResult, build_result, record_states, relay_summary
 from uav_coop.sim.world import World
-from uav_coop_msgs.msg import Command, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import (
+    Command,
+    GroundReport,
+    LinkStats,
+    MissionStatus,
+    Observation,
+    RadioDelivery,
+    TeamMessage,
+)
 from world_sim import conversions as conv
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
@@ -146,7 +154,11 @@ class WorldNode(Node):
         pub = self.scenario.public
         self.n = len(pub.vehicles)
         self.world = World(pub, self.scenario.truth)
-        self.relay: Relay[TeamMessage] = Relay(self.scenario.comms, self.scenario.seed, self.n)
+        ground = self.scenario.ground
+        self.relay: Relay[TeamMessage | GroundReport] = Relay(
+            self.scenario.comms, self.scenario.seed, self.n, None if ground is None else ground.comms
+        )
+        self.ground_id = self.relay.ground_id  # None: no ground station in this scenario
         self.trajectories: list[list[list[int]]] = [[] for _ in range(self.n)]
         record_states(self.world, self.trajectories)
 
@@ -167,6 +179,17 @@ class WorldNode(Node):
             self.create_subscription(
                 Command, protocol.command_topic(i), self._on_command, lockstep, event_callbacks=QUIET_SUB
             )
+        if self.ground_id is not None:
+            self.ground_in_pub = self.create_publisher(
+                RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep, event_callbacks=QUIET_PUB
+            )
+            self.create_subscription(
+                GroundReport,
+                protocol.GROUND_RADIO_OUT_TOPIC,
+                self._on_ground_radio,
+                lockstep,
+                event_callbacks=QUIET_SUB,
+            )
         self.clock_pub = self.create_publisher(Clock, protocol.CLOCK_TOPIC, conv.qos_profile(protocol.CLOCK))
         self.status_pub = self.create_publisher(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
         self.link_pub = self.create_publisher(LinkStats, protocol.LINK_STATS_TOPIC, conv.qos_profile(protocol.STATS))
@@ -179,6 +202,13 @@ class WorldNode(Node):
         self.radios: dict[int, TeamMessage] = {}
         self.commands: dict[int, int] = {}
         self.missed_in_a_row = dict.fromkeys(range(self.n), 0)
+        # The ground station's report for each coming step, sent when it got the previous
+        # step's delivery; it misses deadlines and is marked lost like a UAV.
+        self.ground_reports: dict[int, GroundReport] = {}
+        self.ground_missed = 0
+        self.ground_lost = False
+        self.ground_transmissions = 0
+        self.ground_repeated = 0
         self.answered: set[int] = set()
         self.late_commands = 0
         self.late_radio = 0
@@ -203,15 +233,33 @@ class WorldNode(Node):
             and self.count_publishers(protocol.radio_out_topic(i)) > 0
         )
 
+    def _ground_connected(self) -> bool:
+        return (
+            self.ground_in_pub.get_subscription_count() > 0
+            and self.count_publishers(protocol.GROUND_RADIO_OUT_TOPIC) > 0
+        )
+
+    @property
+    def _ground_due(self) -> bool:
+        """Step k's radio phase waits for the station's report for k (it sends none for 0)."""
+        return self.ground_id is not None and not self.ground_lost and self.world.step >= 1
+
     def _tick(self) -> None:
         now = time.monotonic()
         if self.phase is Phase.WAITING:
             ready = [i for i in range(self.n) if self._connected(i)]
-            if len(ready) == self.n or now > self.deadline:
+            ground_ready = self.ground_id is None or self._ground_connected()
+            if (len(ready) == self.n and ground_ready) or now > self.deadline:
                 for i in set(range(self.n)) - set(ready):
                     self.get_logger().warning(f"UAV {i} did not connect within {self.startup_timeout_s} s: lost")
                     self.world.mark_lost(i)
-                self.get_logger().info(f"{len(ready)} of {self.n} UAVs connected; starting")
+                if not ground_ready:
+                    self.get_logger().warning(
+                        f"the ground station did not connect within {self.startup_timeout_s} s: lost"
+                    )
+                    self.ground_lost = True
+                station = "" if self.ground_id is None else f" and the ground station{'' if ground_ready else ' not'}"
+                self.get_logger().info(f"{len(ready)} of {self.n} UAVs{station} connected; starting")
                 self._begin_step()
         elif self.phase is Phase.RADIO and now > self.deadline:
             self._relay()
@@ -253,25 +301,70 @@ class WorldNode(Node):
             self.late_radio += 1
             return
         self.radios[sender] = msg
-        if self.live <= set(self.radios):
+        self._relay_if_complete()
+
+    def _on_ground_radio(self, msg: GroundReport) -> None:
+        step = int(msg.step)
+        # It answers step k's delivery with its report for k + 1, usually while the UAVs
+        # are still planning step k.
+        if self.ground_lost or msg.sender != self.ground_id or not self.world.step <= step <= self.world.step + 1:
+            self.late_radio += 1
+            return
+        if step == self.world.step and self.phase in (Phase.COMMAND, Phase.DONE):
+            self.late_radio += 1  # that step's radio phase is over
+            return
+        self.ground_reports[step] = msg
+        if self.phase is Phase.RADIO:
+            self._relay_if_complete()
+
+    def _relay_if_complete(self) -> None:
+        if self.live <= set(self.radios) and (not self._ground_due or self.world.step in self.ground_reports):
             self._relay()
 
     def _relay(self) -> None:
         k = self.world.step
         positions = {vid: state.cell for vid, state in self.world.states.items()}
-        lost = frozenset(self.world.lost)
+        lost = set(self.world.lost)
+        if self.ground_id is not None:
+            assert self.scenario.ground is not None
+            positions[self.ground_id] = self.scenario.ground.cell
+            self._ground_deadline(k)
+            if self.ground_lost:
+                lost.add(self.ground_id)
+        gone = frozenset(lost)
         for sender in sorted(self.radios):
             msg = self.radios[sender]
             size = protocol.team_message_size(len(msg.sensed_x), len(msg.plan_x))
-            self.relay.offer(sender, k, positions, range(self.n), msg, lost, size, seq=int(msg.seq))
-        delivered = self.relay.collect(k, lost)  # this step's and delayed earlier ones
+            self.relay.offer(sender, k, positions, self.relay.nodes, msg, gone, size, seq=int(msg.seq))
+        beacon = self.ground_reports.pop(k, None)
+        if beacon is not None:
+            size = protocol.ground_report_size([(len(m.sensed_x), len(m.plan_x)) for m in beacon.relayed])
+            self.relay.offer(self.ground_id, k, positions, range(self.n), beacon, gone, size, seq=int(beacon.seq))
+            self.ground_transmissions += 1
+            self.ground_repeated += len(beacon.relayed)
+        delivered = self.relay.collect(k, gone)  # this step's and delayed earlier ones
         stamp = conv.sim_time(k, self.step_period)
         for i in sorted(self.live):  # one delivery per live UAV, even an empty one: it closes the step
             self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered.get(i, []), stamp))
+        if self.ground_id is not None and not self.ground_lost:
+            uplink = [m for m in delivered.get(self.ground_id, []) if isinstance(m, TeamMessage)]
+            self.ground_in_pub.publish(conv.radio_delivery_to_msg(k, self.ground_id, uplink, stamp))
         self.answered = set(self.radios)
         self.commands = {}
         self.phase = Phase.COMMAND
         self.deadline = time.monotonic() + self.deadline_s
+
+    def _ground_deadline(self, k: int) -> None:
+        """The station's report for ``k`` is due now; it misses ``max_missed`` in a row: lost."""
+        if not self._ground_due:
+            return
+        if k in self.ground_reports:
+            self.ground_missed = 0
+            return
+        self.ground_missed += 1
+        if self.ground_missed >= self.max_missed:
+            self.get_logger().warning(f"the ground station missed {self.max_missed} deadlines in a row: marked lost")
+            self.ground_lost = True
 
     def _on_command(self, msg: Command) -> None:
         try:
@@ -321,6 +414,16 @@ class WorldNode(Node):
             "late_radio": self.late_radio,
             "lost_uavs": sorted(self.world.lost),
         }
+        if self.ground_id is not None:
+            assert self.scenario.ground is not None
+            cell = self.scenario.ground.cell
+            messages["ground"] = {
+                "id": self.ground_id,
+                "cell": [cell[0] + 1, cell[1] + 1],
+                "transmissions": self.ground_transmissions,
+                "repeated": self.ground_repeated,
+                "lost": self.ground_lost,
+            }
         result = build_result(self.scenario, self.algorithm, self.world, self.trajectories, [], True, None, messages)
         result.teammates = self.teammates
         wall = sum(self.step_seconds)

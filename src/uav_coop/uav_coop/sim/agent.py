@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uav_coop.comms.markov import FuzzyMarkovPredictor, IntervalStates, UpdateTimePredictor
 from uav_coop.estimation.teammates import TeammateEstimator, TeammateModel
@@ -19,6 +19,9 @@ from uav_coop.scenario import PublicInfo
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
+
+if TYPE_CHECKING:
+    from uav_coop.sim.ground import GroundReport
 
 
 @dataclass(frozen=True)
@@ -42,7 +45,8 @@ class TeamReport:
 
 @dataclass(frozen=True)
 class TeammateView:
-    """What one UAV knows and predicts of one teammate at its current step (for inspection)."""
+    """What one UAV knows and predicts of one teammate (or of the ground station's link,
+    ``policy == "ground"``) at its current step (for inspection)."""
 
     teammate: int
     policy: str
@@ -104,6 +108,9 @@ class Agent:
     #: steps (0: only those since its previous report), so a loss burst shorter than the
     #: window costs no readings. Larger messages: bandwidth and path-loss models charge them.
     resend_window: int = 0
+    #: The ground station's cell, if the scenario has one (radio id: the team size). Its
+    #: repeats reach this UAV through :meth:`receive_ground`.
+    ground_cell: Cell | None = None
 
     def __post_init__(self) -> None:
         pub = self.public
@@ -123,6 +130,13 @@ class Agent:
             i: UpdateTimePredictor(FuzzyMarkovPredictor(states, self.teammates.max_order, self.teammates.order))
             for i in self.reception
         }
+        # The ground link has its own reception and update-time predictor (seed 000: one per
+        # link); its news is the station's transmission, whatever it repeats.
+        self.ground_id: int | None = None if self.ground_cell is None else len(pub.vehicles)
+        self.ground_reception = ReceptionStats()
+        self.ground_predictor = UpdateTimePredictor(
+            FuzzyMarkovPredictor(states, self.teammates.max_order, self.teammates.order)
+        )
         self.estimators: dict[int, TeammateEstimator] = {}
         if self.teammates.policy == "olfo":
             self.estimators = {
@@ -188,6 +202,25 @@ class Agent:
         self._heard(report)
         return True
 
+    def receive_ground(self, report: GroundReport[TeamReport]) -> int:
+        """A ground station transmission that got through: each teammate report it repeats
+        is received as if direct (a copy already heard directly counts as a duplicate; this
+        UAV's own reports are skipped). Returns how many repeats were news."""
+        if self.ground_id is None or report.sender != self.ground_id:
+            raise ValueError(f"UAV {self.vehicle_id} got a ground report from unknown sender {report.sender}")
+        stats = self.ground_reception
+        if report.seq in stats.seen:
+            stats.duplicates += 1
+            return 0
+        stats.seen.add(report.seq)
+        stats.received += 1
+        if report.seq < stats.max_seq:
+            stats.reordered += 1
+        stats.max_seq = max(stats.max_seq, report.seq)
+        stats.last_step = max(stats.last_step, report.step)
+        self.ground_predictor.heard(self.step)
+        return sum(1 for r in report.relayed if r.sender != self.vehicle_id and self.receive(r))
+
     def _heard(self, report: TeamReport) -> None:
         self.predictors[report.sender].heard(self.step)  # news arrived now, whatever its age
         if report.sender in self.estimators:
@@ -237,6 +270,23 @@ class Agent:
                     state_probabilities=prediction.probabilities,
                     planned=view[i],
                     reception=stats,
+                )
+            )
+        if self.ground_id is not None and self.ground_cell is not None:
+            prediction = self.ground_predictor.predictor.predict()
+            last = self.ground_predictor.last_update
+            out.append(
+                TeammateView(
+                    teammate=self.ground_id,
+                    policy="ground",
+                    last_update_step=-1 if last is None else last,
+                    last_report_step=self.ground_reception.last_step,
+                    predicted_state=prediction.state,
+                    predicted_interval=prediction.horizon,
+                    markov_order=prediction.order,
+                    state_probabilities=prediction.probabilities,
+                    planned=VehicleState(self.ground_id, self.ground_cell, 0),
+                    reception=self.ground_reception,
                 )
             )
         return out

@@ -51,18 +51,30 @@ class MessageRecord:
 
 
 class Relay(Generic[Payload]):
-    """Delivers radio messages between ``n`` vehicles through per-link channels.
+    """Delivers radio messages between ``n`` vehicles (and a ground station) through
+    per-link channels.
 
     Per step: :meth:`offer` each message sent in that step, then :meth:`collect` what is
     due at that step (delay 0 included). Messages due in the same step come in the order
     (sent step, sender), the order they were offered in.
+
+    With ``ground`` (the ground links' model), node ``n_vehicles`` is the ground station:
+    its links to and from every vehicle follow ``ground``, a link class of their own.
     """
 
-    def __init__(self, spec: CommsSpec, seed: int, n_vehicles: int) -> None:
+    def __init__(self, spec: CommsSpec, seed: int, n_vehicles: int, ground: CommsSpec | None = None) -> None:
         self.spec = spec
+        self.ground_spec = ground
+        self.n_vehicles = n_vehicles
+        self.ground_id: int | None = None if ground is None else n_vehicles
         self.links: dict[tuple[int, int], Channel] = {
             (s, r): spec.link(seed, s, r) for s in range(n_vehicles) for r in range(n_vehicles) if s != r
         }
+        self.nodes = range(n_vehicles + (0 if ground is None else 1))
+        if ground is not None:
+            for v in range(n_vehicles):
+                self.links[(v, n_vehicles)] = ground.link(seed, v, n_vehicles)
+                self.links[(n_vehicles, v)] = ground.link(seed, n_vehicles, v)
         self.counts: dict[tuple[int, int], LinkCounts] = {key: LinkCounts() for key in self.links}
         self.records: list[MessageRecord] = []
         self._pending: list[tuple[int, int, int, int, MessageRecord, Payload]] = []  # heap
@@ -82,12 +94,15 @@ class Relay(Generic[Payload]):
     ) -> list[int]:
         """Offer one message of ``sender``, sent at ``step``, to each receiver. Returns the
         receivers whose link accepted it (it arrives now or later, see :meth:`collect`).
-        ``positions`` holds every vehicle's cell at sending; ``lost`` vehicles receive nothing."""
+        ``positions`` holds every node's cell at sending (the ground station's too);
+        ``lost`` nodes receive nothing."""
         accepted = []
         src = positions[sender]
         for receiver in sorted(receivers):
             if receiver == sender:
                 continue
+            if (sender, receiver) not in self.links:
+                raise ValueError(f"no radio link {sender} -> {receiver} (nodes 0..{len(self.nodes) - 1})")
             counts = self.counts[(sender, receiver)]
             counts.sent += 1
             record = MessageRecord(sender, receiver, seq, step)

@@ -121,7 +121,8 @@ def run_mission(
     ``mode``: ``"shared"`` plans once per step on one shared belief (perfect communication
     only); ``"agents"`` runs one :class:`~uav_coop.sim.agent.Agent` per vehicle that talks
     through the scenario's channel models, exactly the exchange of the ROS system;
-    ``"auto"`` (default) takes ``shared`` for perfect links and ``agents`` otherwise. Under
+    ``"auto"`` (default) takes ``shared`` for perfect links without a ground station and
+    ``agents`` otherwise. Under
     perfect links both give the same mission (nobody is ever stale, so the teammate policy
     makes no difference there). ``teammates`` overrides the scenario's policy for teammates
     between updates (naive or OLFO).
@@ -131,7 +132,7 @@ def run_mission(
     if mode == "shared" and not scenario.comms.perfect:
         raise ValueError("mode 'shared' assumes perfect communication; this scenario's links are not perfect")
     model = scenario.teammates if teammates is None else teammates
-    if mode == "agents" or (mode == "auto" and not scenario.comms.perfect):
+    if mode == "agents" or (mode == "auto" and (not scenario.comms.perfect or scenario.ground is not None)):
         return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans, model)
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
@@ -173,13 +174,24 @@ def _run_agents(
     """One agent per vehicle, radio through the relay; the lock-step exchange of the ROS
     system: observe (own reading) → radio → relay → plan → command → advance."""
     from uav_coop.sim.agent import Agent, TeamReport, report_size
+    from uav_coop.sim.ground import GroundReport, GroundStation, ground_report_bytes
     from uav_coop.sim.relay import Relay
 
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
-    agents = [Agent(pub, i, name, dict(options), teammates, scenario.resend_window) for i in range(len(pub.vehicles))]
-    relay: Relay[TeamReport] = Relay(scenario.comms, scenario.seed, len(agents))
+    spec = scenario.ground
+    ground_cell = None if spec is None else spec.cell
+    agents = [
+        Agent(pub, i, name, dict(options), teammates, scenario.resend_window, ground_cell)
+        for i in range(len(pub.vehicles))
+    ]
+    relay: Relay[TeamReport | GroundReport[TeamReport]] = Relay(
+        scenario.comms, scenario.seed, len(agents), None if spec is None else spec.comms
+    )
+    station: GroundStation[TeamReport] | None = None
+    if spec is not None:
+        station = GroundStation(len(agents), spec.cell, len(agents))
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
@@ -196,20 +208,38 @@ def _run_agents(
             for r in readings
         }
         positions = {vid: state.cell for vid, state in world.states.items()}
+        if station is not None:
+            positions[station.station_id] = station.cell
         for sender in sorted(reports):
             report = reports[sender]
             relay.offer(
                 sender,
                 world.step,
                 positions,
-                range(len(agents)),
+                relay.nodes,
                 report,
                 size_bytes=report_size(report),
                 seq=report.seq,
             )
+        if station is not None and world.step >= 1:  # at step 0 it has heard nothing yet
+            beacon = station.transmit(world.step)
+            relay.offer(
+                station.station_id,
+                world.step,
+                positions,
+                range(len(agents)),
+                beacon,
+                size_bytes=ground_report_bytes(beacon),
+                seq=beacon.seq,
+            )
         for receiver, delivered in sorted(relay.collect(world.step).items()):
-            for report in delivered:
-                agents[receiver].receive(report)
+            for message in delivered:
+                if isinstance(message, GroundReport):
+                    agents[receiver].receive_ground(message)
+                elif station is not None and receiver == station.station_id:
+                    station.receive(message)
+                else:
+                    agents[receiver].receive(message)
         t0 = time.perf_counter()
         plans = [agent.decide() for agent in agents]
         plan_seconds.append(time.perf_counter() - t0)
@@ -219,6 +249,8 @@ def _run_agents(
         world.advance({p.vehicle_id: p.wanted_heading for p in plans})
         record_states(world, trajectories)
     links = relay_summary(relay, world.step)
+    if station is not None:
+        links["ground"] = station.to_dict()
     result = build_result(scenario, name, world, trajectories, plan_seconds, with_bounds, distributions, links)
     result.beliefs = divergence_summary(divergence)
     result.teammates = teammates.policy

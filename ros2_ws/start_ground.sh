@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Start the ground station node (ground_planner) on the current ROS domain; usable alone,
+# e.g. on its own host. The scenario must be the world's and have a ground: section.
+#   ros2_ws/start_ground.sh [--scenario FILE|NAME] [-- ROS_ARGS...]
+# Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
+set -euo pipefail
+WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+scenario=default
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
+    -h|--help) sed -n '2,5p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --) shift; break ;;
+    *) echo "start_ground.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+"$WS/setup.sh" --quiet
+# shellcheck disable=SC1091
+source "$WS/env.sh"
+if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi
+exec "$WS/install/lib/ground_planner/ground_node" --ros-args -r __node:=ground -p "scenario:=$scenario" "$@"

@@ -1,0 +1,55 @@
+"""Pure conversions between uav_coop's core types and ROS messages, for the ground node.
+
+Cells in messages are the paper's 1-based coordinates, in the core 0-based. The station
+repeats the UAVs' ``TeamMessage``s as they arrived: they are never converted.
+"""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Time
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from uav_coop import protocol
+from uav_coop.protocol import QosSpec
+from uav_coop.sim.ground import GroundReport as CoreGroundReport
+from uav_coop_msgs.msg import GroundReport, RadioDelivery, TeamMessage
+
+FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+def sim_time(step: int, step_period_s: float) -> Time:
+    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
+    sec, nanosec = protocol.sim_time(step, step_period_s)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def ground_report_to_msg(report: CoreGroundReport[TeamMessage], stamp: Time) -> GroundReport:
+    msg = GroundReport()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.sender = report.sender
+    msg.seq = report.seq
+    msg.step = report.step
+    msg.cell_x, msg.cell_y = report.cell[0] + 1, report.cell[1] + 1
+    msg.relayed = list(report.relayed)
+    return msg
+
+
+def uplink_from_msg(msg: RadioDelivery, station_id: int, n_uavs: int) -> list[TeamMessage]:
+    """The UAV reports a delivery to the station holds; ``ValueError`` naming what is wrong
+    if it is not the station's or carries a sender outside the team."""
+    if msg.receiver != station_id:
+        raise ValueError(f"RadioDelivery.receiver: {msg.receiver} is not the ground station ({station_id})")
+    for k, team_msg in enumerate(msg.messages):
+        if not 0 <= team_msg.sender < n_uavs:
+            raise ValueError(f"RadioDelivery.messages[{k}].sender: {team_msg.sender} is not a UAV (0..{n_uavs - 1})")
+    return list(msg.messages)

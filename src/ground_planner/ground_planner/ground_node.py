@@ -1,0 +1,129 @@
+"""The ground station node: the team's radio repeater, a thin adapter over
+:class:`uav_coop.sim.ground.GroundStation`.
+
+On the world's delivery for step k (``/ground/radio_in``: the UAV reports its uplinks let
+through) it answers at once with its ``GroundReport`` for step k + 1 on
+``/ground/radio_out``, which repeats them (:mod:`uav_coop.protocol`). The world delivers
+that report to each UAV whose downlink lets it through. Issue 5 adds the Pareto reference
+paths to this node.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ground_planner import conversions as conv
+from uav_coop import protocol
+from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.sim.ground import GroundStation
+from uav_coop_msgs.msg import GroundReport, MissionStatus, RadioDelivery, TeamMessage
+
+# Matched lock-step pairs with one named profile: the default QoS-event handlers would only
+# add waitables (as in the world and UAV nodes).
+QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+class GroundNode(Node):
+    def __init__(self, node_name: str = "ground", **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        self.declare_parameter(
+            "scenario",
+            "default",
+            ParameterDescriptor(description="scenario file (YAML) or built-in name; it must have a ground: section"),
+        )
+        self.declare_parameter(
+            "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
+        )
+        self.add_on_set_parameters_callback(self._refuse_changes)
+        scenario = load_scenario(self.get_parameter("scenario").value)
+        if scenario.ground is None:
+            raise ValueError(f"scenario {scenario.name} ({scenario.source}) has no ground: section")
+        self.step_period = float(self.get_parameter("step_period_s").value)
+        if self.step_period <= 0:
+            raise ValueError("parameter step_period_s: must be positive")
+        n = len(scenario.public.vehicles)
+        self.station: GroundStation[TeamMessage] = GroundStation(protocol.ground_id(n), scenario.ground.cell, n)
+        self.n_uavs = n
+        self.last_step = -1
+        self.finished = False
+
+        lockstep = conv.qos_profile(protocol.LOCKSTEP)
+        self.radio_pub = self.create_publisher(
+            GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lockstep, event_callbacks=QUIET_PUB
+        )
+        self.create_subscription(
+            RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery, lockstep, event_callbacks=QUIET_SUB
+        )
+        self.create_subscription(
+            MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, conv.qos_profile(protocol.LATCHED)
+        )
+        cell = scenario.ground.cell
+        self.get_logger().info(
+            f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "
+            f"cell ({cell[0] + 1}, {cell[1] + 1}), links: {scenario.ground.comms.describe()}"
+        )
+
+    def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
+        return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
+
+    def _on_delivery(self, msg: RadioDelivery) -> None:
+        if msg.step <= self.last_step:
+            return  # a repeat
+        try:
+            reports = conv.uplink_from_msg(msg, self.station.station_id, self.n_uavs)
+        except ValueError as exc:
+            self.get_logger().error(f"ignored a malformed delivery: {exc}")
+            return
+        self.last_step = int(msg.step)
+        for report in reports:
+            self.station.receive(report)
+        step = self.last_step + 1
+        self.radio_pub.publish(
+            conv.ground_report_to_msg(self.station.transmit(step), conv.sim_time(step, self.step_period))
+        )
+
+    def _on_status(self, msg: MissionStatus) -> None:
+        if msg.state == MissionStatus.STATE_DONE and not self.finished:
+            self.get_logger().info(
+                f"mission over at step {msg.step}: heard {sum(s.received for s in self.station.reception.values())} "
+                f"UAV reports, repeated {self.station.repeated}"
+            )
+            self.finished = True
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GroundNode()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.5)
+        return 0
+    except ParameterException as exc:  # a parameter of the wrong type or out of its range
+        print(f"ground_node: bad parameter: {exc}", file=sys.stderr)
+        return 2
+    except (ScenarioError, ValueError) as exc:
+        print(f"ground_node: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

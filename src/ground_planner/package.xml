@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ground_planner</name>
+  <version>0.1.0</version>
+  <description>The uav_coop ground station node: the team's radio repeater (Pareto reference paths to come).</description>
+  <maintainer email="uav-coop@example.org">uav_coop developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>uav_coop_msgs</exec_depend>
+  <exec_depend>uav_coop</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

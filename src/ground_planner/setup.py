@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = "ground_planner"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
+        (f"share/{package_name}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
+    zip_safe=True,
+    maintainer="uav_coop developers",
+    maintainer_email="uav-coop@example.org",
+    description="The uav_coop ground station node: the team's radio repeater (Pareto reference paths to come).",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["ground_node = ground_planner.ground_node:main"]},
+)

@@ -1,0 +1,110 @@
+"""The ground station's radio: a store-and-forward repeater at a fixed cell.
+
+Its links to the UAVs are a link class of their own (scenario ``ground.comms``): a ground
+antenna may reach farther, or be as lossy as the UAVs' links. Every UAV report it hears it
+repeats once, unchanged, in its next transmission to the whole team, so two UAVs out of
+each other's range still learn each other's readings, state and plan when both reach the
+station (one step later than a direct link would). Each transmission is one radio packet:
+the channel keeps or drops it whole, and charges its whole size.
+
+Per step ``k``: :meth:`GroundStation.transmit` (from step 1: at step 0 it has heard
+nothing yet) is offered to the UAVs with their own reports; then the step's deliveries to
+the station go to :meth:`GroundStation.receive`. The ROS ground node runs the same cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Generic, Protocol, TypeVar
+
+from uav_coop.protocol import ground_report_size
+from uav_coop.search.kinematics import Cell
+from uav_coop.sim.agent import ReceptionStats, TeamReport
+
+
+class Heard(Protocol):
+    """What the repeater reads of a report: a :class:`~uav_coop.sim.agent.TeamReport` in
+    process, the ``TeamMessage`` itself in the ROS ground node (repeated as received)."""
+
+    @property
+    def sender(self) -> int: ...
+    @property
+    def seq(self) -> int: ...
+    @property
+    def step(self) -> int: ...
+
+
+R = TypeVar("R", bound=Heard)
+
+
+@dataclass(frozen=True)
+class GroundReport(Generic[R]):
+    """What the ground station radios at step ``step`` (the core twin of
+    ``uav_coop_msgs/GroundReport``): the UAV reports it heard since its previous
+    transmission, in the order it heard them. ``sender`` is the station's id (the team
+    size); ``cell`` is 0-based."""
+
+    sender: int
+    seq: int
+    step: int
+    cell: Cell
+    relayed: tuple[R, ...] = ()
+
+
+def ground_report_bytes(report: GroundReport[TeamReport]) -> int:
+    """Bytes the report takes on the radio (:func:`uav_coop.protocol.ground_report_size`)."""
+    return ground_report_size([(len(r.sensed), len(r.plan)) for r in report.relayed])
+
+
+@dataclass
+class GroundStation(Generic[R]):
+    """The repeater. ``station_id`` is its radio id (the team size), ``cell`` its place."""
+
+    station_id: int
+    cell: Cell
+    n_vehicles: int
+    seq: int = 0
+    reception: dict[int, ReceptionStats] = field(default_factory=dict)
+    repeated: int = 0  # UAV reports repeated so far
+    _heard: list[R] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.reception:
+            self.reception = {i: ReceptionStats() for i in range(self.n_vehicles)}
+
+    def receive(self, report: R) -> bool:
+        """A UAV report that reached the station. Returns ``False`` for a duplicate (a
+        sequence number already heard from that sender), which is not repeated again."""
+        sender, seq = int(report.sender), int(report.seq)
+        if sender not in self.reception:
+            raise ValueError(f"the ground station got a report from unknown sender {sender}")
+        stats = self.reception[sender]
+        if seq in stats.seen:
+            stats.duplicates += 1
+            return False
+        stats.seen.add(seq)
+        stats.received += 1
+        if seq < stats.max_seq:
+            stats.reordered += 1
+        stats.max_seq = max(stats.max_seq, seq)
+        stats.last_step = max(stats.last_step, int(report.step))
+        self._heard.append(report)
+        return True
+
+    def transmit(self, step: int) -> GroundReport[R]:
+        """The station's transmission at ``step``: every report heard since the previous one
+        (possibly none: it still beacons, which the UAVs' ground-link predictors count)."""
+        report = GroundReport(self.station_id, self.seq, step, self.cell, tuple(self._heard))
+        self.seq += 1
+        self.repeated += len(self._heard)
+        self._heard = []
+        return report
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.station_id,
+            "cell": [self.cell[0] + 1, self.cell[1] + 1],
+            "transmissions": self.seq,
+            "repeated": self.repeated,
+            "heard": {str(i): s.to_dict() for i, s in sorted(self.reception.items())},
+        }
