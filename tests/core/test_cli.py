@@ -60,3 +60,12 @@ def test_help_explains_every_montecarlo_option():
     assert proc.returncode == 0
     for option in ("--configs", "--levels", "--algorithms", "--seed", "--min-separation", "--workers", "--out"):
         assert option in proc.stdout
+
+
+def test_check_describes_the_ground_station_and_answers_whether_there_is_one(capsys):
+    assert main(["check", "relay"]) == 0
+    out = capsys.readouterr().out
+    assert "ground station at (25, 25) with links range 36 cells, Gilbert–Elliott loss 50 %" in out
+    assert main(["check", "relay", "--ground"]) == 0 and capsys.readouterr().out == "yes\n"
+    assert main(["check", "default", "--ground"]) == 0 and capsys.readouterr().out == "no\n"
+    assert main(["check", "default"]) == 0 and "ground station" not in capsys.readouterr().out

@@ -4,15 +4,18 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
+from ground_planner import conversions as ground_conv
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
 from uav_coop.scenario import load_scenario
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import VehicleState, plan_toward
 from uav_coop.sim.agent import TeamReport
+from uav_coop.sim.ground import GroundReport
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.world import Reading, World
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import GroundReport as GroundReportMsg
 from world_sim import conversions as world_conv
 
 
@@ -166,3 +169,57 @@ def test_teammate_estimates_and_markers_show_the_agents_view():
     naive.observe(2, (2, 2), 1, None)
     assert naive.teammate_views()[0].planned.cell == (48, 2)  # naive: the last report as is
     assert CommsSpec(gilbert_elliott=GilbertElliottSpec(0.1, 0.1)).max_delay == 0
+
+
+def _team_msg(sender, seq, step, n_sensed, n_plan):
+    sensed = tuple(((sender + k, k), None if k % 3 else 1) for k in range(n_sensed))
+    plan = tuple((k, sender) for k in range(n_plan))
+    report = TeamReport(sender, seq, step, (sender, 0), 2, sensed, (9, 9) if n_plan else None, plan)
+    return agent_conv.report_to_msg(report, agent_conv.sim_time(step, 1.0))
+
+
+@pytest.mark.parametrize("shape", [(0, 0), (1, 0), (1, 7), (3, 2), (12, 40)])
+def test_message_size_formulas_equal_what_rclpy_serializes(shape):
+    """The bandwidth and path-loss models charge these sizes in both the core and the ROS relay."""
+    n_sensed, n_plan = shape
+    msg = _team_msg(1, 0, 3, n_sensed, n_plan)
+    assert len(serialize_message(msg)) == protocol.team_message_size(n_sensed, n_plan)
+    relayed = [_team_msg(s, s, 3, n_sensed + s, max(n_plan - s, 0)) for s in range(3)]
+    for repeats in (relayed[:0], relayed[:1], relayed):
+        ground = ground_conv.ground_report_to_msg(
+            GroundReport(3, 5, 4, (24, 24), tuple(repeats)), ground_conv.sim_time(4, 1.0)
+        )
+        shapes = [(len(m.sensed_x), len(m.plan_x)) for m in repeats]
+        assert len(serialize_message(ground)) == protocol.ground_report_size(shapes)
+
+
+def test_ground_report_round_trips_into_the_agents_core_report_and_names_bad_repeats():
+    repeats = (_team_msg(0, 4, 6, 2, 3), _team_msg(2, 1, 5, 1, 0))
+    msg = ground_conv.ground_report_to_msg(GroundReport(3, 8, 7, (24, 0), repeats), ground_conv.sim_time(7, 1.0))
+    assert (msg.sender, msg.seq, msg.step, msg.cell_x, msg.cell_y) == (3, 8, 7, 25, 1)
+    back = agent_conv.ground_report_from_msg(deserialize_message(serialize_message(msg), GroundReportMsg))
+    assert back == GroundReport(3, 8, 7, (24, 0), tuple(agent_conv.report_from_msg(m) for m in repeats))
+    msg.relayed[1].plan_x = [0]
+    msg.relayed[1].plan_y = [4]
+    with pytest.raises(ValueError, match=r"GroundReport 8: relayed\[1\]: .*plan\[0\]: \(0, 4\) is not a 1-based"):
+        agent_conv.ground_report_from_msg(msg)
+    msg.cell_x = 0
+    msg.relayed = []
+    with pytest.raises(ValueError, match=r"GroundReport.cell: \(0, 1\)"):
+        agent_conv.ground_report_from_msg(msg)
+
+
+def test_radio_delivery_carries_ground_reports_apart_and_the_uplink_is_checked():
+    team = [_team_msg(s, 0, 4, 1, 0) for s in (2, 0)]
+    late = ground_conv.ground_report_to_msg(GroundReport(4, 2, 3, (1, 1)), ground_conv.sim_time(3, 1.0))
+    now = ground_conv.ground_report_to_msg(GroundReport(4, 3, 4, (1, 1)), ground_conv.sim_time(4, 1.0))
+    msg = world_conv.radio_delivery_to_msg(4, 1, [now, *team, late], world_conv.sim_time(4, 1.0))
+    assert [m.sender for m in msg.messages] == [0, 2]
+    assert [g.seq for g in msg.ground_reports] == [2, 3]
+    up = world_conv.radio_delivery_to_msg(4, 4, team, world_conv.sim_time(4, 1.0))
+    assert [m.sender for m in ground_conv.uplink_from_msg(up, 4, 4)] == [0, 2]
+    with pytest.raises(ValueError, match=r"RadioDelivery.receiver: 1 is not the ground station \(4\)"):
+        ground_conv.uplink_from_msg(msg, 4, 4)
+    up.messages[1].sender = 7
+    with pytest.raises(ValueError, match=r"RadioDelivery.messages\[1\].sender: 7 is not a UAV \(0..3\)"):
+        ground_conv.uplink_from_msg(up, 4, 4)

@@ -78,6 +78,20 @@ def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path)
     assert lossy_totals["dropped_loss"] > 0 and lossy_totals["dropped_range"] > 0
 
 
+def test_run_mission_starts_the_ground_station_and_equals_the_core(tmp_path):
+    """The built-in relay scenario as world, ground station and UAV processes, started by
+    run_mission.sh: the core's mission, message for message, repeats included."""
+    proc = run_mission_sh("--scenario", "relay", "--planner", "ppp", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "+ ground station" in proc.stderr
+    doc = json.loads((tmp_path / "results.json").read_text())
+    core = run_mission(load_scenario("relay"), "ppp")
+    assert doc["vehicles"] == core.to_dict()["vehicles"]
+    assert doc["messages"]["records"] == core.messages["records"]
+    assert doc["messages"]["ground"]["repeated"] == core.messages["ground"]["repeated"] > 0
+    assert "mission over" in (tmp_path / "logs" / "ground.log").read_text()
+
+
 def watch_status(domain, until, timeout):
     """Subscribe to /mission_status on `domain` until `until(msg)` holds."""
     ctx = rclpy.Context()
@@ -156,6 +170,11 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
     assert not (tmp_path / "out").exists()
     assert run_mission_sh("--scenario", str(tmp_path / "missing.yaml")).returncode == 2
     assert run_mission_sh("--planner", "nope", "--out", str(tmp_path / "o2")).returncode == 2
+    # a ground node for a scenario without a station: named, exit 2
+    ground = subprocess.run(
+        [str(WS / "start_ground.sh"), "--scenario", "default"], capture_output=True, text=True, timeout=120
+    )
+    assert ground.returncode == 2 and "scenario default (<builtin default>) has no ground: section" in ground.stderr
 
 
 def processes_mentioning(text):

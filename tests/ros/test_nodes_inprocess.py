@@ -9,12 +9,13 @@ import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
+from ground_planner.ground_node import GroundNode
 from uav_agent import conversions as agent_conv
 from uav_agent.agent_node import AgentNode
 from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import TeammateModel
-from uav_coop.scenario import load_scenario, scenario_to_dict
+from uav_coop.scenario import GroundSpec, load_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.agent import TeamReport
 from uav_coop.sim.runner import run_mission
@@ -32,7 +33,7 @@ def ros_context():
     rclpy.try_shutdown(context=ctx)
 
 
-def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0):
+def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0, ground=False):
     world = WorldNode(
         context=ctx,
         parameter_overrides=[
@@ -53,6 +54,8 @@ def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0
         )
         for i in range(n)
     ]
+    if ground:
+        agents.append(GroundNode(context=ctx, parameter_overrides=[Parameter("scenario", value=scenario_ref)]))
     executor = SingleThreadedExecutor(context=ctx)
     for node in (world, *agents):
         executor.add_node(node)
@@ -207,3 +210,32 @@ def test_olfo_agents_fly_the_core_olfo_mission(ros_context, tmp_path):
     naive = run_mission(scenario, mode="agents")
     assert result.trajectories == olfo.trajectories
     assert olfo.trajectories != naive.trajectories  # the policy made a difference here
+
+
+def test_ground_station_node_repeats_like_the_core_station(ros_context, tmp_path):
+    """World, ground station and UAV nodes: the same mission as the core, message for
+    message, with delayed, lossy ground links (so repeats arrive late and out of order)."""
+    bursty = GilbertElliottSpec(p_good_to_bad=0.2, p_bad_to_good=0.3, loss_good=0.0, loss_bad=1.0)
+    station = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=bursty, delay=DelaySpec(0, 2)))
+    scenario = replace(load_scenario("lossy"), ground=station, resend_window=3, seed=5)
+    result, finished = fly(ros_context, write(tmp_path, scenario), 4, ground=True)
+    core = run_mission(scenario)
+    assert all(finished)  # the UAVs and the station saw the end
+    assert result.trajectories == core.trajectories
+    assert result.messages["records"] == core.messages["records"]
+    ground = result.messages["ground"]
+    assert not ground["lost"]
+    assert (ground["transmissions"], ground["repeated"]) == (
+        core.messages["ground"]["transmissions"],
+        core.messages["ground"]["repeated"],
+    )
+    assert ground["repeated"] > 0 and result.messages["totals"]["dropped_loss"] > 0
+
+
+def test_a_missing_ground_station_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_path):
+    scenario = replace(load_scenario("default"), ground=GroundSpec((24, 24)))
+    result, _ = fly(ros_context, write(tmp_path, scenario), 4, world_params=[Parameter("startup_timeout_s", value=2.0)])
+    assert result.all_found and result.messages["ground"]["lost"]
+    assert result.messages["ground"]["transmissions"] == 0
+    # the UAVs' reports to it count as dropped, receiver lost
+    assert result.messages["totals"]["dropped_receiver_lost"] > 0
