@@ -24,9 +24,13 @@ def test_ground_section_parses_defaults_to_the_uav_links_and_round_trips():
     doc["ground"] = {"cell": [25, 25]}
     s = parse_scenario(doc)
     assert s.ground == GroundSpec((24, 24), s.comms)  # 1-based in the file; the UAV links' model
-    doc["ground"] = {"cell": [1, 50], "comms": {"range": 36, "delay": {"min_steps": 1, "max_steps": 1}}}
+    doc["ground"] = {
+        "cell": [1, 50],
+        "comms": {"range": 36, "delay": {"min_steps": 1, "max_steps": 1}},
+        "repeat": "freshest",
+    }
     s = parse_scenario(doc)
-    assert s.ground == GroundSpec((0, 49), CommsSpec(range=36.0, delay=DelaySpec(1, 1)))
+    assert s.ground == GroundSpec((0, 49), CommsSpec(range=36.0, delay=DelaySpec(1, 1)), "freshest")
     assert parse_scenario(scenario_to_dict(s)).ground == s.ground
     assert load_scenario("default").ground is None
     assert "ground" not in scenario_to_dict(load_scenario("default"))
@@ -40,7 +44,8 @@ def test_ground_section_parses_defaults_to_the_uav_links_and_round_trips():
         ({"cell": "middle"}, "ground.cell: must be a cell [x, y] of two integers, got str 'middle'"),
         ({"cell": [5, 5], "comms": {"range": -2}}, "ground.comms.range: must be positive, got -2"),
         ({"cell": [5, 5], "comms": {"delay": {"min_steps": 2, "max_steps": 1}}}, "ground.comms.delay.max_steps"),
-        ({"cell": [5, 5], "antenna": 3}, "ground.antenna: unknown field (allowed: cell, comms)"),
+        ({"cell": [5, 5], "antenna": 3}, "ground.antenna: unknown field (allowed: cell, comms, repeat)"),
+        ({"cell": [5, 5], "repeat": "twice"}, "ground.repeat: must be one of freshest, once, got str 'twice'"),
         ([25, 25], "ground: must be a mapping, got list"),
     ],
 )
@@ -77,7 +82,7 @@ def test_ground_links_are_a_link_class_of_their_own():
 
 
 def test_station_repeats_each_heard_report_once_and_beacons_when_it_heard_nothing():
-    station = GroundStation(3, (10, 10), 3)
+    station = GroundStation(3, (10, 10), 3, repeat="once")
     first = station.transmit(1)
     assert first == GroundReport(3, 0, 1, (10, 10), ())
     a, b = report(0, 0, 1), report(2, 0, 1)
@@ -94,6 +99,32 @@ def test_station_repeats_each_heard_report_once_and_beacons_when_it_heard_nothin
         station.receive(report(5, 0, 1))
     # its size on the radio grows with what it repeats
     assert ground_report_bytes(second) > ground_report_bytes(first)
+
+
+def test_freshest_policy_keeps_repeating_each_silent_uavs_latest_report():
+    station = GroundStation(3, (10, 10), 3, repeat="freshest")
+    old, new, other = report(0, 0, 1), report(0, 1, 2), report(1, 0, 2)
+    for r in (new, old, other):  # the late, older report does not replace the fresher one
+        station.receive(r)
+    assert [(r.sender, r.seq) for r in station.transmit(3).relayed] == [(0, 1), (0, 0), (1, 0)]
+    # nothing new: each UAV's freshest report again (the once policy would send none)
+    assert [(r.sender, r.seq) for r in station.transmit(4).relayed] == [(0, 1), (1, 0)]
+    station.receive(report(1, 1, 4))
+    assert [(r.sender, r.seq) for r in station.transmit(5).relayed] == [(1, 1), (0, 1)]
+    assert station.repeated == 3 + 2 + 2
+    with pytest.raises(ValueError, match="repeat must be one of freshest, once, got 'always'"):
+        GroundStation(3, (10, 10), 3, repeat="always")
+
+
+def test_freshest_station_repeats_more_per_transmission_than_once():
+    bursty = CommsSpec(range=36.0, gilbert_elliott=BURSTY)
+    base = replace(load_scenario("default"), comms=CommsSpec(range=0.5), seed=4)
+    once = run_mission(replace(base, ground=GroundSpec((24, 24), bursty, "once")), "mppp", with_bounds=False)
+    fresh = run_mission(replace(base, ground=GroundSpec((24, 24), bursty, "freshest")), "mppp", with_bounds=False)
+    # each transmission carries the new reports plus the freshest of every silent UAV
+    per_tx = [r.messages["ground"]["repeated"] / r.messages["ground"]["transmissions"] for r in (once, fresh)]
+    assert per_tx[1] > per_tx[0] >= 1.0
+    assert fresh.all_found and once.all_found
 
 
 def test_agent_takes_repeats_as_news_once_skips_its_own_and_predicts_the_ground_link():

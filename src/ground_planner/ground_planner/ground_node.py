@@ -52,7 +52,9 @@ class GroundNode(Node):
         if self.step_period <= 0:
             raise ValueError("parameter step_period_s: must be positive")
         n = len(scenario.public.vehicles)
-        self.station: GroundStation[TeamMessage] = GroundStation(protocol.ground_id(n), scenario.ground.cell, n)
+        self.station: GroundStation[TeamMessage] = GroundStation(
+            protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat
+        )
         self.n_uavs = n
         self.last_step = -1
         self.finished = False

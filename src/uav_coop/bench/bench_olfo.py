@@ -86,7 +86,8 @@ def planning_time(m: int, policy: str, steps: int = 60) -> dict:
 
 #: A ground station at the grid's centre repeating what it hears; its links reach the whole
 #: grid (36 cells) with the same bursty loss as the UAVs' (the built-in ``relay`` scenario).
-STATION = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=BURSTY))
+STATION = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=BURSTY), repeat="freshest")
+STATION_ONCE = replace(STATION, repeat="once")
 
 #: (label, teammate policy, resend window, ground station): perfect links first, the yardstick.
 VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
@@ -96,6 +97,7 @@ VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
     ("naive, resend window 12", "naive", 12, None),
     ("OLFO, resend window 12", "olfo", 12, None),
     ("OLFO, resend window 50", "olfo", 50, None),
+    ("OLFO, ground station repeating once, resend window 12", "olfo", 12, STATION_ONCE),
     ("naive, ground station, resend window 12", "naive", 12, STATION),
     ("OLFO, ground station, resend window 12", "olfo", 12, STATION),
     ("OLFO, ground station, resend window 50", "olfo", 50, STATION),
@@ -162,7 +164,8 @@ def main() -> None:
     result = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "links": "range 15 cells, Gilbert-Elliott p_gb 0.2 p_bg 0.2 loss 0/1 (50 % loss, bursts of 5 steps)",
-        "ground_station": "cell (25, 25); its links: range 36 cells, the same Gilbert-Elliott loss",
+        "ground_station": "cell (25, 25); its links: range 36 cells, the same Gilbert-Elliott loss; "
+        "repeats the freshest report of every UAV (unless it says once)",
         "planning": timing,
         "search": steps,
     }

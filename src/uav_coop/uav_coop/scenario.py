@@ -82,9 +82,10 @@ class GroundSpec:
 
     cell: Cell
     comms: CommsSpec = field(default_factory=CommsSpec)
+    repeat: str = "freshest"  # freshest | once (uav_coop.sim.ground.GroundStation)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"cell": to_paper(self.cell), "comms": self.comms.to_dict()}
+        return {"cell": to_paper(self.cell), "comms": self.comms.to_dict(), "repeat": self.repeat}
 
 
 @dataclass(frozen=True)
@@ -306,15 +307,22 @@ def _parse_ground(
       cell: [25, 25]            # where the station stands, 1-based; it never moves
       comms: {range: 30, gilbert_elliott: {...}}   # its links' model (fields as in comms);
                                                    # absent: the same as the UAV links
+      repeat: freshest          # freshest (default) | once: see uav_coop.sim.ground.GroundStation
     """
-    if raw is None or check.mapping(raw, "ground", {"cell", "comms"}) is None:
+    from uav_coop.sim.ground import REPEAT_POLICIES
+
+    if raw is None or check.mapping(raw, "ground", {"cell", "comms", "repeat"}) is None:
         return None
+    repeat = raw.get("repeat", "freshest")
+    if repeat not in REPEAT_POLICIES:
+        check.fail("ground.repeat", f"must be one of {', '.join(REPEAT_POLICIES)}, got {_describe(repeat)}")
+        repeat = "freshest"
     if "cell" not in raw:
         check.fail("ground.cell", "is required")
         return None
     cell = check.cell(raw["cell"], "ground.cell", width, height)
     links = comms if raw.get("comms") is None else _parse_comms(raw["comms"], check, "ground.comms")
-    return None if cell is None else GroundSpec(cell, links)
+    return None if cell is None else GroundSpec(cell, links, repeat)
 
 
 def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:

@@ -1,6 +1,6 @@
 # The lossy scenario with a ground station: the same 15-cell, 50 % bursty UAV links, plus a
-# station at the grid's centre that repeats every report it hears (seed 000's ground
-# station as the team's relay). Its links reach 36 cells, the whole grid, and are as bursty.
+# station at the grid's centre that repeats what it hears (seed 000's ground station as the
+# team's relay). Its links reach 36 cells, the whole grid, and are as bursty.
 name: relay
 description: >
   The lossy scenario (15-cell range, Gilbert-Elliott bursts, OLFO teammates) with a ground
@@ -39,3 +39,4 @@ ground:
   comms:              # the station's links: their own class (absent: the UAV links' model)
     range: 36
     gilbert_elliott: {p_good_to_bad: 0.2, p_bad_to_good: 0.2, loss_good: 0.0, loss_bad: 1.0}
+  repeat: freshest    # each packet also repeats every silent UAV's latest report (once: new ones only)

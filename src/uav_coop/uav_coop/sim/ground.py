@@ -37,6 +37,10 @@ class Heard(Protocol):
 R = TypeVar("R", bound=Heard)
 
 
+#: How the station repeats (:class:`GroundStation`); scenario ``ground.repeat``.
+REPEAT_POLICIES = ("freshest", "once")
+
+
 @dataclass(frozen=True)
 class GroundReport(Generic[R]):
     """What the ground station radios at step ``step`` (the core twin of
@@ -58,17 +62,30 @@ def ground_report_bytes(report: GroundReport[TeamReport]) -> int:
 
 @dataclass
 class GroundStation(Generic[R]):
-    """The repeater. ``station_id`` is its radio id (the team size), ``cell`` its place."""
+    """The repeater. ``station_id`` is its radio id (the team size), ``cell`` its place.
+
+    ``repeat``: ``"once"`` repeats each heard report in the next transmission only.
+    ``"freshest"`` (the default) also repeats, in every transmission, the freshest report
+    heard from each UAV that sent nothing new: a UAV whose downlink lost the station's last
+    packets gets every teammate's latest state and plan from the next packet that gets
+    through, at the price of larger packets. Readings in superseded reports still travel
+    only once; the senders' resend window covers them. With 50 % bursty loss, freshest
+    took PPP from 1.36x to 1.20x the steps of perfect links (``bench_olfo.py``).
+    """
 
     station_id: int
     cell: Cell
     n_vehicles: int
+    repeat: str = "freshest"
     seq: int = 0
     reception: dict[int, ReceptionStats] = field(default_factory=dict)
     repeated: int = 0  # UAV reports repeated so far
     _heard: list[R] = field(default_factory=list)
+    _freshest: dict[int, R] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if self.repeat not in REPEAT_POLICIES:
+            raise ValueError(f"repeat must be one of {', '.join(REPEAT_POLICIES)}, got {self.repeat!r}")
         if not self.reception:
             self.reception = {i: ReceptionStats() for i in range(self.n_vehicles)}
 
@@ -89,14 +106,21 @@ class GroundStation(Generic[R]):
         stats.max_seq = max(stats.max_seq, seq)
         stats.last_step = max(stats.last_step, int(report.step))
         self._heard.append(report)
+        freshest = self._freshest.get(sender)
+        if freshest is None or int(report.step) > int(freshest.step):
+            self._freshest[sender] = report
         return True
 
     def transmit(self, step: int) -> GroundReport[R]:
         """The station's transmission at ``step``: every report heard since the previous one
         (possibly none: it still beacons, which the UAVs' ground-link predictors count)."""
-        report = GroundReport(self.station_id, self.seq, step, self.cell, tuple(self._heard))
+        relayed = list(self._heard)
+        if self.repeat == "freshest":
+            fresh = {int(r.sender) for r in self._heard}
+            relayed += [r for sender, r in sorted(self._freshest.items()) if sender not in fresh]
+        report = GroundReport(self.station_id, self.seq, step, self.cell, tuple(relayed))
         self.seq += 1
-        self.repeated += len(self._heard)
+        self.repeated += len(relayed)
         self._heard = []
         return report
 

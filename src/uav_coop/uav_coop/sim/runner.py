@@ -191,7 +191,7 @@ def _run_agents(
     )
     station: GroundStation[TeamReport] | None = None
     if spec is not None:
-        station = GroundStation(len(agents), spec.cell, len(agents))
+        station = GroundStation(len(agents), spec.cell, len(agents), spec.repeat)
     world = World(pub, scenario.truth)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
