@@ -92,6 +92,60 @@ def test_run_mission_starts_the_ground_station_and_equals_the_core(tmp_path):
     assert "mission over" in (tmp_path / "logs" / "ground.log").read_text()
 
 
+def test_topic_echo_shows_link_truth_and_predictor_state_during_a_lossy_mission(tmp_path):
+    """What the issue's reviewer does: a paced lossy mission with a ground station, watched
+    with topic.sh on the domain run_mission.sh prints."""
+    mission = subprocess.Popen(
+        [
+            str(WS / "run_mission.sh"),
+            "--scenario",
+            "relay",
+            "--planner",
+            "ppp",
+            "--pace",
+            "0.1",
+            "--out",
+            str(tmp_path),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        domain = None
+        for line in mission.stderr:
+            if line.startswith("run_mission.sh: domain "):
+                domain = line.split()[2].rstrip(",")
+                break
+        assert domain is not None, "run_mission.sh did not say its domain"
+        env = {**os.environ, "ROS_DOMAIN_ID": domain, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        topics = ("/link_stats", "/uav0/teammates", "/ground/radio_out")
+        echoes = [
+            subprocess.Popen(
+                [str(WS / "topic.sh"), "echo", name, "--once"],
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for name in topics
+        ]
+        out = {name: e.communicate(timeout=120) for name, e in zip(topics, echoes, strict=True)}
+        assert mission.wait(timeout=300) == 0
+    finally:
+        if mission.poll() is None:
+            os.killpg(mission.pid, signal.SIGKILL)
+    for name, expected in (
+        ("/link_stats", ("sender:", "receiver:", "delivered:", "dropped_range:", "dropped_loss:")),
+        ("/uav0/teammates", ("observer: 0", "predicted_interval:", "markov_order:", "state_probabilities:")),
+        ("/ground/radio_out", ("sender: 4", "relayed:")),
+    ):
+        stdout, stderr = out[name]
+        for field in expected:
+            assert field in stdout, f"{name}: {field!r} not in\n{stdout}\n{stderr}"
+
+
 def watch_status(domain, until, timeout):
     """Subscribe to /mission_status on `domain` until `until(msg)` holds."""
     ctx = rclpy.Context()
