@@ -84,6 +84,20 @@ class ReceptionStats:
     def gaps(self) -> int:
         return self.max_seq + 1 - self.received
 
+    def record(self, seq: int, step: int) -> bool:
+        """Count a message with sequence number ``seq`` sent at ``step``; ``False`` for a
+        duplicate. ``last_step`` only moves forward: a late message never rolls it back."""
+        if seq in self.seen:
+            self.duplicates += 1
+            return False
+        self.seen.add(seq)
+        self.received += 1
+        if seq < self.max_seq:
+            self.reordered += 1  # late, but news
+        self.max_seq = max(self.max_seq, seq)
+        self.last_step = max(self.last_step, step)
+        return True
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "received": self.received,
@@ -186,16 +200,10 @@ class Agent:
         if report.sender == self.vehicle_id or report.sender not in self.reception:
             raise ValueError(f"UAV {self.vehicle_id} got a report from unknown sender {report.sender}")
         stats = self.reception[report.sender]
-        if report.seq in stats.seen:
-            stats.duplicates += 1
+        newest = report.step >= stats.last_step  # a late report never rolls the teammate back
+        if not stats.record(report.seq, report.step):
             return False
-        stats.seen.add(report.seq)
-        stats.received += 1
-        if report.seq < stats.max_seq:
-            stats.reordered += 1  # late, but news: its readings still count
-        stats.max_seq = max(stats.max_seq, report.seq)
-        if report.step >= stats.last_step:  # a late report never rolls the teammate back
-            stats.last_step = report.step
+        if newest:
             self.team[report.sender] = VehicleState(report.sender, report.cell, report.heading)
         for cell, found in report.sensed:
             self.belief.sense(cell, found)
@@ -208,16 +216,8 @@ class Agent:
         UAV's own reports are skipped). Returns how many repeats were news."""
         if self.ground_id is None or report.sender != self.ground_id:
             raise ValueError(f"UAV {self.vehicle_id} got a ground report from unknown sender {report.sender}")
-        stats = self.ground_reception
-        if report.seq in stats.seen:
-            stats.duplicates += 1
+        if not self.ground_reception.record(report.seq, report.step):
             return 0
-        stats.seen.add(report.seq)
-        stats.received += 1
-        if report.seq < stats.max_seq:
-            stats.reordered += 1
-        stats.max_seq = max(stats.max_seq, report.seq)
-        stats.last_step = max(stats.last_step, report.step)
         self.ground_predictor.heard(self.step)
         return sum(1 for r in report.relayed if r.sender != self.vehicle_id and self.receive(r))
 

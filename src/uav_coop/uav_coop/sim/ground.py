@@ -95,16 +95,8 @@ class GroundStation(Generic[R]):
         sender, seq = int(report.sender), int(report.seq)
         if sender not in self.reception:
             raise ValueError(f"the ground station got a report from unknown sender {sender}")
-        stats = self.reception[sender]
-        if seq in stats.seen:
-            stats.duplicates += 1
+        if not self.reception[sender].record(seq, int(report.step)):
             return False
-        stats.seen.add(seq)
-        stats.received += 1
-        if seq < stats.max_seq:
-            stats.reordered += 1
-        stats.max_seq = max(stats.max_seq, seq)
-        stats.last_step = max(stats.last_step, int(report.step))
         self._heard.append(report)
         freshest = self._freshest.get(sender)
         if freshest is None or int(report.step) > int(freshest.step):
