@@ -88,6 +88,8 @@ def planning_time(m: int, policy: str, steps: int = 60) -> dict:
 #: grid (36 cells) with the same bursty loss as the UAVs' (the built-in ``relay`` scenario).
 STATION = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=BURSTY), repeat="freshest")
 STATION_ONCE = replace(STATION, repeat="once")
+#: The same station with links as short as the UAVs' (15 cells): the stricter reading.
+STATION_SHORT = replace(STATION, comms=LOSSY)
 
 #: (label, teammate policy, resend window, ground station): perfect links first, the yardstick.
 VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
@@ -101,6 +103,8 @@ VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
     ("naive, ground station, resend window 12", "naive", 12, STATION),
     ("OLFO, ground station, resend window 12", "olfo", 12, STATION),
     ("OLFO, ground station, resend window 50", "olfo", 50, STATION),
+    ("OLFO, ground station with 15-cell links, resend window 12", "olfo", 12, STATION_SHORT),
+    ("OLFO, ground station with 15-cell links, resend window 50", "olfo", 50, STATION_SHORT),
 )
 
 
