@@ -66,8 +66,13 @@ def test_cli_sweep_writes_its_outputs_and_refuses_bad_levels(tmp_path):
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
-    doc = json.loads((tmp_path / "comms_summary.json").read_text())
-    assert [s["range"] for s in doc["summary"]] == [10.0, math.inf]
+
+    def no_constants(name):
+        raise AssertionError(f"comms_summary.json is not strict JSON: {name}")
+
+    doc = json.loads((tmp_path / "comms_summary.json").read_text(), parse_constant=no_constants)
+    assert [s["range"] for s in doc["summary"]] == [10.0, None]  # null: unlimited, as in scenario files
+    assert doc["meta"]["ranges"] == [10.0, None]
     assert "| MPPP | naive | 0 % | ∞ |" in (tmp_path / "comms_summary.md").read_text()
     bad = subprocess.run(
         [sys.executable, "-m", "uav_coop.cli", "montecarlo", "--losses", "0,1.5", "--out", str(tmp_path / "x")],

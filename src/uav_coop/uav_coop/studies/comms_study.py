@@ -215,6 +215,18 @@ def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
     return written
 
 
+def strict_json(value: Any) -> Any:
+    """``value`` with every infinite float (an unlimited range) as ``None``, the scenario
+    file's spelling of "unlimited": strict JSON has no ``Infinity``."""
+    if isinstance(value, float) and math.isinf(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    return value
+
+
 def write_outputs(
     out: Path, rows: list[dict[str, Any]], config: CommsStudyConfig, meta: dict[str, Any], plots: bool = True
 ) -> list[Path]:
@@ -225,8 +237,8 @@ def write_outputs(
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    doc = {"meta": {**meta, **asdict(config)}, "summary": summary}
-    (out / "comms_summary.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    doc = strict_json({"meta": {**meta, **asdict(config)}, "summary": summary})
+    (out / "comms_summary.json").write_text(json.dumps(doc, indent=1, default=str, allow_nan=False) + "\n")
     (out / "comms_summary.md").write_text(summary_markdown(summary, config))
     written = [runs, out / "comms_summary.json", out / "comms_summary.md"]
     if plots:
