@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner
 
 EXIT_USAGE = 2
@@ -305,7 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run one mission on SCENARIO, write results.json and trajectories.png "
         "to --out, print a summary with the physical lower bounds.",
     )
-    run.add_argument("scenario", help="scenario file (YAML) or the name of a built-in scenario ('default')")
+    run.add_argument(
+        "scenario", help=f"scenario file (YAML) or the name of a built-in scenario ({', '.join(BUILTIN_SCENARIOS)})"
+    )
     run.add_argument(
         "--planner", help=f"planner to use instead of the scenario's 'algorithm' ({', '.join(available_planners())})"
     )
@@ -389,7 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     mcp.set_defaults(func=_cmd_montecarlo)
 
     chk = sub.add_parser("check", help="validate a scenario file (exit 2 naming the problem)")
-    chk.add_argument("scenario", help="scenario file (YAML) or built-in name")
+    chk.add_argument("scenario", help=f"scenario file (YAML) or built-in name ({', '.join(BUILTIN_SCENARIOS)})")
     chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
     chk.add_argument("--ground", action="store_true", help="print only whether it has a ground station (yes/no)")
     chk.set_defaults(func=_cmd_check)
