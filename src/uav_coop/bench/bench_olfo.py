@@ -202,7 +202,7 @@ def main() -> None:
         target = f"≤ {TARGET_RATIO:g}" if r["meets_target"] is not None else ""
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         lines.append(
-            f"| {r['algorithm'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.2f} "
+            f"| {r['algorithm'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.3f} "
             f"| {target} | {met} |"
         )
     (out / "olfo.md").write_text("\n".join(lines) + "\n")
