@@ -69,8 +69,9 @@ class GroundStation(Generic[R]):
     heard from each UAV that sent nothing new: a UAV whose downlink lost the station's last
     packets gets every teammate's latest state and plan from the next packet that gets
     through, at the price of larger packets. Readings in superseded reports still travel
-    only once; the senders' resend window covers them. With 50 % bursty loss, freshest
-    took PPP from 1.36x to 1.20x the steps of perfect links (``bench_olfo.py``).
+    only once; the senders' resend window covers them. With 50 % bursty loss and a
+    12-step resend window, freshest takes PPP from 1.29x to 1.255x the steps of perfect
+    links (``bench_olfo.py``).
     """
 
     station_id: int
