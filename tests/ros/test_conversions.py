@@ -223,3 +223,27 @@ def test_radio_delivery_carries_ground_reports_apart_and_the_uplink_is_checked()
     up.messages[1].sender = 7
     with pytest.raises(ValueError, match=r"RadioDelivery.messages\[1\].sender: 7 is not a UAV \(0..3\)"):
         ground_conv.uplink_from_msg(up, 4, 4)
+
+
+def test_the_ground_link_is_published_with_the_teammates_and_drawn_as_the_station():
+    from uav_coop.sim.agent import Agent
+
+    pub = load_scenario("default").public
+    agent = Agent(pub, 1, "mppp", ground_cell=(24, 24))
+    agent.observe(3, pub.vehicles[1].start, pub.vehicles[1].heading, None)
+    agent.receive_ground(GroundReport(4, 0, 3, (24, 24), (_team_report(2, 0, 2),)))
+    agent.observe(5, pub.vehicles[1].start, pub.vehicles[1].heading, None)
+    views = agent.teammate_views()
+    assert [v.teammate for v in views] == [0, 2, 3, 4]
+    msg = agent_conv.teammate_estimate_to_msg(views[-1], 1, agent_conv.sim_time(5, 1.0))
+    assert (msg.teammate, msg.policy, msg.last_update_step, msg.last_report_step) == (4, "ground", 3, 3)
+    assert (msg.cell_x, msg.cell_y, msg.received) == (25, 25, 1)
+    markers = agent_conv.teammate_markers(views, 1, 5, agent_conv.sim_time(5, 1.0)).markers
+    station, label = markers[-2:]
+    assert station.type == station.CUBE and (station.pose.position.x, station.pose.position.y) == (25.0, 25.0)
+    assert label.text.startswith("ground: 2 steps old")
+    assert markers[0].type == markers[0].ARROW and markers[1].text.startswith("uav0:")
+
+
+def _team_report(sender, seq, step):
+    return TeamReport(sender, seq, step, (sender, 0), 2, (((sender, 1), None),))

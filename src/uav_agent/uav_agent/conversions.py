@@ -238,7 +238,8 @@ def teammate_estimate_to_msg(view: TeammateView, observer: int, stamp: Time) -> 
 
 def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, stamp: Time) -> MarkerArray:
     """An arrow per teammate at the pose this UAV plans it at (cell centres in metres, as the
-    belief grid), and a label with how old its news is; namespace ``uav<observer>``."""
+    belief grid), and a label with how old its news is; namespace ``uav<observer>``. The
+    ground station's link (``policy == "ground"``) is a cube at the station."""
     out = MarkerArray()
     for view in views:
         cell, heading = view.planned.cell, view.planned.heading
@@ -247,10 +248,11 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
         arrow.header.frame_id = FRAME_ID
         arrow.ns = f"uav{observer}/teammates"
         arrow.id = 2 * view.teammate
-        arrow.type = Marker.ARROW
+        ground = view.policy == "ground"
+        arrow.type = Marker.CUBE if ground else Marker.ARROW
         arrow.action = Marker.ADD
         arrow.pose = cell_pose(cell, heading)
-        arrow.scale.x, arrow.scale.y, arrow.scale.z = 2.0, 0.4, 0.4
+        arrow.scale.x, arrow.scale.y, arrow.scale.z = (1.5, 1.5, 1.5) if ground else (2.0, 0.4, 0.4)
         stale = view.last_report_step < step
         arrow.color.r, arrow.color.g, arrow.color.b, arrow.color.a = (
             (1.0, 0.5, 0.0, 0.9) if stale else (0.0, 0.6, 1.0, 0.9)
@@ -268,7 +270,8 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
         )
         label.scale.z = 1.2
         age = "never heard" if view.last_report_step < 0 else f"{step - view.last_report_step} steps old"
-        label.text = f"uav{view.teammate}: {age}, next in <= {view.predicted_interval:g}"
+        name = "ground" if ground else f"uav{view.teammate}"
+        label.text = f"{name}: {age}, next in <= {view.predicted_interval:g}"
         label.color.r = label.color.g = label.color.b = label.color.a = 1.0
         out.markers.append(arrow)
         out.markers.append(label)

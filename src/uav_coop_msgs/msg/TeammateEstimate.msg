@@ -1,11 +1,12 @@
-# One UAV's view of one teammate (topic /uavN/teammates, one message per teammate every
+# One UAV's view of one teammate or of the ground station's link (topic /uavN/teammates,
+# one message per teammate and one for the station's link, if any, every
 # publish_every steps): when it last heard from it, what its update-time predictor expects
 # next (seed 000 eq. 16), and where it plans the teammate now (the last received state,
 # naive, or the OLFO prediction). Cells 1-based.
 std_msgs/Header header          # stamp: simulated time of the observer's step
 uint16 observer                 # this UAV
-uint16 teammate
-string policy                   # naive | olfo
+uint16 teammate                 # its UAV id; the team size N: the ground station's link
+string policy                   # naive | olfo; ground: the ground station's link
 int32 last_update_step          # step at which news last arrived (-1: never)
 int32 last_report_step          # sent step of the newest report received (-1: none)
 uint8 predicted_state           # eq. 16's j*: 0-based fuzzy interval state
