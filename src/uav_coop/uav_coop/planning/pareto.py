@@ -1,0 +1,246 @@
+"""Offline Pareto-optimal reference paths (seed 000 eq. 1): ρ* = argmin Σ_j λ_j J_j[ρ].
+
+Each UAV j flies a path ρ_j over the 8-connected grid of cell centres, from its start cell
+to its goal cell. Its objective is
+
+    J_j = risk_j + w_len · length_j + w_sep · Σ_{i≠j} S_ij,
+
+with ``risk_j = ∫ h ds`` (``-log`` of its survival probability, :mod:`.risk`), ``length_j``
+in cells, and the separation term ``S_ij = Σ_{a∈ρ_i} Σ_{b∈ρ_j} exp(-|a-b|² / r_s²)``, which
+is large when two paths come close (symmetric: ``S_ij = S_ji``). Then
+
+    Φ = Σ_j λ_j J_j = Σ_j λ_j (risk_j + w_len length_j) + w_sep Σ_{i<j} (λ_i + λ_j) S_ij,
+
+and ρ_j's part of Φ, the others fixed, is a shortest path with a cost per cell entered:
+each UAV's exact best response is one Dijkstra search (:func:`best_response`). Taking
+best responses in turn never increases Φ, so :func:`pareto_paths` stops at a point where
+no UAV alone can lower it (a local optimum of eq. 1, not necessarily the global one). The
+λ sweep (:func:`pareto_front`) keeps the non-dominated objective vectors: the Pareto front.
+
+Cells are 0-based ``(x, y)``; grids have shape ``(width, height)``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from uav_coop.planning.risk import FloatGrid, exposure
+
+Cell = tuple[int, int]
+Path = tuple[Cell, ...]
+NEIGHBOURS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
+
+
+@dataclass(frozen=True)
+class ParetoConfig:
+    """Weights of J_j (see the module) and the search's limits."""
+
+    length_weight: float = 0.05  # w_len: cost per cell flown, beside the risk exposure
+    separation_weight: float = 0.05  # w_sep
+    separation_range: float = 2.0  # r_s, cells
+    max_rounds: int = 30  # best-response rounds at most
+
+    def __post_init__(self) -> None:
+        for name in ("length_weight", "separation_weight"):
+            value = getattr(self, name)
+            if not (value >= 0 and math.isfinite(value)):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+        if not (self.separation_range > 0 and math.isfinite(self.separation_range)):
+            raise ValueError(f"separation_range must be a positive finite number, got {self.separation_range}")
+        if self.max_rounds < 1:
+            raise ValueError(f"max_rounds must be at least 1, got {self.max_rounds}")
+
+
+@dataclass(frozen=True)
+class TransitProblem:
+    """Where each UAV starts and must arrive, over a hazard-rate grid (1/cell)."""
+
+    hazard: FloatGrid
+    starts: tuple[Cell, ...]
+    goals: tuple[Cell, ...]
+
+    def __post_init__(self) -> None:
+        width, height = self.hazard.shape
+        if len(self.starts) != len(self.goals) or not self.starts:
+            raise ValueError(f"need one goal per start, got {len(self.starts)} starts and {len(self.goals)} goals")
+        for kind, cells in (("starts", self.starts), ("goals", self.goals)):
+            for k, (x, y) in enumerate(cells):
+                if not (0 <= x < width and 0 <= y < height):
+                    raise ValueError(f"{kind}[{k}]: cell {(x, y)} is outside the {width}x{height} grid")
+        if not np.all(np.isfinite(self.hazard)) or np.any(self.hazard < 0):
+            raise ValueError("hazard must be finite and >= 0 everywhere")
+
+    @property
+    def n(self) -> int:
+        return len(self.starts)
+
+
+@dataclass
+class ParetoSolution:
+    """The paths for one λ and their objectives; ``potentials`` is Φ after each round."""
+
+    lambdas: tuple[float, ...]
+    paths: tuple[Path, ...]
+    objectives: tuple[float, ...]  # J_j
+    risk: tuple[float, ...]
+    length: tuple[float, ...]
+    separation: tuple[float, ...]  # Σ_{i≠j} S_ij
+    potential: float  # Φ = Σ λ_j J_j
+    potentials: list[float] = field(default_factory=list)
+
+    @property
+    def survival(self) -> tuple[float, ...]:
+        return tuple(math.exp(-r) for r in self.risk)
+
+
+def _kernel(config: ParetoConfig) -> NDArray[np.float64]:
+    reach = math.ceil(3 * config.separation_range)  # exp(-9) beyond: negligible, and cut off
+    offsets = np.arange(-reach, reach + 1, dtype=float)
+    d2 = offsets[:, None] ** 2 + offsets[None, :] ** 2
+    return np.exp(-d2 / config.separation_range**2)
+
+
+def proximity(shape: tuple[int, int], path: Path, config: ParetoConfig) -> FloatGrid:
+    """``K(b) = Σ_{a∈path} exp(-|a-b|² / r_s²)`` at every cell ``b`` (the kernel cut off at
+    3 r_s), so that ``S_ij = Σ_{b∈ρ_j} K_i(b)``."""
+    mask = np.zeros(shape)
+    for x, y in set(path):
+        mask[x, y] = 1.0
+    return np.asarray(ndimage.convolve(mask, _kernel(config), mode="constant", cval=0.0), dtype=float)
+
+
+def path_length(path: Path) -> float:
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(path))
+
+
+def evaluate(
+    problem: TransitProblem, paths: Sequence[Path], lambdas: Sequence[float], config: ParetoConfig
+) -> ParetoSolution:
+    """Objectives J_j and Φ of given paths (the module's definitions)."""
+    shape = problem.hazard.shape
+    near = [proximity(shape, p, config) for p in paths]
+    risk = tuple(exposure(problem.hazard, list(p)) for p in paths)
+    length = tuple(path_length(p) for p in paths)
+    sep = tuple(
+        sum(float(sum(near[i][c] for c in set(paths[j]))) for i in range(len(paths)) if i != j)
+        for j in range(len(paths))
+    )
+    w = config
+    objectives = tuple(risk[j] + w.length_weight * length[j] + w.separation_weight * sep[j] for j in range(len(paths)))
+    potential = sum(lam * obj for lam, obj in zip(lambdas, objectives, strict=True))
+    return ParetoSolution(tuple(lambdas), tuple(paths), objectives, risk, length, sep, potential)
+
+
+def _graph(hazard: FloatGrid, scale: float, length_weight: float, entry: FloatGrid) -> csr_matrix:
+    """Edge a→b weighs ``scale · (|ab| (h_a + h_b) / 2 + w_len |ab|) + entry[b]``."""
+    width, height = hazard.shape
+    index = np.arange(width * height).reshape(width, height)
+    rows, cols, weights = [], [], []
+    for dx, dy in NEIGHBOURS:
+        xs = slice(max(0, -dx), width - max(0, dx))
+        ys = slice(max(0, -dy), height - max(0, dy))
+        xt = slice(max(dx, 0), width + min(dx, 0))  # the sources moved by (dx, dy)
+        yt = slice(max(dy, 0), height + min(dy, 0))
+        step = math.hypot(dx, dy)
+        w = scale * step * (0.5 * (hazard[xs, ys] + hazard[xt, yt]) + length_weight) + entry[xt, yt]
+        rows.append(index[xs, ys].ravel())
+        cols.append(index[xt, yt].ravel())
+        weights.append(w.ravel())
+    n = width * height
+    return csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def best_response(
+    problem: TransitProblem, j: int, paths: Sequence[Path], lambdas: Sequence[float], config: ParetoConfig
+) -> Path:
+    """UAV ``j``'s path that minimises Φ with the others' ``paths`` fixed (exact: Dijkstra
+    on the 8-connected grid; ``paths[j]`` itself is ignored)."""
+    shape = problem.hazard.shape
+    entry = np.zeros(shape)
+    for i, other in enumerate(paths):
+        if i != j and other:
+            entry += config.separation_weight * (lambdas[i] + lambdas[j]) * proximity(shape, other, config)
+    graph = _graph(problem.hazard, lambdas[j], config.length_weight, entry)
+    height = shape[1]
+    source = problem.starts[j][0] * height + problem.starts[j][1]
+    target = problem.goals[j][0] * height + problem.goals[j][1]
+    _, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
+    cells = [target]
+    while cells[-1] != source:
+        cells.append(int(pred[cells[-1]]))
+    return tuple((c // height, c % height) for c in reversed(cells))
+
+
+def pareto_paths(
+    problem: TransitProblem, lambdas: Sequence[float], config: ParetoConfig | None = None
+) -> ParetoSolution:
+    """ρ* for one λ (eq. 1) by best responses in turn, from every UAV's own cheapest path
+    (no teammates), until a round changes no path or ``max_rounds``."""
+    config = config or ParetoConfig()
+    if len(lambdas) != problem.n or not all(lam > 0 and math.isfinite(lam) for lam in lambdas):
+        raise ValueError(f"need {problem.n} Pareto coefficients λ_j > 0, got {list(lambdas)}")
+    paths: list[Path] = [() for _ in range(problem.n)]
+    for j in range(problem.n):
+        paths[j] = best_response(problem, j, [() for _ in range(problem.n)], lambdas, config)
+    potentials = [evaluate(problem, paths, lambdas, config).potential]
+    for _ in range(config.max_rounds):
+        changed = False
+        for j in range(problem.n):
+            new = best_response(problem, j, paths, lambdas, config)
+            if new != paths[j]:
+                trial = [*paths[:j], new, *paths[j + 1 :]]
+                # take an equal-cost alternative only if it lowers Φ: no cycling on ties
+                if evaluate(problem, trial, lambdas, config).potential < potentials[-1] - 1e-12:
+                    paths[j] = new
+                    changed = True
+                    potentials.append(evaluate(problem, paths, lambdas, config).potential)
+        if not changed:
+            break
+    solution = evaluate(problem, paths, lambdas, config)
+    solution.potentials = potentials
+    return solution
+
+
+def dominates(a: Sequence[float], b: Sequence[float], tol: float = 1e-9) -> bool:
+    """``a`` is no worse than ``b`` in every objective and better in one (minimisation)."""
+    return all(x <= y + tol for x, y in zip(a, b, strict=True)) and any(x < y - tol for x, y in zip(a, b, strict=True))
+
+
+def lambda_sweep(n: int, count: int, seed: int = 0) -> list[tuple[float, ...]]:
+    """``count`` Pareto coefficient vectors for ``n`` UAVs, each summing to 1: evenly spaced
+    for two UAVs, else the uniform vector and seeded Dirichlet draws."""
+    if n < 1 or count < 1:
+        raise ValueError(f"need n >= 1 and count >= 1, got n={n}, count={count}")
+    if n == 1:
+        return [(1.0,)]
+    if n == 2:
+        return [(float(t), 1.0 - float(t)) for t in np.linspace(0.05, 0.95, count)]
+    rng = np.random.default_rng(seed)
+    out = [tuple([1.0 / n] * n)]
+    out += [tuple(float(v) for v in rng.dirichlet(np.ones(n))) for _ in range(count - 1)]
+    return out
+
+
+def pareto_front(
+    problem: TransitProblem, lambda_sets: Sequence[Sequence[float]], config: ParetoConfig | None = None
+) -> tuple[list[ParetoSolution], list[ParetoSolution]]:
+    """Solve eq. 1 for each λ; returns ``(front, all)``: the solutions whose objective
+    vectors no other solution dominates (each objective vector once), and every solution."""
+    solutions = [pareto_paths(problem, lam, config) for lam in lambda_sets]
+    front: list[ParetoSolution] = []
+    for s in solutions:
+        if any(dominates(o.objectives, s.objectives) for o in solutions):
+            continue
+        if any(np.allclose(f.objectives, s.objectives, rtol=0, atol=1e-9) for f in front):
+            continue
+        front.append(s)
+    return front, solutions
