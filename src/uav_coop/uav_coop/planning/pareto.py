@@ -122,41 +122,87 @@ def path_length(path: Path) -> float:
     return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(path))
 
 
+class _Planner:
+    """One problem's fixed parts, built once: the grid graph's structure and each edge's
+    risk + length cost, and a proximity grid per path seen (paths repeat across rounds)."""
+
+    def __init__(self, problem: TransitProblem, config: ParetoConfig) -> None:
+        self.problem, self.config = problem, config
+        hazard = problem.hazard
+        width, height = hazard.shape
+        self.height = height
+        index = np.arange(width * height).reshape(width, height)
+        rows, cols, base = [], [], []
+        for dx, dy in NEIGHBOURS:
+            xs = slice(max(0, -dx), width - max(0, dx))
+            ys = slice(max(0, -dy), height - max(0, dy))
+            xt = slice(max(dx, 0), width + min(dx, 0))  # the sources moved by (dx, dy)
+            yt = slice(max(dy, 0), height + min(dy, 0))
+            step = math.hypot(dx, dy)
+            # edge a→b: |ab| (h_a + h_b) / 2 + w_len |ab|, before λ_j and the cost of entering b
+            base.append((step * (0.5 * (hazard[xs, ys] + hazard[xt, yt]) + config.length_weight)).ravel())
+            rows.append(index[xs, ys].ravel())
+            cols.append(index[xt, yt].ravel())
+        n = width * height
+        graph = csr_matrix((np.concatenate(base), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+        self.indices, self.indptr, self.base = graph.indices, graph.indptr, graph.data
+        self._near: dict[Path, FloatGrid] = {}
+
+    def near(self, path: Path) -> FloatGrid:
+        grid = self._near.get(path)
+        if grid is None:
+            grid = self._near[path] = proximity(self.problem.hazard.shape, path, self.config)
+        return grid
+
+    def entry(self, j: int, paths: Sequence[Path], lambdas: Sequence[float]) -> FloatGrid:
+        """The cost of entering each cell for UAV j: its part of the separation terms."""
+        grid = np.zeros(self.problem.hazard.shape)
+        for i, other in enumerate(paths):
+            if i != j and other:
+                grid += self.config.separation_weight * (lambdas[i] + lambdas[j]) * self.near(other)
+        return grid
+
+    def cost(self, path: Path, scale: float, entry: FloatGrid) -> float:
+        """UAV j's part of Φ for ``path`` (up to a constant): what its Dijkstra minimises."""
+        w = self.config.length_weight
+        own = exposure(self.problem.hazard, list(path)) + w * path_length(path)
+        return scale * own + float(sum(entry[c] for c in path[1:]))
+
+    def best_response(self, j: int, paths: Sequence[Path], lambdas: Sequence[float]) -> tuple[Path, FloatGrid]:
+        entry = self.entry(j, paths, lambdas)
+        data = lambdas[j] * self.base + entry.ravel()[self.indices]
+        n = len(self.indptr) - 1
+        graph = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
+        height = self.height
+        start, goal = self.problem.starts[j], self.problem.goals[j]
+        source, target = start[0] * height + start[1], goal[0] * height + goal[1]
+        _, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
+        cells = [target]
+        while cells[-1] != source:
+            cells.append(int(pred[cells[-1]]))
+        return tuple((c // height, c % height) for c in reversed(cells)), entry
+
+    def evaluate(self, paths: Sequence[Path], lambdas: Sequence[float]) -> ParetoSolution:
+        problem, config = self.problem, self.config
+        risk = tuple(exposure(problem.hazard, list(p)) for p in paths)
+        length = tuple(path_length(p) for p in paths)
+        cells = [np.array(sorted(set(p))).T for p in paths]
+        sep = tuple(
+            sum(float(self.near(paths[i])[cells[j][0], cells[j][1]].sum()) for i in range(len(paths)) if i != j)
+            for j in range(len(paths))
+        )
+        objectives = tuple(
+            risk[j] + config.length_weight * length[j] + config.separation_weight * sep[j] for j in range(len(paths))
+        )
+        potential = sum(lam * obj for lam, obj in zip(lambdas, objectives, strict=True))
+        return ParetoSolution(tuple(lambdas), tuple(paths), objectives, risk, length, sep, potential)
+
+
 def evaluate(
     problem: TransitProblem, paths: Sequence[Path], lambdas: Sequence[float], config: ParetoConfig
 ) -> ParetoSolution:
     """Objectives J_j and Φ of given paths (the module's definitions)."""
-    shape = problem.hazard.shape
-    near = [proximity(shape, p, config) for p in paths]
-    risk = tuple(exposure(problem.hazard, list(p)) for p in paths)
-    length = tuple(path_length(p) for p in paths)
-    sep = tuple(
-        sum(float(sum(near[i][c] for c in set(paths[j]))) for i in range(len(paths)) if i != j)
-        for j in range(len(paths))
-    )
-    w = config
-    objectives = tuple(risk[j] + w.length_weight * length[j] + w.separation_weight * sep[j] for j in range(len(paths)))
-    potential = sum(lam * obj for lam, obj in zip(lambdas, objectives, strict=True))
-    return ParetoSolution(tuple(lambdas), tuple(paths), objectives, risk, length, sep, potential)
-
-
-def _graph(hazard: FloatGrid, scale: float, length_weight: float, entry: FloatGrid) -> csr_matrix:
-    """Edge a→b weighs ``scale · (|ab| (h_a + h_b) / 2 + w_len |ab|) + entry[b]``."""
-    width, height = hazard.shape
-    index = np.arange(width * height).reshape(width, height)
-    rows, cols, weights = [], [], []
-    for dx, dy in NEIGHBOURS:
-        xs = slice(max(0, -dx), width - max(0, dx))
-        ys = slice(max(0, -dy), height - max(0, dy))
-        xt = slice(max(dx, 0), width + min(dx, 0))  # the sources moved by (dx, dy)
-        yt = slice(max(dy, 0), height + min(dy, 0))
-        step = math.hypot(dx, dy)
-        w = scale * step * (0.5 * (hazard[xs, ys] + hazard[xt, yt]) + length_weight) + entry[xt, yt]
-        rows.append(index[xs, ys].ravel())
-        cols.append(index[xt, yt].ravel())
-        weights.append(w.ravel())
-    n = width * height
-    return csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    return _Planner(problem, config).evaluate(paths, lambdas)
 
 
 def best_response(
@@ -164,48 +210,37 @@ def best_response(
 ) -> Path:
     """UAV ``j``'s path that minimises Φ with the others' ``paths`` fixed (exact: Dijkstra
     on the 8-connected grid; ``paths[j]`` itself is ignored)."""
-    shape = problem.hazard.shape
-    entry = np.zeros(shape)
-    for i, other in enumerate(paths):
-        if i != j and other:
-            entry += config.separation_weight * (lambdas[i] + lambdas[j]) * proximity(shape, other, config)
-    graph = _graph(problem.hazard, lambdas[j], config.length_weight, entry)
-    height = shape[1]
-    source = problem.starts[j][0] * height + problem.starts[j][1]
-    target = problem.goals[j][0] * height + problem.goals[j][1]
-    _, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
-    cells = [target]
-    while cells[-1] != source:
-        cells.append(int(pred[cells[-1]]))
-    return tuple((c // height, c % height) for c in reversed(cells))
+    return _Planner(problem, config).best_response(j, paths, lambdas)[0]
 
 
 def pareto_paths(
     problem: TransitProblem, lambdas: Sequence[float], config: ParetoConfig | None = None
 ) -> ParetoSolution:
     """ρ* for one λ (eq. 1) by best responses in turn, from every UAV's own cheapest path
-    (no teammates), until a round changes no path or ``max_rounds``."""
+    (no teammates), until a round changes no path or ``max_rounds``. ``potentials`` holds Φ
+    at the start and after each round."""
     config = config or ParetoConfig()
     if len(lambdas) != problem.n or not all(lam > 0 and math.isfinite(lam) for lam in lambdas):
         raise ValueError(f"need {problem.n} Pareto coefficients λ_j > 0, got {list(lambdas)}")
-    paths: list[Path] = [() for _ in range(problem.n)]
-    for j in range(problem.n):
-        paths[j] = best_response(problem, j, [() for _ in range(problem.n)], lambdas, config)
-    potentials = [evaluate(problem, paths, lambdas, config).potential]
+    planner = _Planner(problem, config)
+    nobody: list[Path] = [() for _ in range(problem.n)]
+    paths = [planner.best_response(j, nobody, lambdas)[0] for j in range(problem.n)]
+    potentials = [planner.evaluate(paths, lambdas).potential]
     for _ in range(config.max_rounds):
         changed = False
         for j in range(problem.n):
-            new = best_response(problem, j, paths, lambdas, config)
-            if new != paths[j]:
-                trial = [*paths[:j], new, *paths[j + 1 :]]
-                # take an equal-cost alternative only if it lowers Φ: no cycling on ties
-                if evaluate(problem, trial, lambdas, config).potential < potentials[-1] - 1e-12:
-                    paths[j] = new
-                    changed = True
-                    potentials.append(evaluate(problem, paths, lambdas, config).potential)
+            new, entry = planner.best_response(j, paths, lambdas)
+            # take an equal-cost alternative only if it is cheaper: no cycling on ties
+            if (
+                new != paths[j]
+                and planner.cost(new, lambdas[j], entry) < planner.cost(paths[j], lambdas[j], entry) - 1e-12
+            ):
+                paths[j] = new
+                changed = True
+        potentials.append(planner.evaluate(paths, lambdas).potential)
         if not changed:
             break
-    solution = evaluate(problem, paths, lambdas, config)
+    solution = planner.evaluate(paths, lambdas)
     solution.potentials = potentials
     return solution
 

@@ -1,0 +1,118 @@
+"""Benchmark of the offline Pareto planner (issue: Pareto path planning, seed 000 eq. 1).
+
+Offline planning time of a whole team's reference paths: 4 and 16 UAVs crossing 50x50 and
+200x200 risk maps (seeded random hostile areas; starts on the west edge, goals on the east
+edge in reverse order, so paths must cross). Median of --repeats runs, one process.
+Targets: <= 1 s on 50x50 and <= 10 s on 200x200.
+
+Writes results/pareto.json and results/pareto.md.
+Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_pareto.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
+from uav_coop.planning.risk import HostileArea, hazard_grid
+
+HERE = Path(__file__).resolve().parent
+TARGET_S = {50: 1.0, 200: 10.0}
+
+
+def crossing_problem(size: int, m: int, seed: int) -> TransitProblem:
+    rng = np.random.default_rng([seed, size, m])
+    # Intensities scaled with the grid, so that crossing one area costs about the same
+    # survival on either grid (exposure ~ intensity x radius).
+    areas = [
+        HostileArea(
+            (rng.uniform(0, size), rng.uniform(0, size)),
+            rng.uniform(0.02, 0.1) * 50 / size,
+            rng.uniform(size / 25, size / 8),
+        )
+        for _ in range(12)
+    ]
+    rows = np.linspace(0, size - 1, m).astype(int)
+    starts = tuple((0, int(y)) for y in rows)
+    goals = tuple((size - 1, int(y)) for y in rows[::-1])
+    return TransitProblem(hazard_grid(size, size, areas), starts, goals)
+
+
+def measure(size: int, m: int, repeats: int, seed: int) -> dict:
+    problem = crossing_problem(size, m, seed)
+    lambdas = tuple([1.0 / m] * m)
+    seconds, solution = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        solution = pareto_paths(problem, lambdas, ParetoConfig())
+        seconds.append(time.perf_counter() - t0)
+    assert solution is not None
+    median = statistics.median(seconds)
+    return {
+        "grid": f"{size}x{size}",
+        "uavs": m,
+        "seconds_median": round(median, 3),
+        "seconds_runs": [round(s, 3) for s in seconds],
+        "rounds": len(solution.potentials) - 1,
+        "potential": round(solution.potential, 4),
+        "uav_survival_mean": round(float(np.mean(solution.survival)), 4),
+        "team_survival": round(float(np.prod(solution.survival)), 6),
+        "target_s": TARGET_S[size],
+        "meets_target": median <= TARGET_S[size],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=3, help="runs per size (default 3; the median is shown)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=str(HERE / "results"))
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    rows = []
+    for size in (50, 200):
+        for m in (4, 16):
+            row = measure(size, m, args.repeats, args.seed)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "config": vars(ParetoConfig()),
+        "seed": args.seed,
+        "rows": rows,
+    }
+    (out / "pareto.json").write_text(json.dumps(result, indent=1) + "\n")
+    lines = [
+        "# Offline Pareto planner",
+        "",
+        "Whole-team reference paths (eq. 1, best responses by Dijkstra until none changes), "
+        f"equal λ, default weights {vars(ParetoConfig())}; 12 random hostile areas; starts on the "
+        f"west edge, goals on the east edge in reverse order. Median of {args.repeats} runs.",
+        "",
+        "| grid | UAVs | seconds (median) | runs | rounds | survival per UAV (mean) | target | met |",
+        "|---|---:|---:|---|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        runs = ", ".join(f"{s:.3f}" for s in r["seconds_runs"])
+        met = "yes" if r["meets_target"] else "**no**"
+        lines.append(
+            f"| {r['grid']} | {r['uavs']} | {r['seconds_median']:.3f} | {runs} "
+            f"| {r['rounds']} | {r['uav_survival_mean']:.3f} | ≤ {r['target_s']:g} s | {met} |"
+        )
+    (out / "pareto.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
