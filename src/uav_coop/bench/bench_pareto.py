@@ -1,9 +1,12 @@
 """Benchmark of the offline Pareto planner (issue: Pareto path planning, seed 000 eq. 1).
 
-Offline planning time of a whole team's reference paths: 4 and 16 UAVs crossing 50x50 and
-200x200 risk maps (seeded random hostile areas; starts on the west edge, goals on the east
-edge in reverse order, so paths must cross). Median of --repeats runs, one process.
-Targets: <= 1 s on 50x50 and <= 10 s on 200x200.
+1. Offline planning time of a whole team's reference paths: 4 and 16 UAVs crossing 50x50
+   and 200x200 risk maps (seeded random hostile areas; starts on the west edge, goals on
+   the east edge in reverse order, so paths must cross). Median of --repeats runs, one
+   process. Targets: <= 1 s on 50x50 and <= 10 s on 200x200.
+2. Graph cut vs exact search: one minimal-risk path across the same maps (west border to
+   east border) as a minimum cut (SciPy max-flow) and by Dijkstra on the same corner
+   lattice: time and cost gap (the formulation is exact: the gap must be 0).
 
 Writes results/pareto.json and results/pareto.md.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_pareto.py [--repeats N]
@@ -21,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uav_coop.planning.graphcut import CornerLattice, cut_path, exact_path
 from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
 from uav_coop.planning.risk import HostileArea, hazard_grid
 
@@ -70,6 +74,30 @@ def measure(size: int, m: int, repeats: int, seed: int) -> dict:
     }
 
 
+def cut_vs_exact(size: int, repeats: int, seed: int) -> dict:
+    problem = crossing_problem(size, 4, seed)
+    lattice = CornerLattice.from_hazard(problem.hazard, length_weight=ParetoConfig().length_weight)
+    a, b = (0, size // 3), (size, 2 * size // 3)
+    times: dict[str, list[float]] = {"graph cut": [], "dijkstra": []}
+    paths = {}
+    for _ in range(repeats):
+        for name, solve in (("graph cut", cut_path), ("dijkstra", exact_path)):
+            t0 = time.perf_counter()
+            paths[name] = solve(lattice, a, b)
+            times[name].append(time.perf_counter() - t0)
+    cut, exact = paths["graph cut"], paths["dijkstra"]
+    return {
+        "grid": f"{size}x{size}",
+        "from": list(a),
+        "to": list(b),
+        "cut_seconds_median": round(statistics.median(times["graph cut"]), 4),
+        "exact_seconds_median": round(statistics.median(times["dijkstra"]), 4),
+        "cut_cost": cut.cost,
+        "exact_cost": exact.cost,
+        "cost_gap_units": cut.cost_units - exact.cost_units,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=3, help="runs per size (default 3; the median is shown)")
@@ -84,6 +112,11 @@ def main() -> None:
             row = measure(size, m, args.repeats, args.seed)
             rows.append(row)
             print(json.dumps(row), flush=True)
+    cuts = []
+    for size in (50, 200):
+        row = cut_vs_exact(size, args.repeats, args.seed)
+        cuts.append(row)
+        print(json.dumps(row), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     result = {
@@ -91,6 +124,7 @@ def main() -> None:
         "config": vars(ParetoConfig()),
         "seed": args.seed,
         "rows": rows,
+        "graph_cut_vs_exact": cuts,
     }
     (out / "pareto.json").write_text(json.dumps(result, indent=1) + "\n")
     lines = [
@@ -109,6 +143,21 @@ def main() -> None:
         lines.append(
             f"| {r['grid']} | {r['uavs']} | {r['seconds_median']:.3f} | {runs} "
             f"| {r['rounds']} | {r['uav_survival_mean']:.3f} | ≤ {r['target_s']:g} s | {met} |"
+        )
+    lines += [
+        "",
+        "One minimal-risk path from the west border to the east border of the same maps, on the "
+        "corner lattice: minimum cut (SciPy max-flow, Dinic) against Dijkstra on the same integer "
+        "costs (`uav_coop/planning/graphcut.py`).",
+        "",
+        "| grid | graph cut s | Dijkstra s | cut ÷ Dijkstra time | cost (cut) | cost (Dijkstra) | gap |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for c in cuts:
+        ratio = c["cut_seconds_median"] / c["exact_seconds_median"]
+        lines.append(
+            f"| {c['grid']} | {c['cut_seconds_median']:.4f} | {c['exact_seconds_median']:.4f} | {ratio:.1f} "
+            f"| {c['cut_cost']:.4f} | {c['exact_cost']:.4f} | {c['cost_gap_units']} |"
         )
     (out / "pareto.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
