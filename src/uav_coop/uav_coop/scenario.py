@@ -27,7 +27,7 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
 #: Built-in scenarios, loadable by name instead of a path.
-BUILTIN_SCENARIOS = ("default", "lossy", "relay")
+BUILTIN_SCENARIOS = ("default", "lossy", "relay", "transit")
 
 
 class ScenarioError(ValueError):
@@ -89,6 +89,60 @@ class GroundSpec:
 
 
 @dataclass(frozen=True)
+class PopupEvent:
+    """The pop-up threat that appears in flight (scenario ``transit.popup``): from step
+    ``step`` on, hazard ``intensity`` at ``centre`` (cells, 0-based) falling with ``radius``;
+    a UAV within ``detect_range`` cells of the centre detects it."""
+
+    centre: tuple[float, float]
+    intensity: float
+    radius: float
+    step: int
+    detect_range: float
+
+
+@dataclass(frozen=True)
+class TransitSpec:
+    """The transit phase (scenario ``transit:``, seed 000 §4): each vehicle flies from its
+    start to its goal across known hostile areas and possible pop-up areas; one pop-up
+    threat appears in flight. Cells 0-based; lengths in cells; speed in cells per step."""
+
+    goals: tuple[Cell, ...]
+    hostile: tuple[tuple[tuple[float, float], float, float], ...]  # (centre, intensity, radius)
+    popup_areas: tuple[tuple[tuple[float, float], float, float, float], ...]  # (centre, p, intensity, radius)
+    popup: PopupEvent | None
+    speed: float
+    min_turn_radius: float
+    lambdas: tuple[float, ...]
+    max_steps: int
+
+    def to_dict(self) -> dict[str, Any]:
+        def point(c: tuple[float, float]) -> list[float]:
+            return [c[0] + 1, c[1] + 1]
+
+        doc: dict[str, Any] = {
+            "goals": [to_paper(g) for g in self.goals],
+            "hostile": [{"centre": point(c), "intensity": i, "radius": r} for c, i, r in self.hostile],
+            "popup_areas": [
+                {"centre": point(c), "probability": p, "intensity": i, "radius": r} for c, p, i, r in self.popup_areas
+            ],
+            "dubins": {"speed": self.speed, "min_turn_radius": self.min_turn_radius},
+            "lambdas": list(self.lambdas),
+            "max_steps": self.max_steps,
+        }
+        if self.popup is not None:
+            e = self.popup
+            doc["popup"] = {
+                "centre": point(e.centre),
+                "intensity": e.intensity,
+                "radius": e.radius,
+                "step": e.step,
+                "detect_range": e.detect_range,
+            }
+        return doc
+
+
+@dataclass(frozen=True)
 class Scenario:
     public: PublicInfo
     truth: Truth
@@ -100,6 +154,7 @@ class Scenario:
     teammates: TeammateModel = field(default_factory=TeammateModel)  # the UAVs' policy between updates
     resend_window: int = 0  # radio.resend_window: steps of readings each report repeats
     ground: GroundSpec | None = None  # the ground station, if the scenario has one
+    transit: TransitSpec | None = None  # the transit phase, if the scenario has one
 
     @property
     def name(self) -> str:
@@ -325,6 +380,149 @@ def _parse_ground(
     return None if cell is None else GroundSpec(cell, links, repeat)
 
 
+def _point(
+    check: _Checker, value: Any, where: str, width: int | None, height: int | None
+) -> tuple[float, float] | None:
+    """A point ``[x, y]`` in the paper's coordinates (cells, may be fractional) → 0-based."""
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        check.fail(where, f"must be a point [x, y], got {_describe(value)}")
+        return None
+    x = check.number(value[0], f"{where}[0]")
+    y = check.number(value[1], f"{where}[1]")
+    if x is None or y is None:
+        return None
+    if width is not None and height is not None and not (1 <= x <= width and 1 <= y <= height):
+        check.fail(where, f"({x:g}, {y:g}) is outside the {width}x{height} grid")
+        return None
+    return (x - 1, y - 1)
+
+
+def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | None, n: int) -> TransitSpec | None:
+    """The ``transit`` section (absent: a search-only mission)::
+
+    transit:
+      goals: [[48, 10], [48, 20]]             # one destination cell per vehicle, 1-based
+      hostile: [{centre: [25, 25], intensity: 0.3, radius: 5}]      # known threats
+      popup_areas: [{centre: [30, 12], probability: 0.5, intensity: 0.6, radius: 4}]
+      popup: {centre: [30, 12], intensity: 0.8, radius: 4, step: 20, detect_range: 8}
+      dubins: {speed: 0.5, min_turn_radius: 1.5}   # cells per step, cells
+      lambdas: [0.5, 0.5]                     # Pareto coefficients, each in (0, 1)
+      max_steps: 400
+    """
+    allowed = {"goals", "hostile", "popup_areas", "popup", "dubins", "lambdas", "max_steps"}
+    if raw is None or check.mapping(raw, "transit", allowed) is None:
+        return None
+    ok = True
+    goals: list[Cell] = []
+    raw_goals = raw.get("goals")
+    if not isinstance(raw_goals, list) or len(raw_goals) != n:
+        check.fail("transit.goals", f"must list one goal cell per vehicle ({n}), got {_describe(raw_goals)}")
+        ok = False
+    else:
+        for k, g in enumerate(raw_goals):
+            cell = check.cell(g, f"transit.goals[{k}]", width, height)
+            ok = ok and cell is not None
+            if cell is not None:
+                goals.append(cell)
+
+    def areas(key: str, fields: tuple[str, ...]) -> list[tuple[Any, ...]]:
+        nonlocal ok
+        out: list[tuple[Any, ...]] = []
+        items = raw.get(key, [])
+        if not isinstance(items, list):
+            check.fail(f"transit.{key}", f"must be a list, got {_describe(items)}")
+            ok = False
+            return out
+        for k, item in enumerate(items):
+            where = f"transit.{key}[{k}]"
+            if check.mapping(item, where, set(fields)) is None:
+                ok = False
+                continue
+            missing = [f for f in fields if f not in item]
+            for f in missing:
+                check.fail(f"{where}.{f}", "is required")
+            centre = _point(check, item.get("centre"), f"{where}.centre", width, height) if "centre" in item else None
+            values: list[float | None] = []
+            for f in fields[1:]:
+                if f not in item:
+                    values.append(None)
+                elif f == "probability":
+                    values.append(_probability(check, item[f], f"{where}.{f}"))
+                else:
+                    values.append(check.number(item[f], f"{where}.{f}", positive=(f == "radius")))
+                    if f == "intensity" and values[-1] is not None and values[-1] < 0:
+                        check.fail(f"{where}.{f}", f"must be at least 0, got {values[-1]:g}")
+                        values[-1] = None
+            if centre is None or any(v is None for v in values) or missing:
+                ok = False
+                continue
+            out.append((centre, *values))
+        return out
+
+    hostile = areas("hostile", ("centre", "intensity", "radius"))
+    popup_areas = areas("popup_areas", ("centre", "probability", "intensity", "radius"))
+    popup = None
+    if raw.get("popup") is not None:
+        e = raw["popup"]
+        fields = ("centre", "intensity", "radius", "step", "detect_range")
+        if check.mapping(e, "transit.popup", set(fields)) is None:
+            ok = False
+        else:
+            for f in fields:
+                if f not in e:
+                    check.fail(f"transit.popup.{f}", "is required")
+                    ok = False
+            if ok:
+                centre = _point(check, e["centre"], "transit.popup.centre", width, height)
+                intensity = check.number(e["intensity"], "transit.popup.intensity", positive=True)
+                radius = check.number(e["radius"], "transit.popup.radius", positive=True)
+                step = check.integer(e["step"], "transit.popup.step", minimum=0)
+                detect = check.number(e["detect_range"], "transit.popup.detect_range", positive=True)
+                if None in (centre, intensity, radius, step, detect):
+                    ok = False
+                else:
+                    popup = PopupEvent(centre, intensity, radius, step, detect)  # type: ignore[arg-type]
+    speed, radius_min = 0.5, 1.5
+    if raw.get("dubins") is not None:
+        d = raw["dubins"]
+        if check.mapping(d, "transit.dubins", {"speed", "min_turn_radius"}) is None:
+            ok = False
+        else:
+            sp = check.number(d.get("speed", speed), "transit.dubins.speed", positive=True)
+            rm = check.number(d.get("min_turn_radius", radius_min), "transit.dubins.min_turn_radius", positive=True)
+            if sp is None or rm is None:
+                ok = False
+            else:
+                speed, radius_min = sp, rm
+    lambdas: tuple[float, ...] = tuple([1.0 / max(n, 1)] * n)
+    if raw.get("lambdas") is not None:
+        lam = raw["lambdas"]
+        if not isinstance(lam, list) or len(lam) != n:
+            check.fail("transit.lambdas", f"must list one coefficient per vehicle ({n}), got {_describe(lam)}")
+            ok = False
+        else:
+            values = [check.number(v, f"transit.lambdas[{k}]") for k, v in enumerate(lam)]
+            for k, v in enumerate(values):
+                if v is not None and not 0 < v < 1:
+                    check.fail(f"transit.lambdas[{k}]", f"must be in (0, 1) (seed 000 eq. 1), got {v:g}")
+                    ok = False
+            if ok and all(v is not None for v in values):
+                lambdas = tuple(float(v) for v in values)  # type: ignore[arg-type]
+    max_steps = check.integer(raw.get("max_steps", 400), "transit.max_steps", minimum=1)
+    if not ok or max_steps is None:
+        return None
+    return TransitSpec(
+        tuple(goals),
+        tuple(hostile),
+        tuple(popup_areas),
+        popup,
+        speed,
+        radius_min,
+        lambdas,
+        max_steps,
+    )
+
+
 def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
     """The ``teammates`` section (all optional; absent: naive)::
 
@@ -395,6 +593,7 @@ _TOP_FIELDS = {
     "teammates",
     "radio",
     "ground",
+    "transit",
 }
 
 
@@ -526,6 +725,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         window = check.integer(radio.get("resend_window", 0), "radio.resend_window", minimum=0)
         resend_window = 0 if window is None else window
     ground = _parse_ground(doc.get("ground"), check, width, height, comms)
+    transit = _parse_transit(doc.get("transit"), check, width, height, len(vehicles))
 
     if check.problems:
         raise ScenarioError(source, check.problems)
@@ -550,6 +750,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         teammates,
         resend_window,
         ground,
+        transit,
     )
 
 
@@ -589,4 +790,5 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         },
         "radio": {"resend_window": scenario.resend_window},
         **({} if scenario.ground is None else {"ground": scenario.ground.to_dict()}),
+        **({} if scenario.transit is None else {"transit": scenario.transit.to_dict()}),
     }

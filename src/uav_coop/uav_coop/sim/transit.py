@@ -1,0 +1,226 @@
+"""In-process transit mission (seed 000 §4): offline Pareto reference paths, online
+foraging refinement by Dubins cars, and a pop-up threat that appears in flight, is detected
+only when a UAV comes within its detection range, enters what the team knows at once and
+triggers a replan of the remaining paths.
+
+The UAVs plan on what they know: the known hostile areas plus the pop-up areas' expected
+hazard, and the pop-up threat once detected. They survive by the truth: the hostile areas
+plus the threat from the step it appears. Perfect communication for now (the ROS ground
+node and lossy links come next).
+
+Cells 0-based inside; results in the paper's 1-based coordinates, headings in degrees.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uav_coop.planning.dubins import Pose
+from uav_coop.planning.foraging import Flyer, ForagingConfig, Reference, foraging_step
+from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
+from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_grid
+from uav_coop.scenario import Scenario, TransitSpec
+
+
+@dataclass
+class TransitResult:
+    """Outcome of one transit; :meth:`to_dict` is its part of ``results.json``."""
+
+    steps: int
+    arrived: list[bool]
+    arrival_step: list[int | None]
+    survival: list[float]
+    path_length: list[float]
+    min_separation: float
+    turn_violations: int
+    popup: dict[str, Any]
+    reference_paths: list[list[list[int]]]
+    replanned_paths: list[list[list[int]]] | None
+    trajectories: list[list[list[float]]]
+    timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def team_survival(self) -> float:
+        return float(np.prod(self.survival))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "steps": self.steps,
+            "arrived": self.arrived,
+            "arrival_step": self.arrival_step,
+            "survival": [round(s, 6) for s in self.survival],
+            "team_survival": round(self.team_survival, 6),
+            "path_length": [round(x, 3) for x in self.path_length],
+            "min_separation": round(self.min_separation, 3),
+            "turn_violations": self.turn_violations,
+            "popup": self.popup,
+            "reference_paths": self.reference_paths,
+            "replanned_paths": self.replanned_paths,
+            "trajectories": self.trajectories,
+            "timing": self.timing,
+        }
+
+
+def known_areas(spec: TransitSpec) -> tuple[list[HostileArea], list[PopupArea]]:
+    hostile = [HostileArea(c, i, r) for c, i, r in spec.hostile]
+    popups = [PopupArea(c, p, i, r) for c, p, i, r in spec.popup_areas]
+    return hostile, popups
+
+
+def _sample(grid: FloatGrid, x: float, y: float) -> float:
+    w, h = grid.shape
+    return float(grid[min(max(round(x), 0), w - 1), min(max(round(y), 0), h - 1)])
+
+
+def _cell(x: float, y: float, width: int, height: int) -> tuple[int, int]:
+    return min(max(round(x), 0), width - 1), min(max(round(y), 0), height - 1)
+
+
+def _paper(path: tuple[tuple[int, int], ...]) -> list[list[int]]:
+    return [[x + 1, y + 1] for x, y in path]
+
+
+def run_transit(
+    scenario: Scenario,
+    pareto: ParetoConfig | None = None,
+    foraging: ForagingConfig | None = None,
+) -> TransitResult:
+    """Fly the scenario's transit phase. Deterministic: the sensing errors (if any) come from
+    a generator seeded by the scenario's seed."""
+    spec = scenario.transit
+    if spec is None:
+        raise ValueError(f"scenario {scenario.name} has no transit: section")
+    pub = scenario.public
+    width, height = pub.width, pub.height
+    pareto = pareto or ParetoConfig()
+    foraging = foraging or ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
+    rng = np.random.default_rng([scenario.seed, 7])
+    hostile, popups = known_areas(spec)
+    known = hazard_grid(width, height, hostile, popups)
+    truth_base = hazard_grid(width, height, hostile)
+    event = spec.popup
+    threat = (
+        np.zeros((width, height))
+        if event is None
+        else hazard_grid(width, height, [HostileArea(event.centre, event.intensity, event.radius)])
+    )
+
+    starts = tuple(v.start for v in pub.vehicles)
+    t0 = time.perf_counter()
+    plan = pareto_paths(TransitProblem(known, starts, spec.goals), spec.lambdas, pareto)
+    plan_s = time.perf_counter() - t0
+    flyers = [
+        Flyer(
+            Pose(float(v.start[0]), float(v.start[1]), v.heading * math.pi / 4),
+            Reference([(float(x), float(y)) for x, y in path]),
+            (float(goal[0]), float(goal[1])),
+        )
+        for v, path, goal in zip(pub.vehicles, plan.paths, spec.goals, strict=True)
+    ]
+    n = len(flyers)
+    exposure = [0.0] * n
+    flown = [0.0] * n
+    arrival: list[int | None] = [None] * n
+    tracks: list[list[Pose]] = [[f.pose] for f in flyers]
+    closest = math.inf
+    detected_step: int | None = None
+    detected_by: int | None = None
+    replanned: ParetoSolution | None = None
+    replan_ms = 0.0
+    closest_to_threat_after = math.inf
+    step = 0
+    for step in range(1, spec.max_steps + 1):
+        active = event is not None and step >= event.step
+        if active and detected_step is None and event is not None:
+            for k, f in enumerate(flyers):
+                if not f.arrived and math.dist((f.pose.x, f.pose.y), event.centre) <= event.detect_range:
+                    detected_step, detected_by = step, k
+                    break
+            if detected_step is not None:
+                known = known + threat  # J_i takes it at once
+                t1 = time.perf_counter()
+                replanned = _replan(flyers, known, spec, pareto, width, height)
+                replan_ms = 1e3 * (time.perf_counter() - t1)
+        foraging_step(flyers, known, foraging, rng)
+        truth = truth_base + threat if active else truth_base
+        for k, f in enumerate(flyers):
+            if arrival[k] is not None:
+                continue
+            previous = tracks[k][-1]
+            tracks[k].append(f.pose)
+            ds = math.hypot(f.pose.x - previous.x, f.pose.y - previous.y)
+            flown[k] += ds
+            exposure[k] += ds * 0.5 * (_sample(truth, previous.x, previous.y) + _sample(truth, f.pose.x, f.pose.y))
+            if detected_step is not None and event is not None:
+                closest_to_threat_after = min(closest_to_threat_after, math.dist((f.pose.x, f.pose.y), event.centre))
+            if f.arrived:
+                arrival[k] = step
+        flying = [f for k, f in enumerate(flyers) if arrival[k] is None or arrival[k] == step]
+        for a in range(len(flying)):
+            for b in range(a + 1, len(flying)):
+                closest = min(
+                    closest, math.dist((flying[a].pose.x, flying[a].pose.y), (flying[b].pose.x, flying[b].pose.y))
+                )
+        if all(f.arrived for f in flyers):
+            break
+    limit = foraging.max_turn + 1e-9
+    violations = sum(
+        1
+        for track in tracks
+        for p, q in itertools.pairwise(track)
+        if abs(math.remainder(q.theta - p.theta, 2 * math.pi)) > limit
+    )
+    popup: dict[str, Any] = {"scheduled": event is not None}
+    if event is not None:
+        popup.update(
+            {
+                "appears_step": event.step,
+                "centre": [event.centre[0] + 1, event.centre[1] + 1],
+                "radius": event.radius,
+                "detected_step": detected_step,
+                "detected_by": detected_by,
+                "detection_latency_steps": None if detected_step is None else detected_step - event.step,
+                "closest_after_detection": None if detected_step is None else round(closest_to_threat_after, 3),
+                "avoided": detected_step is not None and closest_to_threat_after > event.radius,
+            }
+        )
+    return TransitResult(
+        steps=step,
+        arrived=[f.arrived for f in flyers],
+        arrival_step=arrival,
+        survival=[math.exp(-e) for e in exposure],
+        path_length=flown,
+        min_separation=closest if math.isfinite(closest) else 0.0,
+        turn_violations=violations,
+        popup=popup,
+        reference_paths=[_paper(p) for p in plan.paths],
+        replanned_paths=None if replanned is None else [_paper(p) for p in replanned.paths],
+        trajectories=[[[p.x + 1, p.y + 1, round(math.degrees(p.theta), 3)] for p in t] for t in tracks],
+        timing={"offline_plan_s": round(plan_s, 4), "replan_ms": round(replan_ms, 3)},
+    )
+
+
+def _replan(
+    flyers: list[Flyer], known: FloatGrid, spec: TransitSpec, pareto: ParetoConfig, width: int, height: int
+) -> ParetoSolution:
+    """New reference paths from where the UAVs are to their goals on what is known now (the
+    arrived ones keep theirs). Every UAV's reference is replaced and its progress restarts."""
+    flying = [k for k, f in enumerate(flyers) if not f.arrived]
+    starts = tuple(_cell(flyers[k].pose.x, flyers[k].pose.y, width, height) for k in flying)
+    goals = tuple(spec.goals[k] for k in flying)
+    lambdas = tuple(spec.lambdas[k] for k in flying)
+    solution = pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
+    for k, path in zip(flying, solution.paths, strict=True):
+        f = flyers[k]
+        points = [(f.pose.x, f.pose.y), *((float(x), float(y)) for x, y in path[1:])]
+        if len(points) < 2:
+            points.append((float(path[-1][0]), float(path[-1][1])))
+        f.reference = Reference(points)
+        f.progress = 0.0
+    return solution

@@ -1,0 +1,84 @@
+"""The transit mission in process: Pareto references, foraging flight, the pop-up threat."""
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.sim.transit import run_transit
+
+
+def without_timing(result):
+    d = result.to_dict()
+    d.pop("timing")
+    return d
+
+
+def test_the_builtin_transit_arrives_within_the_turn_limit_and_avoids_the_popup():
+    scenario = load_scenario("transit")
+    result = run_transit(scenario)
+    assert all(result.arrived) and result.steps < scenario.transit.max_steps
+    assert result.turn_violations == 0
+    assert result.min_separation > 0.5
+    popup = result.popup
+    assert popup["detected_step"] is not None and popup["detected_step"] >= popup["appears_step"]
+    assert popup["avoided"] and result.replanned_paths is not None
+    assert result.team_survival == pytest.approx(math.prod(result.survival))
+    assert 0 < result.team_survival < 1
+    assert without_timing(run_transit(scenario)) == without_timing(result)  # same seed, same flight
+
+
+def test_the_popup_moves_the_reference_paths_off_the_threat():
+    scenario = load_scenario("transit")
+    event = scenario.transit.popup
+    result = run_transit(scenario)
+    centre = (event.centre[0] + 1, event.centre[1] + 1)  # results are 1-based
+
+    def nearest(paths):
+        return min(math.dist(centre, cell) for path in paths for cell in path)
+
+    assert nearest(result.reference_paths) < event.radius  # the offline plan crossed it
+    assert nearest(result.replanned_paths) > event.radius  # the replan keeps clear
+    never = replace(scenario, transit=replace(scenario.transit, popup=None))
+    calm = run_transit(never)
+    assert calm.replanned_paths is None and calm.popup == {"scheduled": False}
+    assert all(calm.arrived) and calm.turn_violations == 0
+
+
+def test_a_search_only_scenario_has_no_transit_to_fly():
+    with pytest.raises(ValueError, match="scenario default has no transit: section"):
+        run_transit(load_scenario("default"))
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        (lambda t: t.update(goals=[[49, 42]]), "transit.goals: must list one goal cell per vehicle (4)"),
+        (lambda t: t.update(lambdas=[0.5, 0.5, 1.0, 0.2]), "transit.lambdas[2]: must be in (0, 1)"),
+        (lambda t: t["popup"].pop("step"), "transit.popup.step: is required"),
+        (lambda t: t["hostile"][0].update(radius=-1), "transit.hostile[0].radius: must be positive, got -1"),
+        (
+            lambda t: t["popup_areas"][1].update(probability=2),
+            "transit.popup_areas[1].probability: must be a probability",
+        ),
+        (
+            lambda t: t["hostile"][1].update(centre=[80, 3]),
+            "transit.hostile[1].centre: (80, 3) is outside the 50x50 grid",
+        ),
+        (lambda t: t["dubins"].update(min_turn_radius=0), "transit.dubins.min_turn_radius: must be positive"),
+        (lambda t: t.update(wind=3), "transit.wind: unknown field"),
+    ],
+)
+def test_bad_transit_sections_name_the_field(change, expected):
+    doc = scenario_to_dict(load_scenario("transit"))
+    change(doc["transit"])
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc, "ingress.yaml")
+    assert expected in str(info.value)
+
+
+def test_the_transit_section_round_trips():
+    scenario = load_scenario("transit")
+    assert parse_scenario(scenario_to_dict(scenario)).transit == scenario.transit
+    assert load_scenario("default").transit is None
