@@ -7,6 +7,8 @@
 2. Graph cut vs exact search: one minimal-risk path across the same maps (west border to
    east border) as a minimum cut (SciPy max-flow) and by Dijkstra on the same corner
    lattice: time and cost gap (the formulation is exact: the gap must be 0).
+3. Replan time after the pop-up is detected, on the built-in 50x50 transit scenario (4
+   UAVs): all remaining reference paths replanned from where the UAVs are. Target <= 100 ms.
 
 Writes results/pareto.json and results/pareto.md.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_pareto.py [--repeats N]
@@ -27,6 +29,8 @@ import numpy as np
 from uav_coop.planning.graphcut import CornerLattice, cut_path, exact_path
 from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
 from uav_coop.planning.risk import HostileArea, hazard_grid
+from uav_coop.scenario import load_scenario
+from uav_coop.sim.transit import run_transit
 
 HERE = Path(__file__).resolve().parent
 TARGET_S = {50: 1.0, 200: 10.0}
@@ -98,6 +102,24 @@ def cut_vs_exact(size: int, repeats: int, seed: int) -> dict:
     }
 
 
+REPLAN_TARGET_MS = 100.0
+
+
+def replan_time(repeats: int) -> dict:
+    scenario = load_scenario("transit")
+    runs = [run_transit(scenario) for _ in range(max(repeats, 3))]
+    ms = [r.timing["replan_ms"] for r in runs]
+    median = statistics.median(ms)
+    return {
+        "scenario": "transit (50x50, 4 UAVs)",
+        "detected_step": runs[0].popup["detected_step"],
+        "replan_ms_median": round(median, 2),
+        "replan_ms_runs": ms,
+        "target_ms": REPLAN_TARGET_MS,
+        "meets_target": median <= REPLAN_TARGET_MS,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=3, help="runs per size (default 3; the median is shown)")
@@ -112,6 +134,8 @@ def main() -> None:
             row = measure(size, m, args.repeats, args.seed)
             rows.append(row)
             print(json.dumps(row), flush=True)
+    replan = replan_time(args.repeats)
+    print(json.dumps(replan), flush=True)
     cuts = []
     for size in (50, 200):
         row = cut_vs_exact(size, args.repeats, args.seed)
@@ -125,6 +149,7 @@ def main() -> None:
         "seed": args.seed,
         "rows": rows,
         "graph_cut_vs_exact": cuts,
+        "replan": replan,
     }
     (out / "pareto.json").write_text(json.dumps(result, indent=1) + "\n")
     lines = [
@@ -159,6 +184,13 @@ def main() -> None:
             f"| {c['grid']} | {c['cut_seconds_median']:.4f} | {c['exact_seconds_median']:.4f} | {ratio:.1f} "
             f"| {c['cut_cost']:.4f} | {c['exact_cost']:.4f} | {c['cost_gap_units']} |"
         )
+    met = "yes" if replan["meets_target"] else "**no**"
+    lines += [
+        "",
+        f"Replan after the pop-up is detected ({replan['scenario']}, detected at step {replan['detected_step']}): "
+        f"{replan['replan_ms_median']:.1f} ms median of {len(replan['replan_ms_runs'])} runs, "
+        f"target ≤ {replan['target_ms']:g} ms: {met}.",
+    ]
     (out / "pareto.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
