@@ -69,3 +69,15 @@ def test_check_describes_the_ground_station_and_answers_whether_there_is_one(cap
     assert main(["check", "relay", "--ground"]) == 0 and capsys.readouterr().out == "yes\n"
     assert main(["check", "default", "--ground"]) == 0 and capsys.readouterr().out == "no\n"
     assert main(["check", "default"]) == 0 and "ground station" not in capsys.readouterr().out
+
+
+def test_transit_command_writes_its_outputs_and_refuses_a_search_only_scenario(tmp_path):
+    proc = run_cli("transit", "transit", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "transit.json").read_text())
+    assert doc["format"] == "uav_coop.transit/1" and doc["turn_violations"] == 0 and all(doc["arrived"])
+    assert (tmp_path / "transit.png").stat().st_size > 0
+    assert "turn-limit violations 0" in proc.stdout and "avoided: yes" in proc.stdout
+    bad = run_cli("transit", "default", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "has no transit: section" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "x").exists()

@@ -197,6 +197,48 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_transit(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from uav_coop.sim.transit import run_transit
+    from uav_coop.studies.plots import transit_plot
+
+    scenario = load_scenario(args.scenario)
+    if scenario.transit is None:
+        raise UsageError(f"scenario {scenario.name} ({scenario.source}) has no transit: section")
+    if args.seed is not None:
+        scenario = replace(scenario, seed=args.seed)
+    result = run_transit(scenario)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"format": "uav_coop.transit/1", "scenario": scenario.name, "seed": scenario.seed, **result.to_dict()}
+    tmp = out / "transit.json.tmp"
+    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    tmp.replace(out / "transit.json")
+    written = [out / "transit.json"]
+    if not args.no_plot:
+        written.append(transit_plot(scenario, result, out / "transit.png"))
+    print(f"scenario {scenario.name} ({scenario.source}), transit, seed {scenario.seed}")
+    for k in range(len(result.arrived)):
+        when = f"arrived at step {result.arrival_step[k]}" if result.arrived[k] else "did not arrive"
+        print(f"  UAV {k}: {when}, flew {result.path_length[k]:.1f} cells, survival {result.survival[k]:.3f}")
+    print(
+        f"  team survival {result.team_survival:.3f}; closest approach {result.min_separation:.2f} cells; "
+        f"turn-limit violations {result.turn_violations}"
+    )
+    popup = result.popup
+    if popup["scheduled"]:
+        seen = popup["detected_step"]
+        state = "never detected" if seen is None else f"detected at step {seen} by UAV {popup['detected_by']}"
+        print(
+            f"  pop-up at step {popup['appears_step']}: {state}; avoided: {'yes' if popup['avoided'] else 'no'}; "
+            f"replan {result.timing['replan_ms']:.1f} ms"
+        )
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     pub = scenario.public
@@ -389,6 +431,22 @@ def build_parser() -> argparse.ArgumentParser:
     mcp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     mcp.add_argument("--quiet", action="store_true", help="no progress bar")
     mcp.set_defaults(func=_cmd_montecarlo)
+
+    tr = sub.add_parser(
+        "transit",
+        help="fly a scenario's transit phase in process (seed 000 §4)",
+        description="Plan Pareto reference paths over the scenario's risk map, fly them with the foraging "
+        "model under the Dubins limits, detect and avoid the pop-up threat; write transit.json and "
+        "transit.png to --out and print the survival, arrival and separation of every UAV.",
+    )
+    tr.add_argument(
+        "scenario",
+        help=f"scenario file (YAML) with a transit: section, or a built-in name ({', '.join(BUILTIN_SCENARIOS)})",
+    )
+    tr.add_argument("--seed", type=int, help="override the scenario's seed (sensing errors)")
+    tr.add_argument("--out", default="out/transit", help="output folder (default out/transit)")
+    tr.add_argument("--no-plot", action="store_true", help="skip transit.png")
+    tr.set_defaults(func=_cmd_transit)
 
     chk = sub.add_parser("check", help="validate a scenario file (exit 2 naming the problem)")
     chk.add_argument("scenario", help=f"scenario file (YAML) or built-in name ({', '.join(BUILTIN_SCENARIOS)})")

@@ -11,10 +11,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from matplotlib.patches import Circle
 
 from uav_coop.scenario import Scenario
 from uav_coop.search.maps import prior_map
 from uav_coop.sim.runner import MissionResult
+from uav_coop.sim.transit import TransitResult
 
 _STYLE = {"es": ("tab:gray", "s"), "ppp": ("tab:blue", "o"), "mppp": ("tab:red", "^")}
 
@@ -36,6 +38,54 @@ def trajectory_plot(scenario: Scenario, result: MissionResult, path: Path) -> Pa
         ax.plot(t["cell"][0], t["cell"][1], marker, color="tab:blue", ms=14, mec="k")
     found = "all targets found" if result.all_found else "not all targets found"
     ax.set_title(f"{result.scenario}: {result.algorithm.upper()}, {result.steps} steps, {found}")
+    ax.set_xlim(0.5, pub.width + 0.5)
+    ax.set_ylim(0.5, pub.height + 0.5)
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def transit_plot(scenario: Scenario, result: TransitResult, path: Path) -> Path:
+    """Flown trajectories over the known risk map, with the offline reference paths
+    (dashed), the replanned ones (dotted) and the pop-up threat (like seed 000 Figures 5–11);
+    paper coordinates."""
+    from uav_coop.planning.risk import hazard_grid
+    from uav_coop.sim.transit import known_areas
+
+    pub, spec = scenario.public, scenario.transit
+    assert spec is not None
+    hostile, popups = known_areas(spec)
+    risk = hazard_grid(pub.width, pub.height, hostile, popups)
+    fig, ax = plt.subplots(figsize=(6.6, 6.0))
+    image = ax.imshow(risk.T, origin="lower", extent=(0.5, pub.width + 0.5, 0.5, pub.height + 0.5), cmap="Reds")
+    fig.colorbar(image, ax=ax, shrink=0.8, label="known hazard (1/cell)")
+    for vid, traj in enumerate(result.trajectories):
+        (line,) = ax.plot([p[0] for p in traj], [p[1] for p in traj], "-", lw=1.4, label=f"UAV {vid}")
+        colour = line.get_color()
+        ref = result.reference_paths[vid]
+        ax.plot([c[0] for c in ref], [c[1] for c in ref], "--", lw=0.8, color=colour)
+        ax.plot(traj[0][0], traj[0][1], "o", color=colour)
+        goal = spec.goals[vid]
+        ax.plot(goal[0] + 1, goal[1] + 1, "s", color=colour, mec="k")
+    if result.replanned_paths is not None:
+        for ref in result.replanned_paths:
+            ax.plot([c[0] for c in ref], [c[1] for c in ref], ":", lw=1.0, color="k")
+    if spec.popup is not None:
+        e = spec.popup
+        centre = (e.centre[0] + 1, e.centre[1] + 1)
+        ax.add_patch(Circle(centre, e.radius, fill=False, ls="-", lw=1.5, color="purple"))
+        ax.add_patch(Circle(centre, e.detect_range, fill=False, ls=":", lw=1.0, color="purple"))
+        seen = result.popup.get("detected_step")
+        ax.annotate(f"pop-up (step {e.step}, seen {seen})", centre, fontsize=8, color="purple")
+    ax.set_title(
+        f"{pub.name}: team survival {result.team_survival:.2f}, {result.steps} steps, "
+        f"turn violations {result.turn_violations}"
+    )
     ax.set_xlim(0.5, pub.width + 0.5)
     ax.set_ylim(0.5, pub.height + 0.5)
     ax.set_xlabel("x (cells)")
