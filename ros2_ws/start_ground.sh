@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Start the ground station node (ground_planner) on the current ROS domain; usable alone,
-# e.g. on its own host. The scenario must be the world's and have a ground: section.
+# e.g. on its own host. The scenario must be the world's and have a ground: section (the
+# radio repeater) or a transit: section (the Pareto reference paths), or both.
 #   ros2_ws/start_ground.sh [--scenario FILE|NAME] [-- ROS_ARGS...]
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
 set -euo pipefail
@@ -9,7 +10,7 @@ scenario=default
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
-    -h|--help) sed -n '2,5p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) echo "start_ground.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -3,12 +3,14 @@
 <package format="3">
   <name>ground_planner</name>
   <version>0.1.0</version>
-  <description>The uav_coop ground station node: the team's radio repeater (Pareto reference paths to come).</description>
+  <description>The uav_coop ground station node: the team's radio repeater and the transit phase's Pareto reference paths.</description>
   <maintainer email="uav-coop@example.org">uav_coop developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>uav_coop_msgs</exec_depend>
   <exec_depend>uav_coop</exec_depend>
 

@@ -15,7 +15,7 @@ setup(
     zip_safe=True,
     maintainer="uav_coop developers",
     maintainer_email="uav-coop@example.org",
-    description="The uav_coop ground station node: the team's radio repeater (Pareto reference paths to come).",
+    description="The uav_coop ground station node: the team's radio repeater and the Pareto reference paths.",
     license="Apache-2.0",
     entry_points={"console_scripts": ["ground_node = ground_planner.ground_node:main"]},
 )

@@ -4,6 +4,7 @@ project(uav_coop_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Observation.msg"
@@ -14,7 +15,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LinkStats.msg"
   "msg/MissionStatus.msg"
   "msg/TeammateEstimate.msg"
-  DEPENDENCIES std_msgs
+  "msg/ReferencePlan.msg"
+  DEPENDENCIES std_msgs nav_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

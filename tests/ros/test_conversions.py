@@ -247,3 +247,27 @@ def test_the_ground_link_is_published_with_the_teammates_and_drawn_as_the_statio
 
 def _team_report(sender, seq, step):
     return TeamReport(sender, seq, step, (sender, 0), 2, (((sender, 1), None),))
+
+
+def test_reference_plan_carries_the_pareto_solution_and_paths_face_their_next_cell():
+    import math
+
+    import numpy as np
+
+    from uav_coop.planning.pareto import TransitProblem, pareto_paths
+    from uav_coop_msgs.msg import ReferencePlan
+
+    problem = TransitProblem(np.zeros((10, 8)), ((0, 0), (0, 7)), ((9, 7), (9, 0)))
+    solution = pareto_paths(problem, (0.3, 0.7))
+    msg = ground_conv.reference_plan_to_msg(solution, 2, ground_conv.sim_time(5, 1.0))
+    back = deserialize_message(serialize_message(msg), ReferencePlan)
+    assert back.revision == 2 and list(back.lambdas) == pytest.approx([0.3, 0.7])
+    assert list(back.objectives) == pytest.approx(solution.objectives)
+    assert list(back.survival) == pytest.approx([1.0, 1.0]) and back.potential == pytest.approx(solution.potential)
+    for path_msg, cells in zip(back.paths, solution.paths, strict=True):
+        xy = [(p.pose.position.x, p.pose.position.y) for p in path_msg.poses]
+        assert xy == [(x + 1.0, y + 1.0) for x, y in cells]  # 1-based cell centres
+        first, second = cells[0], cells[1]
+        yaw = 2 * math.atan2(path_msg.poses[0].pose.orientation.z, path_msg.poses[0].pose.orientation.w)
+        assert yaw == pytest.approx(math.atan2(second[1] - first[1], second[0] - first[0]))
+        assert path_msg.header.frame_id == protocol.FRAME_ID

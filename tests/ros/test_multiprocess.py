@@ -228,7 +228,8 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
     ground = subprocess.run(
         [str(WS / "start_ground.sh"), "--scenario", "default"], capture_output=True, text=True, timeout=120
     )
-    assert ground.returncode == 2 and "scenario default (<builtin default>) has no ground: section" in ground.stderr
+    assert ground.returncode == 2
+    assert "scenario default (<builtin default>) has neither a ground: nor a transit: section" in ground.stderr
 
 
 def processes_mentioning(text):

@@ -239,3 +239,40 @@ def test_a_missing_ground_station_is_marked_lost_and_the_mission_goes_on(ros_con
     assert result.messages["ground"]["transmissions"] == 0
     # the UAVs' reports to it count as dropped, receiver lost
     assert result.messages["totals"]["dropped_receiver_lost"] > 0
+
+
+def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
+    from nav_msgs.msg import Path as PathMsg
+
+    from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
+    from uav_coop.planning.risk import hazard_grid
+    from uav_coop.sim.transit import known_areas
+    from uav_coop_msgs.msg import ReferencePlan
+
+    ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="transit")])
+    # a late joiner: created after the plan was published
+    viewer = rclpy.create_node("viewer", context=ros_context)
+    got = {}
+    latched = agent_conv.qos_profile(protocol.LATCHED)
+    viewer.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, lambda m: got.update(plan=m), latched)
+    viewer.create_subscription(PathMsg, protocol.reference_path_topic(2), lambda m: got.update(path=m), latched)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (ground, viewer):
+        executor.add_node(node)
+    end = time.monotonic() + 20
+    while len(got) < 2 and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    for node in (ground, viewer):
+        executor.remove_node(node)
+        node.destroy_node()
+    assert set(got) == {"plan", "path"}, "the latched plan did not reach a late subscriber"
+    scenario = load_scenario("transit")
+    hostile, popups = known_areas(scenario.transit)
+    hazard = hazard_grid(50, 50, hostile, popups)
+    starts = tuple(v.start for v in scenario.public.vehicles)
+    core = pareto_paths(
+        TransitProblem(hazard, starts, scenario.transit.goals), scenario.transit.lambdas, ParetoConfig()
+    )
+    assert got["plan"].revision == 0 and list(got["plan"].objectives) == pytest.approx(core.objectives)
+    cells = [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in got["path"].poses]
+    assert tuple(cells) == core.paths[2]

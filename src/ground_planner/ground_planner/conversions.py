@@ -6,13 +6,19 @@ repeats the UAVs' ``TeamMessage``s as they arrived: they are never converted.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_coop import protocol
+from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
-from uav_coop_msgs.msg import GroundReport, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import GroundReport, RadioDelivery, ReferencePlan, TeamMessage
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
@@ -53,3 +59,35 @@ def uplink_from_msg(msg: RadioDelivery, station_id: int, n_uavs: int) -> list[Te
         if not 0 <= team_msg.sender < n_uavs:
             raise ValueError(f"RadioDelivery.messages[{k}].sender: {team_msg.sender} is not a UAV (0..{n_uavs - 1})")
     return list(msg.messages)
+
+
+def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path:
+    """A reference path through cell centres: 1-based cell (x, y) at (x, y) metres, as the
+    UAVs' belief grids; each pose faces the next cell (the last keeps the previous yaw)."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    yaw = 0.0
+    for k, (x, y) in enumerate(cells):
+        if k + 1 < len(cells):
+            nx, ny = cells[k + 1]
+            yaw = math.atan2(ny - y, nx - x)
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position.x, pose.pose.position.y = float(x + 1), float(y + 1)
+        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        msg.poses.append(pose)
+    return msg
+
+
+def reference_plan_to_msg(solution: ParetoSolution, revision: int, stamp: Time) -> ReferencePlan:
+    msg = ReferencePlan()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.revision = revision
+    msg.lambdas = [float(v) for v in solution.lambdas]
+    msg.objectives = [float(v) for v in solution.objectives]
+    msg.survival = [float(v) for v in solution.survival]
+    msg.potential = float(solution.potential)
+    msg.paths = [reference_path_to_msg(p, stamp) for p in solution.paths]
+    return msg

@@ -1,18 +1,24 @@
-"""The ground station node: the team's radio repeater, a thin adapter over
-:class:`uav_coop.sim.ground.GroundStation`.
+"""The ground station node, a thin adapter over the core: the team's radio repeater
+(:class:`uav_coop.sim.ground.GroundStation`) when the scenario has a ``ground:`` section,
+and the planner of the transit phase's Pareto reference paths
+(:func:`uav_coop.planning.pareto.pareto_paths`) when it has a ``transit:`` section.
 
-On the world's delivery for step k (``/ground/radio_in``: the UAV reports its uplinks let
-through) it answers at once with its ``GroundReport`` for step k + 1 on
-``/ground/radio_out``, which repeats them (:mod:`uav_coop.protocol`). The world delivers
-that report to each UAV whose downlink lets it through. Issue 5 adds the Pareto reference
-paths to this node.
+Repeater: on the world's delivery for step k (``/ground/radio_in``: the UAV reports its
+uplinks let through) it answers at once with its ``GroundReport`` for step k + 1 on
+``/ground/radio_out``, which repeats them (:mod:`uav_coop.protocol`).
+
+Planner: at start-up it plans eq. 1 on what is known before take-off and publishes the plan
+(``/ground/reference_plan``) and each UAV's path (``/uavN/reference_path``), latched.
+Replanning on threat reports comes with the ROS transit mission.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
+from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
@@ -23,9 +29,12 @@ from rclpy.parameter import Parameter
 
 from ground_planner import conversions as conv
 from uav_coop import protocol
+from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
+from uav_coop.planning.risk import hazard_grid
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
-from uav_coop_msgs.msg import GroundReport, MissionStatus, RadioDelivery, TeamMessage
+from uav_coop.sim.transit import known_areas
+from uav_coop_msgs.msg import GroundReport, MissionStatus, RadioDelivery, ReferencePlan, TeamMessage
 
 # Matched lock-step pairs with one named profile: the default QoS-event handlers would only
 # add waitables (as in the world and UAV nodes).
@@ -39,46 +48,75 @@ class GroundNode(Node):
         self.declare_parameter(
             "scenario",
             "default",
-            ParameterDescriptor(description="scenario file (YAML) or built-in name; it must have a ground: section"),
+            ParameterDescriptor(
+                description="scenario file (YAML) or built-in name; it must have a ground: or a transit: section"
+            ),
         )
         self.declare_parameter(
             "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
         )
         self.add_on_set_parameters_callback(self._refuse_changes)
         scenario = load_scenario(self.get_parameter("scenario").value)
-        if scenario.ground is None:
-            raise ValueError(f"scenario {scenario.name} ({scenario.source}) has no ground: section")
+        if scenario.ground is None and scenario.transit is None:
+            raise ValueError(
+                f"scenario {scenario.name} ({scenario.source}) has neither a ground: nor a transit: section"
+            )
         self.step_period = float(self.get_parameter("step_period_s").value)
         if self.step_period <= 0:
             raise ValueError("parameter step_period_s: must be positive")
         n = len(scenario.public.vehicles)
-        self.station: GroundStation[TeamMessage] = GroundStation(
-            protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat
-        )
         self.n_uavs = n
         self.last_step = -1
         self.finished = False
+        latched = conv.qos_profile(protocol.LATCHED)
+        self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
+        self.station: GroundStation[TeamMessage] | None = None
+        if scenario.ground is not None:
+            self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
+            lockstep = conv.qos_profile(protocol.LOCKSTEP)
+            self.radio_pub = self.create_publisher(
+                GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lockstep, event_callbacks=QUIET_PUB
+            )
+            self.create_subscription(
+                RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery, lockstep, event_callbacks=QUIET_SUB
+            )
+            cell = scenario.ground.cell
+            self.get_logger().info(
+                f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "
+                f"cell ({cell[0] + 1}, {cell[1] + 1}), links: {scenario.ground.comms.describe()}"
+            )
+        if scenario.transit is not None:
+            # Latched (RELIABLE + TRANSIENT_LOCAL, depth 1): a UAV or viewer that joins late
+            # still gets the current plan.
+            self.plan_pub = self.create_publisher(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, latched)
+            self.path_pubs = [self.create_publisher(Path, protocol.reference_path_topic(i), latched) for i in range(n)]
+            self.plan = self._plan_offline(scenario)
 
-        lockstep = conv.qos_profile(protocol.LOCKSTEP)
-        self.radio_pub = self.create_publisher(
-            GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lockstep, event_callbacks=QUIET_PUB
-        )
-        self.create_subscription(
-            RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery, lockstep, event_callbacks=QUIET_SUB
-        )
-        self.create_subscription(
-            MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, conv.qos_profile(protocol.LATCHED)
-        )
-        cell = scenario.ground.cell
+    def _plan_offline(self, scenario) -> ParetoSolution:
+        """Eq. 1 on what is known before take-off; published at once (revision 0)."""
+        spec = scenario.transit
+        hostile, popups = known_areas(spec)
+        pub = scenario.public
+        hazard = hazard_grid(pub.width, pub.height, hostile, popups)
+        starts = tuple(v.start for v in pub.vehicles)
+        t0 = time.perf_counter()
+        solution = pareto_paths(TransitProblem(hazard, starts, spec.goals), spec.lambdas, ParetoConfig())
+        seconds = time.perf_counter() - t0
+        stamp = conv.sim_time(0, self.step_period)
+        self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp))
+        for i, path in enumerate(solution.paths):
+            self.path_pubs[i].publish(conv.reference_path_to_msg(path, stamp))
+        survival = ", ".join(f"{s:.3f}" for s in solution.survival)
         self.get_logger().info(
-            f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "
-            f"cell ({cell[0] + 1}, {cell[1] + 1}), links: {scenario.ground.comms.describe()}"
+            f"reference paths for {len(solution.paths)} UAVs planned in {seconds:.3f} s; planned survival {survival}"
         )
+        return solution
 
     def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
     def _on_delivery(self, msg: RadioDelivery) -> None:
+        assert self.station is not None  # subscribed only with a station
         if msg.step <= self.last_step:
             return  # a repeat
         try:
@@ -96,10 +134,15 @@ class GroundNode(Node):
 
     def _on_status(self, msg: MissionStatus) -> None:
         if msg.state == MissionStatus.STATE_DONE and not self.finished:
-            self.get_logger().info(
-                f"mission over at step {msg.step}: heard {sum(s.received for s in self.station.reception.values())} "
-                f"UAV reports, repeated {self.station.repeated}"
+            heard = (
+                ""
+                if self.station is None
+                else (
+                    f": heard {sum(s.received for s in self.station.reception.values())} UAV reports, "
+                    f"repeated {self.station.repeated}"
+                )
             )
+            self.get_logger().info(f"mission over at step {msg.step}{heard}")
             self.finished = True
 
 

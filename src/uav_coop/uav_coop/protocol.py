@@ -172,3 +172,11 @@ GROUND_RADIO_IN_TOPIC = f"{GROUND_NS}/radio_in"
 def ground_id(n_uavs: int) -> int:
     """The ground station's node id on the radio: the first id after the UAVs'."""
     return n_uavs
+
+
+#: The ground station's reference paths for the transit phase (latched).
+REFERENCE_PLAN_TOPIC = f"{GROUND_NS}/reference_plan"
+
+
+def reference_path_topic(uav_id: int) -> str:
+    return f"{uav_ns(uav_id)}/reference_path"
