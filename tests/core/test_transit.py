@@ -82,3 +82,37 @@ def test_the_transit_section_round_trips():
     scenario = load_scenario("transit")
     assert parse_scenario(scenario_to_dict(scenario)).transit == scenario.transit
     assert load_scenario("default").transit is None
+
+
+def test_teammates_over_lossy_links_fly_from_what_got_through():
+    from uav_coop.comms.channels import CommsSpec
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.sim.transit import OLFO_MAX_STEPS, _views
+    from uav_coop.studies.transit_study import bursty
+
+    scenario = load_scenario("transit")
+    perfect = run_transit(scenario, comms=CommsSpec(), teammates="olfo")
+    as_default = without_timing(run_transit(scenario))
+    # perfect links: every UAV sees the truth, whatever its policy
+    assert {**without_timing(perfect), "teammates": None} == {**as_default, "teammates": None}
+    lossy = CommsSpec(range=15.0, gilbert_elliott=bursty(0.5))
+    a = run_transit(scenario, comms=lossy, teammates="naive")
+    assert without_timing(a) == without_timing(run_transit(scenario, comms=lossy, teammates="naive"))
+    assert 0 < a.messages["delivered"] < a.messages["sent"]
+    assert a.messages["sent"] == a.messages["delivered"] + sum(
+        v for k, v in a.messages.items() if k.startswith("dropped_")
+    )
+    assert a.trajectories != perfect.trajectories and a.turn_violations == 0
+    deaf = run_transit(scenario, comms=CommsSpec(range=0.1), teammates="naive")
+    assert deaf.messages["delivered"] == 0 and all(deaf.arrived)
+    # the views: naive keeps the last report, OLFO flies it on straight, capped
+    from uav_coop.planning.foraging import Flyer, Reference
+
+    team = [Flyer(Pose(0.0, 0.0, 0.0), Reference([(0.0, 0.0), (9.0, 0.0)]), (9.0, 0.0)) for _ in range(2)]
+    heard = [[(0, Pose(0.0, 0.0, 0.0), False), (3, Pose(5.0, 1.0, 0.0), False)] for _ in range(2)]
+    assert _views(team, heard, 7, "naive", 0.5)[0][1].pose == Pose(5.0, 1.0, 0.0)
+    assert _views(team, heard, 7, "olfo", 0.5)[0][1].pose == Pose(7.0, 1.0, 0.0)  # 4 steps at 0.5
+    far = _views(team, heard, 3 + 10 * OLFO_MAX_STEPS, "olfo", 0.5)[0][1].pose
+    assert far.x == pytest.approx(5.0 + 0.5 * OLFO_MAX_STEPS)
+    with pytest.raises(ValueError, match="teammates must be naive or olfo"):
+        run_transit(scenario, teammates="psychic")

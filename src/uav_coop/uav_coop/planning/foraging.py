@@ -178,14 +178,20 @@ def foraging_step(
     hazard: FloatGrid,
     config: ForagingConfig,
     rng: np.random.Generator | None = None,
-    estimates: Sequence[Flyer] | None = None,
+    views: Sequence[Sequence[Flyer]] | None = None,
 ) -> None:
     """Advance every flying UAV one step (dt = 1) under eq. 3 and the Dubins limits, in
-    place. ``estimates``, if given, is what the swarm sums use instead of ``flyers``
-    (a UAV's view of its teammates, e.g. their OLFO estimates); each UAV's own state is
-    always its true one."""
-    seen = flyers if estimates is None else estimates
-    controls = foraging_controls(seen, hazard, config, rng)
+    place. ``views``, if given, holds each UAV's picture of the team (``views[i][j]``: what
+    UAV i believes of UAV j, e.g. its last report or its OLFO estimate); the swarm sums of
+    UAV i use it, with UAV i's own true state in place of ``views[i][i]``. Without views
+    every UAV sees the truth (perfect communication)."""
+    if views is None:
+        controls = foraging_controls(flyers, hazard, config, rng)
+    else:
+        controls = [
+            foraging_controls([f if j == k else views[k][j] for j, f in enumerate(flyers)], hazard, config, rng)[k]
+            for k in range(len(flyers))
+        ]
     for k, f in enumerate(flyers):
         if f.arrived:
             continue

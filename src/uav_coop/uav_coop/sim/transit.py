@@ -5,8 +5,14 @@ triggers a replan of the remaining paths.
 
 The UAVs plan on what they know: the known hostile areas plus the pop-up areas' expected
 hazard, and the pop-up threat once detected. They survive by the truth: the hostile areas
-plus the threat from the step it appears. Perfect communication for now (the ROS ground
-node and lossy links come next).
+plus the threat from the step it appears.
+
+Teammates: each UAV radios its pose every step through the scenario's channel models
+(:class:`uav_coop.sim.relay.Relay`); in the foraging sums a UAV uses, for each teammate,
+its last received pose (naive) or that pose flown on at constant speed and heading for
+the steps since (OLFO's constant-velocity prediction, at most ``OLFO_MAX_STEPS``). The
+pop-up threat, once detected, is known to all at once (the ground station's replan is
+taken as delivered; its lossy delivery comes with the ROS transit mission).
 
 Cells 0-based inside; results in the paper's 1-based coordinates, headings in degrees.
 """
@@ -21,11 +27,16 @@ from typing import Any
 
 import numpy as np
 
+from uav_coop.comms.channels import CommsSpec
 from uav_coop.planning.dubins import Pose
 from uav_coop.planning.foraging import Flyer, ForagingConfig, Reference, foraging_step
 from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
 from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_grid
 from uav_coop.scenario import Scenario, TransitSpec
+from uav_coop.sim.relay import Relay
+
+#: OLFO's constant-velocity prediction runs at most this many steps past the last report.
+OLFO_MAX_STEPS = 20
 
 
 @dataclass
@@ -40,6 +51,8 @@ class TransitResult:
     min_separation: float
     turn_violations: int
     popup: dict[str, Any]
+    teammates: str
+    messages: dict[str, int]
     reference_paths: list[list[list[int]]]
     replanned_paths: list[list[list[int]]] | None
     trajectories: list[list[list[float]]]
@@ -60,6 +73,8 @@ class TransitResult:
             "min_separation": round(self.min_separation, 3),
             "turn_violations": self.turn_violations,
             "popup": self.popup,
+            "teammates": self.teammates,
+            "messages": self.messages,
             "reference_paths": self.reference_paths,
             "replanned_paths": self.replanned_paths,
             "trajectories": self.trajectories,
@@ -90,15 +105,22 @@ def run_transit(
     scenario: Scenario,
     pareto: ParetoConfig | None = None,
     foraging: ForagingConfig | None = None,
+    comms: CommsSpec | None = None,
+    teammates: str | None = None,
 ) -> TransitResult:
-    """Fly the scenario's transit phase. Deterministic: the sensing errors (if any) come from
-    a generator seeded by the scenario's seed."""
+    """Fly the scenario's transit phase. ``comms`` and ``teammates`` (naive, olfo) override
+    the scenario's links and teammate policy. Deterministic: the channel draws and the
+    sensing errors (if any) are seeded by the scenario's seed."""
     spec = scenario.transit
     if spec is None:
         raise ValueError(f"scenario {scenario.name} has no transit: section")
     pub = scenario.public
     width, height = pub.width, pub.height
     pareto = pareto or ParetoConfig()
+    links = scenario.comms if comms is None else comms
+    policy = scenario.teammates.policy if teammates is None else teammates
+    if policy not in ("naive", "olfo"):
+        raise ValueError(f"teammates must be naive or olfo, got {policy!r}")
     foraging = foraging or ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
     rng = np.random.default_rng([scenario.seed, 7])
     hostile, popups = known_areas(spec)
@@ -124,6 +146,9 @@ def run_transit(
         for v, path, goal in zip(pub.vehicles, plan.paths, spec.goals, strict=True)
     ]
     n = len(flyers)
+    relay: Relay[tuple[int, int, Pose, bool]] | None = None if links.perfect else Relay(links, scenario.seed, n)
+    # heard[i][j]: the newest (step, pose, arrived) UAV i has of UAV j; at first the public start
+    heard = [[(0, f.pose, False) for f in flyers] for _ in range(n)]
     exposure = [0.0] * n
     flown = [0.0] * n
     arrival: list[int | None] = [None] * n
@@ -147,7 +172,19 @@ def run_transit(
                 t1 = time.perf_counter()
                 replanned = _replan(flyers, known, spec, pareto, width, height)
                 replan_ms = 1e3 * (time.perf_counter() - t1)
-        foraging_step(flyers, known, foraging, rng)
+        views = None
+        if relay is not None:
+            # each UAV radios its pose of the step before it moves; the relay drops and
+            # delays by the channel models
+            positions = {k: (round(f.pose.x), round(f.pose.y)) for k, f in enumerate(flyers)}
+            for k, f in enumerate(flyers):
+                relay.offer(k, step, positions, range(n), (k, step, f.pose, f.arrived), seq=step)
+            for receiver, got in relay.collect(step).items():
+                for sender, sent, pose, done in got:
+                    if sent > heard[receiver][sender][0]:
+                        heard[receiver][sender] = (sent, pose, done)
+            views = _views(flyers, heard, step, policy, foraging.speed)
+        foraging_step(flyers, known, foraging, rng, views)
         truth = truth_base + threat if active else truth_base
         for k, f in enumerate(flyers):
             if arrival[k] is not None:
@@ -199,11 +236,36 @@ def run_transit(
         min_separation=closest if math.isfinite(closest) else 0.0,
         turn_violations=violations,
         popup=popup,
+        teammates=policy,
+        messages={"sent": 0, "delivered": 0} if relay is None else _message_totals(relay),
         reference_paths=[_paper(p) for p in plan.paths],
         replanned_paths=None if replanned is None else [_paper(p) for p in replanned.paths],
         trajectories=[[[p.x + 1, p.y + 1, round(math.degrees(p.theta), 3)] for p in t] for t in tracks],
         timing={"offline_plan_s": round(plan_s, 4), "replan_ms": round(replan_ms, 3)},
     )
+
+
+def _views(
+    flyers: list[Flyer], heard: list[list[tuple[int, Pose, bool]]], step: int, policy: str, speed: float
+) -> list[list[Flyer]]:
+    """Each UAV's picture of the team at ``step``: the last received pose (naive) or it
+    flown on straight at ``speed`` for the steps since, at most OLFO_MAX_STEPS (olfo)."""
+    out = []
+    for i in range(len(flyers)):
+        row = []
+        for j, f in enumerate(flyers):
+            sent, pose, done = heard[i][j]
+            if policy == "olfo" and not done:
+                ahead = speed * min(step - sent, OLFO_MAX_STEPS)
+                pose = Pose(pose.x + ahead * math.cos(pose.theta), pose.y + ahead * math.sin(pose.theta), pose.theta)
+            row.append(Flyer(pose, f.reference, f.goal, arrived=done))
+        out.append(row)
+    return out
+
+
+def _message_totals(relay: Relay[Any]) -> dict[str, int]:
+    totals = relay.totals()
+    return {k: int(v) for k, v in totals.items()}
 
 
 def _replan(
