@@ -244,9 +244,7 @@ def test_a_missing_ground_station_is_marked_lost_and_the_mission_goes_on(ros_con
 def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     from nav_msgs.msg import Path as PathMsg
 
-    from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
-    from uav_coop.planning.risk import hazard_grid
-    from uav_coop.sim.transit import known_areas
+    from uav_coop.sim.transit import offline_plan
     from uav_coop_msgs.msg import ReferencePlan
 
     ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="transit")])
@@ -266,13 +264,7 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
         executor.remove_node(node)
         node.destroy_node()
     assert set(got) == {"plan", "path"}, "the latched plan did not reach a late subscriber"
-    scenario = load_scenario("transit")
-    hostile, popups = known_areas(scenario.transit)
-    hazard = hazard_grid(50, 50, hostile, popups)
-    starts = tuple(v.start for v in scenario.public.vehicles)
-    core = pareto_paths(
-        TransitProblem(hazard, starts, scenario.transit.goals), scenario.transit.lambdas, ParetoConfig()
-    )
+    core = offline_plan(load_scenario("transit"))
     assert got["plan"].revision == 0 and list(got["plan"].objectives) == pytest.approx(core.objectives)
     cells = [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in got["path"].poses]
     assert tuple(cells) == core.paths[2]

@@ -29,11 +29,10 @@ from rclpy.parameter import Parameter
 
 from ground_planner import conversions as conv
 from uav_coop import protocol
-from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
-from uav_coop.planning.risk import hazard_grid
+from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.transit import known_areas
+from uav_coop.sim.transit import offline_plan
 from uav_coop_msgs.msg import GroundReport, MissionStatus, RadioDelivery, ReferencePlan, TeamMessage
 
 # Matched lock-step pairs with one named profile: the default QoS-event handlers would only
@@ -94,13 +93,8 @@ class GroundNode(Node):
 
     def _plan_offline(self, scenario) -> ParetoSolution:
         """Eq. 1 on what is known before take-off; published at once (revision 0)."""
-        spec = scenario.transit
-        hostile, popups = known_areas(spec)
-        pub = scenario.public
-        hazard = hazard_grid(pub.width, pub.height, hostile, popups)
-        starts = tuple(v.start for v in pub.vehicles)
         t0 = time.perf_counter()
-        solution = pareto_paths(TransitProblem(hazard, starts, spec.goals), spec.lambdas, ParetoConfig())
+        solution = offline_plan(scenario)
         seconds = time.perf_counter() - t0
         stamp = conv.sim_time(0, self.step_period)
         self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp))

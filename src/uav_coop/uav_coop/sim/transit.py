@@ -88,6 +88,19 @@ def known_areas(spec: TransitSpec) -> tuple[list[HostileArea], list[PopupArea]]:
     return hostile, popups
 
 
+def offline_plan(scenario: Scenario, pareto: ParetoConfig | None = None) -> ParetoSolution:
+    """Eq. 1 on what is known before take-off: the reference paths from the vehicles' starts
+    to their goals (the ground station's plan, revision 0)."""
+    spec = scenario.transit
+    if spec is None:
+        raise ValueError(f"scenario {scenario.name} has no transit: section")
+    pub = scenario.public
+    hostile, popups = known_areas(spec)
+    known = hazard_grid(pub.width, pub.height, hostile, popups)
+    starts = tuple(v.start for v in pub.vehicles)
+    return pareto_paths(TransitProblem(known, starts, spec.goals), spec.lambdas, pareto or ParetoConfig())
+
+
 def _sample(grid: FloatGrid, x: float, y: float) -> float:
     w, h = grid.shape
     return float(grid[min(max(round(x), 0), w - 1), min(max(round(y), 0), h - 1)])
@@ -133,9 +146,8 @@ def run_transit(
         else hazard_grid(width, height, [HostileArea(event.centre, event.intensity, event.radius)])
     )
 
-    starts = tuple(v.start for v in pub.vehicles)
     t0 = time.perf_counter()
-    plan = pareto_paths(TransitProblem(known, starts, spec.goals), spec.lambdas, pareto)
+    plan = offline_plan(scenario, pareto)
     plan_s = time.perf_counter() - t0
     flyers = [
         Flyer(
