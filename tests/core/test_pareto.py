@@ -131,14 +131,15 @@ def test_separation_pushes_two_uavs_on_the_same_line_apart():
 
 
 def test_the_front_is_non_dominated_and_lambda_shifts_the_shared_corridor():
-    # One safe corridor through a risky band: whoever takes it survives, the other pays.
+    # One safe corridor through a risky band: whoever takes it alone survives, the other
+    # pays; sharing it costs both the separation term.
     hazard = np.full((30, 20), 0.0)
     hazard[10:20, :] = 0.3
     hazard[10:20, 9:11] = 0.0
-    problem = TransitProblem(hazard, ((0, 9), (0, 10)), ((29, 9), (29, 10)))
-    config = ParetoConfig(length_weight=0.05, separation_weight=2.0, separation_range=2.0)
-    front, every = pareto_front(problem, lambda_sweep(2, 9), config)
-    assert len(every) == 9 and 1 <= len(front) <= 9
+    problem = TransitProblem(hazard, ((0, 4), (0, 15)), ((29, 4), (29, 15)))
+    config = ParetoConfig(length_weight=0.05, separation_weight=0.05, separation_range=2.0)
+    front, every = pareto_front(problem, lambda_sweep(2, 19), config)
+    assert len(every) == 19 and len(front) == 3  # UAV 1 gets it, they share it, UAV 2 gets it
     for a, b in itertools.permutations(front, 2):
         assert not dominates(a.objectives, b.objectives)
     for s in every:
@@ -146,8 +147,8 @@ def test_the_front_is_non_dominated_and_lambda_shifts_the_shared_corridor():
             f is s or dominates(f.objectives, s.objectives) or np.allclose(f.objectives, s.objectives) for f in front
         )
     low, high = every[0], every[-1]  # λ_1 = 0.05 vs 0.95: UAV 1 matters more at the end
-    assert high.objectives[0] <= low.objectives[0] + 1e-9
-    assert high.objectives[1] >= low.objectives[1] - 1e-9
+    assert high.objectives[0] < low.objectives[0] and high.objectives[1] > low.objectives[1]
+    assert high.objectives == pytest.approx(low.objectives[::-1])  # the problem is symmetric
 
 
 def test_bad_problems_are_refused_with_the_field_named():

@@ -9,8 +9,10 @@
    lattice: time and cost gap (the formulation is exact: the gap must be 0).
 3. Replan time after the pop-up is detected, on the built-in 50x50 transit scenario (4
    UAVs): all remaining reference paths replanned from where the UAVs are. Target <= 100 ms.
+4. The Pareto front of a λ sweep: two UAVs that both want one safe corridor through a risky
+   band (results/pareto_front.png): who gets it depends on λ.
 
-Writes results/pareto.json and results/pareto.md.
+Writes results/pareto.json, results/pareto.md and results/pareto_front.png.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_pareto.py [--repeats N]
 """
 
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from uav_coop.planning.graphcut import CornerLattice, cut_path, exact_path
-from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
+from uav_coop.planning.pareto import ParetoConfig, TransitProblem, lambda_sweep, pareto_front, pareto_paths
 from uav_coop.planning.risk import HostileArea, hazard_grid
 from uav_coop.scenario import load_scenario
 from uav_coop.sim.transit import run_transit
@@ -105,6 +107,41 @@ def cut_vs_exact(size: int, repeats: int, seed: int) -> dict:
 REPLAN_TARGET_MS = 100.0
 
 
+def corridor_front(out: Path, count: int = 19) -> dict:
+    """Two UAVs, one safe corridor through a risky band; the λ sweep and its front."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    hazard = np.zeros((30, 20))
+    hazard[10:20, :] = 0.3
+    hazard[10:20, 9:11] = 0.0
+    problem = TransitProblem(hazard, ((0, 4), (0, 15)), ((29, 4), (29, 15)))
+    config = ParetoConfig(length_weight=0.05, separation_weight=0.05, separation_range=2.0)
+    front, every = pareto_front(problem, lambda_sweep(2, count), config)
+    fig, ax = plt.subplots(figsize=(5.2, 4.4))
+    ax.plot([s.objectives[0] for s in every], [s.objectives[1] for s in every], "o", color="0.7", label="every λ")
+    ordered = sorted(front, key=lambda s: s.objectives[0])
+    ax.plot(
+        [s.objectives[0] for s in ordered], [s.objectives[1] for s in ordered], "-o", color="tab:red", label="front"
+    )
+    for s in ordered:
+        ax.annotate(f"λ₁={s.lambdas[0]:.2f}", s.objectives, fontsize=7, xytext=(4, 4), textcoords="offset points")
+    ax.set_xlabel("J₁ (UAV 1)")
+    ax.set_ylabel("J₂ (UAV 2)")
+    ax.set_title("Pareto front: two UAVs, one safe corridor")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "pareto_front.png", dpi=110)
+    plt.close(fig)
+    return {
+        "lambdas": count,
+        "front_size": len(front),
+        "front": [{"lambdas": list(s.lambdas), "objectives": [round(j, 4) for j in s.objectives]} for s in ordered],
+    }
+
+
 def replan_time(repeats: int) -> dict:
     scenario = load_scenario("transit")
     runs = [run_transit(scenario) for _ in range(max(repeats, 3))]
@@ -134,6 +171,9 @@ def main() -> None:
             row = measure(size, m, args.repeats, args.seed)
             rows.append(row)
             print(json.dumps(row), flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    front = corridor_front(out)
     replan = replan_time(args.repeats)
     print(json.dumps(replan), flush=True)
     cuts = []
@@ -141,8 +181,6 @@ def main() -> None:
         row = cut_vs_exact(size, args.repeats, args.seed)
         cuts.append(row)
         print(json.dumps(row), flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     result = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "config": vars(ParetoConfig()),
@@ -150,6 +188,7 @@ def main() -> None:
         "rows": rows,
         "graph_cut_vs_exact": cuts,
         "replan": replan,
+        "corridor_front": front,
     }
     (out / "pareto.json").write_text(json.dumps(result, indent=1) + "\n")
     lines = [
@@ -190,6 +229,11 @@ def main() -> None:
         f"Replan after the pop-up is detected ({replan['scenario']}, detected at step {replan['detected_step']}): "
         f"{replan['replan_ms_median']:.1f} ms median of {len(replan['replan_ms_runs'])} runs, "
         f"target ≤ {replan['target_ms']:g} ms: {met}.",
+    ]
+    lines += [
+        "",
+        f"λ sweep of two UAVs sharing one safe corridor ({front['lambdas']} values of λ₁): "
+        f"{front['front_size']} non-dominated objective vectors (`pareto_front.png`).",
     ]
     (out / "pareto.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
