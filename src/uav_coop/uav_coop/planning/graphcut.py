@@ -231,14 +231,14 @@ def cut_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
 
 
 def _trace(edges: list[tuple[Corner, Corner]], a: Corner, b: Corner) -> tuple[Corner, ...]:
-    """The a→b path through the cut's edges (a depth-first walk; the cut of positive costs
-    between the two arcs is one contour, corners of degree 4 aside)."""
+    """The a→b path through the cut's edges. The cut between the two arcs is one contour
+    (corners where four cut edges meet aside), so the fewest-edges walk from a to b along
+    it is the contour itself."""
     nbrs: dict[Corner, list[Corner]] = defaultdict(list)
     for u, v in edges:
         nbrs[u].append(v)
         nbrs[v].append(u)
-    # Dijkstra on unit lengths restricted to the cut: the contour itself, with no detours
-    # around degree-4 corners.
+    # Dijkstra on unit lengths over the cut edges: no detours round degree-4 corners.
     best = {a: 0}
     prev: dict[Corner, Corner] = {}
     heap = [(0, a)]
