@@ -124,21 +124,13 @@ def exact_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
     a, b = _check(lattice, a, b)
     width, height = lattice.size
     cols = height + 1
-    rows, cols_idx, weights = [], [], []
-    for i in range(width):
-        for j in range(height + 1):
-            u, v, w = i * cols + j, (i + 1) * cols + j, lattice.horizontal[i, j]
-            rows += [u, v]
-            cols_idx += [v, u]
-            weights += [w, w]
-    for i in range(width + 1):
-        for j in range(height):
-            u, v, w = i * cols + j, i * cols + j + 1, lattice.vertical[i, j]
-            rows += [u, v]
-            cols_idx += [v, u]
-            weights += [w, w]
+    corner = np.arange((width + 1) * cols).reshape(width + 1, cols)
+    # horizontal edges (i, j)-(i + 1, j) and vertical ones (i, j)-(i, j + 1), both ways
+    u = np.concatenate([corner[:-1, :].ravel(), corner[:, :-1].ravel()])
+    v = np.concatenate([corner[1:, :].ravel(), corner[:, 1:].ravel()])
+    w = np.concatenate([lattice.horizontal.ravel(), lattice.vertical.ravel()]).astype(float)
     n = (width + 1) * cols
-    graph = csr_matrix((np.array(weights, dtype=float), (rows, cols_idx)), shape=(n, n))
+    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))), shape=(n, n))
     source, target = a[0] * cols + a[1], b[0] * cols + b[1]
     dist, pred = dijkstra(graph, directed=True, indices=source, return_predecessors=True)
     nodes = [target]
@@ -162,7 +154,13 @@ def cut_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
     def cell(i: int, j: int) -> int:
         return i * height + j
 
-    rows: list[int] = []
+    index = np.arange(width * height).reshape(width, height)
+    # Neighbouring cells, tied both ways by the lattice edge between them: (i, j - 1)|(i, j)
+    # across horizontal edge (i, j), and (i - 1, j)|(i, j) across vertical edge (i, j).
+    one_side = np.concatenate([index[:, :-1].ravel(), index[:-1, :].ravel()])
+    other_side = np.concatenate([index[:, 1:].ravel(), index[1:, :].ravel()])
+    inner = np.concatenate([lattice.horizontal[:, 1:height].ravel(), lattice.vertical[1:width, :].ravel()])
+    rows: list[int] = []  # the border's terminal links
     cols: list[int] = []
     caps: list[int] = []
 
@@ -173,21 +171,13 @@ def cut_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
 
     border: list[tuple[Corner, Corner, int, int]] = []  # (corner, corner, cell, units)
     for i in range(width):
-        for j in range(height + 1):
+        for j in (0, height):
             c = int(lattice.horizontal[i, j])
-            if 0 < j < height:
-                link(cell(i, j - 1), cell(i, j), c)
-                link(cell(i, j), cell(i, j - 1), c)
-            else:
-                border.append(((i, j), (i + 1, j), cell(i, 0 if j == 0 else height - 1), c))
-    for i in range(width + 1):
+            border.append(((i, j), (i + 1, j), cell(i, 0 if j == 0 else height - 1), c))
+    for i in (0, width):
         for j in range(height):
             c = int(lattice.vertical[i, j])
-            if 0 < i < width:
-                link(cell(i - 1, j), cell(i, j), c)
-                link(cell(i, j), cell(i - 1, j), c)
-            else:
-                border.append(((i, j), (i, j + 1), cell(0 if i == 0 else width - 1, j), c))
+            border.append(((i, j), (i, j + 1), cell(0 if i == 0 else width - 1, j), c))
     arc_ab: dict[tuple[Corner, Corner], bool] = {}
     for c0, c1, px, c in border:
         first = min(_perimeter(width, height, c0), _perimeter(width, height, c1))
@@ -200,7 +190,10 @@ def cut_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
         else:
             link(px, t, c)
     n = width * height + 2
-    capacity = csr_matrix((np.array(caps, dtype=np.int32), (rows, cols)), shape=(n, n))
+    all_rows = np.concatenate([one_side, other_side, np.array(rows, dtype=np.int64)])
+    all_cols = np.concatenate([other_side, one_side, np.array(cols, dtype=np.int64)])
+    all_caps = np.concatenate([inner, inner, np.array(caps, dtype=np.int64)]).astype(np.int32)
+    capacity = csr_matrix((all_caps, (all_rows, all_cols)), shape=(n, n))
     capacity.sum_duplicates()
     if capacity.data.size and int(capacity.data.max()) > np.iinfo(np.int32).max // 4:
         raise ValueError("edge costs too large for integer capacities: lower scale")
@@ -211,15 +204,12 @@ def cut_path(lattice: CornerLattice, a: Corner, b: Corner) -> LatticePath:
     reached = np.zeros(n, dtype=bool)
     reached[breadth_first_order(residual, s, directed=True, return_predecessors=False)] = True
 
+    side = reached[: width * height].reshape(width, height)
     cut: list[tuple[Corner, Corner]] = []
-    for i in range(width):
-        for j in range(1, height):
-            if reached[cell(i, j - 1)] != reached[cell(i, j)]:
-                cut.append(((i, j), (i + 1, j)))
-    for i in range(1, width):
-        for j in range(height):
-            if reached[cell(i - 1, j)] != reached[cell(i, j)]:
-                cut.append(((i, j), (i, j + 1)))
+    for i, j in zip(*np.nonzero(side[:, :-1] != side[:, 1:]), strict=True):  # across horizontal edge (i, j + 1)
+        cut.append(((int(i), int(j) + 1), (int(i) + 1, int(j) + 1)))
+    for i, j in zip(*np.nonzero(side[:-1, :] != side[1:, :]), strict=True):  # across vertical edge (i + 1, j)
+        cut.append(((int(i) + 1, int(j)), (int(i) + 1, int(j) + 1)))
     for c0, c1, px, _ in border:
         if arc_ab[(c0, c1)] != bool(reached[px]):  # a cell cut off from its own arc's terminal
             cut.append((c0, c1))
