@@ -116,3 +116,31 @@ def test_teammates_over_lossy_links_fly_from_what_got_through():
     assert far.x == pytest.approx(5.0 + 0.5 * OLFO_MAX_STEPS)
     with pytest.raises(ValueError, match="teammates must be naive or olfo"):
         run_transit(scenario, teammates="psychic")
+
+
+def test_with_a_ground_station_the_replan_travels_over_its_links():
+    from uav_coop.comms.channels import CommsSpec
+    from uav_coop.scenario import GroundSpec
+
+    scenario = load_scenario("transit")
+    # a perfect station: the report goes up in the detection step, the plan comes down in the next
+    perfect = run_transit(replace(scenario, ground=GroundSpec((24, 24), CommsSpec())))
+    popup = perfect.popup
+    assert popup["replanned_step"] == popup["detected_step"]
+    assert popup["adopted_step"] == [popup["detected_step"] + 1] * 4
+    assert popup["avoided"] and all(perfect.arrived) and perfect.turn_violations == 0
+    # a lossy station: some UAV's first plan packet is lost; the station keeps sending the
+    # current plan, so the UAV takes it from a later packet
+    late = None
+    for seed in range(20):
+        flight = run_transit(replace(scenario, seed=seed, ground=GroundSpec((24, 24), CommsSpec(loss=0.5))))
+        first = flight.popup["replanned_step"] + 1
+        if any(step is not None and step > first for step in flight.popup["adopted_step"]):
+            late = flight
+            break
+    assert late is not None, "no seed lost a first plan packet"
+    assert all(step is not None for step in late.popup["adopted_step"])  # every UAV got the plan
+    assert late.popup["replanned_step"] >= late.popup["detected_step"]
+    assert late.turn_violations == 0 and all(late.arrived)
+    # without a station the news is everybody's at once
+    assert run_transit(scenario).popup["adopted_step"] == [popup["detected_step"]] * 4

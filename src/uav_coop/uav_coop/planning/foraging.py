@@ -179,17 +179,24 @@ def foraging_step(
     config: ForagingConfig,
     rng: np.random.Generator | None = None,
     views: Sequence[Sequence[Flyer]] | None = None,
+    hazards: Sequence[FloatGrid] | None = None,
 ) -> None:
     """Advance every flying UAV one step (dt = 1) under eq. 3 and the Dubins limits, in
     place. ``views``, if given, holds each UAV's picture of the team (``views[i][j]``: what
     UAV i believes of UAV j, e.g. its last report or its OLFO estimate); the swarm sums of
     UAV i use it, with UAV i's own true state in place of ``views[i][i]``. Without views
-    every UAV sees the truth (perfect communication)."""
-    if views is None:
+    every UAV sees the truth (perfect communication). ``hazards``, if given, is what each
+    UAV knows of the hazard (``hazard`` otherwise)."""
+    if views is None and hazards is None:
         controls = foraging_controls(flyers, hazard, config, rng)
     else:
         controls = [
-            foraging_controls([f if j == k else views[k][j] for j, f in enumerate(flyers)], hazard, config, rng)[k]
+            foraging_controls(
+                [f if j == k or views is None else views[k][j] for j, f in enumerate(flyers)],
+                hazard if hazards is None else hazards[k],
+                config,
+                rng,
+            )[k]
             for k in range(len(flyers))
         ]
     for k, f in enumerate(flyers):

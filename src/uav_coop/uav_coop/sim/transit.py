@@ -10,9 +10,16 @@ plus the threat from the step it appears.
 Teammates: each UAV radios its pose every step through the scenario's channel models
 (:class:`uav_coop.sim.relay.Relay`); in the foraging sums a UAV uses, for each teammate,
 its last received pose (naive) or that pose flown on at constant speed and heading for
-the steps since (OLFO's constant-velocity prediction, at most ``OLFO_MAX_STEPS``). The
-pop-up threat, once detected, is known to all at once (the ground station's replan is
-taken as delivered; its lossy delivery comes with the ROS transit mission).
+the steps since (OLFO's constant-velocity prediction, at most ``OLFO_MAX_STEPS``).
+
+The pop-up threat, once detected: without a ground station (scenario ``ground:``) it is
+known to all at once and every reference is replanned at once. With a station, the news
+travels: the detecting UAV knows it at once (its J_i takes it), every UAV reports its pose
+and what it knows to the station over its uplink, the station replans from the poses it
+has when the first report of the threat reaches it, and from the next step on it sends the
+current plan to every UAV in each packet (lost packets are made good by the next ones); a
+UAV that receives a newer plan takes its own path and the threat. All over the links'
+channel models.
 
 Cells 0-based inside; results in the paper's 1-based coordinates, headings in degrees.
 """
@@ -158,7 +165,19 @@ def run_transit(
         for v, path, goal in zip(pub.vehicles, plan.paths, spec.goals, strict=True)
     ]
     n = len(flyers)
-    relay: Relay[tuple[int, int, Pose, bool]] | None = None if links.perfect else Relay(links, scenario.seed, n)
+    station = scenario.ground
+    relay: Relay[Any] | None = None
+    if not links.perfect or station is not None:
+        relay = Relay(links, scenario.seed, n, None if station is None else station.comms)
+    ground_id = relay.ground_id if relay is not None else None
+    # What each UAV knows of the hazard, and the station's side (used with a station only).
+    knows = [known.copy() for _ in range(n)]
+    told = [False] * n  # UAV k knows of the pop-up threat
+    revision = [0] * n  # the plan revision UAV k flies
+    adopted: list[int | None] = [None] * n  # when UAV k took the replan
+    station_heard: dict[int, tuple[int, Pose, bool]] = {k: (0, f.pose, False) for k, f in enumerate(flyers)}
+    station_plan: tuple[int, dict[int, tuple[tuple[int, int], ...]]] | None = None  # (revision, paths)
+    station_replan_step: int | None = None
     # heard[i][j]: the newest (step, pose, arrived) UAV i has of UAV j; at first the public start
     heard = [[(0, f.pose, False) for f in flyers] for _ in range(n)]
     exposure = [0.0] * n
@@ -174,29 +193,62 @@ def run_transit(
     step = 0
     for step in range(1, spec.max_steps + 1):
         active = event is not None and step >= event.step
-        if active and detected_step is None and event is not None:
+        if active and event is not None:
             for k, f in enumerate(flyers):
-                if not f.arrived and math.dist((f.pose.x, f.pose.y), event.centre) <= event.detect_range:
+                if told[k] or f.arrived or math.dist((f.pose.x, f.pose.y), event.centre) > event.detect_range:
+                    continue
+                if detected_step is None:
                     detected_step, detected_by = step, k
+                if station is None:  # no station: the news is everybody's at once
+                    told = [True] * n
+                    knows = [grid + threat for grid in knows]
+                    known = known + threat
+                    t1 = time.perf_counter()
+                    replanned = _replan(flyers, known, spec, pareto, width, height)
+                    replan_ms = 1e3 * (time.perf_counter() - t1)
+                    adopted = [step] * n
                     break
-            if detected_step is not None:
-                known = known + threat  # J_i takes it at once
-                t1 = time.perf_counter()
-                replanned = _replan(flyers, known, spec, pareto, width, height)
-                replan_ms = 1e3 * (time.perf_counter() - t1)
+                told[k] = True  # J_k takes it at once
+                knows[k] = knows[k] + threat
         views = None
         if relay is not None:
-            # each UAV radios its pose of the step before it moves; the relay drops and
+            # each UAV radios its pose (and whether it knows of the threat) of the step
+            # before it moves; the station sends its current plan; the relay drops and
             # delays by the channel models
             positions = {k: (round(f.pose.x), round(f.pose.y)) for k, f in enumerate(flyers)}
+            if station is not None and ground_id is not None:
+                positions[ground_id] = station.cell
             for k, f in enumerate(flyers):
-                relay.offer(k, step, positions, range(n), (k, step, f.pose, f.arrived), seq=step)
-            for receiver, got in relay.collect(step).items():
-                for sender, sent, pose, done in got:
-                    if sent > heard[receiver][sender][0]:
+                relay.offer(k, step, positions, relay.nodes, ("pose", k, step, f.pose, f.arrived, told[k]), seq=step)
+            if station_plan is not None and ground_id is not None:
+                relay.offer(ground_id, step, positions, range(n), ("plan", *station_plan), seq=step)
+            for receiver, got in sorted(relay.collect(step).items()):
+                for message in got:
+                    if message[0] == "plan":
+                        _, rev, paths = message
+                        if rev > revision[receiver] and receiver in paths and not flyers[receiver].arrived:
+                            revision[receiver] = rev
+                            adopted[receiver] = step
+                            _adopt(flyers[receiver], paths[receiver])
+                            if not told[receiver]:
+                                told[receiver] = True
+                                knows[receiver] = knows[receiver] + threat
+                        continue
+                    _, sender, sent, pose, done, knows_threat = message
+                    if receiver == ground_id:
+                        if sent > station_heard[sender][0]:
+                            station_heard[sender] = (sent, pose, done)
+                        if knows_threat and station_plan is None:
+                            t1 = time.perf_counter()
+                            replanned = _station_replan(station_heard, known + threat, spec, pareto, width, height)
+                            replan_ms = 1e3 * (time.perf_counter() - t1)
+                            station_plan = (1, dict(zip(_flying(station_heard), replanned.paths, strict=True)))
+                            station_replan_step = step
+                    elif sent > heard[receiver][sender][0]:
                         heard[receiver][sender] = (sent, pose, done)
-            views = _views(flyers, heard, step, policy, foraging.speed)
-        foraging_step(flyers, known, foraging, rng, views)
+            if not links.perfect:
+                views = _views(flyers, heard, step, policy, foraging.speed)
+        foraging_step(flyers, known, foraging, rng, views, knows)
         truth = truth_base + threat if active else truth_base
         for k, f in enumerate(flyers):
             if arrival[k] is not None:
@@ -237,6 +289,8 @@ def run_transit(
                 "detection_latency_steps": None if detected_step is None else detected_step - event.step,
                 "closest_after_detection": None if detected_step is None else round(closest_to_threat_after, 3),
                 "avoided": detected_step is not None and closest_to_threat_after > event.radius,
+                "replanned_step": detected_step if station is None else station_replan_step,
+                "adopted_step": adopted,
             }
         )
     return TransitResult(
@@ -280,6 +334,36 @@ def _message_totals(relay: Relay[Any]) -> dict[str, int]:
     return {k: int(v) for k, v in totals.items()}
 
 
+def _flying(heard: dict[int, tuple[int, Pose, bool]]) -> list[int]:
+    return [k for k, (_, _, done) in sorted(heard.items()) if not done]
+
+
+def _station_replan(
+    heard: dict[int, tuple[int, Pose, bool]],
+    known: FloatGrid,
+    spec: TransitSpec,
+    pareto: ParetoConfig,
+    width: int,
+    height: int,
+) -> ParetoSolution:
+    """The station's replan: from the poses it last heard, for the UAVs it believes still
+    flying, on what it knows now."""
+    flying = _flying(heard)
+    starts = tuple(_cell(heard[k][1].x, heard[k][1].y, width, height) for k in flying)
+    goals = tuple(spec.goals[k] for k in flying)
+    lambdas = tuple(spec.lambdas[k] for k in flying)
+    return pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
+
+
+def _adopt(flyer: Flyer, path: tuple[tuple[int, int], ...]) -> None:
+    """Fly a new reference from where the UAV is (the station planned from an older pose)."""
+    points = [(flyer.pose.x, flyer.pose.y), *((float(x), float(y)) for x, y in path[1:])]
+    if len(points) < 2:
+        points.append((float(path[-1][0]), float(path[-1][1])))
+    flyer.reference = Reference(points)
+    flyer.progress = 0.0
+
+
 def _replan(
     flyers: list[Flyer], known: FloatGrid, spec: TransitSpec, pareto: ParetoConfig, width: int, height: int
 ) -> ParetoSolution:
@@ -291,10 +375,5 @@ def _replan(
     lambdas = tuple(spec.lambdas[k] for k in flying)
     solution = pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
     for k, path in zip(flying, solution.paths, strict=True):
-        f = flyers[k]
-        points = [(f.pose.x, f.pose.y), *((float(x), float(y)) for x, y in path[1:])]
-        if len(points) < 2:
-            points.append((float(path[-1][0]), float(path[-1][1])))
-        f.reference = Reference(points)
-        f.progress = 0.0
+        _adopt(flyers[k], path)
     return solution
