@@ -146,6 +146,42 @@ def test_topic_echo_shows_link_truth_and_predictor_state_during_a_lossy_mission(
             assert field in stdout, f"{name}: {field!r} not in\n{stdout}\n{stderr}"
 
 
+def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
+    """start_ground.sh on the transit scenario, then topic.sh as a late joiner: the latched
+    plan and a UAV's reference path arrive."""
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    ground = subprocess.Popen(
+        [str(WS / "start_ground.sh"), "--scenario", "transit"],
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        plan = subprocess.run(
+            [str(WS / "topic.sh"), "echo", "/ground/reference_plan", "--once"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        path = subprocess.run(
+            [str(WS / "topic.sh"), "echo", "/uav3/reference_path", "--once"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    finally:
+        os.killpg(ground.pid, signal.SIGTERM)
+        ground.wait(timeout=30)
+    assert plan.returncode == 0, plan.stderr
+    for field in ("revision: 0", "lambdas:", "objectives:", "survival:", "potential:", "paths:"):
+        assert field in plan.stdout, plan.stdout[:2000]
+    assert path.returncode == 0 and "poses:" in path.stdout, path.stderr
+
+
 def watch_status(domain, until, timeout):
     """Subscribe to /mission_status on `domain` until `until(msg)` holds."""
     ctx = rclpy.Context()
