@@ -81,3 +81,17 @@ def test_transit_command_writes_its_outputs_and_refuses_a_search_only_scenario(t
     bad = run_cli("transit", "default", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "has no transit: section" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("run", "lossy", "--seed", "-1"),
+        ("transit", "transit", "--seed", "-3"),
+        ("montecarlo", "--configs", "1", "--seed", "x"),
+    ],
+)
+def test_a_negative_or_malformed_seed_is_refused_by_name(tmp_path, args):
+    proc = run_cli(*args, "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and "--seed: must be a non-negative integer" in proc.stderr
+    assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()

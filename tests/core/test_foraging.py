@@ -106,5 +106,7 @@ def test_same_seed_same_flight_and_bad_gains_are_refused():
         ForagingConfig(min_turn_radius=0.0)
     with pytest.raises(ValueError, match="k_r must be a finite number >= 0"):
         ForagingConfig(k_r=-1.0)
-    with pytest.raises(ValueError, match="at least 2 points"):
-        Reference([(0.0, 0.0)])
+    with pytest.raises(ValueError, match="at least 1 point"):
+        Reference([])
+    still = Reference([(3.0, 4.0)])  # a UAV already at its goal: a path of length 0
+    assert still.length == 0 and list(still.at(5.0)) == [3.0, 4.0]

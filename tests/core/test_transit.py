@@ -144,3 +144,12 @@ def test_with_a_ground_station_the_replan_travels_over_its_links():
     assert late.turn_violations == 0 and all(late.arrived)
     # without a station the news is everybody's at once
     assert run_transit(scenario).popup["adopted_step"] == [popup["detected_step"]] * 4
+
+
+def test_a_uav_that_starts_at_its_goal_has_arrived_at_step_0():
+    scenario = load_scenario("transit")
+    goals = list(scenario.transit.goals)
+    goals[0] = scenario.public.vehicles[0].start
+    result = run_transit(replace(scenario, transit=replace(scenario.transit, goals=tuple(goals))))
+    assert result.arrived[0] and result.arrival_step[0] == 0 and result.path_length[0] == 0
+    assert all(result.arrived) and result.turn_violations == 0

@@ -26,6 +26,17 @@ class UsageError(Exception):
     """A user mistake: reported as one line, exit status 2."""
 
 
+def _seed(text: str) -> int:
+    """argparse type of every ``--seed``: seeds are non-negative integers, as in scenario files."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {value}")
+    return value
+
+
 def _parse_option(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not key:
@@ -360,7 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="planner option, e.g. assignment=fixed (PPP/MPPP); repeatable",
     )
-    run.add_argument("--seed", type=int, help="override the scenario's seed")
+    run.add_argument("--seed", type=_seed, help="override the scenario's seed")
     run.add_argument(
         "--teammates",
         choices=["naive", "olfo"],
@@ -399,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="option for every non-ES planner, e.g. assignment=fixed; repeatable",
     )
-    mcp.add_argument("--seed", type=int, default=0, help="seed of every random choice (default: %(default)s)")
+    mcp.add_argument("--seed", type=_seed, default=0, help="seed of every random choice (default: %(default)s)")
     mcp.add_argument(
         "--min-separation",
         type=float,
@@ -443,7 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
         "scenario",
         help=f"scenario file (YAML) with a transit: section, or a built-in name ({', '.join(BUILTIN_SCENARIOS)})",
     )
-    tr.add_argument("--seed", type=int, help="override the scenario's seed (sensing errors)")
+    tr.add_argument("--seed", type=_seed, help="override the scenario's seed (sensing errors)")
     tr.add_argument("--out", default="out/transit", help="output folder (default out/transit)")
     tr.add_argument("--no-plot", action="store_true", help="skip transit.png")
     tr.set_defaults(func=_cmd_transit)

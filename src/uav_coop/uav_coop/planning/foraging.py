@@ -66,11 +66,14 @@ class ForagingConfig:
 
 
 class Reference:
-    """A reference path as a polyline through cell centres, walked by arc length."""
+    """A reference path as a polyline through cell centres, walked by arc length. One point
+    is a path of length 0 (a UAV that starts at its goal)."""
 
     def __init__(self, points: Sequence[tuple[float, float]]) -> None:
-        if len(points) < 2:
-            raise ValueError(f"a reference path needs at least 2 points, got {len(points)}")
+        if len(points) < 1:
+            raise ValueError("a reference path needs at least 1 point, got none")
+        if len(points) == 1:
+            points = [points[0], points[0]]
         self.points = np.asarray(points, dtype=float)
         seg = np.diff(self.points, axis=0)
         self.seg_len = np.hypot(seg[:, 0], seg[:, 1])

@@ -165,6 +165,10 @@ def run_transit(
         for v, path, goal in zip(pub.vehicles, plan.paths, spec.goals, strict=True)
     ]
     n = len(flyers)
+    arrival: list[int | None] = [None] * n
+    for k, f in enumerate(flyers):  # a UAV that starts at its goal has arrived
+        if math.dist((f.pose.x, f.pose.y), f.goal) <= foraging.arrival_radius:
+            f.arrived, arrival[k] = True, 0
     station = scenario.ground
     relay: Relay[Any] | None = None
     if not links.perfect or station is not None:
@@ -182,7 +186,6 @@ def run_transit(
     heard = [[(0, f.pose, False) for f in flyers] for _ in range(n)]
     exposure = [0.0] * n
     flown = [0.0] * n
-    arrival: list[int | None] = [None] * n
     tracks: list[list[Pose]] = [[f.pose] for f in flyers]
     closest = math.inf
     detected_step: int | None = None
@@ -357,10 +360,7 @@ def _station_replan(
 
 def _adopt(flyer: Flyer, path: tuple[tuple[int, int], ...]) -> None:
     """Fly a new reference from where the UAV is (the station planned from an older pose)."""
-    points = [(flyer.pose.x, flyer.pose.y), *((float(x), float(y)) for x, y in path[1:])]
-    if len(points) < 2:
-        points.append((float(path[-1][0]), float(path[-1][1])))
-    flyer.reference = Reference(points)
+    flyer.reference = Reference([(flyer.pose.x, flyer.pose.y), *((float(x), float(y)) for x, y in path[1:])])
     flyer.progress = 0.0
 
 
