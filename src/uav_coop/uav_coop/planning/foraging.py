@@ -104,9 +104,19 @@ class Reference:
         return best
 
 
-def hazard_gradient(hazard: FloatGrid, x: Vec) -> Vec:
-    """∇h at a point (bilinear interpolation of the grid's central differences)."""
+Gradient = tuple[FloatGrid, FloatGrid]
+
+
+def gradient_grids(hazard: FloatGrid) -> Gradient:
+    """The grid's central differences (∂h/∂x, ∂h/∂y), each shaped like ``hazard``."""
     gx, gy = (np.asarray(g, dtype=float) for g in np.gradient(hazard))
+    return gx, gy
+
+
+def hazard_gradient(hazard: FloatGrid, x: Vec, gradient: Gradient | None = None) -> Vec:
+    """∇h at a point (bilinear interpolation of the grid's central differences; pass
+    ``gradient`` = :func:`gradient_grids` of ``hazard`` to reuse them)."""
+    gx, gy = gradient_grids(hazard) if gradient is None else gradient
     width, height = hazard.shape
     px, py = float(np.clip(x[0], 0, width - 1)), float(np.clip(x[1], 0, height - 1))
     i, j = min(int(px), width - 2) if width > 1 else 0, min(int(py), height - 2) if height > 1 else 0
@@ -144,14 +154,20 @@ class Flyer:
 
 
 def foraging_controls(
-    flyers: Sequence[Flyer], hazard: FloatGrid, config: ForagingConfig, rng: np.random.Generator | None = None
+    flyers: Sequence[Flyer],
+    hazard: FloatGrid,
+    config: ForagingConfig,
+    rng: np.random.Generator | None = None,
+    gradient: Gradient | None = None,
 ) -> list[Vec]:
     """Eq. 3's u_i for every UAV still flying (zero for those arrived). ``rng`` draws the
-    sensing errors when ``config.sensing_sigma > 0`` (seeded: same seed, same flight)."""
+    sensing errors when ``config.sensing_sigma > 0`` (seeded: same seed, same flight).
+    ``gradient``: :func:`gradient_grids` of ``hazard``, if the caller has it."""
     flying = [k for k, f in enumerate(flyers) if not f.arrived]
     out = [np.zeros(2) for _ in flyers]
     if not flying:
         return out
+    grads = gradient_grids(hazard) if gradient is None else gradient
     pos = np.array([flyers[k].position for k in flying])
     vel = np.array([flyers[k].velocity(config.speed) for k in flying])
     sigma = config.sensing_sigma
@@ -171,7 +187,7 @@ def foraging_controls(
         weight[n] = 0.0
         repulsion = config.k_r * (weight[:, None] * diff).sum(axis=0)
         target = f.reference.at(f.progress + config.lookahead)
-        grad_j = (f.position - target) + config.risk_weight * hazard_gradient(hazard, f.position)
+        grad_j = (f.position - target) + config.risk_weight * hazard_gradient(hazard, f.position, grads)
         out[k] = -config.k_p * e_p[n] - config.k_v * e_v[n] + repulsion - config.k_f * (grad_j + noise())
     return out
 
@@ -193,12 +209,16 @@ def foraging_step(
     if views is None and hazards is None:
         controls = foraging_controls(flyers, hazard, config, rng)
     else:
+        # the gradient of each distinct hazard grid once, not once per UAV and view
+        grids = [hazard if hazards is None else hazards[k] for k in range(len(flyers))]
+        gradients = {id(g): gradient_grids(g) for g in grids}
         controls = [
             foraging_controls(
                 [f if j == k or views is None else views[k][j] for j, f in enumerate(flyers)],
-                hazard if hazards is None else hazards[k],
+                grids[k],
                 config,
                 rng,
+                gradients[id(grids[k])],
             )[k]
             for k in range(len(flyers))
         ]

@@ -95,22 +95,25 @@ def known_areas(spec: TransitSpec) -> tuple[list[HostileArea], list[PopupArea]]:
     return hostile, popups
 
 
-def offline_plan(scenario: Scenario, pareto: ParetoConfig | None = None) -> ParetoSolution:
-    """Eq. 1 on what is known before take-off: the reference paths from the vehicles' starts
-    to their goals (the ground station's plan, revision 0)."""
+def known_hazard(scenario: Scenario) -> FloatGrid:
+    """The hazard known before take-off: the hostile areas plus the pop-up areas' expected
+    hazard, shape (width, height)."""
     spec = scenario.transit
     if spec is None:
         raise ValueError(f"scenario {scenario.name} has no transit: section")
-    pub = scenario.public
     hostile, popups = known_areas(spec)
-    known = hazard_grid(pub.width, pub.height, hostile, popups)
-    starts = tuple(v.start for v in pub.vehicles)
-    return pareto_paths(TransitProblem(known, starts, spec.goals), spec.lambdas, pareto or ParetoConfig())
+    return hazard_grid(scenario.public.width, scenario.public.height, hostile, popups)
+
+
+def offline_plan(scenario: Scenario, pareto: ParetoConfig | None = None) -> ParetoSolution:
+    """Eq. 1 on what is known before take-off: the reference paths from the vehicles' starts
+    to their goals (the ground station's plan, revision 0)."""
+    poses = {k: (float(v.start[0]), float(v.start[1])) for k, v in enumerate(scenario.public.vehicles)}
+    return _plan_from(poses, known_hazard(scenario), scenario, pareto or ParetoConfig())
 
 
 def _sample(grid: FloatGrid, x: float, y: float) -> float:
-    w, h = grid.shape
-    return float(grid[min(max(round(x), 0), w - 1), min(max(round(y), 0), h - 1)])
+    return float(grid[_cell(x, y, *grid.shape)])
 
 
 def _cell(x: float, y: float, width: int, height: int) -> tuple[int, int]:
@@ -143,9 +146,8 @@ def run_transit(
         raise ValueError(f"teammates must be naive or olfo, got {policy!r}")
     foraging = foraging or ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
     rng = np.random.default_rng([scenario.seed, 7])
-    hostile, popups = known_areas(spec)
-    known = hazard_grid(width, height, hostile, popups)
-    truth_base = hazard_grid(width, height, hostile)
+    known = known_hazard(scenario)
+    truth_base = hazard_grid(width, height, known_areas(spec)[0])
     event = spec.popup
     threat = (
         np.zeros((width, height))
@@ -174,8 +176,9 @@ def run_transit(
     if not links.perfect or station is not None:
         relay = Relay(links, scenario.seed, n, None if station is None else station.comms)
     ground_id = relay.ground_id if relay is not None else None
-    # What each UAV knows of the hazard, and the station's side (used with a station only).
-    knows = [known.copy() for _ in range(n)]
+    # What each UAV knows of the hazard (it differs between UAVs only with a station), and
+    # the station's side.
+    knows = [known for _ in range(n)]
     told = [False] * n  # UAV k knows of the pop-up threat
     revision = [0] * n  # the plan revision UAV k flies
     adopted: list[int | None] = [None] * n  # when UAV k took the replan
@@ -204,10 +207,10 @@ def run_transit(
                     detected_step, detected_by = step, k
                 if station is None:  # no station: the news is everybody's at once
                     told = [True] * n
-                    knows = [grid + threat for grid in knows]
                     known = known + threat
+                    knows = [known for _ in range(n)]
                     t1 = time.perf_counter()
-                    replanned = _replan(flyers, known, spec, pareto, width, height)
+                    replanned = _replan(flyers, known, scenario, pareto)
                     replan_ms = 1e3 * (time.perf_counter() - t1)
                     adopted = [step] * n
                     break
@@ -243,15 +246,16 @@ def run_transit(
                             station_heard[sender] = (sent, pose, done)
                         if knows_threat and station_plan is None:
                             t1 = time.perf_counter()
-                            replanned = _station_replan(station_heard, known + threat, spec, pareto, width, height)
+                            poses = {k: (p.x, p.y) for k, (_, p, done) in station_heard.items() if not done}
+                            replanned = _plan_from(poses, known + threat, scenario, pareto)
                             replan_ms = 1e3 * (time.perf_counter() - t1)
-                            station_plan = (1, dict(zip(_flying(station_heard), replanned.paths, strict=True)))
+                            station_plan = (1, dict(zip(sorted(poses), replanned.paths, strict=True)))
                             station_replan_step = step
                     elif sent > heard[receiver][sender][0]:
                         heard[receiver][sender] = (sent, pose, done)
             if not links.perfect:
                 views = _views(flyers, heard, step, policy, foraging.speed)
-        foraging_step(flyers, known, foraging, rng, views, knows)
+        foraging_step(flyers, known, foraging, rng, views, None if station is None else knows)
         truth = truth_base + threat if active else truth_base
         for k, f in enumerate(flyers):
             if arrival[k] is not None:
@@ -337,22 +341,16 @@ def _message_totals(relay: Relay[Any]) -> dict[str, int]:
     return {k: int(v) for k, v in totals.items()}
 
 
-def _flying(heard: dict[int, tuple[int, Pose, bool]]) -> list[int]:
-    return [k for k, (_, _, done) in sorted(heard.items()) if not done]
-
-
-def _station_replan(
-    heard: dict[int, tuple[int, Pose, bool]],
-    known: FloatGrid,
-    spec: TransitSpec,
-    pareto: ParetoConfig,
-    width: int,
-    height: int,
+def _plan_from(
+    poses: dict[int, tuple[float, float]], known: FloatGrid, scenario: Scenario, pareto: ParetoConfig
 ) -> ParetoSolution:
-    """The station's replan: from the poses it last heard, for the UAVs it believes still
-    flying, on what it knows now."""
-    flying = _flying(heard)
-    starts = tuple(_cell(heard[k][1].x, heard[k][1].y, width, height) for k in flying)
+    """Eq. 1 for the UAVs in ``poses`` (id → position, cells), from the cells they are in to
+    their goals, on ``known``; the solution's paths come in id order."""
+    spec = scenario.transit
+    assert spec is not None
+    flying = sorted(poses)
+    width, height = known.shape
+    starts = tuple(_cell(*poses[k], width, height) for k in flying)
     goals = tuple(spec.goals[k] for k in flying)
     lambdas = tuple(spec.lambdas[k] for k in flying)
     return pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
@@ -364,16 +362,11 @@ def _adopt(flyer: Flyer, path: tuple[tuple[int, int], ...]) -> None:
     flyer.progress = 0.0
 
 
-def _replan(
-    flyers: list[Flyer], known: FloatGrid, spec: TransitSpec, pareto: ParetoConfig, width: int, height: int
-) -> ParetoSolution:
+def _replan(flyers: list[Flyer], known: FloatGrid, scenario: Scenario, pareto: ParetoConfig) -> ParetoSolution:
     """New reference paths from where the UAVs are to their goals on what is known now (the
     arrived ones keep theirs). Every UAV's reference is replaced and its progress restarts."""
-    flying = [k for k, f in enumerate(flyers) if not f.arrived]
-    starts = tuple(_cell(flyers[k].pose.x, flyers[k].pose.y, width, height) for k in flying)
-    goals = tuple(spec.goals[k] for k in flying)
-    lambdas = tuple(spec.lambdas[k] for k in flying)
-    solution = pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
-    for k, path in zip(flying, solution.paths, strict=True):
+    poses = {k: (f.pose.x, f.pose.y) for k, f in enumerate(flyers) if not f.arrived}
+    solution = _plan_from(poses, known, scenario, pareto)
+    for k, path in zip(sorted(poses), solution.paths, strict=True):
         _adopt(flyers[k], path)
     return solution

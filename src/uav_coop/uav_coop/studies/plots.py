@@ -21,6 +21,20 @@ from uav_coop.sim.transit import TransitResult
 _STYLE = {"es": ("tab:gray", "s"), "ppp": ("tab:blue", "o"), "mppp": ("tab:red", "^")}
 
 
+def _save_grid_plot(fig: Any, ax: Any, width: int, height: int, path: Path) -> Path:
+    """The grid's axes in paper coordinates, the legend, and the file written."""
+    ax.set_xlim(0.5, width + 0.5)
+    ax.set_ylim(0.5, height + 0.5)
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def trajectory_plot(scenario: Scenario, result: MissionResult, path: Path) -> Path:
     """Vehicle trajectories over the prior map ``Mp(x, 0)``, paper coordinates."""
     pub = scenario.public
@@ -38,16 +52,7 @@ def trajectory_plot(scenario: Scenario, result: MissionResult, path: Path) -> Pa
         ax.plot(t["cell"][0], t["cell"][1], marker, color="tab:blue", ms=14, mec="k")
     found = "all targets found" if result.all_found else "not all targets found"
     ax.set_title(f"{result.scenario}: {result.algorithm.upper()}, {result.steps} steps, {found}")
-    ax.set_xlim(0.5, pub.width + 0.5)
-    ax.set_ylim(0.5, pub.height + 0.5)
-    ax.set_xlabel("x (cells)")
-    ax.set_ylabel("y (cells)")
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save_grid_plot(fig, ax, pub.width, pub.height, path)
 
 
 def transit_plot(scenario: Scenario, result: TransitResult, path: Path) -> Path:
@@ -86,16 +91,7 @@ def transit_plot(scenario: Scenario, result: TransitResult, path: Path) -> Path:
         f"{pub.name}: team survival {result.team_survival:.2f}, {result.steps} steps, "
         f"turn violations {result.turn_violations}"
     )
-    ax.set_xlim(0.5, pub.width + 0.5)
-    ax.set_ylim(0.5, pub.height + 0.5)
-    ax.set_xlabel("x (cells)")
-    ax.set_ylabel("y (cells)")
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save_grid_plot(fig, ax, pub.width, pub.height, path)
 
 
 def _series(
