@@ -1,22 +1,23 @@
 #!/usr/bin/env bash
-# The main job: one search mission as a distributed ROS 2 system. Bootstraps the workspace
-# if needed, picks a free ROS domain (loopback only), starts the world and one process per
-# UAV (and the ground station if the scenario has one), waits for the mission to end, stops
-# every child on exit or Ctrl-C, prints a summary and leaves results.json, trajectories.png
-# and the nodes' logs in DIR.
+# The main job: one mission as a distributed ROS 2 system. Bootstraps the workspace if
+# needed, picks a free ROS domain (loopback only), starts the world, one process per UAV and
+# the ground station if the scenario has one, waits for the mission to end, stops every
+# child on exit or Ctrl-C, prints a summary and leaves results.json, trajectories.png (and
+# transit.png for an ingress) and the nodes' logs in DIR.
 #
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS]
 #
-# Defaults: --scenario default, --out out/mission, the scenario's seed, planner and
-# teammate policy,
+# Defaults: --scenario ingress (ingress then search: transit along the ground station's
+# Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
+# seed, planner and teammate policy,
 # --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds); --pace S
 # makes each step last at least S wall seconds, to watch the mission with topic.sh.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-scenario=default out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
+scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
@@ -39,7 +40,7 @@ case "$teammates" in ''|naive|olfo) ;; *) echo "run_mission.sh: --teammates must
 source "$WS/env.sh"
 
 # Validate before any node starts: a bad scenario exits 2 with the problem named.
-uavcoop check "$scenario" >/dev/null || exit 2
+uavcoop check "$scenario" --ros >/dev/null || exit 2
 if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
   echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
   exit 2

@@ -16,6 +16,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MissionStatus.msg"
   "msg/TeammateEstimate.msg"
   "msg/ReferencePlan.msg"
+  "msg/Threat.msg"
+  "msg/TransitReport.msg"
   DEPENDENCIES std_msgs nav_msgs
 )
 

@@ -87,7 +87,7 @@ def test_the_transit_section_round_trips():
 def test_teammates_over_lossy_links_fly_from_what_got_through():
     from uav_coop.comms.channels import CommsSpec
     from uav_coop.planning.dubins import Pose
-    from uav_coop.sim.transit import OLFO_MAX_STEPS, _views
+    from uav_coop.sim.transit import OLFO_MAX_STEPS, TransitAgent, TransitReport, transit_foraging
     from uav_coop.studies.transit_study import bursty
 
     scenario = load_scenario("transit")
@@ -105,15 +105,17 @@ def test_teammates_over_lossy_links_fly_from_what_got_through():
     assert a.trajectories != perfect.trajectories and a.turn_violations == 0
     deaf = run_transit(scenario, comms=CommsSpec(range=0.1), teammates="naive")
     assert deaf.messages["delivered"] == 0 and all(deaf.arrived)
-    # the views: naive keeps the last report, OLFO flies it on straight, capped
-    from uav_coop.planning.foraging import Flyer, Reference
 
-    team = [Flyer(Pose(0.0, 0.0, 0.0), Reference([(0.0, 0.0), (9.0, 0.0)]), (9.0, 0.0)) for _ in range(2)]
-    heard = [[(0, Pose(0.0, 0.0, 0.0), False), (3, Pose(5.0, 1.0, 0.0), False)] for _ in range(2)]
-    assert _views(team, heard, 7, "naive", 0.5)[0][1].pose == Pose(5.0, 1.0, 0.0)
-    assert _views(team, heard, 7, "olfo", 0.5)[0][1].pose == Pose(7.0, 1.0, 0.0)  # 4 steps at 0.5
-    far = _views(team, heard, 3 + 10 * OLFO_MAX_STEPS, "olfo", 0.5)[0][1].pose
-    assert far.x == pytest.approx(5.0 + 0.5 * OLFO_MAX_STEPS)
+    # the views: naive keeps the last report, OLFO flies it on straight, capped
+    def view_of_1(policy: str, now: int) -> Pose:
+        agent = TransitAgent(0, scenario, [(0, 7), (5, 7)], transit_foraging(scenario.transit), policy)
+        agent.receive(TransitReport(1, 3, Pose(5.0, 1.0, 0.0), False, None))
+        agent.observe(now, agent.flyer.pose, False, None)
+        return agent.team()[1].pose
+
+    assert view_of_1("naive", 7) == Pose(5.0, 1.0, 0.0)
+    assert view_of_1("olfo", 7) == Pose(7.0, 1.0, 0.0)  # 4 steps at 0.5
+    assert view_of_1("olfo", 3 + 10 * OLFO_MAX_STEPS).x == pytest.approx(5.0 + 0.5 * OLFO_MAX_STEPS)
     with pytest.raises(ValueError, match="teammates must be naive or olfo"):
         run_transit(scenario, teammates="psychic")
 

@@ -14,11 +14,13 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from uav_agent.conversions import threat_to_msg, transit_report_from_msg  # noqa: F401 (the UAVs' reports)
 from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
-from uav_coop_msgs.msg import GroundReport, RadioDelivery, ReferencePlan, TeamMessage
+from uav_coop.sim.transit import PlanUpdate, Threat
+from uav_coop_msgs.msg import GroundReport, Observation, RadioDelivery, ReferencePlan, TeamMessage
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
@@ -80,7 +82,16 @@ def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path
     return msg
 
 
-def reference_plan_to_msg(solution: ParetoSolution, revision: int, stamp: Time) -> ReferencePlan:
+def reference_plan_to_msg(
+    solution: ParetoSolution,
+    revision: int,
+    stamp: Time,
+    uav_ids: Sequence[int] | None = None,
+    threats: Sequence[Threat] = (),
+    planned_step: int = 0,
+    planning_ms: float = 0.0,
+) -> ReferencePlan:
+    """A plan of ``uav_ids`` (all UAVs, in order, if ``None``)."""
     msg = ReferencePlan()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
@@ -90,4 +101,32 @@ def reference_plan_to_msg(solution: ParetoSolution, revision: int, stamp: Time) 
     msg.survival = [float(v) for v in solution.survival]
     msg.potential = float(solution.potential)
     msg.paths = [reference_path_to_msg(p, stamp) for p in solution.paths]
+    msg.threats = [threat_to_msg(t) for t in threats]
+    msg.planned_step = planned_step
+    msg.planning_ms = float(planning_ms)
+    msg.uav_ids = list(range(len(solution.paths)) if uav_ids is None else uav_ids)
+    return msg
+
+
+def plan_update_to_msg(update: PlanUpdate, stamp: Time, planning_ms: float) -> ReferencePlan:
+    """The station's replan (it covers the UAVs still flying, in id order)."""
+    assert update.solution is not None
+    return reference_plan_to_msg(
+        update.solution, update.revision, stamp, sorted(update.paths), update.threats, update.planned_step, planning_ms
+    )
+
+
+def transit_ground_report_to_msg(
+    sender: int, seq: int, step: int, cell: tuple[int, int], plan: ReferencePlan | None, stamp: Time
+) -> GroundReport:
+    """The station's transit packet for ``step``: its current plan, if it has one."""
+    msg = GroundReport()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.phase = Observation.PHASE_TRANSIT
+    msg.sender = sender
+    msg.seq = seq
+    msg.step = step
+    msg.cell_x, msg.cell_y = cell[0] + 1, cell[1] + 1
+    msg.plan = [] if plan is None else [plan]
     return msg

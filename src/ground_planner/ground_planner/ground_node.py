@@ -8,8 +8,12 @@ uplinks let through) it answers at once with its ``GroundReport`` for step k + 1
 ``/ground/radio_out``, which repeats them (:mod:`uav_coop.protocol`).
 
 Planner: at start-up it plans eq. 1 on what is known before take-off and publishes the plan
-(``/ground/reference_plan``) and each UAV's path (``/uavN/reference_path``), latched.
-Replanning on threat reports comes with the ROS transit mission.
+(``/ground/reference_plan``) and each UAV's path (``/uavN/reference_path``), latched: the
+UAVs load their paths from there before take-off. In the transit phase it is the
+:class:`uav_coop.sim.transit.TransitStation`: on the first UAV report of a pop-up threat
+that its (lossy) uplinks let through it replans from the poses it has heard, republishes
+the plan (revision 1) and radios it to the UAVs in every packet after that; the replan
+latency is logged and carried in the plan (``planning_ms``).
 """
 
 from __future__ import annotations
@@ -29,11 +33,11 @@ from rclpy.parameter import Parameter
 
 from ground_planner import conversions as conv
 from uav_coop import protocol
-from uav_coop.planning.pareto import ParetoSolution
+from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.transit import offline_plan
-from uav_coop_msgs.msg import GroundReport, MissionStatus, RadioDelivery, ReferencePlan, TeamMessage
+from uav_coop.sim.transit import PlanUpdate, TransitStation, offline_plan
+from uav_coop_msgs.msg import GroundReport, MissionStatus, Observation, RadioDelivery, ReferencePlan, TeamMessage
 
 # Matched lock-step pairs with one named profile: the default QoS-event handlers would only
 # add waitables (as in the world and UAV nodes).
@@ -66,6 +70,9 @@ class GroundNode(Node):
         n = len(scenario.public.vehicles)
         self.n_uavs = n
         self.last_step = -1
+        self.phase = Observation.PHASE_TRANSIT if scenario.transit is not None else Observation.PHASE_SEARCH
+        self.transit_station: TransitStation | None = None
+        self.plan_msg: ReferencePlan | None = None  # the replan, as radioed in every transit packet
         self.finished = False
         latched = conv.qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
@@ -90,6 +97,8 @@ class GroundNode(Node):
             self.plan_pub = self.create_publisher(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, latched)
             self.path_pubs = [self.create_publisher(Path, protocol.reference_path_topic(i), latched) for i in range(n)]
             self.plan = self._plan_offline(scenario)
+            if scenario.ground is not None:
+                self.transit_station = TransitStation(scenario, ParetoConfig())
 
     def _plan_offline(self, scenario) -> ParetoSolution:
         """Eq. 1 on what is known before take-off; published at once (revision 0)."""
@@ -97,7 +106,7 @@ class GroundNode(Node):
         solution = offline_plan(scenario)
         seconds = time.perf_counter() - t0
         stamp = conv.sim_time(0, self.step_period)
-        self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp))
+        self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds))
         for i, path in enumerate(solution.paths):
             self.path_pubs[i].publish(conv.reference_path_to_msg(path, stamp))
         survival = ", ".join(f"{s:.3f}" for s in solution.survival)
@@ -111,6 +120,13 @@ class GroundNode(Node):
 
     def _on_delivery(self, msg: RadioDelivery) -> None:
         assert self.station is not None  # subscribed only with a station
+        if msg.phase == Observation.PHASE_TRANSIT:
+            if self.phase == Observation.PHASE_TRANSIT and self.transit_station is not None:
+                self._on_transit_delivery(msg)
+            return
+        if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the repeater's turn
+            self.phase = Observation.PHASE_SEARCH
+            self.last_step = -1
         if msg.step <= self.last_step:
             return  # a repeat
         try:
@@ -124,6 +140,43 @@ class GroundNode(Node):
         step = self.last_step + 1
         self.radio_pub.publish(
             conv.ground_report_to_msg(self.station.transmit(step), conv.sim_time(step, self.step_period))
+        )
+
+    def _on_transit_delivery(self, msg: RadioDelivery) -> None:
+        station = self.transit_station
+        assert station is not None
+        if msg.step <= self.last_step:
+            return  # a repeat
+        self.last_step = int(msg.step)
+        for k, radio in enumerate(msg.transit_reports):  # in the order heard: the first threat report replans
+            try:
+                report = conv.transit_report_from_msg(radio, self.n_uavs)
+            except ValueError as exc:
+                self.get_logger().error(f"ignored a malformed report ({k}): {exc}")
+                continue
+            update = station.receive(report, self.last_step)
+            if update is not None:
+                self._publish_replan(update, station.replan_ms)
+        step = self.last_step + 1
+        stamp = conv.sim_time(step, self.step_period)
+        # seq = step: one packet per step, as the in-process runner numbers them
+        self.radio_pub.publish(
+            conv.transit_ground_report_to_msg(
+                self.station.station_id, step, step, self.station.cell, self.plan_msg, stamp
+            )
+        )
+
+    def _publish_replan(self, update: PlanUpdate, planning_ms: float) -> None:
+        stamp = conv.sim_time(update.planned_step, self.step_period)
+        self.plan_msg = conv.plan_update_to_msg(update, stamp, planning_ms)
+        self.plan_pub.publish(self.plan_msg)
+        for uav, path in update.paths.items():
+            self.path_pubs[uav].publish(conv.reference_path_to_msg(path, stamp))
+        threat = update.threats[0]
+        self.get_logger().info(
+            f"step {update.planned_step}: pop-up threat reported at ({threat.centre[0] + 1:g}, "
+            f"{threat.centre[1] + 1:g}); replanned {len(update.paths)} UAVs in {planning_ms:.1f} ms (revision "
+            f"{update.revision}), radioing it in every packet"
         )
 
     def _on_status(self, msg: MissionStatus) -> None:

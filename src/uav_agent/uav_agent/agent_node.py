@@ -30,7 +30,18 @@ from uav_coop.estimation.teammates import POLICIES
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
-from uav_coop_msgs.msg import Command, GroundReport, Observation, RadioDelivery, TeammateEstimate, TeamMessage
+from uav_coop.sim.ingress import search_scenario
+from uav_coop.sim.transit import TransitAgent, transit_foraging
+from uav_coop_msgs.msg import (
+    Command,
+    GroundReport,
+    Observation,
+    RadioDelivery,
+    ReferencePlan,
+    TeammateEstimate,
+    TeamMessage,
+    TransitReport,
+)
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -121,29 +132,33 @@ class AgentNode(Node):
         if order >= 0:
             teammates = replace(teammates, order=order, max_order=max(order, teammates.max_order, 1))
         ground_cell = None if scenario.ground is None else scenario.ground.cell
-        self.agent = Agent(scenario.public, uav_id, planner, options, teammates, scenario.resend_window, ground_cell)
+        # An ingress mission (transit:) searches from the ingress points (uav_coop.sim.ingress).
+        # The search agent exists from the start, so that a bad planner option fails now.
+        search = scenario if scenario.transit is None else search_scenario(scenario)
+        self.agent = Agent(search.public, uav_id, planner, options, teammates, scenario.resend_window, ground_cell)
         self.uav_id = uav_id
+        self.scenario = scenario
+        self.n_uavs = len(scenario.public.vehicles)
+        self.teammate_policy = teammates.policy
+        self.transit_agent: TransitAgent | None = None
+        self.phase = Observation.PHASE_SEARCH if scenario.transit is None else Observation.PHASE_TRANSIT
+        self.last_stamp = conv.sim_time(0, self.step_period)
 
-        lockstep = conv.qos_profile(protocol.LOCKSTEP)
         latched = conv.qos_profile(protocol.LATCHED)
-        self.radio_pub = self.create_publisher(
-            TeamMessage, protocol.radio_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
-        )
-        self.command_pub = self.create_publisher(
-            Command, protocol.command_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
-        )
         self.belief_pub = self.create_publisher(OccupancyGrid, protocol.belief_topic(uav_id), latched)
         self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
         # Every update of every teammate matters to a recorder, none to a late joiner.
         stats = conv.qos_profile(protocol.STATS)
         self.teammates_pub = self.create_publisher(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
         self.teammate_markers_pub = self.create_publisher(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
-        self.create_subscription(
-            Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
-        )
-        self.create_subscription(
-            RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery, lockstep, event_callbacks=QUIET_SUB
-        )
+        self.endpoints = False
+        if scenario.transit is None:
+            self._create_endpoints()
+        else:
+            # Before take-off the UAV loads the station's reference path (revision 0, latched:
+            # it may start before or after the ground node); its lock-step endpoints appear only
+            # then, so the world starts the mission once every UAV has its path.
+            self.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, self._on_reference_plan, latched)
 
         self.current_step = -1
         self.planned_step = -1
@@ -156,10 +171,57 @@ class AgentNode(Node):
             f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}, teammates {teammates.policy}"
         )
 
+    def _create_endpoints(self) -> None:
+        uav_id = self.uav_id
+        lockstep = conv.qos_profile(protocol.LOCKSTEP)
+        self.radio_pub = self.create_publisher(
+            TeamMessage, protocol.radio_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
+        )
+        if self.scenario.transit is not None:
+            self.transit_pub = self.create_publisher(
+                TransitReport, protocol.transit_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
+            )
+        self.command_pub = self.create_publisher(
+            Command, protocol.command_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
+        )
+        self.create_subscription(
+            Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
+        )
+        self.create_subscription(
+            RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery, lockstep, event_callbacks=QUIET_SUB
+        )
+        self.endpoints = True
+
+    def _on_reference_plan(self, msg: ReferencePlan) -> None:
+        if self.transit_agent is not None or msg.revision != 0:
+            return  # replans reach the UAV over the radio, through the lossy links
+        spec = self.scenario.transit
+        assert spec is not None
+        try:
+            update = conv.plan_update_from_msg(msg, self.n_uavs)
+            path = update.paths[self.uav_id]
+        except (ValueError, KeyError) as exc:
+            self.get_logger().error(f"ignored a malformed reference plan: {exc}")
+            return
+        self.transit_agent = TransitAgent(
+            self.uav_id, self.scenario, path, transit_foraging(spec), self.teammate_policy
+        )
+        self._create_endpoints()
+        self.get_logger().info(f"reference path loaded ({len(path)} cells); ready for take-off")
+
     def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
     def _on_observation(self, msg: Observation) -> None:
+        if msg.phase == Observation.PHASE_TRANSIT:
+            self._on_transit_observation(msg)
+            return
+        if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the search begins
+            self.phase = Observation.PHASE_SEARCH
+            self.current_step = -1
+            self.planned_step = -1
+            self.early = [d for d in self.early if d.phase == Observation.PHASE_SEARCH]
+        self.last_stamp = msg.header.stamp
         try:
             obs = conv.observation_from_msg(msg)
         except ValueError as exc:
@@ -181,9 +243,67 @@ class AgentNode(Node):
         for delivery in early:
             self._on_delivery(delivery)
 
+    def _on_transit_observation(self, msg: Observation) -> None:
+        try:
+            obs = conv.transit_observation_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().error(f"ignored a malformed observation: {exc}")
+            return
+        if obs.mission_over:
+            self.get_logger().warning(f"did not reach the ingress point by step {obs.step}: out of the mission")
+            self.finished = True
+            return
+        if self.transit_agent is None or self.phase != Observation.PHASE_TRANSIT or obs.step <= self.current_step:
+            return  # a repeat
+        if self.current_step < 0:
+            self.cpu_at_step0 = time.process_time()
+        self.current_step = obs.step
+        self.last_stamp = msg.header.stamp
+        report = self.transit_agent.observe(obs.step, obs.pose, obs.arrived, obs.threat)
+        self.transit_pub.publish(conv.transit_report_to_msg(report, self._stamp()))
+        early, self.early = self.early, []
+        for delivery in early:
+            self._on_delivery(delivery)
+
+    def _on_transit_delivery(self, msg: RadioDelivery) -> None:
+        agent = self.transit_agent
+        assert agent is not None
+        for k, report in enumerate(msg.transit_reports):
+            try:
+                agent.receive(conv.transit_report_from_msg(report, self.n_uavs))
+            except ValueError as exc:
+                self.get_logger().error(f"ignored a malformed radio message ({k}): {exc}")
+        for beacon in msg.ground_reports:
+            for plan in beacon.plan:
+                try:
+                    update = conv.plan_update_from_msg(plan, self.n_uavs)
+                except ValueError as exc:
+                    self.get_logger().error(f"ignored a malformed plan from the station: {exc}")
+                    continue
+                before = agent.revision
+                agent.receive_plan(update, int(msg.step))
+                if agent.revision != before:
+                    self.get_logger().info(
+                        f"step {msg.step}: took the station's plan revision {agent.revision} "
+                        f"(planned at step {update.planned_step})"
+                    )
+        if msg.step == self.current_step and self.planned_step < msg.step:
+            self.planned_step = msg.step
+            turn = agent.decide()
+            self.command_pub.publish(
+                conv.transit_command_to_msg(self.uav_id, self.current_step, turn, agent.revision, self._stamp())
+            )
+
     def _on_delivery(self, msg: RadioDelivery) -> None:
+        if msg.phase != self.phase:
+            if msg.phase == Observation.PHASE_SEARCH:
+                self.early.append(msg)  # the search's first delivery before its first observation
+            return
         if msg.step > self.current_step:
             self.early.append(msg)
+            return
+        if msg.phase == Observation.PHASE_TRANSIT:
+            self._on_transit_delivery(msg)
             return
         # A late delivery still informs the belief. The relay's order: sent step, then sender
         # (the ground station, id N, after the UAVs), as in the in-process runner.
@@ -214,7 +334,8 @@ class AgentNode(Node):
             self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, self.current_step, stamp))
 
     def _stamp(self):
-        return conv.sim_time(max(self.current_step, 0), self.step_period)
+        """The simulated time of the step being answered (its observation's stamp)."""
+        return self.last_stamp
 
 
 def main(args: list[str] | None = None) -> int:

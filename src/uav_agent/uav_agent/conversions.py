@@ -20,13 +20,17 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop import protocol
+from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.protocol import QosSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeammateView, TeamReport
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
-from uav_coop_msgs.msg import Command, GroundReport, Observation, TeammateEstimate, TeamMessage
+from uav_coop.sim.transit import PlanUpdate, Threat, TransitReport
+from uav_coop_msgs.msg import Command, GroundReport, Observation, ReferencePlan, TeammateEstimate, TeamMessage
+from uav_coop_msgs.msg import Threat as ThreatMsg
+from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
@@ -276,3 +280,123 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
         out.markers.append(arrow)
         out.markers.append(label)
     return out
+
+
+# --- transit (ingress) phase ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TransitObservationData:
+    step: int
+    uav_id: int
+    pose: DubinsPose  # cells, 0-based; radians
+    arrived: bool
+    threat: Threat | None
+    mission_over: bool
+
+
+def _finite(value: float, field: str) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{field}: {value} is not a finite number")
+    return value
+
+
+def threat_from_msg(msg: ThreatMsg, field: str) -> Threat:
+    intensity = _finite(msg.intensity, f"{field}.intensity")
+    radius = _finite(msg.radius, f"{field}.radius")
+    if intensity < 0 or radius <= 0:
+        raise ValueError(f"{field}: intensity must be >= 0 and radius > 0, got {intensity:g} and {radius:g}")
+    centre = (_finite(msg.centre_x, f"{field}.centre_x") - 1.0, _finite(msg.centre_y, f"{field}.centre_y") - 1.0)
+    return Threat(centre, intensity, radius)
+
+
+def threat_to_msg(threat: Threat) -> ThreatMsg:
+    return ThreatMsg(
+        centre_x=float(threat.centre[0]) + 1.0,
+        centre_y=float(threat.centre[1]) + 1.0,
+        intensity=float(threat.intensity),
+        radius=float(threat.radius),
+    )
+
+
+def _pose_from_fields(x: float, y: float, theta: float, field: str) -> DubinsPose:
+    return DubinsPose(
+        _finite(x, f"{field}.x") - 1.0, _finite(y, f"{field}.y") - 1.0, _finite(theta, f"{field}.heading_rad")
+    )
+
+
+def transit_observation_from_msg(msg: Observation) -> TransitObservationData:
+    return TransitObservationData(
+        step=int(msg.step),
+        uav_id=int(msg.uav_id),
+        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "Observation"),
+        arrived=bool(msg.arrived),
+        threat=threat_from_msg(msg.threat[0], "Observation.threat[0]") if msg.threat else None,
+        mission_over=bool(msg.mission_over),
+    )
+
+
+def transit_report_to_msg(report: TransitReport, stamp: Time) -> TransitReportMsg:
+    msg = TransitReportMsg()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.sender = report.sender
+    msg.seq = report.step
+    msg.step = report.step
+    msg.x, msg.y, msg.heading_rad = report.pose.x + 1.0, report.pose.y + 1.0, report.pose.theta
+    msg.arrived = report.arrived
+    msg.threat = [] if report.threat is None else [threat_to_msg(report.threat)]
+    return msg
+
+
+def transit_report_from_msg(msg: TransitReportMsg, n_uavs: int) -> TransitReport:
+    """A UAV's transit report; ``ValueError`` naming the field if it is malformed."""
+    if not 0 <= msg.sender < n_uavs:
+        raise ValueError(f"TransitReport.sender: {msg.sender} is not a UAV (0..{n_uavs - 1})")
+    return TransitReport(
+        sender=int(msg.sender),
+        step=int(msg.step),
+        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "TransitReport"),
+        arrived=bool(msg.arrived),
+        threat=threat_from_msg(msg.threat[0], "TransitReport.threat[0]") if msg.threat else None,
+    )
+
+
+def path_cells(path: Path, field: str) -> tuple[Cell, ...]:
+    """A reference path's cells, 0-based (its poses stand on 1-based cell centres)."""
+    cells = []
+    for k, pose in enumerate(path.poses):
+        x, y = pose.pose.position.x, pose.pose.position.y
+        if not (math.isfinite(x) and math.isfinite(y)) or x < 0.5 or y < 0.5:
+            raise ValueError(f"{field}.poses[{k}]: ({x}, {y}) is not on a 1-based grid cell")
+        cells.append((round(x) - 1, round(y) - 1))
+    if not cells:
+        raise ValueError(f"{field}: an empty path")
+    return tuple(cells)
+
+
+def plan_update_from_msg(msg: ReferencePlan, n_uavs: int) -> PlanUpdate:
+    """The station's plan as radioed (or latched): revision, each UAV's path, the threats."""
+    if len(msg.uav_ids) != len(msg.paths):
+        raise ValueError(f"ReferencePlan: {len(msg.uav_ids)} uav_ids for {len(msg.paths)} paths")
+    paths = {}
+    for k, (uav, path) in enumerate(zip(msg.uav_ids, msg.paths, strict=True)):
+        if not 0 <= uav < n_uavs:
+            raise ValueError(f"ReferencePlan.uav_ids[{k}]: {uav} is not a UAV (0..{n_uavs - 1})")
+        paths[int(uav)] = path_cells(path, f"ReferencePlan.paths[{k}]")
+    threats = tuple(threat_from_msg(t, f"ReferencePlan.threats[{k}]") for k, t in enumerate(msg.threats))
+    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
+
+
+def transit_command_to_msg(uav_id: int, step: int, turn: float, revision: int, stamp: Time) -> Command:
+    msg = Command()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.phase = Observation.PHASE_TRANSIT
+    msg.step = step
+    msg.uav_id = uav_id
+    msg.turn_rad = float(turn)
+    msg.plan_revision = revision
+    msg.behaviour = "foraging"
+    return msg

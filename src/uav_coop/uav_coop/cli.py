@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uav_coop.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario
+from uav_coop.scenario import BUILTIN_SCENARIOS, Scenario, ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner
 
 EXIT_USAGE = 2
@@ -74,18 +74,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.teammates is not None:
         scenario = replace(scenario, teammates=replace(scenario.teammates, policy=args.teammates))
     t0 = time.perf_counter()
-    result = run_mission(scenario, algorithm, options)
+    if scenario.transit is not None:  # ingress then search
+        from uav_coop.sim.ingress import run_ingress, search_scenario
+
+        result = run_ingress(scenario, algorithm, options)
+        search = search_scenario(scenario)
+    else:
+        result = run_mission(scenario, algorithm, options)
+        search = scenario
     wall = time.perf_counter() - t0
     out = Path(args.out)
     result.write(out / "results.json")
     written = [out / "results.json"]
     if not args.no_plot:
-        written.append(trajectory_plot(scenario, result, out / "trajectories.png"))
+        written.append(trajectory_plot(search, result, out / "trajectories.png"))
+        if result.transit is not None:
+            written.append(_transit_plot(scenario, result.transit, out / "transit.png"))
     b = result.bounds
     print(
         f"scenario {result.scenario} ({scenario.source}), planner {algorithm.upper()}, seed {result.seed}, "
         f"teammates {scenario.teammates.policy}"
     )
+    if result.transit is not None:
+        _print_transit(result.transit)
     print(
         f"  steps {result.steps} of k_max {result.k_max}; all targets found: {'yes' if result.all_found else 'no'}; "
         f"credits {result.credits}/{result.max_credits}"
@@ -208,6 +219,36 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _transit_plot(scenario: Scenario, transit: dict[str, Any], path: Path) -> Path:
+    from uav_coop.sim.transit import TransitResult
+    from uav_coop.studies.plots import transit_plot
+
+    return transit_plot(scenario, TransitResult.from_dict(transit), path)
+
+
+def _print_transit(doc: dict[str, Any]) -> None:
+    """The transit (ingress) phase of a results document, in a few lines."""
+    arrived = sum(doc["arrived"])
+    print(
+        f"  transit: {doc['steps']} steps, {arrived}/{len(doc['arrived'])} arrived, team survival "
+        f"{doc['team_survival']:.3f} (per UAV {', '.join(f'{s:.3f}' for s in doc['survival'])}), closest "
+        f"approach {doc['min_separation']:.2f} cells, turn-limit violations {doc['turn_violations']}"
+    )
+    popup = doc["popup"]
+    if popup.get("scheduled"):
+        seen = popup["detected_step"]
+        state = "never detected" if seen is None else f"detected at step {seen} by UAV {popup['detected_by']}"
+        replan = popup.get("replanned_step")
+        adopted = [a for a in popup.get("adopted_step", []) if a is not None]
+        took = "" if not adopted else f", taken by the UAVs at steps {popup['adopted_step']}"
+        when = "" if replan is None else f"; replanned at step {replan} in {doc['timing'].get('replan_ms', 0):.1f} ms"
+        print(
+            f"  pop-up threat at step {popup['appears_step']}: {state}{when}{took}; avoided: "
+            f"{'yes' if popup['avoided'] else 'no'}"
+        )
+    print("  search (steps count from the ingress points):")
+
+
 def _cmd_transit(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
@@ -259,6 +300,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.ground:
         print("yes" if scenario.ground is not None else "no")
         return 0
+    if args.ros and scenario.transit is not None and scenario.ground is None:
+        raise UsageError(
+            f"scenario {pub.name} ({scenario.source}): ground: is required with transit: in the ROS system "
+            "(the ground station replans after the pop-up threat); `uavcoop run` and `uavcoop transit` fly it "
+            "in process without one"
+        )
     ground = scenario.ground
     station = (
         ""
@@ -305,6 +352,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
         )
     if messages.get("lost_uavs"):
         print(f"  lost UAVs: {messages['lost_uavs']}")
+    if doc.get("transit"):
+        _print_transit(doc["transit"])
     timing = doc.get("timing") or {}
     if "wall_s" in timing:
         print(f"  wall {timing['wall_s']:.2f} s for {timing['steps']} steps: {timing['steps_per_s']:.1f} steps/s")
@@ -323,7 +372,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
             trajectories=[v["trajectory"] for v in doc["vehicles"]],
         )
         out = Path(args.out) if args.out else path.parent
-        print(f"  wrote {trajectory_plot(scenario, result, out / 'trajectories.png')}")
+        search = scenario
+        if scenario.transit is not None and doc.get("transit"):
+            from uav_coop.sim.ingress import search_scenario
+
+            search = search_scenario(scenario)
+            print(f"  wrote {_transit_plot(scenario, doc['transit'], out / 'transit.png')}")
+        print(f"  wrote {trajectory_plot(search, result, out / 'trajectories.png')}")
     return 0
 
 
@@ -463,6 +518,11 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("scenario", help=f"scenario file (YAML) or built-in name ({', '.join(BUILTIN_SCENARIOS)})")
     chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
     chk.add_argument("--ground", action="store_true", help="print only whether it has a ground station (yes/no)")
+    chk.add_argument(
+        "--ros",
+        action="store_true",
+        help="also check that the ROS system can fly it (a transit: section needs a ground: station there)",
+    )
     chk.set_defaults(func=_cmd_check)
 
     rep = sub.add_parser(

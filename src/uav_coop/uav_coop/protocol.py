@@ -139,10 +139,21 @@ def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> i
     return 4 + cdr.offset
 
 
-def ground_report_size(relayed: list[tuple[int, int]], frame_id: str = FRAME_ID) -> int:
+@dataclass(frozen=True)
+class PlanShape:
+    """What sizes a ``ReferencePlan``: the UAVs in it, each one's path length (poses), and
+    the threats it avoids."""
+
+    n_uavs: int
+    path_lengths: tuple[int, ...]
+    n_threats: int
+
+
+def ground_report_size(relayed: list[tuple[int, int]], plan: PlanShape | None = None, frame_id: str = FRAME_ID) -> int:
     """Serialized size in bytes of a ``uav_coop_msgs/GroundReport`` repeating one
-    ``TeamMessage`` per ``(n_sensed, n_plan)`` in ``relayed`` (see :func:`team_message_size`;
-    nested messages align to the body's start, so their sizes do not simply add)."""
+    ``TeamMessage`` per ``(n_sensed, n_plan)`` in ``relayed`` and carrying ``plan``, if any
+    (see :func:`team_message_size`; nested messages align to the body's start, so their
+    sizes do not simply add)."""
     cdr = _CdrSize()
     cdr.header(frame_id)
     cdr.put(2)  # sender
@@ -152,7 +163,49 @@ def ground_report_size(relayed: list[tuple[int, int]], frame_id: str = FRAME_ID)
     cdr.put(4)  # relayed: length
     for n_sensed, n_plan in relayed:
         cdr.team_message(n_sensed, n_plan, frame_id)
+    cdr.put(1)  # phase
+    cdr.put(4)  # plan: length
+    if plan is not None:
+        cdr.header(frame_id)
+        cdr.put(4)  # revision
+        for _ in range(3):  # lambdas, objectives, survival
+            cdr.sequence(8, plan.n_uavs)
+        cdr.put(8)  # potential
+        cdr.put(4)  # paths: length
+        for length in plan.path_lengths:
+            cdr.header(frame_id)
+            cdr.put(4)  # poses: length
+            for _ in range(length):
+                cdr.header(frame_id)
+                cdr.put(8, 7)  # position, orientation
+        cdr.put(4)  # threats: length
+        for _ in range(plan.n_threats):
+            cdr.put(8, 4)
+        cdr.put(4)  # planned_step
+        cdr.put(8)  # planning_ms
+        cdr.sequence(2, plan.n_uavs)  # uav_ids
     return 4 + cdr.offset
+
+
+def transit_report_size(with_threat: bool, frame_id: str = FRAME_ID) -> int:
+    """Serialized size in bytes of a ``uav_coop_msgs/TransitReport`` (see
+    :func:`team_message_size`)."""
+    cdr = _CdrSize()
+    cdr.header(frame_id)
+    cdr.put(2)  # sender
+    cdr.put(4)  # seq
+    cdr.put(4)  # step
+    cdr.put(8, 3)  # x, y, heading_rad
+    cdr.put(1)  # arrived
+    cdr.put(4)  # threat: length
+    if with_threat:
+        cdr.put(8, 4)
+    return 4 + cdr.offset
+
+
+def transit_out_topic(uav_id: int) -> str:
+    """What UAV N radios in the transit phase (``TransitReport``)."""
+    return f"{uav_ns(uav_id)}/transit_out"
 
 
 def teammates_topic(uav_id: int) -> str:

@@ -27,7 +27,7 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import Peak
 
 #: Built-in scenarios, loadable by name instead of a path.
-BUILTIN_SCENARIOS = ("default", "lossy", "relay", "transit")
+BUILTIN_SCENARIOS = ("default", "lossy", "relay", "transit", "ingress")
 
 
 class ScenarioError(ValueError):

@@ -7,3 +7,7 @@ int16 wanted_heading_deg    # 0, 45, ..., 315; the world saturates the turn to +
 int32 goal_x                # the planned goal, 1-based (for inspection)
 int32 goal_y
 string behaviour            # merit function used: C, Cj, DS, DSj, ES, ...
+uint8 phase                 # Observation.PHASE_*: which of the controls below applies
+float64 turn_rad            # transit: heading change over step k, rad, counter-clockwise
+                            #   positive; |turn_rad| <= speed / min_turn_radius, else saturated
+uint32 plan_revision        # transit: the revision of the reference plan the UAV flies

@@ -13,3 +13,4 @@ uint32 max_credits
 uint16[] live_uavs          # ids of UAVs answering in time
 uint16[] lost_uavs          # ids marked lost (missed too many deadlines in a row)
 uint32 late_commands        # commands that arrived after their step's deadline
+uint8 phase                 # Observation.PHASE_*: transit (ingress) or search

@@ -10,3 +10,13 @@ int16 heading_deg           # 0, 45, ..., 315, counter-clockwise from +x
 int16 found_target          # id of the target standing on this cell, or NO_TARGET
 int16 NO_TARGET = -1
 bool mission_over           # true: all targets found or k_max reached; no command expected
+uint8 phase                 # PHASE_SEARCH: the grid fields above; PHASE_TRANSIT: the fields below
+uint8 PHASE_SEARCH = 0
+uint8 PHASE_TRANSIT = 1
+# Transit phase (a Dubins car, seed 000 §4): the pose at the start of step k, continuous.
+# (cell_x, cell_y, heading_deg above: the nearest cell and 45-degree heading, for display.)
+float64 x                   # cells, 1-based
+float64 y
+float64 heading_rad         # counter-clockwise from +x
+bool arrived                # within the arrival radius of its goal: it flies no more
+Threat[<=1] threat          # the pop-up threat, when the UAV's sensor detects it at this pose

@@ -12,3 +12,5 @@ GroundReport[] ground_reports  # the ground station's transmissions delivered to
                             #   once: by sender and seq they may duplicate a direct copy
 # To the ground station (topic /ground/radio_in) it carries the UAV reports its uplinks let
 # through, receiver = N, and no ground_reports.
+uint8 phase                 # Observation.PHASE_*
+TransitReport[] transit_reports  # transit phase: the delivered UAV reports, in sender order

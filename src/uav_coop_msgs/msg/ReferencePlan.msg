@@ -9,3 +9,8 @@ float64[] objectives        # J_j per UAV: risk exposure + w_len length + w_sep 
 float64[] survival          # planned survival probability per UAV: exp(-risk exposure)
 float64 potential           # Σ_j λ_j J_j
 nav_msgs/Path[] paths       # per UAV: its reference path through cell centres (1 cell = 1 m)
+Threat[] threats            # the pop-up threats the plan avoids (none in revision 0)
+uint32 planned_step         # the transit step at which it was planned (0: before take-off)
+float64 planning_ms         # wall time the planner took, ms (the replan latency)
+uint16[] uav_ids            # the UAV of each path, λ, J and survival above (a replan leaves out
+                            #   the UAVs that have arrived)

@@ -5,22 +5,36 @@ Cells in messages are the paper's 1-based coordinates; headings are degrees.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
+from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop import protocol
+from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.protocol import QosSpec
 from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.relay import LinkCounts
+from uav_coop.sim.transit import Threat
 from uav_coop.sim.world import Reading, World
-from uav_coop_msgs.msg import Command, GroundReport, LinkStats, MissionStatus, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import (
+    Command,
+    GroundReport,
+    LinkStats,
+    MissionStatus,
+    Observation,
+    RadioDelivery,
+    TeamMessage,
+    TransitReport,
+)
+from uav_coop_msgs.msg import Threat as ThreatMsg
 
 FRAME_ID = protocol.FRAME_ID
 
@@ -60,6 +74,44 @@ def observation_to_msg(
     return msg
 
 
+def transit_observation_to_msg(
+    uav_id: int, step: int, pose: DubinsPose, arrived: bool, threat: Threat | None, stamp: Time
+) -> Observation:
+    """A transit-phase observation: the continuous pose (1-based cells, radians), with the
+    nearest cell and 45° heading for display, and the threat sensor's reading."""
+    msg = Observation()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.phase = Observation.PHASE_TRANSIT
+    msg.step = step
+    msg.uav_id = uav_id
+    msg.x, msg.y, msg.heading_rad = pose.x + 1.0, pose.y + 1.0, pose.theta
+    msg.cell_x, msg.cell_y = max(round(pose.x), 0) + 1, max(round(pose.y), 0) + 1
+    msg.heading_deg = (round(pose.theta / (math.pi / 4)) % 8) * 45
+    msg.found_target = Observation.NO_TARGET
+    msg.arrived = arrived
+    msg.threat = [] if threat is None else [threat_to_msg(threat)]
+    return msg
+
+
+def threat_to_msg(threat: Threat) -> ThreatMsg:
+    return ThreatMsg(
+        centre_x=float(threat.centre[0]) + 1.0,
+        centre_y=float(threat.centre[1]) + 1.0,
+        intensity=float(threat.intensity),
+        radius=float(threat.radius),
+    )
+
+
+def transit_command_from_msg(msg: Command) -> tuple[int, int, float, int]:
+    """``(step, uav_id, turn_rad, plan_revision)`` of a transit command; ``ValueError`` if
+    malformed (a turn that is not a finite number)."""
+    turn = float(msg.turn_rad)
+    if not math.isfinite(turn):
+        raise ValueError(f"Command from UAV {msg.uav_id}: turn_rad {turn} is not a finite number")
+    return int(msg.step), int(msg.uav_id), turn, int(msg.plan_revision)
+
+
 def command_from_msg(msg: Command) -> tuple[int, int, int]:
     """``(step, uav_id, wanted_heading)`` (heading in 45° units); ``ValueError`` if malformed."""
     degrees = int(msg.wanted_heading_deg)
@@ -69,7 +121,11 @@ def command_from_msg(msg: Command) -> tuple[int, int, int]:
 
 
 def radio_delivery_to_msg(
-    step: int, receiver: int, messages: Sequence[TeamMessage | GroundReport], stamp: Time
+    step: int,
+    receiver: int,
+    messages: Sequence[TeamMessage | TransitReport | GroundReport],
+    stamp: Time,
+    phase: int = Observation.PHASE_SEARCH,
 ) -> RadioDelivery:
     """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
     were radioed (not copied field by field), UAV reports and ground-station reports apart,
@@ -79,9 +135,26 @@ def radio_delivery_to_msg(
     msg.header.frame_id = FRAME_ID
     msg.step = step
     msg.receiver = receiver
+    msg.phase = phase
+    # the station's uplink is processed in the order heard (it replans on the first threat
+    # report), so transit reports keep the relay's order
+    msg.transit_reports = [m for m in messages if isinstance(m, TransitReport)]
     msg.messages = sorted((m for m in messages if isinstance(m, TeamMessage)), key=lambda m: (m.step, m.sender))
     msg.ground_reports = sorted((m for m in messages if isinstance(m, GroundReport)), key=lambda m: (m.step, m.seq))
     return msg
+
+
+def plan_shape(report: GroundReport) -> protocol.PlanShape | None:
+    """What sizes the plan a station's report carries (``None``: it carries none)."""
+    if not report.plan:
+        return None
+    plan = report.plan[0]
+    return protocol.PlanShape(len(plan.uav_ids), tuple(len(p.poses) for p in plan.paths), len(plan.threats))
+
+
+def cells_from_path(path: Path) -> list[tuple[int, int]]:
+    """A reference path's cells, 0-based (its poses stand on 1-based cell centres)."""
+    return [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in path.poses]
 
 
 def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts, stamp: Time) -> LinkStats:
@@ -95,6 +168,26 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     msg.dropped_bandwidth = counts.dropped["bandwidth"]
     msg.dropped_receiver_lost = counts.dropped["receiver_lost"]
     msg.in_flight = counts.in_flight
+    return msg
+
+
+def transit_status_to_msg(
+    scenario: Scenario, step: int, live: Sequence[int], lost: Sequence[int], late_commands: int, stamp: Time
+) -> MissionStatus:
+    """Mission status during the transit (ingress) phase: step counts the transit's steps."""
+    msg = MissionStatus()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.scenario = scenario.name
+    msg.phase = Observation.PHASE_TRANSIT
+    msg.step = step
+    msg.k_max = scenario.public.k_max
+    msg.state = MissionStatus.STATE_RUNNING
+    msg.targets_total = len(scenario.truth.targets)
+    msg.max_credits = sum(t.priority for t in scenario.truth.targets)
+    msg.live_uavs = sorted(live)
+    msg.lost_uavs = sorted(lost)
+    msg.late_commands = late_commands
     return msg
 
 

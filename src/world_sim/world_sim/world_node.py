@@ -27,8 +27,10 @@ from visualization_msgs.msg import MarkerArray
 
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.sim.ingress import search_scenario, search_starts
 from uav_coop.sim.relay import Relay
-from uav_coop.sim.runner import MissionResult, build_result, record_states, relay_summary
+from uav_coop.sim.runner import MissionResult, build_result, place, record_states, relay_summary
+from uav_coop.sim.transit import TransitResult, TransitWorld, offline_plan, transit_foraging, transit_result
 from uav_coop.sim.world import World
 from uav_coop_msgs.msg import (
     Command,
@@ -38,6 +40,7 @@ from uav_coop_msgs.msg import (
     Observation,
     RadioDelivery,
     TeamMessage,
+    TransitReport,
 )
 from world_sim import conversions as conv
 
@@ -151,16 +154,40 @@ class WorldNode(Node):
         self.pace_s = float(self.get_parameter("pace_s").value)
         self.stats_every = int(self.get_parameter("stats_every").value)
 
-        pub = self.scenario.public
+        # An ingress mission (scenario transit:) flies the transit phase first; the search
+        # starts where it ended (uav_coop.sim.ingress).
+        spec = self.scenario.transit
+        self.transit: TransitWorld | None = None
+        self.search = self.scenario
+        if spec is not None:
+            if self.scenario.ground is None:
+                raise ScenarioError(
+                    self.scenario.source,
+                    [
+                        "ground: is required with transit: in the ROS system (the ground station replans "
+                        "after a pop-up threat and radios the new plan); `uavcoop transit` flies it without one"
+                    ],
+                )
+            self.transit = TransitWorld(self.scenario, transit_foraging(spec))
+            self.search = search_scenario(self.scenario)
+            t0 = time.perf_counter()
+            self.transit_plan = offline_plan(self.scenario)  # the record's reference paths (the station's revision 0)
+            self.transit_plan_s = time.perf_counter() - t0
+        self.transit_result: TransitResult | None = None
+        self.adopted: list[int | None] = [None] * len(self.scenario.public.vehicles)
+        self.station_plan = None  # the first plan the station radioed (transit)
+        self.clock_offset = 0  # the search's step 0 comes after the transit's steps on /clock
+        pub = self.search.public
         self.n = len(pub.vehicles)
         self.world = World(pub, self.scenario.truth)
         ground = self.scenario.ground
-        self.relay: Relay[TeamMessage | GroundReport] = Relay(
+        self.relay: Relay[TeamMessage | TransitReport | GroundReport] = Relay(
             self.scenario.comms, self.scenario.seed, self.n, None if ground is None else ground.comms
         )
         self.ground_id = self.relay.ground_id  # None: no ground station in this scenario
         self.trajectories: list[list[list[int]]] = [[] for _ in range(self.n)]
-        record_states(self.world, self.trajectories)
+        if self.transit is None:
+            record_states(self.world, self.trajectories)
 
         lockstep = conv.qos_profile(protocol.LOCKSTEP)
         latched = conv.qos_profile(protocol.LATCHED)
@@ -179,6 +206,14 @@ class WorldNode(Node):
             self.create_subscription(
                 Command, protocol.command_topic(i), self._on_command, lockstep, event_callbacks=QUIET_SUB
             )
+            if self.transit is not None:
+                self.create_subscription(
+                    TransitReport,
+                    protocol.transit_out_topic(i),
+                    self._on_transit_radio,
+                    lockstep,
+                    event_callbacks=QUIET_SUB,
+                )
         if self.ground_id is not None:
             self.ground_in_pub = self.create_publisher(
                 RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep, event_callbacks=QUIET_PUB
@@ -199,8 +234,8 @@ class WorldNode(Node):
         self.started = time.monotonic()
         self.deadline = self.started + self.startup_timeout_s
         self.readings: dict[int, object] = {}
-        self.radios: dict[int, TeamMessage] = {}
-        self.commands: dict[int, int] = {}
+        self.radios: dict[int, TeamMessage | TransitReport] = {}
+        self.commands: dict[int, int | float] = {}
         self.missed_in_a_row = dict.fromkeys(range(self.n), 0)
         # The ground station's report for each coming step, sent when it got the previous
         # step's delivery; it misses deadlines and is marked lost like a UAV.
@@ -225,12 +260,29 @@ class WorldNode(Node):
     def live(self) -> set[int]:
         return set(range(self.n)) - self.world.lost
 
+    @property
+    def in_transit(self) -> bool:
+        return self.transit is not None and self.transit_result is None
+
+    @property
+    def step(self) -> int:
+        """The current phase's step (the transit counts from 1, the search from 0)."""
+        return self.transit.step if self.in_transit and self.transit is not None else self.world.step
+
+    @property
+    def phase_code(self) -> int:
+        return Observation.PHASE_TRANSIT if self.in_transit else Observation.PHASE_SEARCH
+
+    def _stamp(self, step: int):
+        return conv.sim_time(self.clock_offset + step, self.step_period)
+
     def _connected(self, i: int) -> bool:
         return (
             self.observation_pubs[i].get_subscription_count() > 0
             and self.radio_in_pubs[i].get_subscription_count() > 0
             and self.count_publishers(protocol.command_topic(i)) > 0
             and self.count_publishers(protocol.radio_out_topic(i)) > 0
+            and (self.transit is None or self.count_publishers(protocol.transit_out_topic(i)) > 0)
         )
 
     def _ground_connected(self) -> bool:
@@ -241,8 +293,10 @@ class WorldNode(Node):
 
     @property
     def _ground_due(self) -> bool:
-        """Step k's radio phase waits for the station's report for k (it sends none for 0)."""
-        return self.ground_id is not None and not self.ground_lost and self.world.step >= 1
+        """Step k's radio phase waits for the station's report for k (it sends none for a
+        phase's first step: it has heard nothing of the phase yet)."""
+        first = 1 if self.in_transit else 0
+        return self.ground_id is not None and not self.ground_lost and self.step > first
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -272,18 +326,24 @@ class WorldNode(Node):
         return self.world.all_found or self.world.step >= self.scenario.public.k_max or not self.live
 
     def _begin_step(self) -> None:
+        if self.in_transit:
+            assert self.transit is not None
+            if not self.transit.done:
+                self._begin_transit_step()
+                return
+            self._end_transit()
         k = self.world.step
         self.step_started = time.monotonic()
-        if k == 0:
+        if k == 0 and self.transit is None:
             self.cpu_at_step0 = time.process_time()
         self.readings = {r.vehicle_id: r for r in self.world.sense()}
         over = self._mission_over()
-        stamp = conv.sim_time(k, self.step_period)
+        stamp = self._stamp(k)
         # The observations first: they start the UAVs' work; the bookkeeping below overlaps it.
         for i in sorted(self.live):
             msg = conv.observation_to_msg(self.world.states[i], self.readings.get(i), k, over, stamp)
             self.observation_pubs[i].publish(msg)
-        self.clock_pub.publish(conv.clock_to_msg(k, self.step_period))
+        self.clock_pub.publish(conv.clock_to_msg(self.clock_offset + k, self.step_period))
         if over:
             self._finish()
             return
@@ -295,9 +355,88 @@ class WorldNode(Node):
         if k > 0 and k % self.stats_every == 0:
             self._publish_stats(stamp)
 
+    # --- transit (ingress) phase --------------------------------------------------------------
+    def _begin_transit_step(self) -> None:
+        assert self.transit is not None
+        k = self.transit.step
+        self.step_started = time.monotonic()
+        if k == 1:
+            self.cpu_at_step0 = time.process_time()
+        sensed = self.transit.sense()
+        stamp = self._stamp(k)
+        for i in sorted(self.live):
+            msg = conv.transit_observation_to_msg(
+                i, k, self.transit.poses[i], self.transit.arrived[i], sensed[i], stamp
+            )
+            self.observation_pubs[i].publish(msg)
+        self.clock_pub.publish(conv.clock_to_msg(k, self.step_period))
+        self.radios = {}
+        self.answered = set()
+        self.phase = Phase.RADIO
+        self.deadline = time.monotonic() + self.deadline_s
+        live, lost = sorted(self.live), sorted(self.world.lost)
+        self.status_pub.publish(conv.transit_status_to_msg(self.scenario, k, live, lost, self.late_commands, stamp))
+        if k % self.stats_every == 0:
+            self._publish_stats(stamp)
+
+    def _on_transit_radio(self, msg: TransitReport) -> None:
+        sender = int(msg.sender)
+        if not self.in_transit or self.phase is not Phase.RADIO or msg.step != self.step or sender not in self.live:
+            self.late_radio += 1
+            return
+        self.radios[sender] = msg
+        self._relay_if_complete()
+
+    def _end_transit(self) -> None:
+        """The transit is over: record it, place the UAVs at their ingress points and start
+        the search with a fresh relay (a UAV that did not arrive is out of the search)."""
+        assert self.transit is not None
+        t = self.transit
+        replanned = None
+        replan_ms = 0.0
+        planned_step = None
+        if self.station_plan is not None:
+            replanned = [conv.cells_from_path(p) for p in self.station_plan.paths]
+            replan_ms = float(self.station_plan.planning_ms)
+            planned_step = int(self.station_plan.planned_step)
+        self.transit_result = transit_result(
+            t,
+            self.transit_plan,
+            replanned,
+            list(self.adopted),
+            planned_step,
+            self.teammates,
+            {k: int(v) for k, v in self.relay.totals().items()},
+            {"offline_plan_s": round(self.transit_plan_s, 4), "replan_ms": round(replan_ms, 3)},
+        )
+        self.transit_step_seconds = list(self.step_seconds)
+        before = set(self.world.lost)
+        place(self.world, search_starts(t))
+        stamp = self._stamp(t.step)
+        for i in sorted(self.world.lost - before):
+            self.get_logger().warning(f"UAV {i} did not reach its ingress point in {t.spec.max_steps} steps: out")
+            msg = conv.transit_observation_to_msg(i, t.step, t.poses[i], False, None, stamp)
+            msg.mission_over = True
+            self.observation_pubs[i].publish(msg)
+        survival = ", ".join(f"{s:.3f}" for s in self.transit_result.survival)
+        popup = self.transit_result.popup
+        self.get_logger().info(
+            f"transit over after {self.transit_result.steps} steps: arrived {sum(t.arrived)}/{t.n}, survival "
+            f"{survival}, turn-limit violations {self.transit_result.turn_violations}, pop-up "
+            f"{'avoided' if popup.get('avoided') else 'not avoided' if popup.get('scheduled') else 'none'}; "
+            "search begins"
+        )
+        ground = self.scenario.ground
+        self.relay = Relay(self.scenario.comms, self.scenario.seed, self.n, None if ground is None else ground.comms)
+        self.ground_reports = {}
+        self.ground_missed = 0
+        self.clock_offset = t.step
+        record_states(self.world, self.trajectories)
+
+    # --- radio -------------------------------------------------------------------------------
     def _on_radio(self, msg: TeamMessage) -> None:
         sender = int(msg.sender)
-        if self.phase is not Phase.RADIO or msg.step != self.world.step or sender not in self.live:
+        if self.in_transit or self.phase is not Phase.RADIO or msg.step != self.world.step or sender not in self.live:
             self.late_radio += 1
             return
         self.radios[sender] = msg
@@ -305,12 +444,14 @@ class WorldNode(Node):
 
     def _on_ground_radio(self, msg: GroundReport) -> None:
         step = int(msg.step)
+        if msg.phase != self.phase_code:
+            return  # its answer to the transit's last delivery: the search has begun
         # It answers step k's delivery with its report for k + 1, usually while the UAVs
         # are still planning step k.
-        if self.ground_lost or msg.sender != self.ground_id or not self.world.step <= step <= self.world.step + 1:
+        if self.ground_lost or msg.sender != self.ground_id or not self.step <= step <= self.step + 1:
             self.late_radio += 1
             return
-        if step == self.world.step and self.phase in (Phase.COMMAND, Phase.DONE):
+        if step == self.step and self.phase in (Phase.COMMAND, Phase.DONE):
             self.late_radio += 1  # that step's radio phase is over
             return
         self.ground_reports[step] = msg
@@ -318,12 +459,16 @@ class WorldNode(Node):
             self._relay_if_complete()
 
     def _relay_if_complete(self) -> None:
-        if self.live <= set(self.radios) and (not self._ground_due or self.world.step in self.ground_reports):
+        if self.live <= set(self.radios) and (not self._ground_due or self.step in self.ground_reports):
             self._relay()
 
     def _relay(self) -> None:
-        k = self.world.step
-        positions = {vid: state.cell for vid, state in self.world.states.items()}
+        k = self.step
+        transit = self.in_transit
+        if transit and self.transit is not None:
+            positions = self.transit.positions()
+        else:
+            positions = {vid: state.cell for vid, state in self.world.states.items()}
         lost = set(self.world.lost)
         if self.ground_id is not None:
             assert self.scenario.ground is not None
@@ -334,21 +479,30 @@ class WorldNode(Node):
         gone = frozenset(lost)
         for sender in sorted(self.radios):
             msg = self.radios[sender]
-            size = protocol.team_message_size(len(msg.sensed_x), len(msg.plan_x))
+            if isinstance(msg, TransitReport):
+                size = protocol.transit_report_size(len(msg.threat) > 0)
+            else:
+                size = protocol.team_message_size(len(msg.sensed_x), len(msg.plan_x))
             self.relay.offer(sender, k, positions, self.relay.nodes, msg, gone, size, seq=int(msg.seq))
         beacon = self.ground_reports.pop(k, None)
-        if beacon is not None:
-            size = protocol.ground_report_size([(len(m.sensed_x), len(m.plan_x)) for m in beacon.relayed])
+        # In the transit the station radios only once it has a plan (its first packet).
+        if beacon is not None and (not transit or beacon.plan):
+            size = protocol.ground_report_size(
+                [(len(m.sensed_x), len(m.plan_x)) for m in beacon.relayed], conv.plan_shape(beacon)
+            )
             self.relay.offer(self.ground_id, k, positions, range(self.n), beacon, gone, size, seq=int(beacon.seq))
             self.ground_transmissions += 1
             self.ground_repeated += len(beacon.relayed)
+            if beacon.plan and self.station_plan is None:
+                self.station_plan = beacon.plan[0]
         delivered = self.relay.collect(k, gone)  # this step's and delayed earlier ones
-        stamp = conv.sim_time(k, self.step_period)
+        stamp = self._stamp(k)
+        phase = self.phase_code
         for i in sorted(self.live):  # one delivery per live UAV, even an empty one: it closes the step
-            self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered.get(i, []), stamp))
+            self.radio_in_pubs[i].publish(conv.radio_delivery_to_msg(k, i, delivered.get(i, []), stamp, phase))
         if self.ground_id is not None and not self.ground_lost:
-            uplink = [m for m in delivered.get(self.ground_id, []) if isinstance(m, TeamMessage)]
-            self.ground_in_pub.publish(conv.radio_delivery_to_msg(k, self.ground_id, uplink, stamp))
+            uplink = [m for m in delivered.get(self.ground_id, []) if not isinstance(m, GroundReport)]
+            self.ground_in_pub.publish(conv.radio_delivery_to_msg(k, self.ground_id, uplink, stamp, phase))
         self.answered = set(self.radios)
         self.commands = {}
         self.phase = Phase.COMMAND
@@ -368,14 +522,22 @@ class WorldNode(Node):
 
     def _on_command(self, msg: Command) -> None:
         try:
-            step, uav, heading = conv.command_from_msg(msg)
+            if self.in_transit:
+                step, uav, turn, revision = conv.transit_command_from_msg(msg)
+            else:
+                step, uav, heading = conv.command_from_msg(msg)
         except ValueError as exc:
             self.get_logger().error(f"ignored a malformed command: {exc}")
             return
-        if self.phase is not Phase.COMMAND or step != self.world.step or uav not in self.live:
+        if self.phase is not Phase.COMMAND or msg.phase != self.phase_code or step != self.step or uav not in self.live:
             self.late_commands += 1  # never applied to another step
             return
-        self.commands[uav] = heading
+        if self.in_transit:
+            self.commands[uav] = turn
+            if revision > 0 and self.adopted[uav] is None:
+                self.adopted[uav] = step  # it took the station's plan in this step's radio
+        else:
+            self.commands[uav] = heading
         if self.live <= set(self.commands):
             self._advance()
 
@@ -388,8 +550,11 @@ class WorldNode(Node):
             if self.missed_in_a_row[i] >= self.max_missed:
                 self.get_logger().warning(f"UAV {i} missed {self.max_missed} deadlines in a row: marked lost")
                 self.world.mark_lost(i)
-        self.world.advance(self.commands)
-        record_states(self.world, self.trajectories)
+        if self.in_transit and self.transit is not None:
+            self.transit.advance({i: float(c) for i, c in self.commands.items()})
+        else:
+            self.world.advance({i: int(c) for i, c in self.commands.items()})
+            record_states(self.world, self.trajectories)
         self.step_seconds.append(time.monotonic() - self.step_started)
         if self.pace_s > 0:  # the timer starts the next step when its time has come
             self.phase = Phase.PACING
@@ -399,13 +564,14 @@ class WorldNode(Node):
 
     def _publish_stats(self, stamp) -> None:
         for (s, r), counts in sorted(self.relay.counts.items()):
-            self.link_pub.publish(conv.link_stats_to_msg(s, r, self.world.step, counts, stamp))
-        self.marker_pub.publish(conv.truth_markers(self.scenario, self.world, stamp))
+            self.link_pub.publish(conv.link_stats_to_msg(s, r, self.step, counts, stamp))
+        if not self.in_transit:
+            self.marker_pub.publish(conv.truth_markers(self.search, self.world, stamp))
 
     def _finish(self) -> None:
         cpu_s = time.process_time() - self.cpu_at_step0  # before the bounds in build_result
         self.phase = Phase.DONE
-        stamp = conv.sim_time(self.world.step, self.step_period)
+        stamp = self._stamp(self.world.step)
         self.status_pub.publish(conv.mission_status_to_msg(self.scenario, self.world, True, self.late_commands, stamp))
         self._publish_stats(stamp)
         messages = {
@@ -424,8 +590,16 @@ class WorldNode(Node):
                 "repeated": self.ground_repeated,
                 "lost": self.ground_lost,
             }
-        result = build_result(self.scenario, self.algorithm, self.world, self.trajectories, [], True, None, messages)
+        result = build_result(self.search, self.algorithm, self.world, self.trajectories, [], True, None, messages)
         result.teammates = self.teammates
+        if self.transit_result is not None:
+            result.transit = self.transit_result.to_dict()
+            search_steps = len(self.step_seconds) - len(self.transit_step_seconds)
+            transit_wall = sum(self.transit_step_seconds)
+            result.transit["timing"]["steps_per_s"] = (
+                round(len(self.transit_step_seconds) / transit_wall, 2) if transit_wall > 0 else 0.0
+            )
+            self.step_seconds = self.step_seconds[-search_steps:] if search_steps > 0 else []
         wall = sum(self.step_seconds)
         result.timing = {
             "wall_s": round(wall, 3),

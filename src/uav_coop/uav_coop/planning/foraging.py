@@ -225,18 +225,34 @@ def foraging_step(
     for k, f in enumerate(flyers):
         if f.arrived:
             continue
-        want = f.velocity(config.speed) + controls[k]
-        desired = math.atan2(want[1], want[0]) if np.hypot(*want) > 1e-12 else f.pose.theta
-        turn = max(-config.max_turn, min(config.max_turn, math.remainder(desired - f.pose.theta, 2 * math.pi)))
-        theta = f.pose.theta + turn
-        # the arc of a constant turn over the step, by its chord: 2R sin(turn/2) along the
-        # mean heading (R = speed / |turn|), stable as the turn goes to 0
-        half = 0.5 * turn
-        chord = config.speed * (math.sin(half) / half if abs(half) > 1e-12 else 1.0)
-        x = f.pose.x + chord * math.cos(f.pose.theta + half)
-        y = f.pose.y + chord * math.sin(f.pose.theta + half)
-        f.pose = Pose(x, y, mod2pi(theta))
-        window = 2 * config.lookahead + config.speed
-        f.progress = max(f.progress, f.reference.progress(f.position, f.progress, window))
-        if math.dist((x, y), f.goal) <= config.arrival_radius:
+        f.pose = dubins_move(f.pose, turn_toward(f, controls[k], config), config.speed)
+        advance_progress(f, config)
+        if math.dist((f.pose.x, f.pose.y), f.goal) <= config.arrival_radius:
             f.arrived = True
+
+
+def turn_toward(flyer: Flyer, control: Vec, config: ForagingConfig) -> float:
+    """The heading change (rad) a Dubins car makes this step to steer toward the direction
+    of v_i + u_i dt (eq. 2–3), saturated to ``config.max_turn``: the turn limit holds by
+    construction."""
+    want = flyer.velocity(config.speed) + control
+    desired = math.atan2(want[1], want[0]) if np.hypot(*want) > 1e-12 else flyer.pose.theta
+    return max(-config.max_turn, min(config.max_turn, math.remainder(desired - flyer.pose.theta, 2 * math.pi)))
+
+
+def dubins_move(pose: Pose, turn: float, speed: float) -> Pose:
+    """One step (dt = 1) of a Dubins car at ``speed`` (cells/step) that turns by ``turn``
+    (rad) at a constant rate over the step: the arc, by its chord 2R sin(turn/2) along the
+    mean heading (R = speed / |turn|), stable as the turn goes to 0."""
+    half = 0.5 * turn
+    chord = speed * (math.sin(half) / half if abs(half) > 1e-12 else 1.0)
+    x = pose.x + chord * math.cos(pose.theta + half)
+    y = pose.y + chord * math.sin(pose.theta + half)
+    return Pose(x, y, mod2pi(pose.theta + turn))
+
+
+def advance_progress(flyer: Flyer, config: ForagingConfig) -> None:
+    """Move the UAV's progress along its reference to the closest point near the old one
+    (after a move; never backwards)."""
+    window = 2 * config.lookahead + config.speed
+    flyer.progress = max(flyer.progress, flyer.reference.progress(flyer.position, flyer.progress, window))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,8 +21,9 @@ import numpy as np
 from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import Scenario, to_paper
 from uav_coop.search import bounds
+from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
-from uav_coop.search.planners import Plan, TeamView, create_planner
+from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
 from uav_coop.sim.world import World
 
 if TYPE_CHECKING:
@@ -54,6 +56,9 @@ class MissionResult:
     beliefs: dict[str, Any] | None = None
     #: The UAVs' policy for teammates between updates (naive or olfo).
     teammates: str = "naive"
+    #: The transit (ingress) phase before the search, if the scenario has one
+    #: (:meth:`uav_coop.sim.transit.TransitResult.to_dict`).
+    transit: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -72,6 +77,7 @@ class MissionResult:
             "bounds": self.bounds,
             "messages": self.messages,
             "beliefs": self.beliefs,
+            **({} if self.transit is None else {"transit": self.transit}),
             "timing": self.timing,
         }
 
@@ -79,6 +85,8 @@ class MissionResult:
         """:meth:`to_dict` without wall-clock timing: equal for equal scenario and seed."""
         d = self.to_dict()
         d.pop("timing")
+        if d.get("transit") is not None:
+            d["transit"] = {k: v for k, v in d["transit"].items() if k != "timing"}
         return d
 
     def write(self, path: Path) -> None:
@@ -114,6 +122,7 @@ def run_mission(
     record_plans: list[list[Plan]] | None = None,
     mode: str = "auto",
     teammates: TeammateModel | None = None,
+    starts: Mapping[int, tuple[Cell, int] | None] | None = None,
 ) -> MissionResult:
     """Run one mission in process. ``algorithm``/``planner_options`` override the
     scenario's. ``record_plans``, if given, receives every step's plans (for inspection).
@@ -125,15 +134,23 @@ def run_mission(
     ``agents`` otherwise. Under
     perfect links both give the same mission (nobody is ever stale, so the teammate policy
     makes no difference there). ``teammates`` overrides the scenario's policy for teammates
-    between updates (naive or OLFO).
+    between updates (naive or OLFO). ``starts`` (agents only) places vehicles in the truth
+    at ``(cell, heading)`` instead of their public start (after an ingress); ``None``: the
+    vehicle is out of the mission from step 0 (it never reached the search area).
     """
     if mode not in ("auto", "shared", "agents"):
         raise ValueError(f"mode must be 'auto', 'shared' or 'agents', got {mode!r}")
     if mode == "shared" and not scenario.comms.perfect:
         raise ValueError("mode 'shared' assumes perfect communication; this scenario's links are not perfect")
     model = scenario.teammates if teammates is None else teammates
-    if mode == "agents" or (mode == "auto" and (not scenario.comms.perfect or scenario.ground is not None)):
-        return _run_agents(scenario, algorithm, planner_options, with_bounds, distributions, record_plans, model)
+    if starts is not None and mode == "shared":
+        raise ValueError("starts needs mode 'agents' (or 'auto')")
+    if mode == "agents" or (
+        mode == "auto" and (not scenario.comms.perfect or scenario.ground is not None or starts is not None)
+    ):
+        return _run_agents(
+            scenario, algorithm, planner_options, with_bounds, distributions, record_plans, model, starts
+        )
     pub = scenario.public
     name = (algorithm or scenario.algorithm).lower()
     options = scenario.planner_options if planner_options is None else planner_options
@@ -170,6 +187,7 @@ def _run_agents(
     distributions: list[np.ndarray] | None,
     record_plans: list[list[Plan]] | None,
     teammates: TeammateModel,
+    starts: Mapping[int, tuple[Cell, int] | None] | None = None,
 ) -> MissionResult:
     """One agent per vehicle, radio through the relay; the lock-step exchange of the ROS
     system: observe (own reading) → radio → relay → plan → command → advance."""
@@ -193,6 +211,7 @@ def _run_agents(
     if spec is not None:
         station = GroundStation(len(agents), spec.cell, len(agents), spec.repeat)
     world = World(pub, scenario.truth)
+    place(world, starts)
     trajectories: list[list[list[int]]] = [[] for _ in pub.vehicles]
     plan_seconds: list[float] = []
     divergence: list[tuple[float, float]] = []
@@ -241,7 +260,7 @@ def _run_agents(
                 else:
                     agents[receiver].receive(message)
         t0 = time.perf_counter()
-        plans = [agent.decide() for agent in agents]
+        plans = [agent.decide() for agent in agents if agent.vehicle_id not in world.lost]
         plan_seconds.append(time.perf_counter() - t0)
         divergence.append(belief_divergence([a.belief.visited for a in agents]))
         if record_plans is not None:
@@ -296,6 +315,15 @@ def relay_summary(relay: Relay[Any], end_step: int) -> dict[str, Any]:
         "links": relay.to_dict(end_step),
         "records": relay.records_to_dict(),
     }
+
+
+def place(world: World, starts: Mapping[int, tuple[Cell, int] | None] | None) -> None:
+    """Put the vehicles where an ingress left them (``None``: out of the mission)."""
+    for vid, start in (starts or {}).items():
+        if start is None:
+            world.mark_lost(vid)
+        else:
+            world.states[vid] = VehicleState(vid, start[0], start[1])
 
 
 def record_states(world: World, trajectories: list[list[list[int]]]) -> None:

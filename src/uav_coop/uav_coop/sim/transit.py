@@ -29,17 +29,30 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec
 from uav_coop.planning.dubins import Pose
-from uav_coop.planning.foraging import Flyer, ForagingConfig, Reference, foraging_step
+from uav_coop.planning.foraging import (
+    Flyer,
+    ForagingConfig,
+    Gradient,
+    Reference,
+    advance_progress,
+    dubins_move,
+    foraging_controls,
+    gradient_grids,
+    turn_toward,
+)
 from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
 from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_grid
 from uav_coop.scenario import Scenario, TransitSpec
+from uav_coop.search.kinematics import Cell
 from uav_coop.sim.relay import Relay
 
 #: OLFO's constant-velocity prediction runs at most this many steps past the last report.
@@ -68,6 +81,11 @@ class TransitResult:
     @property
     def team_survival(self) -> float:
         return float(np.prod(self.survival))
+
+    @classmethod
+    def from_dict(cls, doc: dict[str, Any]) -> TransitResult:
+        """The inverse of :meth:`to_dict` (for plotting a results file)."""
+        return cls(**{k: v for k, v in doc.items() if k != "team_survival"})
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -120,8 +138,345 @@ def _cell(x: float, y: float, width: int, height: int) -> tuple[int, int]:
     return min(max(round(x), 0), width - 1), min(max(round(y), 0), height - 1)
 
 
-def _paper(path: tuple[tuple[int, int], ...]) -> list[list[int]]:
+def _paper(path: Sequence[Cell]) -> list[list[int]]:
     return [[x + 1, y + 1] for x, y in path]
+
+
+@dataclass(frozen=True)
+class Threat:
+    """A pop-up threat as a UAV senses and reports it: hazard ``intensity`` (1/cell) at
+    ``centre`` (cells, 0-based) falling with ``radius`` (cells), as a hostile area."""
+
+    centre: tuple[float, float]
+    intensity: float
+    radius: float
+
+    def grid(self, width: int, height: int) -> FloatGrid:
+        """Its hazard on the grid, shape (width, height)."""
+        return hazard_grid(width, height, [HostileArea(self.centre, self.intensity, self.radius)])
+
+
+@dataclass(frozen=True)
+class TransitReport:
+    """What a UAV radios every transit step: its pose at the start of the step (cells,
+    radians), whether it has arrived, and the pop-up threat it knows of. seq = step."""
+
+    sender: int
+    step: int
+    pose: Pose
+    arrived: bool
+    threat: Threat | None
+
+
+@dataclass(frozen=True)
+class PlanUpdate:
+    """The station's current plan, radioed in every packet once it has replanned: revision
+    n, each flying UAV's new reference path (cells, 0-based, from the cell the station last
+    heard it in to its goal) and the threats the plan avoids."""
+
+    revision: int
+    paths: dict[int, tuple[Cell, ...]]
+    threats: tuple[Threat, ...]
+    solution: ParetoSolution | None  # the planner's output (None: rebuilt from a message)
+    planned_step: int
+
+
+def wire_pose(pose: Pose) -> Pose:
+    """A pose as it arrives over ROS: messages carry 1-based cells, so x and y go through
+    ``+ 1`` and ``- 1``, which rounds their last bit. The in-process runner hands the UAVs
+    their poses through the same rounding, so that both systems fly the same flight bit for
+    bit (on the grid, x ≥ 0, the round trip is idempotent: ``fl(x + 1) - 1`` is exact)."""
+    return Pose((pose.x + 1.0) - 1.0, (pose.y + 1.0) - 1.0, pose.theta)
+
+
+def popup_threat(spec: TransitSpec) -> Threat | None:
+    event = spec.popup
+    return None if event is None else Threat(event.centre, event.intensity, event.radius)
+
+
+def start_pose(scenario: Scenario, uav_id: int) -> Pose:
+    v = scenario.public.vehicles[uav_id]
+    return Pose(float(v.start[0]), float(v.start[1]), v.heading * math.pi / 4)
+
+
+class TransitWorld:
+    """The truth of the transit phase: every UAV's pose, the Dubins-car kinematics, the
+    pop-up threat's sensing, survival by the true hazard (the hostile areas plus the threat
+    from the step it appears) and the metrics. Shared by :func:`run_transit` and the ROS
+    world node. Steps are numbered from 1; step k flies from the poses :meth:`sense` sees."""
+
+    def __init__(self, scenario: Scenario, config: ForagingConfig) -> None:
+        spec = scenario.transit
+        if spec is None:
+            raise ValueError(f"scenario {scenario.name} has no transit: section")
+        self.spec = spec
+        self.config = config
+        pub = scenario.public
+        self.n = len(pub.vehicles)
+        self.poses = [start_pose(scenario, k) for k in range(self.n)]
+        self.goals = [(float(g[0]), float(g[1])) for g in spec.goals]
+        self.arrived = [
+            math.dist((p.x, p.y), g) <= config.arrival_radius for p, g in zip(self.poses, self.goals, strict=True)
+        ]
+        self.arrival: list[int | None] = [0 if a else None for a in self.arrived]
+        self.threat = popup_threat(spec)
+        base = hazard_grid(pub.width, pub.height, known_areas(spec)[0])
+        self._truth_before = base
+        self._truth_after = base if self.threat is None else base + self.threat.grid(pub.width, pub.height)
+        self.step = 1
+        self.exposure = [0.0] * self.n
+        self.flown = [0.0] * self.n
+        self.tracks: list[list[Pose]] = [[p] for p in self.poses]
+        self.closest = math.inf
+        self.detected_step: int | None = None
+        self.detected_by: int | None = None
+        self.closest_to_threat_after = math.inf
+        self.clamped_turns = 0
+
+    @property
+    def done(self) -> bool:
+        return all(self.arrived) or self.step > self.spec.max_steps
+
+    @property
+    def popup_active(self) -> bool:
+        event = self.spec.popup
+        return event is not None and self.step >= event.step
+
+    def sense(self) -> list[Threat | None]:
+        """Each UAV's threat sensor at the start of the step: the pop-up threat if it has
+        appeared and the UAV, still flying, is within its detection range."""
+        event = self.spec.popup
+        out: list[Threat | None] = []
+        for k, pose in enumerate(self.poses):
+            near = (
+                self.popup_active
+                and event is not None
+                and not self.arrived[k]
+                and math.dist((pose.x, pose.y), event.centre) <= event.detect_range
+            )
+            if near and self.detected_step is None:
+                self.detected_step, self.detected_by = self.step, k
+            out.append(self.threat if near else None)
+        return out
+
+    def advance(self, turns: Mapping[int, float]) -> None:
+        """Fly every UAV still flying one step: the Dubins car turns by its commanded turn
+        (none: straight on; beyond the limit: saturated and counted in ``clamped_turns``),
+        then survival, arrival and separation."""
+        limit = self.config.max_turn
+        truth = self._truth_after if self.popup_active else self._truth_before
+        for k in range(self.n):
+            if self.arrival[k] is not None:
+                continue
+            turn = float(turns.get(k, 0.0))
+            if not math.isfinite(turn) or abs(turn) > limit:
+                self.clamped_turns += 1
+                turn = 0.0 if not math.isfinite(turn) else max(-limit, min(limit, turn))
+            previous = self.poses[k]
+            pose = dubins_move(previous, turn, self.config.speed)
+            self.poses[k] = pose
+            self.tracks[k].append(pose)
+            ds = math.hypot(pose.x - previous.x, pose.y - previous.y)
+            self.flown[k] += ds
+            self.exposure[k] += ds * 0.5 * (_sample(truth, previous.x, previous.y) + _sample(truth, pose.x, pose.y))
+            if self.detected_step is not None and self.spec.popup is not None:
+                self.closest_to_threat_after = min(
+                    self.closest_to_threat_after, math.dist((pose.x, pose.y), self.spec.popup.centre)
+                )
+            if math.dist((pose.x, pose.y), self.goals[k]) <= self.config.arrival_radius:
+                self.arrived[k] = True
+                self.arrival[k] = self.step
+        flying = [self.poses[k] for k in range(self.n) if self.arrival[k] is None or self.arrival[k] == self.step]
+        for a in range(len(flying)):
+            for b in range(a + 1, len(flying)):
+                self.closest = min(self.closest, math.dist((flying[a].x, flying[a].y), (flying[b].x, flying[b].y)))
+        self.step += 1
+
+    def positions(self) -> dict[int, Cell]:
+        """Every UAV's cell, for the relay's range models."""
+        return {k: (round(p.x), round(p.y)) for k, p in enumerate(self.poses)}
+
+    def turn_violations(self) -> int:
+        limit = self.config.max_turn + 1e-9
+        return sum(
+            1
+            for track in self.tracks
+            for p, q in itertools.pairwise(track)
+            if abs(math.remainder(q.theta - p.theta, 2 * math.pi)) > limit
+        )
+
+    def search_start(self, k: int) -> tuple[Cell, int] | None:
+        """Where UAV k starts the search after an ingress: its goal cell and its final
+        heading in 45° units (``None``: it did not arrive)."""
+        if not self.arrived[k]:
+            return None
+        goal = self.spec.goals[k]
+        return goal, round(self.poses[k].theta / (math.pi / 4)) % 8
+
+
+class TransitAgent:
+    """One UAV's side of the transit phase: its reference path, what it has heard of its
+    teammates, the hazard it knows (the known areas, plus the pop-up threat once sensed or
+    learned from a plan), and the foraging model (eq. 2–3) that turns all that into the
+    Dubins car's turn. Shared by :func:`run_transit` and the ROS UAV node.
+
+    Teammates between reports: the last received pose (naive) or that pose flown on at
+    constant speed and heading for the steps since, at most ``OLFO_MAX_STEPS`` (olfo)."""
+
+    def __init__(
+        self,
+        uav_id: int,
+        scenario: Scenario,
+        reference: Sequence[Cell],
+        config: ForagingConfig,
+        policy: str,
+        known: FloatGrid | None = None,
+        seed: int | None = None,
+    ) -> None:
+        spec = scenario.transit
+        if spec is None:
+            raise ValueError(f"scenario {scenario.name} has no transit: section")
+        if policy not in ("naive", "olfo"):
+            raise ValueError(f"teammates must be naive or olfo, got {policy!r}")
+        n = len(scenario.public.vehicles)
+        if not 0 <= uav_id < n:
+            raise ValueError(f"uav_id {uav_id} is not a vehicle of scenario {scenario.name} (0..{n - 1})")
+        self.uav_id = uav_id
+        self.config = config
+        self.policy = policy
+        self.width, self.height = scenario.public.width, scenario.public.height
+        goal = spec.goals[uav_id]
+        self.flyer = Flyer(
+            start_pose(scenario, uav_id),
+            Reference([(float(x), float(y)) for x, y in reference]),
+            (float(goal[0]), float(goal[1])),
+        )
+        self.knows = known_hazard(scenario) if known is None else known
+        self._gradient: Gradient | None = None
+        self.rng = np.random.default_rng([scenario.seed if seed is None else seed, 7, uav_id])
+        # heard[j]: the newest (sent step, pose, arrived) of teammate j; at first its public start
+        self.heard = [(0, start_pose(scenario, j), False) for j in range(n)]
+        self.threat: Threat | None = None
+        self.revision = 0
+        self.adopted: int | None = None
+        self.step = 0
+        self._flying = False  # it was flying when it last observed: the world has moved it since
+
+    @property
+    def told(self) -> bool:
+        return self.threat is not None
+
+    def observe(self, step: int, pose: Pose, arrived: bool, sensed: Threat | None) -> TransitReport:
+        """The world's observation at the start of ``step``: own pose, arrival, threat sensor.
+        Returns what the UAV radios this step."""
+        f = self.flyer
+        f.pose = pose
+        if self._flying:
+            advance_progress(f, self.config)
+        f.arrived = arrived
+        self._flying = not arrived
+        self.step = step
+        if sensed is not None and not self.told:
+            self.learn(sensed)  # J_i takes it at once
+        return TransitReport(self.uav_id, step, pose, arrived, self.threat)
+
+    def learn(self, threat: Threat) -> None:
+        if self.told:
+            return
+        self.threat = threat
+        self.knows = self.knows + threat.grid(self.width, self.height)
+        self._gradient = None
+
+    def receive(self, report: TransitReport) -> None:
+        if report.sender != self.uav_id and report.step > self.heard[report.sender][0]:
+            self.heard[report.sender] = (report.step, report.pose, report.arrived)
+
+    def receive_plan(self, update: PlanUpdate, step: int) -> None:
+        """A plan from the station: a newer revision replaces the reference (from where the
+        UAV is now) and teaches the threats it avoids."""
+        if update.revision <= self.revision or self.uav_id not in update.paths or self.flyer.arrived:
+            return
+        self.adopt(update.paths[self.uav_id], step)
+        self.revision = update.revision
+        for threat in update.threats:
+            self.learn(threat)
+
+    def adopt(self, path: Sequence[Cell], step: int) -> None:
+        """Fly a new reference from where the UAV is (it was planned from an older pose)."""
+        f = self.flyer
+        f.reference = Reference([(f.pose.x, f.pose.y), *((float(x), float(y)) for x, y in path[1:])])
+        f.progress = 0.0
+        self.adopted = step
+
+    def team(self) -> list[Flyer]:
+        """The UAV's picture of the team now: itself, and each teammate as heard (naive) or
+        predicted (olfo)."""
+        out = []
+        for j, (sent, pose, done) in enumerate(self.heard):
+            if j == self.uav_id:
+                out.append(self.flyer)
+                continue
+            if self.policy == "olfo" and not done:
+                ahead = self.config.speed * min(self.step - sent, OLFO_MAX_STEPS)
+                pose = Pose(pose.x + ahead * math.cos(pose.theta), pose.y + ahead * math.sin(pose.theta), pose.theta)
+            out.append(Flyer(pose, self.flyer.reference, self.flyer.goal, arrived=done))
+        return out
+
+    def decide(self) -> float:
+        """This step's turn (rad), within the Dubins limit; 0 once arrived."""
+        if self.flyer.arrived:
+            return 0.0
+        if self._gradient is None:
+            self._gradient = gradient_grids(self.knows)
+        control = foraging_controls(self.team(), self.knows, self.config, self.rng, self._gradient)[self.uav_id]
+        return turn_toward(self.flyer, control, self.config)
+
+
+class TransitStation:
+    """The ground station's side of the transit phase: the newest pose it heard of each UAV
+    and, at the first report of a pop-up threat, the replan (eq. 1 on the known hazard plus
+    the threat, from the poses it has) that it then radios in every packet."""
+
+    def __init__(self, scenario: Scenario, pareto: ParetoConfig, known: FloatGrid | None = None) -> None:
+        self.scenario = scenario
+        self.pareto = pareto
+        self.known = known_hazard(scenario) if known is None else known
+        n = len(scenario.public.vehicles)
+        self.heard = {k: (0, start_pose(scenario, k), False) for k in range(n)}
+        self.plan: PlanUpdate | None = None
+        self.replan_ms = 0.0
+
+    def receive(self, report: TransitReport, step: int) -> PlanUpdate | None:
+        """One UAV report heard at ``step``; returns the new plan if this report made it."""
+        if report.step > self.heard[report.sender][0]:
+            self.heard[report.sender] = (report.step, report.pose, report.arrived)
+        if report.threat is None or self.plan is not None:
+            return None
+        poses = {k: (p.x, p.y) for k, (_, p, done) in self.heard.items() if not done}
+        if not poses:
+            return None
+        t0 = time.perf_counter()
+        width, height = self.known.shape
+        solution = _plan_from(poses, self.known + report.threat.grid(width, height), self.scenario, self.pareto)
+        self.replan_ms = 1e3 * (time.perf_counter() - t0)
+        paths = dict(zip(sorted(poses), solution.paths, strict=True))
+        self.plan = PlanUpdate(1, paths, (report.threat,), solution, step)
+        return self.plan
+
+
+def transit_report_size(report: TransitReport) -> int:
+    return protocol.transit_report_size(report.threat is not None)
+
+
+def plan_update_size(update: PlanUpdate | None) -> int:
+    if update is None:
+        return protocol.ground_report_size([])
+    return protocol.ground_report_size([], plan_shape(update))
+
+
+def plan_shape(update: PlanUpdate) -> protocol.PlanShape:
+    """What sizes the plan's message: UAVs in it, each path's length, threats."""
+    return protocol.PlanShape(len(update.paths), tuple(len(p) for p in update.paths.values()), len(update.threats))
 
 
 def run_transit(
@@ -130,210 +485,141 @@ def run_transit(
     foraging: ForagingConfig | None = None,
     comms: CommsSpec | None = None,
     teammates: str | None = None,
+    world_out: list[TransitWorld] | None = None,
 ) -> TransitResult:
-    """Fly the scenario's transit phase. ``comms`` and ``teammates`` (naive, olfo) override
-    the scenario's links and teammate policy. Deterministic: the channel draws and the
-    sensing errors (if any) are seeded by the scenario's seed."""
+    """Fly the scenario's transit phase: one :class:`TransitAgent` per UAV, the
+    :class:`TransitWorld` and, with ``ground:``, the :class:`TransitStation`, in the lock-step
+    exchange of the ROS system (sense → observe → radio → relay → decide → advance).
+    ``comms`` and ``teammates`` (naive, olfo) override the scenario's links and teammate
+    policy. Deterministic: the channel draws and the sensing errors (if any) are seeded by
+    the scenario's seed. ``world_out`` receives the final world (for an ingress)."""
     spec = scenario.transit
     if spec is None:
         raise ValueError(f"scenario {scenario.name} has no transit: section")
-    pub = scenario.public
-    width, height = pub.width, pub.height
     pareto = pareto or ParetoConfig()
     links = scenario.comms if comms is None else comms
     policy = scenario.teammates.policy if teammates is None else teammates
     if policy not in ("naive", "olfo"):
         raise ValueError(f"teammates must be naive or olfo, got {policy!r}")
-    foraging = foraging or ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
-    rng = np.random.default_rng([scenario.seed, 7])
+    foraging = foraging or transit_foraging(spec)
     known = known_hazard(scenario)
-    truth_base = hazard_grid(width, height, known_areas(spec)[0])
-    event = spec.popup
-    threat = (
-        np.zeros((width, height))
-        if event is None
-        else hazard_grid(width, height, [HostileArea(event.centre, event.intensity, event.radius)])
-    )
-
     t0 = time.perf_counter()
     plan = offline_plan(scenario, pareto)
     plan_s = time.perf_counter() - t0
-    flyers = [
-        Flyer(
-            Pose(float(v.start[0]), float(v.start[1]), v.heading * math.pi / 4),
-            Reference([(float(x), float(y)) for x, y in path]),
-            (float(goal[0]), float(goal[1])),
-        )
-        for v, path, goal in zip(pub.vehicles, plan.paths, spec.goals, strict=True)
-    ]
-    n = len(flyers)
-    arrival: list[int | None] = [None] * n
-    for k, f in enumerate(flyers):  # a UAV that starts at its goal has arrived
-        if math.dist((f.pose.x, f.pose.y), f.goal) <= foraging.arrival_radius:
-            f.arrived, arrival[k] = True, 0
-    station = scenario.ground
-    relay: Relay[Any] | None = None
-    if not links.perfect or station is not None:
-        relay = Relay(links, scenario.seed, n, None if station is None else station.comms)
-    ground_id = relay.ground_id if relay is not None else None
-    # What each UAV knows of the hazard (it differs between UAVs only with a station), and
-    # the station's side.
-    knows = [known for _ in range(n)]
-    told = [False] * n  # UAV k knows of the pop-up threat
-    revision = [0] * n  # the plan revision UAV k flies
-    adopted: list[int | None] = [None] * n  # when UAV k took the replan
-    station_heard: dict[int, tuple[int, Pose, bool]] = {k: (0, f.pose, False) for k, f in enumerate(flyers)}
-    station_plan: tuple[int, dict[int, tuple[tuple[int, int], ...]]] | None = None  # (revision, paths)
-    station_replan_step: int | None = None
-    # heard[i][j]: the newest (step, pose, arrived) UAV i has of UAV j; at first the public start
-    heard = [[(0, f.pose, False) for f in flyers] for _ in range(n)]
-    exposure = [0.0] * n
-    flown = [0.0] * n
-    tracks: list[list[Pose]] = [[f.pose] for f in flyers]
-    closest = math.inf
-    detected_step: int | None = None
-    detected_by: int | None = None
+    world = TransitWorld(scenario, foraging)
+    n = world.n
+    agents = [TransitAgent(k, scenario, plan.paths[k], foraging, policy, known) for k in range(n)]
+    ground = scenario.ground
+    relay: Relay[TransitReport | PlanUpdate] = Relay(links, scenario.seed, n, None if ground is None else ground.comms)
+    station = None if ground is None else TransitStation(scenario, pareto, known)
     replanned: ParetoSolution | None = None
     replan_ms = 0.0
-    closest_to_threat_after = math.inf
-    step = 0
-    for step in range(1, spec.max_steps + 1):
-        active = event is not None and step >= event.step
-        if active and event is not None:
-            for k, f in enumerate(flyers):
-                if told[k] or f.arrived or math.dist((f.pose.x, f.pose.y), event.centre) > event.detect_range:
-                    continue
-                if detected_step is None:
-                    detected_step, detected_by = step, k
-                if station is None:  # no station: the news is everybody's at once
-                    told = [True] * n
-                    known = known + threat
-                    knows = [known for _ in range(n)]
-                    t1 = time.perf_counter()
-                    replanned = _replan(flyers, known, scenario, pareto)
-                    replan_ms = 1e3 * (time.perf_counter() - t1)
-                    adopted = [step] * n
-                    break
-                told[k] = True  # J_k takes it at once
-                knows[k] = knows[k] + threat
-        views = None
-        if relay is not None:
-            # each UAV radios its pose (and whether it knows of the threat) of the step
-            # before it moves; the station sends its current plan; the relay drops and
-            # delays by the channel models
-            positions = {k: (round(f.pose.x), round(f.pose.y)) for k, f in enumerate(flyers)}
-            if station is not None and ground_id is not None:
-                positions[ground_id] = station.cell
-            for k, f in enumerate(flyers):
-                relay.offer(k, step, positions, relay.nodes, ("pose", k, step, f.pose, f.arrived, told[k]), seq=step)
-            if station_plan is not None and ground_id is not None:
-                relay.offer(ground_id, step, positions, range(n), ("plan", *station_plan), seq=step)
-            for receiver, got in sorted(relay.collect(step).items()):
-                for message in got:
-                    if message[0] == "plan":
-                        _, rev, paths = message
-                        if rev > revision[receiver] and receiver in paths and not flyers[receiver].arrived:
-                            revision[receiver] = rev
-                            adopted[receiver] = step
-                            _adopt(flyers[receiver], paths[receiver])
-                            if not told[receiver]:
-                                told[receiver] = True
-                                knows[receiver] = knows[receiver] + threat
-                        continue
-                    _, sender, sent, pose, done, knows_threat = message
-                    if receiver == ground_id:
-                        if sent > station_heard[sender][0]:
-                            station_heard[sender] = (sent, pose, done)
-                        if knows_threat and station_plan is None:
-                            t1 = time.perf_counter()
-                            poses = {k: (p.x, p.y) for k, (_, p, done) in station_heard.items() if not done}
-                            replanned = _plan_from(poses, known + threat, scenario, pareto)
-                            replan_ms = 1e3 * (time.perf_counter() - t1)
-                            station_plan = (1, dict(zip(sorted(poses), replanned.paths, strict=True)))
-                            station_replan_step = step
-                    elif sent > heard[receiver][sender][0]:
-                        heard[receiver][sender] = (sent, pose, done)
-            if not links.perfect:
-                views = _views(flyers, heard, step, policy, foraging.speed)
-        foraging_step(flyers, known, foraging, rng, views, None if station is None else knows)
-        truth = truth_base + threat if active else truth_base
-        for k, f in enumerate(flyers):
-            if arrival[k] is not None:
-                continue
-            previous = tracks[k][-1]
-            tracks[k].append(f.pose)
-            ds = math.hypot(f.pose.x - previous.x, f.pose.y - previous.y)
-            flown[k] += ds
-            exposure[k] += ds * 0.5 * (_sample(truth, previous.x, previous.y) + _sample(truth, f.pose.x, f.pose.y))
-            if detected_step is not None and event is not None:
-                closest_to_threat_after = min(closest_to_threat_after, math.dist((f.pose.x, f.pose.y), event.centre))
-            if f.arrived:
-                arrival[k] = step
-        flying = [f for k, f in enumerate(flyers) if arrival[k] is None or arrival[k] == step]
-        for a in range(len(flying)):
-            for b in range(a + 1, len(flying)):
-                closest = min(
-                    closest, math.dist((flying[a].pose.x, flying[a].pose.y), (flying[b].pose.x, flying[b].pose.y))
-                )
-        if all(f.arrived for f in flyers):
-            break
-    limit = foraging.max_turn + 1e-9
-    violations = sum(
-        1
-        for track in tracks
-        for p, q in itertools.pairwise(track)
-        if abs(math.remainder(q.theta - p.theta, 2 * math.pi)) > limit
+    while not world.done:
+        step = world.step
+        sensed = world.sense()
+        reports = [agents[k].observe(step, wire_pose(world.poses[k]), world.arrived[k], sensed[k]) for k in range(n)]
+        if station is None and world.detected_step == step and replanned is None:
+            # no station: the news is everybody's at once and every reference is replanned
+            threat = sensed[world.detected_by or 0]
+            assert threat is not None
+            for agent in agents:
+                agent.learn(threat)
+            poses = {k: (p.x, p.y) for k, p in enumerate(world.poses) if not world.arrived[k]}
+            t1 = time.perf_counter()
+            replanned = _plan_from(poses, known + threat.grid(*known.shape), scenario, pareto)
+            replan_ms = 1e3 * (time.perf_counter() - t1)
+            for k, path in zip(sorted(poses), replanned.paths, strict=True):
+                agents[k].adopt(path, step)
+            for agent in agents:
+                agent.adopted = step
+        positions = world.positions()
+        if ground is not None and relay.ground_id is not None:
+            positions[relay.ground_id] = ground.cell
+        for k, report in enumerate(reports):
+            relay.offer(k, step, positions, relay.nodes, report, size_bytes=transit_report_size(report), seq=step)
+        if station is not None and station.plan is not None and relay.ground_id is not None:
+            update = station.plan
+            relay.offer(
+                relay.ground_id, step, positions, range(n), update, size_bytes=plan_update_size(update), seq=step
+            )
+        for receiver, got in sorted(relay.collect(step).items()):
+            for message in got:
+                if isinstance(message, PlanUpdate):
+                    agents[receiver].receive_plan(message, step)
+                elif station is not None and receiver == relay.ground_id:
+                    station.receive(message, step)
+                else:
+                    agents[receiver].receive(message)
+        world.advance({k: agents[k].decide() for k in range(n) if not world.arrived[k]})
+    if station is not None and station.plan is not None:
+        replanned, replan_ms = station.plan.solution, station.replan_ms
+    if world_out is not None:
+        world_out.append(world)
+    return transit_result(
+        world,
+        plan,
+        None if replanned is None else replanned.paths,
+        [a.adopted for a in agents],
+        None if station is None or station.plan is None else station.plan.planned_step,
+        policy,
+        _message_totals(relay),
+        {"offline_plan_s": round(plan_s, 4), "replan_ms": round(replan_ms, 3)},
     )
+
+
+def transit_foraging(spec: TransitSpec) -> ForagingConfig:
+    """The foraging gains with the scenario's Dubins limits."""
+    return ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
+
+
+def transit_result(
+    world: TransitWorld,
+    plan: ParetoSolution,
+    replanned: Sequence[Sequence[Cell]] | None,
+    adopted: list[int | None],
+    station_replan_step: int | None,
+    policy: str,
+    messages: dict[str, int],
+    timing: dict[str, float],
+) -> TransitResult:
+    """The :class:`TransitResult` of a finished :class:`TransitWorld` (shared by
+    :func:`run_transit` and the ROS world node)."""
+    event = world.spec.popup
     popup: dict[str, Any] = {"scheduled": event is not None}
+    detected = world.detected_step
     if event is not None:
         popup.update(
             {
                 "appears_step": event.step,
                 "centre": [event.centre[0] + 1, event.centre[1] + 1],
                 "radius": event.radius,
-                "detected_step": detected_step,
-                "detected_by": detected_by,
-                "detection_latency_steps": None if detected_step is None else detected_step - event.step,
-                "closest_after_detection": None if detected_step is None else round(closest_to_threat_after, 3),
-                "avoided": detected_step is not None and closest_to_threat_after > event.radius,
-                "replanned_step": detected_step if station is None else station_replan_step,
+                "detected_step": detected,
+                "detected_by": world.detected_by,
+                "detection_latency_steps": None if detected is None else detected - event.step,
+                "closest_after_detection": None if detected is None else round(world.closest_to_threat_after, 3),
+                "avoided": detected is not None and world.closest_to_threat_after > event.radius,
+                "replanned_step": station_replan_step
+                if station_replan_step is not None
+                else (detected if replanned is not None else None),
                 "adopted_step": adopted,
             }
         )
     return TransitResult(
-        steps=step,
-        arrived=[f.arrived for f in flyers],
-        arrival_step=arrival,
-        survival=[math.exp(-e) for e in exposure],
-        path_length=flown,
-        min_separation=closest if math.isfinite(closest) else 0.0,
-        turn_violations=violations,
+        steps=world.step - 1,
+        arrived=list(world.arrived),
+        arrival_step=list(world.arrival),
+        survival=[math.exp(-e) for e in world.exposure],
+        path_length=list(world.flown),
+        min_separation=world.closest if math.isfinite(world.closest) else 0.0,
+        turn_violations=world.turn_violations(),
         popup=popup,
         teammates=policy,
-        messages={"sent": 0, "delivered": 0} if relay is None else _message_totals(relay),
+        messages=messages,
         reference_paths=[_paper(p) for p in plan.paths],
-        replanned_paths=None if replanned is None else [_paper(p) for p in replanned.paths],
-        trajectories=[[[p.x + 1, p.y + 1, round(math.degrees(p.theta), 3)] for p in t] for t in tracks],
-        timing={"offline_plan_s": round(plan_s, 4), "replan_ms": round(replan_ms, 3)},
+        replanned_paths=None if replanned is None else [_paper(p) for p in replanned],
+        trajectories=[[[p.x + 1, p.y + 1, round(math.degrees(p.theta), 3)] for p in t] for t in world.tracks],
+        timing=timing,
     )
-
-
-def _views(
-    flyers: list[Flyer], heard: list[list[tuple[int, Pose, bool]]], step: int, policy: str, speed: float
-) -> list[list[Flyer]]:
-    """Each UAV's picture of the team at ``step``: the last received pose (naive) or it
-    flown on straight at ``speed`` for the steps since, at most OLFO_MAX_STEPS (olfo)."""
-    out = []
-    for i in range(len(flyers)):
-        row = []
-        for j, f in enumerate(flyers):
-            sent, pose, done = heard[i][j]
-            if policy == "olfo" and not done:
-                ahead = speed * min(step - sent, OLFO_MAX_STEPS)
-                pose = Pose(pose.x + ahead * math.cos(pose.theta), pose.y + ahead * math.sin(pose.theta), pose.theta)
-            row.append(Flyer(pose, f.reference, f.goal, arrived=done))
-        out.append(row)
-    return out
 
 
 def _message_totals(relay: Relay[Any]) -> dict[str, int]:
@@ -354,19 +640,3 @@ def _plan_from(
     goals = tuple(spec.goals[k] for k in flying)
     lambdas = tuple(spec.lambdas[k] for k in flying)
     return pareto_paths(TransitProblem(known, starts, goals), lambdas, pareto)
-
-
-def _adopt(flyer: Flyer, path: tuple[tuple[int, int], ...]) -> None:
-    """Fly a new reference from where the UAV is (the station planned from an older pose)."""
-    flyer.reference = Reference([(flyer.pose.x, flyer.pose.y), *((float(x), float(y)) for x, y in path[1:])])
-    flyer.progress = 0.0
-
-
-def _replan(flyers: list[Flyer], known: FloatGrid, scenario: Scenario, pareto: ParetoConfig) -> ParetoSolution:
-    """New reference paths from where the UAVs are to their goals on what is known now (the
-    arrived ones keep theirs). Every UAV's reference is replaced and its progress restarts."""
-    poses = {k: (f.pose.x, f.pose.y) for k, f in enumerate(flyers) if not f.arrived}
-    solution = _plan_from(poses, known, scenario, pareto)
-    for k, path in zip(sorted(poses), solution.paths, strict=True):
-        _adopt(flyers[k], path)
-    return solution
