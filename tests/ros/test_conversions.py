@@ -271,3 +271,89 @@ def test_reference_plan_carries_the_pareto_solution_and_paths_face_their_next_ce
         yaw = 2 * math.atan2(path_msg.poses[0].pose.orientation.z, path_msg.poses[0].pose.orientation.w)
         assert yaw == pytest.approx(math.atan2(second[1] - first[1], second[0] - first[0]))
         assert path_msg.header.frame_id == protocol.FRAME_ID
+
+
+def _station_update():
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.planning.pareto import ParetoConfig
+    from uav_coop.sim.transit import TransitReport, TransitStation, popup_threat
+
+    scenario = load_scenario("ingress")
+    threat = popup_threat(scenario.transit)
+    station = TransitStation(scenario, ParetoConfig())
+    station.receive(TransitReport(3, 9, Pose(29.0, 7.0, 0.0), True, None), 9)  # arrived: not in the plan
+    return scenario, threat, station.receive(TransitReport(1, 9, Pose(10.0, 21.0, 0.5), False, threat), 9)
+
+
+def test_transit_messages_are_the_sizes_the_relay_charges():
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.sim.transit import TransitReport, plan_update_size, transit_report_size
+
+    _, threat, update = _station_update()
+    for with_threat in (None, threat):
+        report = TransitReport(2, 7, Pose(3.25, 4.5, -1.0), False, with_threat)
+        msg = agent_conv.transit_report_to_msg(report, agent_conv.sim_time(7, 1.0))
+        assert len(serialize_message(msg)) == transit_report_size(report)
+    plan = ground_conv.plan_update_to_msg(update, ground_conv.sim_time(9, 1.0), 12.5)
+    for carried in (None, plan):
+        ground = ground_conv.transit_ground_report_to_msg(4, 10, 10, (0, 24), carried, ground_conv.sim_time(10, 1.0))
+        assert ground.phase == Observation.PHASE_TRANSIT
+        assert len(serialize_message(ground)) == plan_update_size(None if carried is None else update)
+        assert world_conv.plan_shape(ground) == (
+            None if carried is None else protocol.PlanShape(3, tuple(len(p) for p in update.paths.values()), 1)
+        )
+
+
+def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
+    import math
+
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.sim.transit import TransitReport
+    from uav_coop_msgs.msg import ReferencePlan
+    from uav_coop_msgs.msg import TransitReport as TransitReportMsg
+
+    _, threat, update = _station_update()
+    report = TransitReport(2, 7, Pose(3.25, 4.5, -1.0), True, threat)
+    msg = deserialize_message(
+        serialize_message(agent_conv.transit_report_to_msg(report, agent_conv.sim_time(7, 1.0))), TransitReportMsg
+    )
+    assert (msg.x, msg.y, msg.seq) == (4.25, 5.5, 7)  # 1-based on the wire
+    assert agent_conv.transit_report_from_msg(msg, 4) == report
+    with pytest.raises(ValueError, match=r"TransitReport.sender: 2 is not a UAV \(0..1\)"):
+        agent_conv.transit_report_from_msg(msg, 2)
+    msg.x = math.nan
+    with pytest.raises(ValueError, match=r"TransitReport\.x: nan is not a finite number"):
+        agent_conv.transit_report_from_msg(msg, 4)
+    plan = deserialize_message(
+        serialize_message(ground_conv.plan_update_to_msg(update, ground_conv.sim_time(9, 1.0), 12.5)), ReferencePlan
+    )
+    assert list(plan.uav_ids) == [0, 1, 2] and plan.planned_step == 9 and plan.planning_ms == 12.5
+    back = agent_conv.plan_update_from_msg(plan, 4)
+    assert (back.revision, back.paths, back.threats, back.planned_step) == (1, update.paths, (threat,), 9)
+    plan.uav_ids = [0, 1, 7]
+    with pytest.raises(ValueError, match=r"ReferencePlan.uav_ids\[2\]: 7 is not a UAV"):
+        agent_conv.plan_update_from_msg(plan, 4)
+    plan.uav_ids = [0, 1]
+    with pytest.raises(ValueError, match="2 uav_ids for 3 paths"):
+        agent_conv.plan_update_from_msg(plan, 4)
+
+
+def test_transit_observation_and_command_round_trip_between_world_and_agent():
+    import math
+
+    from uav_coop.planning.dubins import Pose
+
+    _, threat, _ = _station_update()
+    pose = Pose(10.4, 20.6, 3 * math.pi / 4 + 0.1)
+    msg = world_conv.transit_observation_to_msg(1, 12, pose, False, threat, world_conv.sim_time(12, 1.0))
+    assert (msg.phase, msg.cell_x, msg.cell_y, msg.heading_deg) == (Observation.PHASE_TRANSIT, 11, 22, 135)
+    obs = agent_conv.transit_observation_from_msg(deserialize_message(serialize_message(msg), Observation))
+    assert obs.pose.x == pytest.approx(pose.x) and obs.pose.theta == pose.theta and obs.threat == threat
+    cmd = agent_conv.transit_command_to_msg(1, 12, -0.25, 1, agent_conv.sim_time(12, 1.0))
+    assert world_conv.transit_command_from_msg(cmd) == (12, 1, -0.25, 1)
+    cmd.turn_rad = math.inf
+    with pytest.raises(ValueError, match="turn_rad inf is not a finite number"):
+        world_conv.transit_command_from_msg(cmd)
+    msg.threat[0].radius = 0.0
+    with pytest.raises(ValueError, match=r"Observation.threat\[0\]: intensity must be >= 0 and radius > 0"):
+        agent_conv.transit_observation_from_msg(msg)

@@ -17,6 +17,7 @@ from uav_agent import conversions as conv
 from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
+from uav_coop.sim.ingress import run_ingress
 from uav_coop.sim.runner import run_mission
 from uav_coop_msgs.msg import MissionStatus
 
@@ -33,15 +34,47 @@ def write(tmp_path, scenario, name="scenario.yaml"):
     return str(path)
 
 
-def test_run_mission_finds_all_targets_and_equals_uavcoop_run(tmp_path):
+TRANSIT_KEYS = ("steps", "arrival_step", "survival", "trajectories", "popup", "reference_paths", "replanned_paths")
+
+
+def test_run_mission_flies_the_default_ingress_then_search_and_equals_the_core(tmp_path):
+    """The main job with no options: world, ground station and four UAV processes fly the
+    ingress (Pareto reference paths, foraging under the Dubins limit, the pop-up threat
+    reported over lossy links and replanned by the station), then search. All targets are
+    found, no turn breaks the limit, the pop-up is avoided, and it is the core's mission bit
+    for bit, message for message."""
     proc = run_mission_sh("--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "+ ground station" in proc.stderr
     doc = json.loads((tmp_path / "results.json").read_text())
-    core = run_mission(load_scenario("default")).to_dict()
-    assert doc["all_found"] and doc["teammates"] == "naive"
+    transit = doc["transit"]
+    assert doc["all_found"] and doc["credits"] == doc["max_credits"]
+    assert all(transit["arrived"]) and transit["turn_violations"] == 0 and transit["popup"]["avoided"]
+    core = run_ingress(load_scenario("ingress")).mission_dict()
+    for key in TRANSIT_KEYS:
+        assert transit[key] == core["transit"][key], key
+    assert transit["messages"] == core["transit"]["messages"]
     assert doc["vehicles"] == core["vehicles"] and doc["targets"] == core["targets"] and doc["steps"] == core["steps"]
-    assert (tmp_path / "trajectories.png").exists() and (tmp_path / "logs" / "uav3.log").exists()
-    assert "targets found 3/3" in proc.stdout and "steps/s" in proc.stdout
+    assert doc["messages"]["records"] == core["messages"]["records"]
+    assert (tmp_path / "transit.png").exists() and (tmp_path / "trajectories.png").exists()
+    assert "avoided: yes" in proc.stdout and "targets found 3/3" in proc.stdout
+    assert "pop-up threat reported" in (tmp_path / "logs" / "ground.log").read_text()
+
+
+def test_a_ground_link_that_drops_the_first_replan_message(tmp_path):
+    """Seed 2 of the ingress: the station's first packet with the replan (one step after it
+    replanned: the links have no delay) is lost on its way to UAVs 0 and 1. The next packets
+    carry the same plan; every UAV flies it, the pop-up is avoided, as in the core."""
+    proc = run_mission_sh("--seed", "2", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    popup = json.loads((tmp_path / "results.json").read_text())["transit"]["popup"]
+    first_packet = popup["replanned_step"] + 1
+    assert popup["adopted_step"][0] > first_packet and popup["adopted_step"][1] > first_packet  # lost
+    assert all(step is not None for step in popup["adopted_step"]) and popup["avoided"]
+    core = run_ingress(replace(load_scenario("ingress"), seed=2)).mission_dict()
+    assert popup == core["transit"]["popup"]
+    log = (tmp_path / "logs" / "uav0.log").read_text()
+    assert f"step {popup['adopted_step'][0]}: took the station's plan revision 1" in log
 
 
 def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path):
@@ -260,6 +293,8 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
     assert not (tmp_path / "out").exists()
     assert run_mission_sh("--scenario", str(tmp_path / "missing.yaml")).returncode == 2
     assert run_mission_sh("--planner", "nope", "--out", str(tmp_path / "o2")).returncode == 2
+    no_station = run_mission_sh("--scenario", "transit", "--out", str(tmp_path / "o3"))
+    assert no_station.returncode == 2 and "ground: is required with transit: in the ROS system" in no_station.stderr
     # a ground node for a scenario without a station: named, exit 2
     ground = subprocess.run(
         [str(WS / "start_ground.sh"), "--scenario", "default"], capture_output=True, text=True, timeout=120

@@ -268,3 +268,72 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     assert got["plan"].revision == 0 and list(got["plan"].objectives) == pytest.approx(core.objectives)
     cells = [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in got["path"].poses]
     assert tuple(cells) == core.paths[2]
+
+
+def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_context):
+    """The station's transit side in process: a delivery without a threat gets an empty
+    packet; the first report of the pop-up gets the core station's replan, republished
+    latched (revision 1) and carried in every packet after that."""
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.planning.pareto import ParetoConfig
+    from uav_coop.sim.transit import TransitReport, TransitStation, popup_threat
+    from uav_coop_msgs.msg import GroundReport, ReferencePlan
+
+    scenario = load_scenario("ingress")
+    threat = popup_threat(scenario.transit)
+    ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="ingress")])
+    probe = rclpy.create_node("probe", context=ros_context)
+    lockstep = agent_conv.qos_profile(protocol.LOCKSTEP)
+    deliveries = probe.create_publisher(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep)
+    packets: list[GroundReport] = []
+    plans: list[ReferencePlan] = []
+    probe.create_subscription(GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, packets.append, lockstep)
+    probe.create_subscription(
+        ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, plans.append, agent_conv.qos_profile(protocol.LATCHED)
+    )
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (ground, probe):
+        executor.add_node(node)
+
+    def spin_until(condition, what):
+        end = time.monotonic() + 20
+        while not condition() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert condition(), what
+
+    spin_until(lambda: deliveries.get_subscription_count() > 0 and plans, "the ground node did not come up")
+    reports = [
+        TransitReport(0, 8, Pose(6.0, 8.0, 0.1), False, None),
+        TransitReport(1, 8, Pose(9.5, 17.2, 0.3), False, threat),
+        TransitReport(2, 8, Pose(7.0, 30.0, 0.0), False, threat),
+    ]
+    for step, carried in ((7, reports[:1]), (8, reports), (9, reports[:1])):
+        msg = world_conv.radio_delivery_to_msg(
+            step,
+            4,
+            [agent_conv.transit_report_to_msg(r, agent_conv.sim_time(step, 1.0)) for r in carried],
+            agent_conv.sim_time(step, 1.0),
+            Observation.PHASE_TRANSIT,
+        )
+        answered = len(packets)
+        deliveries.publish(msg)
+        spin_until(lambda: len(packets) > answered, f"no packet answered the delivery of step {step}")  # noqa: B023
+    spin_until(lambda: len(plans) >= 2, "the replan was not republished")
+    for node in (ground, probe):
+        executor.remove_node(node)
+        node.destroy_node()
+    assert [(p.step, p.phase, len(p.plan)) for p in packets] == [
+        (8, Observation.PHASE_TRANSIT, 0),
+        (9, Observation.PHASE_TRANSIT, 1),
+        (10, Observation.PHASE_TRANSIT, 1),
+    ]
+    station = TransitStation(scenario, ParetoConfig())
+    station.receive(reports[0], 7)
+    for r in reports:
+        station.receive(r, 8)
+    core = station.plan
+    plan = packets[1].plan[0]
+    assert plans[-1].revision == plan.revision == 1 and plan.planned_step == 8 and plan.planning_ms > 0
+    back = agent_conv.plan_update_from_msg(plan, 4)
+    assert back.paths == core.paths and back.threats == (threat,)
+    assert packets[2].plan[0] == plan  # the same plan in every packet
