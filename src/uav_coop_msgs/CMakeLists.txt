@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ReferencePlan.msg"
   "msg/Threat.msg"
   "msg/TransitReport.msg"
+  "msg/ParetoFront.msg"
   DEPENDENCIES std_msgs nav_msgs
 )
 

@@ -154,3 +154,20 @@ def test_transit_without_a_station_still_flies_in_process():
     assert result.popup["replanned_step"] == result.popup["detected_step"]
     grid = Threat((1.0, 2.0), 0.1, 2.0).grid(5, 5)
     assert grid[1, 2] == pytest.approx(0.1) and grid.max() == grid[1, 2] and grid[4, 4] < grid[2, 2]
+
+
+def test_the_pareto_set_holds_the_scenarios_plan_or_one_that_dominates_it():
+    from uav_coop.planning.pareto import dominates
+    from uav_coop.sim.transit import pareto_set
+
+    scenario = load_scenario("ingress")
+    front, solved = pareto_set(scenario, 6)
+    assert solved == 6 and front
+    assert not any(dominates(a.objectives, b.objectives) for a in front for b in front)
+    flown = offline_plan(scenario)
+    assert any(
+        list(s.objectives) == pytest.approx(list(flown.objectives)) or dominates(s.objectives, flown.objectives)
+        for s in front
+    )
+    with pytest.raises(ValueError, match="count must be >= 1"):
+        pareto_set(scenario, 0)

@@ -245,7 +245,7 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     from nav_msgs.msg import Path as PathMsg
 
     from uav_coop.sim.transit import offline_plan
-    from uav_coop_msgs.msg import ReferencePlan
+    from uav_coop_msgs.msg import ParetoFront, ReferencePlan
 
     ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="transit")])
     # a late joiner: created after the plan was published
@@ -254,16 +254,26 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     latched = agent_conv.qos_profile(protocol.LATCHED)
     viewer.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, lambda m: got.update(plan=m), latched)
     viewer.create_subscription(PathMsg, protocol.reference_path_topic(2), lambda m: got.update(path=m), latched)
+    viewer.create_subscription(ParetoFront, protocol.PARETO_FRONT_TOPIC, lambda m: got.update(front=m), latched)
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (ground, viewer):
         executor.add_node(node)
     end = time.monotonic() + 20
-    while len(got) < 2 and time.monotonic() < end:
+    while len(got) < 3 and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.05)
     for node in (ground, viewer):
         executor.remove_node(node)
         node.destroy_node()
-    assert set(got) == {"plan", "path"}, "the latched plan did not reach a late subscriber"
+    assert set(got) == {"plan", "path", "front"}, "the latched plan did not reach a late subscriber"
+    from uav_coop.planning.pareto import dominates
+    from uav_coop.sim.transit import pareto_set
+
+    front, solved = pareto_set(load_scenario("transit"), 8)
+    objectives = [list(s.objectives) for s in got["front"].solutions]
+    assert got["front"].sweep_size == solved == 8 and len(objectives) == len(front)
+    for sent, solution in zip(objectives, front, strict=True):
+        assert sent == pytest.approx(list(solution.objectives))
+    assert not any(dominates(a, b) for a in objectives for b in objectives)
     core = offline_plan(load_scenario("transit"))
     assert got["plan"].revision == 0 and list(got["plan"].objectives) == pytest.approx(core.objectives)
     cells = [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in got["path"].poses]

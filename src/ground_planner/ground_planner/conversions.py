@@ -20,7 +20,7 @@ from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
 from uav_coop.sim.transit import PlanUpdate, Threat
-from uav_coop_msgs.msg import GroundReport, Observation, RadioDelivery, ReferencePlan, TeamMessage
+from uav_coop_msgs.msg import GroundReport, Observation, ParetoFront, RadioDelivery, ReferencePlan, TeamMessage
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
@@ -129,4 +129,13 @@ def transit_ground_report_to_msg(
     msg.step = step
     msg.cell_x, msg.cell_y = cell[0] + 1, cell[1] + 1
     msg.plan = [] if plan is None else [plan]
+    return msg
+
+
+def pareto_front_to_msg(front: Sequence[ParetoSolution], sweep_size: int, stamp: Time) -> ParetoFront:
+    msg = ParetoFront()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.sweep_size = sweep_size
+    msg.solutions = [reference_plan_to_msg(s, 0, stamp) for s in front]
     return msg

@@ -23,7 +23,7 @@ import time
 
 import rclpy
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -36,8 +36,16 @@ from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.transit import PlanUpdate, TransitStation, offline_plan
-from uav_coop_msgs.msg import GroundReport, MissionStatus, Observation, RadioDelivery, ReferencePlan, TeamMessage
+from uav_coop.sim.transit import PlanUpdate, TransitStation, offline_plan, pareto_set
+from uav_coop_msgs.msg import (
+    GroundReport,
+    MissionStatus,
+    Observation,
+    ParetoFront,
+    RadioDelivery,
+    ReferencePlan,
+    TeamMessage,
+)
 
 # Matched lock-step pairs with one named profile: the default QoS-event handlers would only
 # add waitables (as in the world and UAV nodes).
@@ -57,6 +65,14 @@ class GroundNode(Node):
         )
         self.declare_parameter(
             "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
+        )
+        self.declare_parameter(
+            "pareto_sweep",
+            8,
+            ParameterDescriptor(
+                description="λ vectors to solve for the Pareto set on /ground/pareto_front (0: publish none)",
+                integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)],
+            ),
         )
         self.add_on_set_parameters_callback(self._refuse_changes)
         scenario = load_scenario(self.get_parameter("scenario").value)
@@ -97,6 +113,10 @@ class GroundNode(Node):
             self.plan_pub = self.create_publisher(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, latched)
             self.path_pubs = [self.create_publisher(Path, protocol.reference_path_topic(i), latched) for i in range(n)]
             self.plan = self._plan_offline(scenario)
+            sweep = int(self.get_parameter("pareto_sweep").value)
+            if sweep > 0:
+                self.front_pub = self.create_publisher(ParetoFront, protocol.PARETO_FRONT_TOPIC, latched)
+                self._publish_pareto_set(scenario, sweep)
             if scenario.ground is not None:
                 self.transit_station = TransitStation(scenario, ParetoConfig())
 
@@ -114,6 +134,15 @@ class GroundNode(Node):
             f"reference paths for {len(solution.paths)} UAVs planned in {seconds:.3f} s; planned survival {survival}"
         )
         return solution
+
+    def _publish_pareto_set(self, scenario, sweep: int) -> None:
+        """The λ sweep's non-dominated plans, once, after the plan the UAVs wait for."""
+        t0 = time.perf_counter()
+        front, solved = pareto_set(scenario, sweep)
+        self.front_pub.publish(conv.pareto_front_to_msg(front, solved, conv.sim_time(0, self.step_period)))
+        self.get_logger().info(
+            f"Pareto set: {len(front)} non-dominated plans of {solved} λ vectors in {time.perf_counter() - t0:.2f} s"
+        )
 
     def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")

@@ -338,6 +338,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
         f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}, "
         f"teammates {doc.get('teammates', 'naive')}"
     )
+    if doc.get("transit"):
+        _print_transit(doc["transit"])
     print(
         f"  steps {doc['steps']} of k_max {doc['k_max']}; targets found {len(found)}/{len(doc['targets'])}; "
         f"credits {doc['credits']}/{doc['max_credits']}"
@@ -352,8 +354,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
         )
     if messages.get("lost_uavs"):
         print(f"  lost UAVs: {messages['lost_uavs']}")
-    if doc.get("transit"):
-        _print_transit(doc["transit"])
     timing = doc.get("timing") or {}
     if "wall_s" in timing:
         print(f"  wall {timing['wall_s']:.2f} s for {timing['steps']} steps: {timing['steps_per_s']:.1f} steps/s")

@@ -229,6 +229,8 @@ def ground_id(n_uavs: int) -> int:
 
 #: The ground station's reference paths for the transit phase (latched).
 REFERENCE_PLAN_TOPIC = f"{GROUND_NS}/reference_plan"
+#: The Pareto set of the offline plan, a λ sweep's non-dominated plans (latched).
+PARETO_FRONT_TOPIC = f"{GROUND_NS}/pareto_front"
 
 
 def reference_path_topic(uav_id: int) -> str:

@@ -49,7 +49,14 @@ from uav_coop.planning.foraging import (
     gradient_grids,
     turn_toward,
 )
-from uav_coop.planning.pareto import ParetoConfig, ParetoSolution, TransitProblem, pareto_paths
+from uav_coop.planning.pareto import (
+    ParetoConfig,
+    ParetoSolution,
+    TransitProblem,
+    lambda_sweep,
+    pareto_front,
+    pareto_paths,
+)
 from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_grid
 from uav_coop.scenario import Scenario, TransitSpec
 from uav_coop.search.kinematics import Cell
@@ -128,6 +135,24 @@ def offline_plan(scenario: Scenario, pareto: ParetoConfig | None = None) -> Pare
     to their goals (the ground station's plan, revision 0)."""
     poses = {k: (float(v.start[0]), float(v.start[1])) for k, v in enumerate(scenario.public.vehicles)}
     return _plan_from(poses, known_hazard(scenario), scenario, pareto or ParetoConfig())
+
+
+def pareto_set(scenario: Scenario, count: int, pareto: ParetoConfig | None = None) -> tuple[list[ParetoSolution], int]:
+    """The Pareto set of the offline plan: eq. 1 for the scenario's λ and ``count - 1``
+    more (:func:`uav_coop.planning.pareto.lambda_sweep`, seeded by the scenario's seed) on
+    what is known before take-off; returns the non-dominated solutions and the number of λ
+    vectors solved."""
+    spec = scenario.transit
+    if spec is None:
+        raise ValueError(f"scenario {scenario.name} has no transit: section")
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    n = len(scenario.public.vehicles)
+    lambdas = [spec.lambdas, *(lam for lam in lambda_sweep(n, count, scenario.seed) if lam != spec.lambdas)][:count]
+    starts = tuple(v.start for v in scenario.public.vehicles)
+    problem = TransitProblem(known_hazard(scenario), starts, spec.goals)
+    front, _ = pareto_front(problem, lambdas, pareto)
+    return front, len(lambdas)
 
 
 def _sample(grid: FloatGrid, x: float, y: float) -> float:
