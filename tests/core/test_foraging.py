@@ -79,6 +79,43 @@ def test_repulsion_keeps_crossing_uavs_further_apart():
     assert sum(a > b for a, b in zip(with_r, without, strict=True)) >= 16
 
 
+def side_by_side(offset, heading, lag):
+    """Two UAVs on parallel references ``offset`` cells apart (closer than r_s), the second
+    ``lag`` cells behind, starting ``heading`` rad off their references, mirrored."""
+    return [
+        Flyer(Pose(2.0 - lag * k, y, heading * (1 - 2 * k)), Reference([(2.0 - lag * k, y), (37.0, y)]), (37.0, y))
+        for k, y in enumerate((20.0, 20.0 + offset))
+    ]
+
+
+def cruise_separations(flyers, config):
+    """Their distance at every step from 30 steps after take-off to 20 before the first
+    arrival (their goals are as close as their references: they must close in at the end)."""
+    gaps = []
+    for _ in range(300):
+        foraging_step(flyers, np.zeros((40, 40)), config)
+        if any(f.arrived for f in flyers):
+            break
+        gaps.append(float(np.hypot(*(flyers[0].position - flyers[1].position))))
+    return gaps[30:-20]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(1.0, 3.0), st.floats(0.1, 0.6), st.floats(-0.3, 0.3), st.floats(0.0, 0.5))
+def test_repulsion_keeps_uavs_on_close_references_apart_in_cruise(k_r, offset, heading, lag):
+    """The separation bound of eq. 3's Gaussian repulsion: UAVs given references closer than
+    its range spread to at least 0.9 cells apart once the take-off transient is over (the
+    repulsion balances the attraction to the references), with any k_r in [1, 3] (the worst
+    seen on a grid of these cases: 1.02); without repulsion they stay as close as their
+    references (within 0.8 cells here). With k_r = 0.5 the worst seen is 0.82. It is not a
+    bound for every geometry: references that cross head-on under the turn limit can still
+    bring two UAVs within 0.2 cells (see the test above)."""
+    spread = cruise_separations(side_by_side(offset, heading, lag), ForagingConfig(k_r=k_r))
+    assert spread and min(spread) >= 0.9
+    close = cruise_separations(side_by_side(offset, heading, lag), ForagingConfig(k_r=0.0))
+    assert max(close) < 0.8
+
+
 def test_the_risk_gradient_pushes_the_flight_off_a_threat_on_the_reference():
     hazard = hazard_grid(40, 40, [HostileArea((20.0, 20.0), 1.0, 4.0)])
     config = ForagingConfig()
