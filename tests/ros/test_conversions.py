@@ -357,3 +357,23 @@ def test_transit_observation_and_command_round_trip_between_world_and_agent():
     msg.threat[0].radius = 0.0
     with pytest.raises(ValueError, match=r"Observation.threat\[0\]: intensity must be >= 0 and radius > 0"):
         agent_conv.transit_observation_from_msg(msg)
+
+
+def test_transit_markers_show_uavs_along_their_heading_and_the_popup_once_it_appeared():
+    import math
+
+    from uav_coop.sim.transit import TransitWorld, transit_foraging
+
+    scenario = load_scenario("ingress")
+    world = TransitWorld(scenario, transit_foraging(scenario.transit))
+    before = world_conv.transit_markers(world, world_conv.sim_time(1, 1.0))
+    assert "popup" not in {m.ns for m in before.markers}
+    world.step = scenario.transit.popup.step
+    world.arrived[2] = True
+    after = {(m.ns, m.id): m for m in world_conv.transit_markers(world, world_conv.sim_time(12, 1.0)).markers}
+    assert after[("popup", 0)].pose.position.x == scenario.transit.popup.centre[0] + 1.0
+    assert len([k for k in after if k[0] == "hostile"]) == len(scenario.transit.hostile)
+    arrow = after[("uavs", 1)]
+    assert (arrow.pose.position.x, arrow.pose.position.y) == (1.0, 20.0)
+    assert 2 * math.atan2(arrow.pose.orientation.z, arrow.pose.orientation.w) == world.poses[1].theta
+    assert after[("uavs", 2)].color.r == after[("uavs", 2)].color.g  # arrived: grey

@@ -22,7 +22,7 @@ from uav_coop.protocol import QosSpec
 from uav_coop.scenario import Scenario
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.relay import LinkCounts
-from uav_coop.sim.transit import Threat
+from uav_coop.sim.transit import Threat, TransitWorld
 from uav_coop.sim.world import Reading, World
 from uav_coop_msgs.msg import (
     Command,
@@ -215,21 +215,52 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
+def _marker(stamp: Time, ns: str, ident: int, kind: int, x: float, y: float, scale: float, color: ColorRGBA) -> Marker:
+    m = Marker()
+    m.header.stamp = stamp
+    m.header.frame_id = FRAME_ID
+    m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
+    m.pose.position = Point(x=x, y=y, z=0.0)
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = m.scale.z = scale
+    m.color = color
+    m.lifetime = Duration(sec=0, nanosec=0)
+    return m
+
+
+def transit_markers(world: TransitWorld, stamp: Time) -> MarkerArray:
+    """Ground truth of the transit for a viewer: each UAV as an arrow along its heading
+    (grey once arrived), its ingress point, the known hostile areas (disks of their radius)
+    and the pop-up threat once it has appeared (red). Cells 1-based."""
+    out = MarkerArray()
+    for k, (c, _, r) in enumerate(world.spec.hostile):
+        out.markers.append(
+            _marker(stamp, "hostile", k, Marker.CYLINDER, c[0] + 1.0, c[1] + 1.0, 2 * r, _color(0.9, 0.4, 0.1, 0.3))
+        )
+    event = world.spec.popup
+    if event is not None and world.popup_active:
+        x, y = event.centre[0] + 1.0, event.centre[1] + 1.0
+        out.markers.append(
+            _marker(stamp, "popup", 0, Marker.CYLINDER, x, y, 2 * event.radius, _color(1.0, 0.0, 0.0, 0.5))
+        )
+    for k, goal in enumerate(world.goals):
+        color = _color(0.1, 0.8, 0.1) if world.arrived[k] else _color(0.2, 0.4, 0.9)
+        out.markers.append(_marker(stamp, "ingress_points", k, Marker.CUBE, goal[0] + 1.0, goal[1] + 1.0, 0.8, color))
+    for k, pose in enumerate(world.poses):
+        color = _color(0.5, 0.5, 0.5) if world.arrived[k] else _color(1.0, 0.6, 0.0)
+        m = _marker(stamp, "uavs", k, Marker.ARROW, pose.x + 1.0, pose.y + 1.0, 1.0, color)
+        m.pose.orientation.z, m.pose.orientation.w = math.sin(pose.theta / 2), math.cos(pose.theta / 2)
+        m.scale.y = m.scale.z = 0.3
+        out.markers.append(m)
+    return out
+
+
 def truth_markers(scenario: Scenario, world: World, stamp: Time) -> MarkerArray:
     """Ground truth for a viewer: targets (green once found), prior peak centres, vehicles."""
     out = MarkerArray()
 
     def marker(ns: str, ident: int, kind: int, x: float, y: float, scale: float, color: ColorRGBA) -> Marker:
-        m = Marker()
-        m.header.stamp = stamp
-        m.header.frame_id = FRAME_ID
-        m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
-        m.pose.position = Point(x=x, y=y, z=0.0)
-        m.pose.orientation.w = 1.0
-        m.scale.x = m.scale.y = m.scale.z = scale
-        m.color = color
-        m.lifetime = Duration(sec=0, nanosec=0)
-        return m
+        return _marker(stamp, ns, ident, kind, x, y, scale, color)
 
     for t in scenario.truth.targets:
         found = t.peak in world.found_step

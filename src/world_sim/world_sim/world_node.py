@@ -565,7 +565,9 @@ class WorldNode(Node):
     def _publish_stats(self, stamp) -> None:
         for (s, r), counts in sorted(self.relay.counts.items()):
             self.link_pub.publish(conv.link_stats_to_msg(s, r, self.step, counts, stamp))
-        if not self.in_transit:
+        if self.in_transit and self.transit is not None:
+            self.marker_pub.publish(conv.transit_markers(self.transit, stamp))
+        else:
             self.marker_pub.publish(conv.truth_markers(self.search, self.world, stamp))
 
     def _finish(self) -> None:
