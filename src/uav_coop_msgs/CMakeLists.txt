@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Threat.msg"
   "msg/TransitReport.msg"
   "msg/ParetoFront.msg"
+  "msg/PlanPacket.msg"
   DEPENDENCIES std_msgs nav_msgs
 )
 

@@ -144,9 +144,9 @@ def test_the_wire_round_trip_is_idempotent_on_the_grid(x, y, theta):
 
 def test_transit_sizes_grow_with_what_they_carry():
     assert protocol.transit_report_size(True) == protocol.transit_report_size(False) + 32
-    small = protocol.ground_report_size([], protocol.PlanShape(1, (2,), 1))
-    large = protocol.ground_report_size([], protocol.PlanShape(1, (3,), 1))
-    assert large > small > protocol.ground_report_size([])
+    small = protocol.ground_report_size([], protocol.PlanShape(1, 2, 1))
+    large = protocol.ground_report_size([], protocol.PlanShape(1, 3, 1))
+    assert large == small + 8 and small > protocol.ground_report_size([])
 
 
 def test_transit_without_a_station_still_flies_in_process():

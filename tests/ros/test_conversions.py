@@ -294,13 +294,13 @@ def test_transit_messages_are_the_sizes_the_relay_charges():
         report = TransitReport(2, 7, Pose(3.25, 4.5, -1.0), False, with_threat)
         msg = agent_conv.transit_report_to_msg(report, agent_conv.sim_time(7, 1.0))
         assert len(serialize_message(msg)) == transit_report_size(report)
-    plan = ground_conv.plan_update_to_msg(update, ground_conv.sim_time(9, 1.0), 12.5)
+    plan = ground_conv.plan_update_to_packet(update, 12.5)
     for carried in (None, plan):
         ground = ground_conv.transit_ground_report_to_msg(4, 10, 10, (0, 24), carried, ground_conv.sim_time(10, 1.0))
         assert ground.phase == Observation.PHASE_TRANSIT
         assert len(serialize_message(ground)) == plan_update_size(None if carried is None else update)
         assert world_conv.plan_shape(ground) == (
-            None if carried is None else protocol.PlanShape(3, tuple(len(p) for p in update.paths.values()), 1)
+            None if carried is None else protocol.PlanShape(3, sum(len(p) for p in update.paths.values()), 1)
         )
 
 
@@ -309,7 +309,7 @@ def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
 
     from uav_coop.planning.dubins import Pose
     from uav_coop.sim.transit import TransitReport
-    from uav_coop_msgs.msg import ReferencePlan
+    from uav_coop_msgs.msg import PlanPacket, ReferencePlan
     from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 
     _, threat, update = _station_update()
@@ -330,6 +330,13 @@ def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
     assert list(plan.uav_ids) == [0, 1, 2] and plan.planned_step == 9 and plan.planning_ms == 12.5
     back = agent_conv.plan_update_from_msg(plan, 4)
     assert (back.revision, back.paths, back.threats, back.planned_step) == (1, update.paths, (threat,), 9)
+    packet = deserialize_message(serialize_message(ground_conv.plan_update_to_packet(update, 12.5)), PlanPacket)
+    assert list(packet.cells_x[: packet.path_ends[0]]) == [x + 1 for x, _ in update.paths[0]]
+    assert agent_conv.plan_update_from_packet(packet, 4).paths == update.paths
+    assert world_conv.paths_from_packet(packet) == [list(update.paths[k]) for k in sorted(update.paths)]
+    packet.path_ends = [packet.path_ends[0], packet.path_ends[0], packet.path_ends[2]]
+    with pytest.raises(ValueError, match=r"PlanPacket.path_ends\[1\]: .* does not end a non-empty path"):
+        agent_conv.plan_update_from_packet(packet, 4)
     plan.uav_ids = [0, 1, 7]
     with pytest.raises(ValueError, match=r"ReferencePlan.uav_ids\[2\]: 7 is not a UAV"):
         agent_conv.plan_update_from_msg(plan, 4)

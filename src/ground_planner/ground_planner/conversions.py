@@ -20,7 +20,15 @@ from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
 from uav_coop.sim.transit import PlanUpdate, Threat
-from uav_coop_msgs.msg import GroundReport, Observation, ParetoFront, RadioDelivery, ReferencePlan, TeamMessage
+from uav_coop_msgs.msg import (
+    GroundReport,
+    Observation,
+    ParetoFront,
+    PlanPacket,
+    RadioDelivery,
+    ReferencePlan,
+    TeamMessage,
+)
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
@@ -116,8 +124,27 @@ def plan_update_to_msg(update: PlanUpdate, stamp: Time, planning_ms: float) -> R
     )
 
 
+def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
+    """The replan as the station radios it: cell lists in UAV order, 1-based."""
+    msg = PlanPacket()
+    msg.revision = update.revision
+    msg.planned_step = update.planned_step
+    msg.planning_ms = float(planning_ms)
+    ids = sorted(update.paths)
+    msg.uav_ids = ids
+    ends, xs, ys = [], [], []
+    for uav in ids:
+        for x, y in update.paths[uav]:
+            xs.append(x + 1)
+            ys.append(y + 1)
+        ends.append(len(xs))
+    msg.path_ends, msg.cells_x, msg.cells_y = ends, xs, ys
+    msg.threats = [threat_to_msg(t) for t in update.threats]
+    return msg
+
+
 def transit_ground_report_to_msg(
-    sender: int, seq: int, step: int, cell: tuple[int, int], plan: ReferencePlan | None, stamp: Time
+    sender: int, seq: int, step: int, cell: tuple[int, int], plan: PlanPacket | None, stamp: Time
 ) -> GroundReport:
     """The station's transit packet for ``step``: its current plan, if it has one."""
     msg = GroundReport()

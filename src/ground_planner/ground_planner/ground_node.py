@@ -42,6 +42,7 @@ from uav_coop_msgs.msg import (
     MissionStatus,
     Observation,
     ParetoFront,
+    PlanPacket,
     RadioDelivery,
     ReferencePlan,
     TeamMessage,
@@ -88,7 +89,7 @@ class GroundNode(Node):
         self.last_step = -1
         self.phase = Observation.PHASE_TRANSIT if scenario.transit is not None else Observation.PHASE_SEARCH
         self.transit_station: TransitStation | None = None
-        self.plan_msg: ReferencePlan | None = None  # the replan, as radioed in every transit packet
+        self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
         self.finished = False
         latched = conv.qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
@@ -191,14 +192,14 @@ class GroundNode(Node):
         # seq = step: one packet per step, as the in-process runner numbers them
         self.radio_pub.publish(
             conv.transit_ground_report_to_msg(
-                self.station.station_id, step, step, self.station.cell, self.plan_msg, stamp
+                self.station.station_id, step, step, self.station.cell, self.plan_packet, stamp
             )
         )
 
     def _publish_replan(self, update: PlanUpdate, planning_ms: float) -> None:
         stamp = conv.sim_time(update.planned_step, self.step_period)
-        self.plan_msg = conv.plan_update_to_msg(update, stamp, planning_ms)
-        self.plan_pub.publish(self.plan_msg)
+        self.plan_packet = conv.plan_update_to_packet(update, planning_ms)
+        self.plan_pub.publish(conv.plan_update_to_msg(update, stamp, planning_ms))
         for uav, path in update.paths.items():
             self.path_pubs[uav].publish(conv.reference_path_to_msg(path, stamp))
         threat = update.threats[0]

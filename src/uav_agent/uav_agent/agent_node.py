@@ -275,8 +275,10 @@ class AgentNode(Node):
                 self.get_logger().error(f"ignored a malformed radio message ({k}): {exc}")
         for beacon in msg.ground_reports:
             for plan in beacon.plan:
+                if plan.revision <= agent.revision:
+                    continue  # the plan it flies already: no need to convert it again
                 try:
-                    update = conv.plan_update_from_msg(plan, self.n_uavs)
+                    update = conv.plan_update_from_packet(plan, self.n_uavs)
                 except ValueError as exc:
                     self.get_logger().error(f"ignored a malformed plan from the station: {exc}")
                     continue

@@ -28,7 +28,15 @@ from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeammateView, TeamReport
 from uav_coop.sim.ground import GroundReport as CoreGroundReport
 from uav_coop.sim.transit import PlanUpdate, Threat, TransitReport
-from uav_coop_msgs.msg import Command, GroundReport, Observation, ReferencePlan, TeammateEstimate, TeamMessage
+from uav_coop_msgs.msg import (
+    Command,
+    GroundReport,
+    Observation,
+    PlanPacket,
+    ReferencePlan,
+    TeammateEstimate,
+    TeamMessage,
+)
 from uav_coop_msgs.msg import Threat as ThreatMsg
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 
@@ -386,6 +394,26 @@ def plan_update_from_msg(msg: ReferencePlan, n_uavs: int) -> PlanUpdate:
             raise ValueError(f"ReferencePlan.uav_ids[{k}]: {uav} is not a UAV (0..{n_uavs - 1})")
         paths[int(uav)] = path_cells(path, f"ReferencePlan.paths[{k}]")
     threats = tuple(threat_from_msg(t, f"ReferencePlan.threats[{k}]") for k, t in enumerate(msg.threats))
+    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
+
+
+def plan_update_from_packet(msg: PlanPacket, n_uavs: int) -> PlanUpdate:
+    """The station's plan as radioed; ``ValueError`` naming the field if it is malformed."""
+    ends = [int(e) for e in msg.path_ends]
+    if len(ends) != len(msg.uav_ids) or len(msg.cells_x) != len(msg.cells_y):
+        raise ValueError(
+            f"PlanPacket: {len(msg.uav_ids)} uav_ids, {len(ends)} path_ends, "
+            f"{len(msg.cells_x)} cells_x and {len(msg.cells_y)} cells_y do not match"
+        )
+    paths, start = {}, 0
+    for k, (uav, end) in enumerate(zip(msg.uav_ids, ends, strict=True)):
+        if not 0 <= uav < n_uavs:
+            raise ValueError(f"PlanPacket.uav_ids[{k}]: {uav} is not a UAV (0..{n_uavs - 1})")
+        if not start < end <= len(msg.cells_x):
+            raise ValueError(f"PlanPacket.path_ends[{k}]: {end} does not end a non-empty path after cell {start}")
+        paths[int(uav)] = cells_from_msg(msg.cells_x[start:end], msg.cells_y[start:end], f"PlanPacket path {k}")
+        start = end
+    threats = tuple(threat_from_msg(t, f"PlanPacket.threats[{k}]") for k, t in enumerate(msg.threats))
     return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
 
 

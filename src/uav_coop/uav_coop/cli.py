@@ -233,6 +233,7 @@ def _print_transit(doc: dict[str, Any]) -> None:
         f"  transit: {doc['steps']} steps, {arrived}/{len(doc['arrived'])} arrived, team survival "
         f"{doc['team_survival']:.3f} (per UAV {', '.join(f'{s:.3f}' for s in doc['survival'])}), closest "
         f"approach {doc['min_separation']:.2f} cells, turn-limit violations {doc['turn_violations']}"
+        + (f"; {doc['timing']['steps_per_s']:.1f} steps/s" if doc.get("timing", {}).get("steps_per_s") else "")
     )
     popup = doc["popup"]
     if popup.get("scheduled"):

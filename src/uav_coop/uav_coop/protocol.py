@@ -141,11 +141,11 @@ def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> i
 
 @dataclass(frozen=True)
 class PlanShape:
-    """What sizes a ``ReferencePlan``: the UAVs in it, each one's path length (poses), and
-    the threats it avoids."""
+    """What sizes a ``PlanPacket``: the UAVs in it, their paths' cells in all, and the
+    threats it avoids."""
 
     n_uavs: int
-    path_lengths: tuple[int, ...]
+    n_cells: int
     n_threats: int
 
 
@@ -166,24 +166,16 @@ def ground_report_size(relayed: list[tuple[int, int]], plan: PlanShape | None = 
     cdr.put(1)  # phase
     cdr.put(4)  # plan: length
     if plan is not None:
-        cdr.header(frame_id)
         cdr.put(4)  # revision
-        for _ in range(3):  # lambdas, objectives, survival
-            cdr.sequence(8, plan.n_uavs)
-        cdr.put(8)  # potential
-        cdr.put(4)  # paths: length
-        for length in plan.path_lengths:
-            cdr.header(frame_id)
-            cdr.put(4)  # poses: length
-            for _ in range(length):
-                cdr.header(frame_id)
-                cdr.put(8, 7)  # position, orientation
-        cdr.put(4)  # threats: length
-        for _ in range(plan.n_threats):
-            cdr.put(8, 4)
         cdr.put(4)  # planned_step
         cdr.put(8)  # planning_ms
         cdr.sequence(2, plan.n_uavs)  # uav_ids
+        cdr.sequence(4, plan.n_uavs)  # path_ends
+        cdr.sequence(4, plan.n_cells)  # cells_x
+        cdr.sequence(4, plan.n_cells)  # cells_y
+        cdr.put(4)  # threats: length
+        for _ in range(plan.n_threats):
+            cdr.put(8, 4)
     return 4 + cdr.offset
 
 

@@ -11,5 +11,5 @@ int32 cell_x                # the station's cell, 1-based
 int32 cell_y
 TeamMessage[] relayed       # the UAV reports heard since the previous transmission, in the order heard
 uint8 phase                 # Observation.PHASE_*
-ReferencePlan[<=1] plan     # transit phase: the station's current plan once it has replanned,
+PlanPacket[<=1] plan        # transit phase: the station's current plan once it has replanned,
                             #   in every packet (a lost packet is made good by the next one)

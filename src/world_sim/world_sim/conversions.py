@@ -10,7 +10,6 @@ from collections.abc import Sequence
 
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
-from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
@@ -30,6 +29,7 @@ from uav_coop_msgs.msg import (
     LinkStats,
     MissionStatus,
     Observation,
+    PlanPacket,
     RadioDelivery,
     TeamMessage,
     TransitReport,
@@ -149,12 +149,21 @@ def plan_shape(report: GroundReport) -> protocol.PlanShape | None:
     if not report.plan:
         return None
     plan = report.plan[0]
-    return protocol.PlanShape(len(plan.uav_ids), tuple(len(p.poses) for p in plan.paths), len(plan.threats))
+    return protocol.PlanShape(len(plan.uav_ids), len(plan.cells_x), len(plan.threats))
 
 
-def cells_from_path(path: Path) -> list[tuple[int, int]]:
-    """A reference path's cells, 0-based (its poses stand on 1-based cell centres)."""
-    return [(round(p.pose.position.x) - 1, round(p.pose.position.y) - 1) for p in path.poses]
+def paths_from_packet(packet: PlanPacket) -> list[list[tuple[int, int]]]:
+    """A radioed plan's paths, cells 0-based, in its UAV order (for the record)."""
+    out, start = [], 0
+    for end in packet.path_ends:
+        out.append(
+            [
+                (int(x) - 1, int(y) - 1)
+                for x, y in zip(packet.cells_x[start:end], packet.cells_y[start:end], strict=True)
+            ]
+        )
+        start = end
+    return out
 
 
 def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts, stamp: Time) -> LinkStats:

@@ -396,7 +396,7 @@ class WorldNode(Node):
         replan_ms = 0.0
         planned_step = None
         if self.station_plan is not None:
-            replanned = [conv.cells_from_path(p) for p in self.station_plan.paths]
+            replanned = conv.paths_from_packet(self.station_plan)
             replan_ms = float(self.station_plan.planning_ms)
             planned_step = int(self.station_plan.planned_step)
         self.transit_result = transit_result(

@@ -500,8 +500,8 @@ def plan_update_size(update: PlanUpdate | None) -> int:
 
 
 def plan_shape(update: PlanUpdate) -> protocol.PlanShape:
-    """What sizes the plan's message: UAVs in it, each path's length, threats."""
-    return protocol.PlanShape(len(update.paths), tuple(len(p) for p in update.paths.values()), len(update.threats))
+    """What sizes the plan's radio packet: UAVs in it, their paths' cells, threats."""
+    return protocol.PlanShape(len(update.paths), sum(len(p) for p in update.paths.values()), len(update.threats))
 
 
 def run_transit(
