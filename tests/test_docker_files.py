@@ -21,7 +21,9 @@ def repo_command(argv):
 def test_compose_services_run_repo_scripts_with_valid_options():
     compose = yaml.safe_load((REPO / "docker" / "compose.yaml").read_text())
     services = compose["services"]
-    assert set(services) == {"world", "uav0", "uav1", "uav2", "uav3"}
+    assert set(services) == {"world", "ground", "uav0", "uav1", "uav2", "uav3"}
+    scenarios = {argv[argv.index("--scenario") + 1] for argv in (s["command"] for s in services.values())}
+    assert len(scenarios) == 1  # every node flies the same mission
     domains = set()
     for name, service in services.items():
         argv = service["command"]
