@@ -384,3 +384,19 @@ def test_transit_markers_show_uavs_along_their_heading_and_the_popup_once_it_app
     assert (arrow.pose.position.x, arrow.pose.position.y) == (1.0, 20.0)
     assert 2 * math.atan2(arrow.pose.orientation.z, arrow.pose.orientation.w) == world.poses[1].theta
     assert after[("uavs", 2)].color.r == after[("uavs", 2)].color.g  # arrived: grey
+
+
+def test_the_flown_curve_is_published_one_based_facing_ahead():
+    import math
+
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.planning.smoothing import SmoothingConfig, smooth_path
+
+    curve = smooth_path([(0, 0), (5, 0), (5, 5)], Pose(0.0, 0.0, 0.0), SmoothingConfig(radius=1.0))
+    points = np.array([(p.x, p.y) for p in curve])
+    msg = agent_conv.curve_to_msg(points, agent_conv.sim_time(3, 1.0))
+    assert len(msg.poses) == len(curve) and msg.header.frame_id == protocol.FRAME_ID
+    assert (msg.poses[0].pose.position.x, msg.poses[0].pose.position.y) == (1.0, 1.0)
+    for pose, p in zip(msg.poses[:-1], curve[:-1], strict=True):
+        yaw = 2 * math.atan2(pose.pose.orientation.z, pose.pose.orientation.w)
+        assert math.cos(yaw - p.theta) > 0.9  # faces along the curve

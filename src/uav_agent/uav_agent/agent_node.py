@@ -31,7 +31,7 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ingress import search_scenario
-from uav_coop.sim.transit import TransitAgent, transit_foraging
+from uav_coop.sim.transit import TransitAgent, transit_foraging, transit_smoothing
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
@@ -204,10 +204,24 @@ class AgentNode(Node):
             self.get_logger().error(f"ignored a malformed reference plan: {exc}")
             return
         self.transit_agent = TransitAgent(
-            self.uav_id, self.scenario, path, transit_foraging(spec), self.teammate_policy
+            self.uav_id,
+            self.scenario,
+            path,
+            transit_foraging(spec),
+            self.teammate_policy,
+            smoothing=transit_smoothing(spec),
         )
+        self.curve_pub = self.create_publisher(
+            Path, protocol.reference_curve_topic(self.uav_id), conv.qos_profile(protocol.LATCHED)
+        )
+        self._publish_curve()
         self._create_endpoints()
         self.get_logger().info(f"reference path loaded ({len(path)} cells); ready for take-off")
+
+    def _publish_curve(self) -> None:
+        """The curve it flies now, latched (at take-off and after taking a replan)."""
+        assert self.transit_agent is not None
+        self.curve_pub.publish(conv.curve_to_msg(self.transit_agent.flyer.reference.points, self._stamp()))
 
     def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
@@ -285,6 +299,7 @@ class AgentNode(Node):
                 before = agent.revision
                 agent.receive_plan(update, int(msg.step))
                 if agent.revision != before:
+                    self._publish_curve()
                     self.get_logger().info(
                         f"step {msg.step}: took the station's plan revision {agent.revision} "
                         f"(planned at step {update.planned_step})"

@@ -417,6 +417,24 @@ def plan_update_from_packet(msg: PlanPacket, n_uavs: int) -> PlanUpdate:
     return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
 
 
+def curve_to_msg(points: np.ndarray, stamp: Time) -> Path:
+    """The curve a UAV flies (points in 0-based cells, shape (n, 2)) as a path in the map
+    frame (1-based cells, 1 cell = 1 m), each pose facing the next point."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    yaw = 0.0
+    for k, (x, y) in enumerate(points):
+        if k + 1 < len(points) and (points[k + 1][0] != x or points[k + 1][1] != y):
+            yaw = math.atan2(points[k + 1][1] - y, points[k + 1][0] - x)
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position.x, pose.pose.position.y = float(x) + 1.0, float(y) + 1.0
+        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        msg.poses.append(pose)
+    return msg
+
+
 def transit_command_to_msg(uav_id: int, step: int, turn: float, revision: int, stamp: Time) -> Command:
     msg = Command()
     msg.header.stamp = stamp

@@ -225,5 +225,10 @@ REFERENCE_PLAN_TOPIC = f"{GROUND_NS}/reference_plan"
 PARETO_FRONT_TOPIC = f"{GROUND_NS}/pareto_front"
 
 
+def reference_curve_topic(uav_id: int) -> str:
+    """The curve UAV N flies in the transit: its reference path smoothed for its turn limit."""
+    return f"{uav_ns(uav_id)}/reference_curve"
+
+
 def reference_path_topic(uav_id: int) -> str:
     return f"{uav_ns(uav_id)}/reference_path"

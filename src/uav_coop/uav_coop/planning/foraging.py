@@ -91,17 +91,16 @@ class Reference:
 
     def progress(self, x: Vec, near: float, window: float) -> float:
         """Arc length of the point of the path closest to ``x`` within ``near ± window``
-        (a window keeps a path that doubles back from snapping ahead)."""
-        best, best_d = near, math.inf
-        for k in range(len(self.seg_len)):
-            if self.cum[k + 1] < near - window or self.cum[k] > near + window or self.seg_len[k] == 0:
-                continue
-            a, b = self.points[k], self.points[k + 1]
-            f = float(np.clip(np.dot(x - a, b - a) / self.seg_len[k] ** 2, 0.0, 1.0))
-            d = float(np.hypot(*(a + f * (b - a) - x)))
-            if d < best_d:
-                best, best_d = float(self.cum[k] + f * self.seg_len[k]), d
-        return best
+        (a window keeps a path that doubles back from snapping ahead); the first such
+        segment on a tie."""
+        idx = np.nonzero((self.cum[1:] >= near - window) & (self.cum[:-1] <= near + window) & (self.seg_len > 0))[0]
+        if idx.size == 0:
+            return near
+        a, ab = self.points[idx], self.points[idx + 1] - self.points[idx]
+        f = np.clip(((x - a) * ab).sum(axis=1) / self.seg_len[idx] ** 2, 0.0, 1.0)
+        gap = a + f[:, None] * ab - x
+        j = int(np.argmin(np.hypot(gap[:, 0], gap[:, 1])))
+        return float(self.cum[idx[j]] + f[j] * self.seg_len[idx[j]])
 
 
 Gradient = tuple[FloatGrid, FloatGrid]

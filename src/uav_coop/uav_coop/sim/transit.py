@@ -58,6 +58,7 @@ from uav_coop.planning.pareto import (
     pareto_paths,
 )
 from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_grid
+from uav_coop.planning.smoothing import SmoothingConfig, smooth_path
 from uav_coop.scenario import Scenario, TransitSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.relay import Relay
@@ -357,6 +358,7 @@ class TransitAgent:
         policy: str,
         known: FloatGrid | None = None,
         seed: int | None = None,
+        smoothing: SmoothingConfig | None = None,
     ) -> None:
         spec = scenario.transit
         if spec is None:
@@ -370,12 +372,10 @@ class TransitAgent:
         self.config = config
         self.policy = policy
         self.width, self.height = scenario.public.width, scenario.public.height
+        self.smoothing = smoothing
         goal = spec.goals[uav_id]
-        self.flyer = Flyer(
-            start_pose(scenario, uav_id),
-            Reference([(float(x), float(y)) for x, y in reference]),
-            (float(goal[0]), float(goal[1])),
-        )
+        pose = start_pose(scenario, uav_id)
+        self.flyer = Flyer(pose, self._reference(reference, pose), (float(goal[0]), float(goal[1])))
         self.knows = known_hazard(scenario) if known is None else known
         self._gradient: Gradient | None = None
         self.rng = np.random.default_rng([scenario.seed if seed is None else seed, 7, uav_id])
@@ -426,10 +426,17 @@ class TransitAgent:
         for threat in update.threats:
             self.learn(threat)
 
+    def _reference(self, path: Sequence[Cell], pose: Pose) -> Reference:
+        """The path from where the UAV is (its first cell replaced by the pose), smoothed
+        into a Dubins-feasible curve from the UAV's pose if ``smoothing`` is set."""
+        if self.smoothing is not None:
+            return Reference([(p.x, p.y) for p in smooth_path(path, pose, self.smoothing)])
+        return Reference([(pose.x, pose.y), *((float(x), float(y)) for x, y in path[1:])])
+
     def adopt(self, path: Sequence[Cell], step: int) -> None:
         """Fly a new reference from where the UAV is (it was planned from an older pose)."""
         f = self.flyer
-        f.reference = Reference([(f.pose.x, f.pose.y), *((float(x), float(y)) for x, y in path[1:])])
+        f.reference = self._reference(path, f.pose)
         f.progress = 0.0
         self.adopted = step
 
@@ -511,13 +518,16 @@ def run_transit(
     comms: CommsSpec | None = None,
     teammates: str | None = None,
     world_out: list[TransitWorld] | None = None,
+    smooth: bool = True,
 ) -> TransitResult:
     """Fly the scenario's transit phase: one :class:`TransitAgent` per UAV, the
     :class:`TransitWorld` and, with ``ground:``, the :class:`TransitStation`, in the lock-step
     exchange of the ROS system (sense → observe → radio → relay → decide → advance).
     ``comms`` and ``teammates`` (naive, olfo) override the scenario's links and teammate
     policy. Deterministic: the channel draws and the sensing errors (if any) are seeded by
-    the scenario's seed. ``world_out`` receives the final world (for an ingress)."""
+    the scenario's seed. ``world_out`` receives the final world (for an ingress).
+    ``smooth``: the UAVs fly their reference paths smoothed into Dubins-feasible curves
+    (:mod:`uav_coop.planning.smoothing`); ``False``: the grid polylines."""
     spec = scenario.transit
     if spec is None:
         raise ValueError(f"scenario {scenario.name} has no transit: section")
@@ -533,7 +543,8 @@ def run_transit(
     plan_s = time.perf_counter() - t0
     world = TransitWorld(scenario, foraging)
     n = world.n
-    agents = [TransitAgent(k, scenario, plan.paths[k], foraging, policy, known) for k in range(n)]
+    smoothing = transit_smoothing(spec) if smooth else None
+    agents = [TransitAgent(k, scenario, plan.paths[k], foraging, policy, known, smoothing=smoothing) for k in range(n)]
     ground = scenario.ground
     relay: Relay[TransitReport | PlanUpdate] = Relay(links, scenario.seed, n, None if ground is None else ground.comms)
     station = None if ground is None else TransitStation(scenario, pareto, known)
@@ -595,6 +606,11 @@ def run_transit(
 def transit_foraging(spec: TransitSpec) -> ForagingConfig:
     """The foraging gains with the scenario's Dubins limits."""
     return ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
+
+
+def transit_smoothing(spec: TransitSpec) -> SmoothingConfig:
+    """Reference smoothing for the scenario's minimum turn radius."""
+    return SmoothingConfig(radius=spec.min_turn_radius)
 
 
 def transit_result(
