@@ -180,15 +180,13 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     return msg
 
 
-def transit_status_to_msg(
+def _status(
     scenario: Scenario, step: int, live: Sequence[int], lost: Sequence[int], late_commands: int, stamp: Time
 ) -> MissionStatus:
-    """Mission status during the transit (ingress) phase: step counts the transit's steps."""
     msg = MissionStatus()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.scenario = scenario.name
-    msg.phase = Observation.PHASE_TRANSIT
     msg.step = step
     msg.k_max = scenario.public.k_max
     msg.state = MissionStatus.STATE_RUNNING
@@ -200,23 +198,25 @@ def transit_status_to_msg(
     return msg
 
 
+def transit_status_to_msg(
+    scenario: Scenario, step: int, live: Sequence[int], lost: Sequence[int], late_commands: int, stamp: Time
+) -> MissionStatus:
+    """Mission status during the transit (ingress) phase: step counts the transit's steps."""
+    msg = _status(scenario, step, live, lost, late_commands, stamp)
+    msg.phase = Observation.PHASE_TRANSIT
+    return msg
+
+
 def mission_status_to_msg(
     scenario: Scenario, world: World, done: bool, late_commands: int, stamp: Time
 ) -> MissionStatus:
-    msg = MissionStatus()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.scenario = scenario.name
-    msg.step = world.step
-    msg.k_max = scenario.public.k_max
+    msg = _status(
+        scenario, world.step, sorted(set(world.states) - world.lost), sorted(world.lost), late_commands, stamp
+    )
+    msg.phase = Observation.PHASE_SEARCH
     msg.state = MissionStatus.STATE_DONE if done else MissionStatus.STATE_RUNNING
     msg.targets_found = len(world.found_step)
-    msg.targets_total = len(scenario.truth.targets)
     msg.credits = world.credits
-    msg.max_credits = sum(t.priority for t in scenario.truth.targets)
-    msg.live_uavs = sorted(set(world.states) - world.lost)
-    msg.lost_uavs = sorted(world.lost)
-    msg.late_commands = late_commands
     return msg
 
 
