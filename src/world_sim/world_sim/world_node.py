@@ -334,7 +334,7 @@ class WorldNode(Node):
             self._end_transit()
         k = self.world.step
         self.step_started = time.monotonic()
-        if k == 0 and self.transit is None:
+        if k == 0:  # the search's own CPU per step (a transit's is in its timing)
             self.cpu_at_step0 = time.process_time()
         self.readings = {r.vehicle_id: r for r in self.world.sense()}
         over = self._mission_over()
@@ -410,6 +410,8 @@ class WorldNode(Node):
             {"offline_plan_s": round(self.transit_plan_s, 4), "replan_ms": round(replan_ms, 3)},
         )
         self.transit_step_seconds = list(self.step_seconds)
+        cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(len(self.transit_step_seconds), 1)
+        self.transit_result.timing["world_cpu_ms_per_step"] = round(cpu_ms, 3)
         before = set(self.world.lost)
         place(self.world, search_starts(t))
         stamp = self._stamp(t.step)
