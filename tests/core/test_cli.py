@@ -95,3 +95,22 @@ def test_a_negative_or_malformed_seed_is_refused_by_name(tmp_path, args):
     proc = run_cli(*args, "--out", str(tmp_path / "out"))
     assert proc.returncode == 2 and "--seed: must be a non-negative integer" in proc.stderr
     assert "Traceback" not in proc.stderr and not (tmp_path / "out").exists()
+
+
+def test_run_on_an_ingress_flies_the_transit_first_and_check_names_it(tmp_path, capsys):
+    import json
+
+    from uav_coop.cli import main
+
+    assert main(["check", "ingress"]) == 0
+    assert "transit first (ingress then search)" in capsys.readouterr().out
+    assert main(["check", "transit", "--ros"]) == 2
+    assert "ground: is required with transit: in the ROS system" in capsys.readouterr().err
+    assert main(["run", "ingress", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.index("transit:") < out.index("steps 1") and "avoided: yes" in out
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["transit"]["turn_violations"] == 0 and doc["all_found"]
+    assert (tmp_path / "transit.png").exists() and (tmp_path / "trajectories.png").exists()
+    assert main(["report", str(tmp_path / "results.json"), "--scenario", "ingress", "--out", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "transit.png").exists()

@@ -316,9 +316,22 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(
         f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
         f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, "
-        f"links {scenario.comms.describe()}{station}, teammates {scenario.teammates.policy}: valid"
+        f"links {scenario.comms.describe()}{station}, teammates {scenario.teammates.policy}"
+        f"{_transit_summary(scenario)}: valid"
     )
     return 0
+
+
+def _transit_summary(scenario: Scenario) -> str:
+    spec = scenario.transit
+    if spec is None:
+        return ""
+    popup = "no pop-up" if spec.popup is None else f"a pop-up threat at step {spec.popup.step}"
+    return (
+        f", transit first (ingress then search): {len(spec.hostile)} hostile areas, {len(spec.popup_areas)} "
+        f"possible pop-up areas, {popup}, Dubins speed {spec.speed:g} cells/step and turn radius "
+        f"{spec.min_turn_radius:g} cells, at most {spec.max_steps} steps"
+    )
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -412,7 +425,9 @@ def build_parser() -> argparse.ArgumentParser:
         "run",
         help="run one mission and plot it",
         description="Run one mission on SCENARIO, write results.json and trajectories.png "
-        "to --out, print a summary with the physical lower bounds.",
+        "to --out, print a summary with the physical lower bounds. A scenario with a transit: "
+        "section (e.g. ingress) is ingress then search: the transit phase first (also written "
+        "to transit.png), then the search from the ingress points.",
     )
     run.add_argument(
         "scenario", help=f"scenario file (YAML) or the name of a built-in scenario ({', '.join(BUILTIN_SCENARIOS)})"
