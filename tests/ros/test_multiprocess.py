@@ -181,7 +181,7 @@ def test_topic_echo_shows_link_truth_and_predictor_state_during_a_lossy_mission(
 
 def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
     """start_ground.sh on the transit scenario, then topic.sh as a late joiner: the latched
-    plan and a UAV's reference path arrive."""
+    plan, a UAV's reference path and the Pareto set arrive."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     ground = subprocess.Popen(
         [str(WS / "start_ground.sh"), "--scenario", "transit"],
@@ -206,6 +206,13 @@ def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
             text=True,
             timeout=120,
         )
+        front = subprocess.run(
+            [str(WS / "topic.sh"), "echo", "/ground/pareto_front", "--once"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     finally:
         os.killpg(ground.pid, signal.SIGTERM)
         ground.wait(timeout=30)
@@ -213,6 +220,7 @@ def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
     for field in ("revision: 0", "lambdas:", "objectives:", "survival:", "potential:", "paths:"):
         assert field in plan.stdout, plan.stdout[:2000]
     assert path.returncode == 0 and "poses:" in path.stdout, path.stderr
+    assert front.returncode == 0 and "sweep_size: 8" in front.stdout and "solutions:" in front.stdout, front.stderr
 
 
 def watch_status(domain, until, timeout):
