@@ -1,7 +1,12 @@
-"""In-process transit mission (seed 000 §4): offline Pareto reference paths, online
-foraging refinement by Dubins cars, and a pop-up threat that appears in flight, is detected
-only when a UAV comes within its detection range, enters what the team knows at once and
-triggers a replan of the remaining paths.
+"""The transit phase (seed 000 §4): offline Pareto reference paths, online foraging
+refinement by Dubins cars, and a pop-up threat that appears in flight, is detected only
+when a UAV comes within its detection range, enters what the team knows and triggers a
+replan of the remaining paths.
+
+Three parts, shared by the in-process runner :func:`run_transit` and the ROS nodes:
+:class:`TransitWorld` (the truth; the world node), :class:`TransitAgent` (one UAV; the UAV
+node) and :class:`TransitStation` (the replan; the ground node). Each UAV flies its
+reference path smoothed into a Dubins-feasible curve (:mod:`uav_coop.planning.smoothing`).
 
 The UAVs plan on what they know: the known hostile areas plus the pop-up areas' expected
 hazard, and the pop-up threat once detected. They survive by the truth: the hostile areas
