@@ -1,6 +1,8 @@
 """The transit study (issue: Pareto path planning, item 7; seed 000's experiment): the
 built-in transit mission under communication ranges 5, 10, 15, 25 cells and unlimited, with
-no loss and with 50 % bursty loss (10 channel seeds), naive vs OLFO teammates.
+no loss and with 50 % bursty loss (10 channel seeds), naive vs OLFO teammates, with the
+pop-up news global (no station) or carried by a ground station over lossy links (the plot
+shows the former).
 
 Writes results/transit_study.{json,md} and results/transit_study.png.
 Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_transit.py [--seeds N] [--workers N]
@@ -23,7 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from uav_coop.studies.comms_study import strict_json
-from uav_coop.studies.transit_study import TransitStudyConfig, run_study, summarise, summary_markdown
+from uav_coop.studies.transit_study import STATION_RANGE, TransitStudyConfig, run_study, summarise, summary_markdown
 
 HERE = Path(__file__).resolve().parent
 
@@ -35,7 +37,8 @@ def plot(summary: list[dict], path: Path) -> Path:
     for loss in sorted({s["loss"] for s in summary}):
         for policy, style in (("naive", "--"), ("olfo", "-")):
             pts = sorted(
-                (s for s in summary if s["loss"] == loss and s["teammates"] == policy), key=lambda s: s["range"]
+                (s for s in summary if s["loss"] == loss and s["teammates"] == policy and not s["station"]),
+                key=lambda s: s["range"],
             )
             xs = [cap if math.isinf(s["range"]) else s["range"] for s in pts]
             label = f"{policy}, loss {100 * loss:.0f} %"
@@ -78,7 +81,10 @@ def main() -> None:
     text = (
         "# Transit study\n\n"
         f"Built-in `transit` scenario; {len(rows)} flights in {wall:.0f} s on {args.workers} workers. Loss: "
-        "Gilbert–Elliott, bursts of 5 steps; lossy rows average over the channel seeds.\n\n" + summary_markdown(summary)
+        "Gilbert–Elliott, bursts of 5 steps; lossy rows average over the channel seeds. Pop-up news "
+        "*global*: known to all at detection, replanned at once; *station*: reported to a ground station at "
+        f"the west edge's middle whose links reach {STATION_RANGE:g} cells with the same loss, which replans "
+        "and radios the plan.\n\n" + summary_markdown(summary)
     )
     (out / "transit_study.md").write_text(text)
     plot(summary, out / "transit_study.png")
