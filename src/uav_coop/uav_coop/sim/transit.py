@@ -439,9 +439,12 @@ class TransitAgent:
         return Reference([(pose.x, pose.y), *((float(x), float(y)) for x, y in path[1:])])
 
     def adopt(self, path: Sequence[Cell], step: int) -> None:
-        """Fly a new reference from where the UAV is (it was planned from an older pose)."""
+        """Fly a new reference from where the UAV is. It was planned from an older pose (the
+        one the station heard), so the UAV joins it at its cell nearest to the UAV, not at
+        its start: a path that starts behind the UAV would turn it back."""
         f = self.flyer
-        f.reference = self._reference(path, f.pose)
+        gaps = [math.dist((f.pose.x, f.pose.y), cell) for cell in path]
+        f.reference = self._reference(path[gaps.index(min(gaps)) :], f.pose)
         f.progress = 0.0
         self.adopted = step
 
