@@ -87,6 +87,7 @@ world_ros=()  # recorded in results.json
 uav_args=(--scenario "$scenario")
 [ -n "$planner" ] && uav_args+=(--planner "$planner")
 [ -n "$teammates" ] && uav_args+=(--teammates "$teammates")
+[ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
 
 started=$(date +%s.%N)
 setsid "$WS/start_world.sh" "${world_args[@]}" > "$out/logs/world.log" 2>&1 &

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Start one UAV node (uav_agent) on the current ROS domain; usable alone, e.g. on its own host.
 #   ros2_ws/start_uav.sh ID [--scenario FILE|NAME] [--planner NAME] [--option KEY=VALUE ...]
-#                           [--teammates naive|olfo] [--publish-every N] [-- ROS_ARGS...]
+#                           [--teammates naive|olfo] [--publish-every N] [--seed N] [-- ROS_ARGS...]
 # The scenario must be the world's (the UAV reads only its public part).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -18,6 +18,7 @@ while [ $# -gt 0 ]; do
     --option) options+=("$2"); shift 2 ;;
     --publish-every) params+=(-p "publish_every:=$2"); shift 2 ;;
     --teammates) params+=(-p "teammate_policy:=$2"); shift 2 ;;
+    --seed) params+=(-p "seed:=$2"); shift 2 ;;
     --) shift; break ;;
     *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -68,6 +68,10 @@ def test_a_search_only_scenario_has_no_transit_to_fly():
         ),
         (lambda t: t["dubins"].update(min_turn_radius=0), "transit.dubins.min_turn_radius: must be positive"),
         (lambda t: t.update(wind=3), "transit.wind: unknown field"),
+        (lambda t: t.update(foraging={"k_r": -1}), "transit.foraging.k_r: must be >= 0, got -1"),
+        (lambda t: t.update(foraging={"r_s": 0}), "transit.foraging.r_s: must be positive"),
+        (lambda t: t.update(foraging={"gain": 2}), "transit.foraging.gain: unknown field (allowed: arrival_radius"),
+        (lambda t: t.update(foraging={"k_f": "big"}), "transit.foraging.k_f: must be a finite number"),
     ],
 )
 def test_bad_transit_sections_name_the_field(change, expected):
@@ -82,6 +86,21 @@ def test_the_transit_section_round_trips():
     scenario = load_scenario("transit")
     assert parse_scenario(scenario_to_dict(scenario)).transit == scenario.transit
     assert load_scenario("default").transit is None
+
+
+def test_the_scenario_sets_foraging_gains_and_sensing_errors_are_seeded():
+    from uav_coop.sim.transit import transit_foraging
+
+    doc = scenario_to_dict(load_scenario("transit"))
+    doc["transit"]["foraging"] = {"k_r": 0.0, "sensing_sigma": 0.2}
+    scenario = parse_scenario(doc, "noisy.yaml")
+    assert parse_scenario(scenario_to_dict(scenario)).transit == scenario.transit
+    config = transit_foraging(scenario.transit)
+    assert (config.k_r, config.sensing_sigma, config.k_p) == (0.0, 0.2, 0.02)  # the rest: defaults
+    noisy = run_transit(scenario)
+    assert without_timing(noisy) == without_timing(run_transit(scenario))  # same seed, same flight
+    assert noisy.trajectories != run_transit(replace(scenario, seed=5)).trajectories
+    assert noisy.turn_violations == 0
 
 
 def test_teammates_over_lossy_links_fly_from_what_got_through():

@@ -348,3 +348,25 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     assert back.paths == core.paths and back.threats == (threat,)
     assert agent_conv.plan_update_from_msg(plans[-1], 4).paths == core.paths  # the latched plan for viewers
     assert packets[2].plan[0] == plan  # the same plan in every packet
+
+
+def test_an_ingress_with_sensing_errors_and_a_seed_override_flies_the_core_mission(ros_context, tmp_path):
+    """World, ground station and UAVs in process on an ingress whose foraging draws sensing
+    errors: with the seed overridden on the world and on every UAV (as run_mission.sh
+    --seed does), the flight is the core's for that seed, bit for bit."""
+    from uav_coop.scenario import parse_scenario
+    from uav_coop.sim.ingress import run_ingress
+
+    doc = scenario_to_dict(load_scenario("ingress"))
+    doc["transit"]["foraging"] = {"sensing_sigma": 0.1}
+    doc["k_max"] = 60  # the transit is the point here; a short search
+    ref = write(tmp_path, parse_scenario(doc, "noisy.yaml"))
+    seed = [Parameter("seed", value=3)]
+    result, finished = fly(ros_context, ref, 4, world_params=seed, agent_params=seed, deadline_s=240.0, ground=True)
+    core = run_ingress(replace(load_scenario(ref), seed=3)).mission_dict()
+    transit = result.to_dict()["transit"]
+    for key in ("trajectories", "popup", "survival", "arrival_step"):
+        assert transit[key] == core["transit"][key], key
+    assert result.to_dict()["vehicles"] == core["vehicles"] and all(finished[:4])
+    other = run_ingress(replace(load_scenario(ref), seed=4)).mission_dict()
+    assert other["transit"]["trajectories"] != transit["trajectories"]  # the seed matters

@@ -107,6 +107,15 @@ class AgentNode(Node):
                 integer_range=[IntegerRange(from_value=-1, to_value=8, step=1)],
             ),
         )
+        self.declare_parameter(
+            "seed",
+            -1,
+            ParameterDescriptor(
+                description="seed of the UAV's own random draws (the foraging model's sensing errors); -1: the "
+                "scenario's, as the world's seed parameter",
+                integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)],
+            ),
+        )
         self.add_on_set_parameters_callback(self._refuse_changes)
 
         uav_id = self.get_parameter("uav_id").value
@@ -140,6 +149,8 @@ class AgentNode(Node):
         self.scenario = scenario
         self.n_uavs = len(scenario.public.vehicles)
         self.teammate_policy = teammates.policy
+        seed = int(self.get_parameter("seed").value)
+        self.seed = scenario.seed if seed < 0 else seed
         self.transit_agent: TransitAgent | None = None
         self.phase = Observation.PHASE_SEARCH if scenario.transit is None else Observation.PHASE_TRANSIT
         self.last_stamp = conv.sim_time(0, self.step_period)
@@ -209,6 +220,7 @@ class AgentNode(Node):
             path,
             transit_foraging(spec),
             self.teammate_policy,
+            seed=self.seed,
             smoothing=transit_smoothing(spec),
         )
         self.curve_pub = self.create_publisher(

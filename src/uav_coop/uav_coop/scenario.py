@@ -115,6 +115,9 @@ class TransitSpec:
     min_turn_radius: float
     lambdas: tuple[float, ...]
     max_steps: int
+    #: Gains of the foraging model (eq. 3) that the scenario sets, as (name, value) pairs
+    #: (see ``FORAGING_GAINS``); the others keep their defaults.
+    foraging: tuple[tuple[str, float], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         def point(c: tuple[float, float]) -> list[float]:
@@ -130,6 +133,8 @@ class TransitSpec:
             "lambdas": list(self.lambdas),
             "max_steps": self.max_steps,
         }
+        if self.foraging:
+            doc["foraging"] = dict(self.foraging)
         if self.popup is not None:
             e = self.popup
             doc["popup"] = {
@@ -397,6 +402,21 @@ def _point(
     return (x - 1, y - 1)
 
 
+#: The foraging gains a scenario may set (``transit.foraging``), each with whether it must be
+#: positive (else >= 0): uav_coop.planning.foraging.ForagingConfig's fields.
+FORAGING_GAINS = {
+    "k_p": False,
+    "k_v": False,
+    "k_r": False,
+    "r_s": True,
+    "k_f": False,
+    "risk_weight": False,
+    "lookahead": True,
+    "arrival_radius": True,
+    "sensing_sigma": False,
+}
+
+
 def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | None, n: int) -> TransitSpec | None:
     """The ``transit`` section (absent: a search-only mission)::
 
@@ -408,8 +428,9 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
       dubins: {speed: 0.5, min_turn_radius: 1.5}   # cells per step, cells
       lambdas: [0.5, 0.5]                     # Pareto coefficients, each in (0, 1)
       max_steps: 400
+      foraging: {k_r: 3.0, sensing_sigma: 0.1}  # eq. 3's gains (FORAGING_GAINS), all optional
     """
-    allowed = {"goals", "hostile", "popup_areas", "popup", "dubins", "lambdas", "max_steps"}
+    allowed = {"goals", "hostile", "popup_areas", "popup", "dubins", "lambdas", "max_steps", "foraging"}
     if raw is None or check.mapping(raw, "transit", allowed) is None:
         return None
     ok = True
@@ -509,6 +530,21 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
             if ok and all(v is not None for v in values):
                 lambdas = tuple(float(v) for v in values)  # type: ignore[arg-type]
     max_steps = check.integer(raw.get("max_steps", 400), "transit.max_steps", minimum=1)
+    foraging: list[tuple[str, float]] = []
+    if raw.get("foraging") is not None:
+        gains = raw["foraging"]
+        if check.mapping(gains, "transit.foraging", set(FORAGING_GAINS)) is None:
+            ok = False
+        else:
+            for name in sorted(set(gains) & set(FORAGING_GAINS)):  # unknown names: failed above
+                value = check.number(gains[name], f"transit.foraging.{name}", positive=FORAGING_GAINS[name])
+                if value is None:
+                    ok = False
+                elif value < 0:
+                    check.fail(f"transit.foraging.{name}", f"must be >= 0, got {value:g}")
+                    ok = False
+                else:
+                    foraging.append((name, value))
     if not ok or max_steps is None:
         return None
     return TransitSpec(
@@ -520,6 +556,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
         radius_min,
         lambdas,
         max_steps,
+        tuple(foraging),
     )
 
 

@@ -612,8 +612,10 @@ def run_transit(
 
 
 def transit_foraging(spec: TransitSpec) -> ForagingConfig:
-    """The foraging gains with the scenario's Dubins limits."""
-    return ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius)
+    """The foraging gains (the scenario's ``transit.foraging``, defaults otherwise) with the
+    scenario's Dubins limits."""
+    gains: dict[str, Any] = dict(spec.foraging)
+    return ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius, **gains)
 
 
 def transit_smoothing(spec: TransitSpec) -> SmoothingConfig:
