@@ -39,6 +39,12 @@ def test_the_default_ingress_finds_every_target_within_the_turn_limit_and_avoids
     # the station replanned from a report that travelled; every UAV took the plan later
     assert popup["replanned_step"] >= popup["detected_step"]
     assert all(a is not None and a > popup["replanned_step"] for a in popup["adopted_step"])
+    # the detector radios the threat at once; the others from the step after they took the plan
+    knew, detector = popup["knew_step"], popup["detected_by"]
+    assert knew[detector] == popup["detected_step"] and popup["avoidance_latency_steps"][detector] == 0
+    for k, adopted in enumerate(popup["adopted_step"]):
+        if k != detector:
+            assert knew[k] == adopted + 1 and popup["avoidance_latency_steps"][k] == adopted + 1 - knew[detector]
     assert result.all_found and result.credits == result.max_credits
     # the search starts at the ingress points (the transit goals)
     goals = [[x + 1, y + 1] for x, y in scenario.transit.goals]

@@ -54,6 +54,9 @@ def fly(seed: int) -> dict[str, Any]:
         "adopted_step": adopted,
         "first_plan_packet_lost": replanned is not None and any(a is None or a > replanned + 1 for a in adopted),
         "popup_avoided": popup["avoided"],
+        "all_knew_after": None
+        if any(a is None for a in popup["avoidance_latency_steps"])
+        else max(popup["avoidance_latency_steps"]),
         "replan_ms": transit["timing"]["replan_ms"],
         "search_steps": result.steps,
         "all_found": result.all_found,
@@ -94,6 +97,7 @@ def markdown(rows: list[dict[str, Any]], ros: dict[str, Any] | None, wall: float
         return f"{sum(bool(r[key]) for r in rows)}/{n}"
 
     delays = [a - r["replanned_step"] for r in rows if r["replanned_step"] is not None for a in r["adopted_step"]]
+    knew = [r["all_knew_after"] for r in rows if r["all_knew_after"] is not None]
     lines = [
         "# Ingress then search",
         "",
@@ -102,14 +106,16 @@ def markdown(rows: list[dict[str, Any]], ros: dict[str, Any] | None, wall: float
         "",
         "| seeds | all arrived | all targets found | pop-up avoided | turn violations | first plan packet lost "
         "| team survival (mean, min) | closest approach (mean, min) | detection → replan steps (mean) "
-        "| replan → adoption steps (mean, max) | transit steps (mean) | search steps (mean) | replan ms (median) |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| replan → adoption steps (mean, max) | detection → every UAV knows (steps, mean, max) "
+        "| transit steps (mean) | search steps (mean) | replan ms (median) |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         f"| {n} | {share('all_arrived')} | {share('all_found')} | {share('popup_avoided')} "
         f"| {sum(r['turn_violations'] for r in rows)} | {share('first_plan_packet_lost')} "
         f"| {statistics.fmean(r['team_survival'] for r in rows):.3f}, {min(r['team_survival'] for r in rows):.3f} "
         f"| {statistics.fmean(r['min_separation'] for r in rows):.2f}, {min(r['min_separation'] for r in rows):.2f} "
         f"| {statistics.fmean(r['replanned_step'] - r['detected_step'] for r in rows):.1f} "
         f"| {statistics.fmean(delays):.1f}, {max(delays)} "
+        f"| {statistics.fmean(knew):.1f}, {max(knew)} "
         f"| {statistics.fmean(r['transit_steps'] for r in rows):.1f} "
         f"| {statistics.fmean(r['search_steps'] for r in rows):.1f} "
         f"| {statistics.median(r['replan_ms'] for r in rows):.1f} |",

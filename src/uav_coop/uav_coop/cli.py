@@ -242,6 +242,9 @@ def _print_transit(doc: dict[str, Any]) -> None:
         replan = popup.get("replanned_step")
         adopted = [a for a in popup.get("adopted_step", []) if a is not None]
         took = "" if not adopted else f", taken by the UAVs at steps {popup['adopted_step']}"
+        lags = [a for a in popup.get("avoidance_latency_steps", []) if a is not None]
+        if lags:
+            took += f"; every UAV knew of it {max(lags)} steps after its detection"
         when = "" if replan is None else f"; replanned at step {replan} in {doc['timing'].get('replan_ms', 0):.1f} ms"
         print(
             f"  pop-up threat at step {popup['appears_step']}: {state}{when}{took}; avoided: "

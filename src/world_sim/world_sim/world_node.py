@@ -385,6 +385,8 @@ class WorldNode(Node):
             self.late_radio += 1
             return
         self.radios[sender] = msg
+        if self.transit is not None:
+            self.transit.radioed(sender, int(msg.step), len(msg.threat) > 0)
         self._relay_if_complete()
 
     def _end_transit(self) -> None:

@@ -263,6 +263,7 @@ class TransitWorld:
         self.detected_by: int | None = None
         self.closest_to_threat_after = math.inf
         self.clamped_turns = 0
+        self.knew_step: list[int | None] = [None] * self.n  # first step UAV k radioed the threat
 
     @property
     def done(self) -> bool:
@@ -322,6 +323,12 @@ class TransitWorld:
             for b in range(a + 1, len(flying)):
                 self.closest = min(self.closest, math.dist((flying[a].x, flying[a].y), (flying[b].x, flying[b].y)))
         self.step += 1
+
+    def radioed(self, uav: int, step: int, knows_threat: bool) -> None:
+        """UAV ``uav``'s report of ``step`` says whether it knows of the pop-up threat (the
+        world sees every report, whatever the links then do with it)."""
+        if knows_threat and self.knew_step[uav] is None:
+            self.knew_step[uav] = step
 
     def positions(self) -> dict[int, Cell]:
         """Every UAV's cell, for the relay's range models."""
@@ -562,6 +569,8 @@ def run_transit(
         step = world.step
         sensed = world.sense()
         reports = [agents[k].observe(step, wire_pose(world.poses[k]), world.arrived[k], sensed[k]) for k in range(n)]
+        for report in reports:
+            world.radioed(report.sender, step, report.threat is not None)
         if station is None and world.detected_step == step and replanned is None:
             # no station: the news is everybody's at once and every reference is replanned
             threat = sensed[world.detected_by or 0]
@@ -649,6 +658,10 @@ def transit_result(
                 "detection_latency_steps": None if detected is None else detected - event.step,
                 "closest_after_detection": None if detected is None else round(world.closest_to_threat_after, 3),
                 "avoided": detected is not None and world.closest_to_threat_after > event.radius,
+                "knew_step": list(world.knew_step),
+                "avoidance_latency_steps": [
+                    None if detected is None or k is None else k - detected for k in world.knew_step
+                ],
                 "replanned_step": station_replan_step
                 if station_replan_step is not None
                 else (detected if replanned is not None else None),
