@@ -15,7 +15,7 @@ from uav_agent.agent_node import AgentNode
 from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import TeammateModel
-from uav_coop.scenario import GroundSpec, load_scenario, scenario_to_dict
+from uav_coop.scenario import GroundSpec, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.agent import TeamReport
 from uav_coop.sim.runner import run_mission
@@ -354,7 +354,6 @@ def test_an_ingress_with_sensing_errors_and_a_seed_override_flies_the_core_missi
     """World, ground station and UAVs in process on an ingress whose foraging draws sensing
     errors: with the seed overridden on the world and on every UAV (as run_mission.sh
     --seed does), the flight is the core's for that seed, bit for bit."""
-    from uav_coop.scenario import parse_scenario
     from uav_coop.sim.ingress import run_ingress
 
     doc = scenario_to_dict(load_scenario("ingress"))
@@ -370,3 +369,20 @@ def test_an_ingress_with_sensing_errors_and_a_seed_override_flies_the_core_missi
     assert result.to_dict()["vehicles"] == core["vehicles"] and all(finished[:4])
     other = run_ingress(replace(load_scenario(ref), seed=4)).mission_dict()
     assert other["transit"]["trajectories"] != transit["trajectories"]  # the seed matters
+
+
+def test_a_uav_missing_from_the_ingress_is_lost_stays_put_and_does_not_search(ros_context, tmp_path):
+    """UAV 3 never connects: the world starts without it after the start-up timeout. The
+    transit ends when the other three have arrived (not at max_steps), UAV 3 stays at its
+    take-off pose, and the search goes on without it."""
+    doc = scenario_to_dict(load_scenario("ingress"))
+    doc["k_max"] = 40
+    ref = write(tmp_path, parse_scenario(doc, "short.yaml"))
+    world_params = [Parameter("startup_timeout_s", value=3.0), Parameter("step_deadline_s", value=0.5)]
+    result, _ = fly(ros_context, ref, 3, world_params=world_params, deadline_s=180.0, ground=True)
+    transit = result.to_dict()["transit"]
+    assert transit["arrived"] == [True, True, True, False] and transit["steps"] < doc["transit"]["max_steps"]
+    assert all(p == transit["trajectories"][3][0] for p in transit["trajectories"][3])
+    assert result.messages["lost_uavs"] == [3]
+    assert all(p == result.trajectories[3][0] for p in result.trajectories[3])  # nor in the search
+    assert transit["turn_violations"] == 0

@@ -260,6 +260,11 @@ class WorldNode(Node):
     def live(self) -> set[int]:
         return set(range(self.n)) - self.world.lost
 
+    def _mark_lost(self, uav: int) -> None:
+        self.world.mark_lost(uav)
+        if self.transit is not None and self.in_transit:
+            self.transit.mark_lost(uav)
+
     @property
     def in_transit(self) -> bool:
         return self.transit is not None and self.transit_result is None
@@ -306,7 +311,7 @@ class WorldNode(Node):
             if (len(ready) == self.n and ground_ready) or now > self.deadline:
                 for i in set(range(self.n)) - set(ready):
                     self.get_logger().warning(f"UAV {i} did not connect within {self.startup_timeout_s} s: lost")
-                    self.world.mark_lost(i)
+                    self._mark_lost(i)
                 if not ground_ready:
                     self.get_logger().warning(
                         f"the ground station did not connect within {self.startup_timeout_s} s: lost"
@@ -553,7 +558,7 @@ class WorldNode(Node):
             self.missed_in_a_row[i] += 1
             if self.missed_in_a_row[i] >= self.max_missed:
                 self.get_logger().warning(f"UAV {i} missed {self.max_missed} deadlines in a row: marked lost")
-                self.world.mark_lost(i)
+                self._mark_lost(i)
         if self.in_transit and self.transit is not None:
             self.transit.advance({i: float(c) for i, c in self.commands.items()})
         else:

@@ -264,10 +264,17 @@ class TransitWorld:
         self.closest_to_threat_after = math.inf
         self.clamped_turns = 0
         self.knew_step: list[int | None] = [None] * self.n  # first step UAV k radioed the threat
+        self.lost: set[int] = set()
+
+    def mark_lost(self, uav: int) -> None:
+        """Take a UAV out of the mission (its process stopped answering): like the search's
+        world, it neither moves nor senses from now on, and it will not search."""
+        self.lost.add(uav)
 
     @property
     def done(self) -> bool:
-        return all(self.arrived) or self.step > self.spec.max_steps
+        """Every UAV has arrived or is lost, or the transit's time is up."""
+        return all(a or k in self.lost for k, a in enumerate(self.arrived)) or self.step > self.spec.max_steps
 
     @property
     def popup_active(self) -> bool:
@@ -284,6 +291,7 @@ class TransitWorld:
                 self.popup_active
                 and event is not None
                 and not self.arrived[k]
+                and k not in self.lost
                 and math.dist((pose.x, pose.y), event.centre) <= event.detect_range
             )
             if near and self.detected_step is None:
@@ -294,11 +302,11 @@ class TransitWorld:
     def advance(self, turns: Mapping[int, float]) -> None:
         """Fly every UAV still flying one step: the Dubins car turns by its commanded turn
         (none: straight on; beyond the limit: saturated and counted in ``clamped_turns``),
-        then survival, arrival and separation."""
+        then survival, arrival and separation. Lost UAVs stay where they are."""
         limit = self.config.max_turn
         truth = self._truth_after if self.popup_active else self._truth_before
         for k in range(self.n):
-            if self.arrival[k] is not None:
+            if self.arrival[k] is not None or k in self.lost:
                 continue
             turn = float(turns.get(k, 0.0))
             if not math.isfinite(turn) or abs(turn) > limit:
@@ -318,7 +326,11 @@ class TransitWorld:
             if math.dist((pose.x, pose.y), self.goals[k]) <= self.config.arrival_radius:
                 self.arrived[k] = True
                 self.arrival[k] = self.step
-        flying = [self.poses[k] for k in range(self.n) if self.arrival[k] is None or self.arrival[k] == self.step]
+        flying = [
+            self.poses[k]
+            for k in range(self.n)
+            if (self.arrival[k] is None or self.arrival[k] == self.step) and k not in self.lost
+        ]
         for a in range(len(flying)):
             for b in range(a + 1, len(flying)):
                 self.closest = min(self.closest, math.dist((flying[a].x, flying[a].y), (flying[b].x, flying[b].y)))
@@ -346,7 +358,7 @@ class TransitWorld:
     def search_start(self, k: int) -> tuple[Cell, int] | None:
         """Where UAV k starts the search after an ingress: its goal cell and its final
         heading in 45° units (``None``: it did not arrive)."""
-        if not self.arrived[k]:
+        if not self.arrived[k] or k in self.lost:
             return None
         goal = self.spec.goals[k]
         return goal, round(self.poses[k].theta / (math.pi / 4)) % 8
