@@ -634,8 +634,11 @@ def run_transit(
 
 def transit_foraging(spec: TransitSpec) -> ForagingConfig:
     """The foraging gains (the scenario's ``transit.foraging``, defaults otherwise) with the
-    scenario's Dubins limits."""
+    scenario's Dubins limits. The arrival radius is at least the minimum turn radius unless
+    the scenario sets it: a Dubins car that steers at a point it cannot turn onto circles it
+    at about that radius, and a smaller arrival radius would leave it circling for good."""
     gains: dict[str, Any] = dict(spec.foraging)
+    gains.setdefault("arrival_radius", max(ForagingConfig.arrival_radius, spec.min_turn_radius))
     return ForagingConfig(speed=spec.speed, min_turn_radius=spec.min_turn_radius, **gains)
 
 
