@@ -108,17 +108,29 @@ echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS
 
 rc=0
 if command -v timeout >/dev/null; then
-  # Poll the world; a mission that outlives --timeout is stopped.
+  # Poll the world; a mission that outlives --timeout is stopped. A world that has written
+  # results.json (atomically, at the very end) but has not exited 10 s later is stuck in
+  # DDS shutdown: Fast DDS 2.14 can deadlock destroying a writer while its peers leave
+  # (eProsima/Fast-DDS#6502, seen once in 16-UAV runs). The results are complete; stop it.
   deadline_at=$(( $(date +%s) + timeout ))
+  written_at=""
   while kill -0 "$world_pid" 2>/dev/null; do
     if [ "$(date +%s)" -ge "$deadline_at" ]; then
       echo "run_mission.sh: the mission did not end within $timeout s; stopping it" >&2
       rc=1; break
     fi
+    if [ -f "$out/results.json" ]; then
+      [ -n "$written_at" ] || written_at=$(date +%s)
+      if [ $(( $(date +%s) - written_at )) -ge 10 ]; then
+        echo "run_mission.sh: the world wrote results.json but did not exit within 10 s (a Fast DDS shutdown" \
+          "deadlock, eProsima/Fast-DDS#6502); stopping it" >&2
+        stuck=1; break
+      fi
+    fi
     sleep 0.2
   done
 fi
-if [ "$rc" = 0 ]; then wait "$world_pid" || rc=$?; fi
+if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
 wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
 if [ "$rc" != 0 ] || [ ! -f "$out/results.json" ]; then
   echo "run_mission.sh: the world exited with status $rc; its log:" >&2
