@@ -191,28 +191,16 @@ def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
         stderr=subprocess.PIPE,
         text=True,
     )
+
+    def echo_once(topic):
+        return subprocess.run(
+            [str(WS / "topic.sh"), "echo", topic, "--once"], env=env, capture_output=True, text=True, timeout=120
+        )
+
     try:
-        plan = subprocess.run(
-            [str(WS / "topic.sh"), "echo", "/ground/reference_plan", "--once"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        path = subprocess.run(
-            [str(WS / "topic.sh"), "echo", "/uav3/reference_path", "--once"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        front = subprocess.run(
-            [str(WS / "topic.sh"), "echo", "/ground/pareto_front", "--once"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        plan = echo_once("/ground/reference_plan")
+        path = echo_once("/uav3/reference_path")
+        front = echo_once("/ground/pareto_front")
     finally:
         os.killpg(ground.pid, signal.SIGTERM)
         ground.wait(timeout=30)

@@ -6,15 +6,15 @@ repeats the UAVs' ``TeamMessage``s as they arrived: they are never converted.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
+import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from uav_agent.conversions import threat_to_msg, transit_report_from_msg  # noqa: F401 (the UAVs' reports)
+# The UAVs' conversions: the ground node reads their reports (transit_report_from_msg).
+from uav_agent.conversions import curve_to_msg, threat_to_msg, transit_report_from_msg  # noqa: F401
 from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.protocol import QosSpec
@@ -74,20 +74,7 @@ def uplink_from_msg(msg: RadioDelivery, station_id: int, n_uavs: int) -> list[Te
 def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path:
     """A reference path through cell centres: 1-based cell (x, y) at (x, y) metres, as the
     UAVs' belief grids; each pose faces the next cell (the last keeps the previous yaw)."""
-    msg = Path()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    yaw = 0.0
-    for k, (x, y) in enumerate(cells):
-        if k + 1 < len(cells):
-            nx, ny = cells[k + 1]
-            yaw = math.atan2(ny - y, nx - x)
-        pose = PoseStamped()
-        pose.header = msg.header
-        pose.pose.position.x, pose.pose.position.y = float(x + 1), float(y + 1)
-        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        msg.poses.append(pose)
-    return msg
+    return curve_to_msg(np.asarray(cells, dtype=float).reshape(-1, 2), stamp)
 
 
 def reference_plan_to_msg(

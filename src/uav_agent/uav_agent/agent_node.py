@@ -162,7 +162,6 @@ class AgentNode(Node):
         stats = conv.qos_profile(protocol.STATS)
         self.teammates_pub = self.create_publisher(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
         self.teammate_markers_pub = self.create_publisher(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
-        self.endpoints = False
         if scenario.transit is None:
             self._create_endpoints()
         else:
@@ -201,7 +200,6 @@ class AgentNode(Node):
         self.create_subscription(
             RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery, lockstep, event_callbacks=QUIET_SUB
         )
-        self.endpoints = True
 
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:

@@ -15,6 +15,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from uav_agent.conversions import threat_to_msg  # one Threat conversion for every node
 from uav_coop import protocol
 from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.protocol import QosSpec
@@ -34,7 +35,6 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-from uav_coop_msgs.msg import Threat as ThreatMsg
 
 FRAME_ID = protocol.FRAME_ID
 
@@ -92,15 +92,6 @@ def transit_observation_to_msg(
     msg.arrived = arrived
     msg.threat = [] if threat is None else [threat_to_msg(threat)]
     return msg
-
-
-def threat_to_msg(threat: Threat) -> ThreatMsg:
-    return ThreatMsg(
-        centre_x=float(threat.centre[0]) + 1.0,
-        centre_y=float(threat.centre[1]) + 1.0,
-        intensity=float(threat.intensity),
-        radius=float(threat.radius),
-    )
 
 
 def transit_command_from_msg(msg: Command) -> tuple[int, int, float, int]:

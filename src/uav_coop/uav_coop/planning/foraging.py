@@ -158,10 +158,13 @@ def foraging_controls(
     config: ForagingConfig,
     rng: np.random.Generator | None = None,
     gradient: Gradient | None = None,
+    only: int | None = None,
 ) -> list[Vec]:
     """Eq. 3's u_i for every UAV still flying (zero for those arrived). ``rng`` draws the
     sensing errors when ``config.sensing_sigma > 0`` (seeded: same seed, same flight).
-    ``gradient``: :func:`gradient_grids` of ``hazard``, if the caller has it."""
+    ``gradient``: :func:`gradient_grids` of ``hazard``, if the caller has it. ``only``: the
+    one UAV whose u_i is wanted (a UAV deciding on its own view of the team); the others
+    stay zero, and their sensing errors are still drawn, so the stream is the same."""
     flying = [k for k, f in enumerate(flyers) if not f.arrived]
     out = [np.zeros(2) for _ in flyers]
     if not flying:
@@ -180,6 +183,9 @@ def foraging_controls(
     e_p = np.array([pos[n] - centre - noise() for n in range(len(flying))])
     e_v = np.array([vel[n] - mean_v - noise() for n in range(len(flying))])
     for n, k in enumerate(flying):
+        if only is not None and k != only:
+            noise()  # its d_f: keeps the draws in step with a full evaluation
+            continue
         f = flyers[k]
         diff = e_p[n] - e_p  # ê_p^i − ê_p^j for every j (0 for j = i)
         weight = np.exp(-np.sum(diff**2, axis=1) / config.r_s**2)
@@ -218,6 +224,7 @@ def foraging_step(
                 config,
                 rng,
                 gradients[id(grids[k])],
+                only=k,
             )[k]
             for k in range(len(flyers))
         ]

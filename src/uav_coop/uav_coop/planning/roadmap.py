@@ -21,10 +21,11 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import Delaunay
 
@@ -126,16 +127,20 @@ class Roadmap:
             raise ValueError(f"{point} is not a waypoint of this roadmap")
         return k
 
-    def path(self, start: tuple[float, float], goal: tuple[float, float]) -> RoadmapPath:
-        """The cheapest waypoint path from ``start`` to ``goal`` (both waypoints)."""
+    @cached_property
+    def graph(self) -> csr_matrix:
+        """The edges as a symmetric sparse matrix of costs, built on the first query."""
         n = len(self.points)
         cost = self.risk + self.length_weight * self.length
-        graph = coo_matrix(
+        return coo_matrix(
             (np.concatenate([cost, cost]), (np.concatenate(self.edges.T[::-1]), np.concatenate(self.edges.T))),
             shape=(n, n),
         ).tocsr()
+
+    def path(self, start: tuple[float, float], goal: tuple[float, float]) -> RoadmapPath:
+        """The cheapest waypoint path from ``start`` to ``goal`` (both waypoints)."""
         s, g = self.index(start), self.index(goal)
-        dist, pred = dijkstra(graph, indices=s, return_predecessors=True)
+        dist, pred = dijkstra(self.graph, indices=s, return_predecessors=True)
         if not np.isfinite(dist[g]):
             raise ValueError(f"no roadmap path from {start} to {goal}")
         order = [g]

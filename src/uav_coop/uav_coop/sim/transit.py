@@ -487,8 +487,8 @@ class TransitAgent:
             return 0.0
         if self._gradient is None:
             self._gradient = gradient_grids(self.knows)
-        control = foraging_controls(self.team(), self.knows, self.config, self.rng, self._gradient)[self.uav_id]
-        return turn_toward(self.flyer, control, self.config)
+        controls = foraging_controls(self.team(), self.knows, self.config, self.rng, self._gradient, only=self.uav_id)
+        return turn_toward(self.flyer, controls[self.uav_id], self.config)
 
 
 class TransitStation:
