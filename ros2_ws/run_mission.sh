@@ -40,13 +40,13 @@ case "$teammates" in ''|naive|olfo) ;; *) echo "run_mission.sh: --teammates must
 source "$WS/env.sh"
 
 # Validate before any node starts: a bad scenario exits 2 with the problem named.
-uavcoop check "$scenario" --ros >/dev/null || exit 2
+uavcoop check "$scenario" >/dev/null || exit 2
 if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
   echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
   exit 2
 fi
 n="$(uavcoop check "$scenario" --vehicles)"
-ground="$(uavcoop check "$scenario" --ground)"
+ground="$(uavcoop check "$scenario" --ground-node)"  # a station, or a transit's reference paths
 
 # A free domain: one whose lock no other run_mission.sh on this machine holds.
 lockdir="${TMPDIR:-/tmp}/uav_coop_domains"
@@ -101,7 +101,7 @@ station=""
 if [ "$ground" = yes ]; then
   setsid "$WS/start_ground.sh" --scenario "$scenario" > "$out/logs/ground.log" 2>&1 &
   pids+=("$!")
-  station=" + ground station"
+  station=" + ground node"
 fi
 echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes$station; logs in $out/logs" >&2
 echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2

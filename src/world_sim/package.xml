@@ -15,6 +15,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>uav_coop_msgs</exec_depend>
   <exec_depend>uav_coop</exec_depend>
+  <exec_depend>uav_coop_ros</exec_depend>
   <exec_depend>uav_agent</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

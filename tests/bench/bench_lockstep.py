@@ -39,6 +39,7 @@ from uav_coop.sim.agent import Agent
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.world import World
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
 HERE = Path(__file__).resolve().parent
@@ -61,7 +62,7 @@ def rtt_floor(n_pings: int = 400) -> dict:
     echo = subprocess.Popen([sys.executable, str(HERE / "pingpong.py")])
     rclpy.init()
     node = rclpy.create_node("bench_ping")
-    qos = agent_conv.qos_profile(protocol.LOCKSTEP)
+    qos = qos_profile(protocol.LOCKSTEP)
     pub = node.create_publisher(TeamMessage, "/bench/ping", qos)
     got: list[int] = []
     node.create_subscription(TeamMessage, "/bench/pong", lambda m: got.append(m.seq), qos)
@@ -103,7 +104,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     echoes = [subprocess.Popen([sys.executable, str(HERE / "null_uav.py"), str(i)]) for i in range(m)]
     rclpy.init()
     node = rclpy.create_node("bench_world")
-    qos = world_conv.qos_profile(protocol.LOCKSTEP)
+    qos = qos_profile(protocol.LOCKSTEP)
     obs_pubs = [node.create_publisher(Observation, protocol.observation_topic(i), qos) for i in range(m)]
     delivery_pubs = [node.create_publisher(RadioDelivery, protocol.radio_in_topic(i), qos) for i in range(m)]
     state = {"step": -1, "radios": {}, "commands": set()}
@@ -111,7 +112,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     def begin_step() -> None:
         state["step"] += 1
         state["radios"], state["commands"] = {}, set()
-        stamp = world_conv.sim_time(state["step"], 1.0)
+        stamp = sim_time(state["step"], 1.0)
         for i, pub in enumerate(obs_pubs):
             pub.publish(Observation(header=Header(stamp=stamp), step=state["step"], uav_id=i, cell_x=1, cell_y=1))
 
@@ -119,7 +120,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
         if msg.step == state["step"]:
             state["radios"][msg.sender] = msg
             if len(state["radios"]) == m:
-                stamp = world_conv.sim_time(state["step"], 1.0)
+                stamp = sim_time(state["step"], 1.0)
                 for i, pub in enumerate(delivery_pubs):
                     others = [r for s, r in state["radios"].items() if s != i]
                     pub.publish(world_conv.radio_delivery_to_msg(state["step"], i, others, stamp))
@@ -178,7 +179,7 @@ def message_sizes(scenario, steps: int = 40) -> dict:
     world = World(pub, scenario.truth)
     relay = Relay(scenario.comms, scenario.seed, m)
     sizes: dict[str, list[int]] = {"Observation": [], "TeamMessage": [], "RadioDelivery": [], "Command": []}
-    stamp = world_conv.sim_time(0, 1.0)
+    stamp = sim_time(0, 1.0)
     for _ in range(steps):
         delivered: dict[int, list] = {i: [] for i in range(m)}
         for r in world.sense():

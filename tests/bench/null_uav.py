@@ -9,9 +9,9 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 
-from uav_agent import conversions as conv
 from uav_coop import protocol
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.node_tools import qos_profile
 
 PLAN_CELLS = 20  # a typical announced plan: the radio message has its usual size
 
@@ -23,7 +23,7 @@ def main() -> None:
     uav = int(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node(f"null_uav{uav}")
-    qos = conv.qos_profile(protocol.LOCKSTEP)
+    qos = qos_profile(protocol.LOCKSTEP)
     radio_pub = node.create_publisher(TeamMessage, protocol.radio_out_topic(uav), qos, event_callbacks=QUIET_PUB)
     command_pub = node.create_publisher(Command, protocol.command_topic(uav), qos, event_callbacks=QUIET_PUB)
     seq = iter(range(1 << 31))

@@ -4,15 +4,15 @@
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from uav_agent import conversions as conv
 from uav_coop import protocol
 from uav_coop_msgs.msg import TeamMessage
+from uav_coop_ros.node_tools import qos_profile
 
 
 def main() -> None:
     rclpy.init()
     node = rclpy.create_node("bench_echo")
-    qos = conv.qos_profile(protocol.LOCKSTEP)
+    qos = qos_profile(protocol.LOCKSTEP)
     pub = node.create_publisher(TeamMessage, "/bench/pong", qos)
     node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos)
     executor = SingleThreadedExecutor()

@@ -8,7 +8,8 @@ import pytest
 
 from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, Transmission
 from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.sim.agent import Agent, TeamReport
+from uav_coop.sim.agent import Agent
+from uav_coop.sim.radio import TeamReport
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.runner import run_mission
 from uav_coop.sim.world import World

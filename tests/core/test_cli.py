@@ -104,8 +104,10 @@ def test_run_on_an_ingress_flies_the_transit_first_and_check_names_it(tmp_path, 
 
     assert main(["check", "ingress"]) == 0
     assert "transit first (ingress then search)" in capsys.readouterr().out
-    assert main(["check", "transit", "--ros"]) == 2
-    assert "ground: is required with transit: in the ROS system" in capsys.readouterr().err
+    assert main(["check", "transit", "--ground-node"]) == 0  # no station, but its reference paths
+    assert capsys.readouterr().out.strip() == "yes"
+    assert main(["check", "default", "--ground-node"]) == 0
+    assert capsys.readouterr().out.strip() == "no"
     assert main(["run", "ingress", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.index("transit:") < out.index("steps 1") and "avoided: yes" in out

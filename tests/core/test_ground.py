@@ -7,8 +7,9 @@ import pytest
 
 from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, DelaySpec, GilbertElliottSpec
 from uav_coop.scenario import GroundSpec, ScenarioError, load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.sim.agent import Agent, TeamReport
-from uav_coop.sim.ground import GroundReport, GroundStation, ground_report_bytes
+from uav_coop.sim.agent import Agent
+from uav_coop.sim.ground import GroundStation
+from uav_coop.sim.radio import GroundReport, TeamReport, ground_report_bytes
 from uav_coop.sim.relay import Relay
 from uav_coop.sim.runner import run_mission
 

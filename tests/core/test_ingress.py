@@ -11,17 +11,15 @@ from uav_coop import protocol
 from uav_coop.planning.dubins import Pose
 from uav_coop.planning.pareto import ParetoConfig
 from uav_coop.scenario import load_scenario
-from uav_coop.sim.ingress import run_ingress, search_scenario
-from uav_coop.sim.runner import run_mission
+from uav_coop.sim.mission import search_scenario
+from uav_coop.sim.radio import Threat, TransitReport
+from uav_coop.sim.runner import run_ingress, run_mission, run_transit
 from uav_coop.sim.transit import (
-    Threat,
     TransitAgent,
-    TransitReport,
     TransitStation,
     TransitWorld,
     offline_plan,
     popup_threat,
-    run_transit,
     transit_foraging,
     wire_pose,
 )
@@ -72,7 +70,7 @@ def test_a_uav_that_never_reached_the_search_area_takes_no_part():
     assert result.trajectories[0][0][:2] == [1, 1]
     assert result.trajectories[1][0] == [31, 31, 90]
     assert 0 not in {t["found_by"] for t in result.targets}
-    with pytest.raises(ValueError, match="starts needs mode"):
+    with pytest.raises(ValueError, match="takes no starts"):
         run_mission(scenario, starts=starts, mode="shared")
 
 

@@ -140,7 +140,7 @@ def test_teammates_scenario_section_round_trips_and_names_bad_fields():
 
 
 def test_belief_divergence_is_zero_on_perfect_links_and_grows_with_loss():
-    from uav_coop.sim.runner import belief_divergence
+    from uav_coop.sim.results import belief_divergence
 
     a = np.zeros((4, 4), bool)
     b = np.zeros((4, 4), bool)

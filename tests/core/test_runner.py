@@ -6,7 +6,8 @@ from dataclasses import replace
 
 from uav_coop.scenario import Truth, load_scenario
 from uav_coop.search.kinematics import HEADING_VECTORS, turn_between
-from uav_coop.sim.runner import RESULTS_FORMAT, run_mission
+from uav_coop.sim.results import RESULTS_FORMAT
+from uav_coop.sim.runner import run_mission
 
 
 def test_same_scenario_and_seed_give_the_same_mission_bit_for_bit():

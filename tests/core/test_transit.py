@@ -6,7 +6,7 @@ from dataclasses import replace
 import pytest
 
 from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.sim.transit import run_transit
+from uav_coop.sim.runner import run_transit
 
 
 def without_timing(result):
@@ -106,7 +106,8 @@ def test_the_scenario_sets_foraging_gains_and_sensing_errors_are_seeded():
 def test_teammates_over_lossy_links_fly_from_what_got_through():
     from uav_coop.comms.channels import CommsSpec
     from uav_coop.planning.dubins import Pose
-    from uav_coop.sim.transit import OLFO_MAX_STEPS, TransitAgent, TransitReport, transit_foraging
+    from uav_coop.sim.radio import TransitReport
+    from uav_coop.sim.transit import OLFO_MAX_STEPS, TransitAgent, transit_foraging
     from uav_coop.studies.transit_study import bursty
 
     scenario = load_scenario("transit")

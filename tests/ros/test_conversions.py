@@ -10,12 +10,12 @@ from uav_coop import protocol
 from uav_coop.scenario import load_scenario
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import VehicleState, plan_toward
-from uav_coop.sim.agent import TeamReport
-from uav_coop.sim.ground import GroundReport
+from uav_coop.sim.mission import Mission, SearchObservation, TransitObservation
+from uav_coop.sim.radio import GroundReport, TeamReport
 from uav_coop.sim.relay import LinkCounts
-from uav_coop.sim.world import Reading, World
-from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_msgs.msg import Command, MissionStatus, Observation, RadioDelivery, TeamMessage
 from uav_coop_msgs.msg import GroundReport as GroundReportMsg
+from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
 
@@ -30,12 +30,12 @@ def test_team_report_round_trips():
         goal=(10, 12),
         plan=((1, 48), (2, 47)),
     )
-    msg = agent_conv.report_to_msg(report, agent_conv.sim_time(11, 1.0))
+    msg = agent_conv.report_to_msg(report, sim_time(11, 1.0))
     assert (msg.cell_x, msg.cell_y, msg.heading_deg) == (1, 50, 315)  # paper coordinates, degrees
     assert list(msg.sensed_target) == [Observation.NO_TARGET, 1]
     assert agent_conv.report_from_msg(msg) == report
     empty = TeamReport(sender=0, seq=0, step=0, cell=(0, 0), heading=1, sensed=((((0, 0)), None),))
-    assert agent_conv.report_from_msg(agent_conv.report_to_msg(empty, agent_conv.sim_time(0, 1.0))) == empty
+    assert agent_conv.report_from_msg(agent_conv.report_to_msg(empty, sim_time(0, 1.0))) == empty
 
 
 def test_malformed_team_message_names_the_field():
@@ -59,7 +59,7 @@ def test_malformed_team_message_names_the_field():
 
 def test_observation_and_command_round_trip_between_world_and_agent():
     state = VehicleState(1, (49, 0), 3)
-    msg = world_conv.observation_to_msg(state, Reading(1, 4, (49, 0), 2), 4, False, world_conv.sim_time(4, 0.5))
+    msg = world_conv.observation_to_msg(SearchObservation(1, 4, (49, 0), 3, 2), sim_time(4, 0.5))
     obs = agent_conv.observation_from_msg(msg)
     assert (obs.step, obs.uav_id, obs.cell, obs.heading, obs.found_peak, obs.mission_over) == (
         4,
@@ -71,8 +71,8 @@ def test_observation_and_command_round_trip_between_world_and_agent():
     )
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (2, 0)
     plan = plan_toward(state, (40, 10), 50, 50, "C2")
-    cmd = agent_conv.command_to_msg(plan, 4, agent_conv.sim_time(4, 1.0))
-    assert world_conv.command_from_msg(cmd) == (4, 1, plan.wanted_heading)
+    cmd = agent_conv.command_to_msg(plan, 4, sim_time(4, 1.0))
+    assert world_conv.command_from_msg(cmd) == (4, 1, plan.wanted_heading, 0, "search")
     with pytest.raises(ValueError, match="not a multiple of 45"):
         world_conv.command_from_msg(Command(step=1, uav_id=0, wanted_heading_deg=10))
 
@@ -80,7 +80,7 @@ def test_observation_and_command_round_trip_between_world_and_agent():
 def test_belief_grid_is_row_major_with_x_fastest():
     s = load_scenario("default")
     belief = SearchBelief(s.public.peaks, 50, 50)
-    grid = agent_conv.belief_to_msg(belief, agent_conv.sim_time(0, 1.0))
+    grid = agent_conv.belief_to_msg(belief, sim_time(0, 1.0))
     data = np.array(grid.data, dtype=np.int8).reshape(grid.info.height, grid.info.width)
     assert data.max() == 100 and data[39, 39] == 100  # the (40, 40) peak, row y then column x
     assert data[45, 5] > data[5, 45]  # (6, 46) holds a peak, (46, 6) does not
@@ -89,7 +89,7 @@ def test_belief_grid_is_row_major_with_x_fastest():
 
 def test_plan_path_starts_at_the_vehicle_and_ends_at_the_goal():
     plan = plan_toward(VehicleState(0, (0, 0), 1), (6, 3), 50, 50, "DS")
-    path = agent_conv.plan_to_msg(plan, agent_conv.sim_time(3, 1.0))
+    path = agent_conv.plan_to_msg(plan, sim_time(3, 1.0))
     xy = [(p.pose.position.x, p.pose.position.y) for p in path.poses]
     assert xy[0] == (1.0, 1.0) and xy[-1] == (7.0, 4.0)
     assert len(xy) == len(plan.trajectory) + 1
@@ -97,44 +97,49 @@ def test_plan_path_starts_at_the_vehicle_and_ends_at_the_goal():
 
 def test_status_links_and_markers():
     s = load_scenario("default")
-    world = World(s.public, s.truth)
-    world.mark_lost(2)
-    status = world_conv.mission_status_to_msg(s, world, False, 3, world_conv.sim_time(0, 1.0))
+    mission = Mission(s)
+    mission.mark_lost(2)
+    mission.begin_step()
+    for _ in range(3):
+        assert mission.command(0, 0, 1) == "not this step"  # before the radio: refused, counted
+    status = world_conv.mission_status_to_msg(mission, sim_time(0, 1.0))
     assert (list(status.live_uavs), list(status.lost_uavs), status.late_commands) == ([0, 1, 3], [2], 3)
+    assert status.state == MissionStatus.STATE_RUNNING and status.phase == Observation.PHASE_SEARCH
+    world = mission.world
     counts = LinkCounts(sent=5, delivered=3)
     counts.dropped["range"] = 2
-    link = world_conv.link_stats_to_msg(0, 1, 9, counts, world_conv.sim_time(9, 1.0))
+    link = world_conv.link_stats_to_msg(0, 1, 9, counts, sim_time(9, 1.0))
     assert (link.sent, link.delivered, link.dropped_range, link.dropped_loss) == (5, 3, 2, 0)
-    markers = world_conv.truth_markers(s, world, world_conv.sim_time(0, 1.0))
+    markers = world_conv.truth_markers(s, world, sim_time(0, 1.0))
     assert {m.ns for m in markers.markers} == {"targets", "prior_peaks", "uavs"}
 
 
 def test_qos_profiles_follow_the_protocol():
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-    lockstep = world_conv.qos_profile(protocol.LOCKSTEP)
+    lockstep = qos_profile(protocol.LOCKSTEP)
     assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 100
-    latched = agent_conv.qos_profile(protocol.LATCHED)
+    latched = qos_profile(protocol.LATCHED)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
-    assert world_conv.qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
+    assert qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
 
 
 def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():
     radios = [
         agent_conv.report_to_msg(
             TeamReport(sender=s, seq=s + 10, step=4, cell=(s, 2 * s), heading=s, sensed=(((s, 1), None),)),
-            agent_conv.sim_time(4, 1.0),
+            sim_time(4, 1.0),
         )
         for s in (3, 0, 2)
     ]
-    msg = world_conv.radio_delivery_to_msg(4, 1, radios, world_conv.sim_time(4, 1.0))
+    msg = world_conv.radio_delivery_to_msg(4, 1, radios, sim_time(4, 1.0))
     assert (msg.step, msg.receiver) == (4, 1)
     assert [m.sender for m in msg.messages] == [0, 2, 3]
     back = deserialize_message(serialize_message(msg), RadioDelivery)
     assert [agent_conv.report_from_msg(m) for m in back.messages] == [
         agent_conv.report_from_msg(r) for r in sorted(radios, key=lambda m: m.sender)
     ]
-    assert world_conv.radio_delivery_to_msg(5, 2, [], world_conv.sim_time(5, 1.0)).messages == []
+    assert world_conv.radio_delivery_to_msg(5, 2, [], sim_time(5, 1.0)).messages == []
 
 
 def test_teammate_estimates_and_markers_show_the_agents_view():
@@ -152,13 +157,13 @@ def test_teammate_estimates_and_markers_show_the_agents_view():
     agent.observe(2, (2, 2), 1, None)  # two steps later, nothing new from anyone
     views = agent.teammate_views()
     assert [v.teammate for v in views] == [1, 2, 3]
-    msg = agent_conv.teammate_estimate_to_msg(views[0], 0, agent_conv.sim_time(2, 1.0))
+    msg = agent_conv.teammate_estimate_to_msg(views[0], 0, sim_time(2, 1.0))
     assert (msg.observer, msg.teammate, msg.policy, msg.last_update_step, msg.last_report_step) == (0, 1, "olfo", 0, 0)
     assert (msg.cell_x, msg.cell_y) == (47, 5)  # OLFO: the second cell of its plan, 1-based
     assert msg.received == 1 and sum(msg.state_probabilities) == pytest.approx(1.0)
-    never = agent_conv.teammate_estimate_to_msg(views[1], 0, agent_conv.sim_time(2, 1.0))
+    never = agent_conv.teammate_estimate_to_msg(views[1], 0, sim_time(2, 1.0))
     assert (never.last_update_step, never.received) == (-1, 0)
-    markers = agent_conv.teammate_markers(views, 0, 2, agent_conv.sim_time(2, 1.0)).markers
+    markers = agent_conv.teammate_markers(views, 0, 2, sim_time(2, 1.0)).markers
     assert len(markers) == 6 and markers[0].ns == "uav0/teammates"
     assert (markers[0].pose.position.x, markers[0].pose.position.y) == (47.0, 5.0)
     assert markers[1].text.startswith("uav1: 2 steps old")
@@ -175,7 +180,7 @@ def _team_msg(sender, seq, step, n_sensed, n_plan):
     sensed = tuple(((sender + k, k), None if k % 3 else 1) for k in range(n_sensed))
     plan = tuple((k, sender) for k in range(n_plan))
     report = TeamReport(sender, seq, step, (sender, 0), 2, sensed, (9, 9) if n_plan else None, plan)
-    return agent_conv.report_to_msg(report, agent_conv.sim_time(step, 1.0))
+    return agent_conv.report_to_msg(report, sim_time(step, 1.0))
 
 
 @pytest.mark.parametrize("shape", [(0, 0), (1, 0), (1, 7), (3, 2), (12, 40)])
@@ -187,15 +192,28 @@ def test_message_size_formulas_equal_what_rclpy_serializes(shape):
     relayed = [_team_msg(s, s, 3, n_sensed + s, max(n_plan - s, 0)) for s in range(3)]
     for repeats in (relayed[:0], relayed[:1], relayed):
         ground = ground_conv.ground_report_to_msg(
-            GroundReport(3, 5, 4, (24, 24), tuple(repeats)), ground_conv.sim_time(4, 1.0)
+            GroundReport(3, 5, 4, (24, 24), tuple(repeats)), sim_time(4, 1.0)
         )
         shapes = [(len(m.sensed_x), len(m.plan_x)) for m in repeats]
         assert len(serialize_message(ground)) == protocol.ground_report_size(shapes)
+        # the world's relay charges what its headers say: the same bytes
+        assert world_conv.ground_header_from_msg(ground, 50, 50).size_bytes == len(serialize_message(ground))
+    assert world_conv.report_header_from_msg(msg, 50, 50).size_bytes == len(serialize_message(msg))
+
+
+def test_the_world_refuses_a_report_whose_cells_are_off_the_grid():
+    msg = _team_msg(1, 0, 3, 2, 0)
+    msg.sensed_x[1] = 51
+    with pytest.raises(ValueError, match=r"sensed: cell \(51, .*\) is off the 50x50 grid"):
+        world_conv.report_header_from_msg(msg, 50, 50)
+    msg.sensed_x = [1]
+    with pytest.raises(ValueError, match="1 x but 2 y"):
+        world_conv.report_header_from_msg(msg, 50, 50)
 
 
 def test_ground_report_round_trips_into_the_agents_core_report_and_names_bad_repeats():
     repeats = (_team_msg(0, 4, 6, 2, 3), _team_msg(2, 1, 5, 1, 0))
-    msg = ground_conv.ground_report_to_msg(GroundReport(3, 8, 7, (24, 0), repeats), ground_conv.sim_time(7, 1.0))
+    msg = ground_conv.ground_report_to_msg(GroundReport(3, 8, 7, (24, 0), repeats), sim_time(7, 1.0))
     assert (msg.sender, msg.seq, msg.step, msg.cell_x, msg.cell_y) == (3, 8, 7, 25, 1)
     back = agent_conv.ground_report_from_msg(deserialize_message(serialize_message(msg), GroundReportMsg))
     assert back == GroundReport(3, 8, 7, (24, 0), tuple(agent_conv.report_from_msg(m) for m in repeats))
@@ -211,12 +229,12 @@ def test_ground_report_round_trips_into_the_agents_core_report_and_names_bad_rep
 
 def test_radio_delivery_carries_ground_reports_apart_and_the_uplink_is_checked():
     team = [_team_msg(s, 0, 4, 1, 0) for s in (2, 0)]
-    late = ground_conv.ground_report_to_msg(GroundReport(4, 2, 3, (1, 1)), ground_conv.sim_time(3, 1.0))
-    now = ground_conv.ground_report_to_msg(GroundReport(4, 3, 4, (1, 1)), ground_conv.sim_time(4, 1.0))
-    msg = world_conv.radio_delivery_to_msg(4, 1, [now, *team, late], world_conv.sim_time(4, 1.0))
+    late = ground_conv.ground_report_to_msg(GroundReport(4, 2, 3, (1, 1)), sim_time(3, 1.0))
+    now = ground_conv.ground_report_to_msg(GroundReport(4, 3, 4, (1, 1)), sim_time(4, 1.0))
+    msg = world_conv.radio_delivery_to_msg(4, 1, [now, *team, late], sim_time(4, 1.0))
     assert [m.sender for m in msg.messages] == [0, 2]
     assert [g.seq for g in msg.ground_reports] == [2, 3]
-    up = world_conv.radio_delivery_to_msg(4, 4, team, world_conv.sim_time(4, 1.0))
+    up = world_conv.radio_delivery_to_msg(4, 4, team, sim_time(4, 1.0))
     assert [m.sender for m in ground_conv.uplink_from_msg(up, 4, 4)] == [0, 2]
     with pytest.raises(ValueError, match=r"RadioDelivery.receiver: 1 is not the ground station \(4\)"):
         ground_conv.uplink_from_msg(msg, 4, 4)
@@ -235,10 +253,10 @@ def test_the_ground_link_is_published_with_the_teammates_and_drawn_as_the_statio
     agent.observe(5, pub.vehicles[1].start, pub.vehicles[1].heading, None)
     views = agent.teammate_views()
     assert [v.teammate for v in views] == [0, 2, 3, 4]
-    msg = agent_conv.teammate_estimate_to_msg(views[-1], 1, agent_conv.sim_time(5, 1.0))
+    msg = agent_conv.teammate_estimate_to_msg(views[-1], 1, sim_time(5, 1.0))
     assert (msg.teammate, msg.policy, msg.last_update_step, msg.last_report_step) == (4, "ground", 3, 3)
     assert (msg.cell_x, msg.cell_y, msg.received) == (25, 25, 1)
-    markers = agent_conv.teammate_markers(views, 1, 5, agent_conv.sim_time(5, 1.0)).markers
+    markers = agent_conv.teammate_markers(views, 1, 5, sim_time(5, 1.0)).markers
     station, label = markers[-2:]
     assert station.type == station.CUBE and (station.pose.position.x, station.pose.position.y) == (25.0, 25.0)
     assert label.text.startswith("ground: 2 steps old")
@@ -259,7 +277,7 @@ def test_reference_plan_carries_the_pareto_solution_and_paths_face_their_next_ce
 
     problem = TransitProblem(np.zeros((10, 8)), ((0, 0), (0, 7)), ((9, 7), (9, 0)))
     solution = pareto_paths(problem, (0.3, 0.7))
-    msg = ground_conv.reference_plan_to_msg(solution, 2, ground_conv.sim_time(5, 1.0))
+    msg = ground_conv.reference_plan_to_msg(solution, 2, sim_time(5, 1.0))
     back = deserialize_message(serialize_message(msg), ReferencePlan)
     assert back.revision == 2 and list(back.lambdas) == pytest.approx([0.3, 0.7])
     assert list(back.objectives) == pytest.approx(solution.objectives)
@@ -276,7 +294,8 @@ def test_reference_plan_carries_the_pareto_solution_and_paths_face_their_next_ce
 def _station_update():
     from uav_coop.planning.dubins import Pose
     from uav_coop.planning.pareto import ParetoConfig
-    from uav_coop.sim.transit import TransitReport, TransitStation, popup_threat
+    from uav_coop.sim.radio import TransitReport
+    from uav_coop.sim.transit import TransitStation, popup_threat
 
     scenario = load_scenario("ingress")
     threat = popup_threat(scenario.transit)
@@ -287,35 +306,37 @@ def _station_update():
 
 def test_transit_messages_are_the_sizes_the_relay_charges():
     from uav_coop.planning.dubins import Pose
-    from uav_coop.sim.transit import TransitReport, plan_update_size, transit_report_size
+    from uav_coop.sim.radio import TransitReport, plan_update_size, transit_report_size
 
     _, threat, update = _station_update()
     for with_threat in (None, threat):
         report = TransitReport(2, 7, Pose(3.25, 4.5, -1.0), False, with_threat)
-        msg = agent_conv.transit_report_to_msg(report, agent_conv.sim_time(7, 1.0))
+        msg = agent_conv.transit_report_to_msg(report, sim_time(7, 1.0))
         assert len(serialize_message(msg)) == transit_report_size(report)
     plan = ground_conv.plan_update_to_packet(update, 12.5)
     for carried in (None, plan):
-        ground = ground_conv.transit_ground_report_to_msg(4, 10, 10, (0, 24), carried, ground_conv.sim_time(10, 1.0))
+        ground = ground_conv.transit_ground_report_to_msg(4, 10, 10, (0, 24), carried, sim_time(10, 1.0))
         assert ground.phase == Observation.PHASE_TRANSIT
         assert len(serialize_message(ground)) == plan_update_size(None if carried is None else update)
-        assert world_conv.plan_shape(ground) == (
-            None if carried is None else protocol.PlanShape(3, sum(len(p) for p in update.paths.values()), 1)
-        )
+        header = world_conv.ground_header_from_msg(ground, 50, 50)
+        assert header.size_bytes == len(serialize_message(ground))  # what the world's relay charges
+        assert (header.plan is None) == (carried is None)
+        if header.plan is not None:
+            assert header.plan.shape == protocol.PlanShape(3, sum(len(p) for p in update.paths.values()), 1)
 
 
 def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
     import math
 
     from uav_coop.planning.dubins import Pose
-    from uav_coop.sim.transit import TransitReport
+    from uav_coop.sim.radio import TransitReport
     from uav_coop_msgs.msg import PlanPacket, ReferencePlan
     from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 
     _, threat, update = _station_update()
     report = TransitReport(2, 7, Pose(3.25, 4.5, -1.0), True, threat)
     msg = deserialize_message(
-        serialize_message(agent_conv.transit_report_to_msg(report, agent_conv.sim_time(7, 1.0))), TransitReportMsg
+        serialize_message(agent_conv.transit_report_to_msg(report, sim_time(7, 1.0))), TransitReportMsg
     )
     assert (msg.x, msg.y, msg.seq) == (4.25, 5.5, 7)  # 1-based on the wire
     assert agent_conv.transit_report_from_msg(msg, 4) == report
@@ -325,7 +346,7 @@ def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
     with pytest.raises(ValueError, match=r"TransitReport\.x: nan is not a finite number"):
         agent_conv.transit_report_from_msg(msg, 4)
     plan = deserialize_message(
-        serialize_message(ground_conv.plan_update_to_msg(update, ground_conv.sim_time(9, 1.0), 12.5)), ReferencePlan
+        serialize_message(ground_conv.plan_update_to_msg(update, sim_time(9, 1.0), 12.5)), ReferencePlan
     )
     assert list(plan.uav_ids) == [0, 1, 2] and plan.planned_step == 9 and plan.planning_ms == 12.5
     back = agent_conv.plan_update_from_msg(plan, 4)
@@ -352,15 +373,12 @@ def test_transit_observation_and_command_round_trip_between_world_and_agent():
 
     _, threat, _ = _station_update()
     pose = Pose(10.4, 20.6, 3 * math.pi / 4 + 0.1)
-    msg = world_conv.transit_observation_to_msg(1, 12, pose, False, threat, world_conv.sim_time(12, 1.0))
+    msg = world_conv.observation_to_msg(TransitObservation(1, 12, pose, False, threat), sim_time(12, 1.0))
     assert (msg.phase, msg.cell_x, msg.cell_y, msg.heading_deg) == (Observation.PHASE_TRANSIT, 11, 22, 135)
     obs = agent_conv.transit_observation_from_msg(deserialize_message(serialize_message(msg), Observation))
     assert obs.pose.x == pytest.approx(pose.x) and obs.pose.theta == pose.theta and obs.threat == threat
-    cmd = agent_conv.transit_command_to_msg(1, 12, -0.25, 1, agent_conv.sim_time(12, 1.0))
-    assert world_conv.transit_command_from_msg(cmd) == (12, 1, -0.25, 1)
-    cmd.turn_rad = math.inf
-    with pytest.raises(ValueError, match="turn_rad inf is not a finite number"):
-        world_conv.transit_command_from_msg(cmd)
+    cmd = agent_conv.transit_command_to_msg(1, 12, -0.25, 1, sim_time(12, 1.0))
+    assert world_conv.command_from_msg(cmd) == (12, 1, -0.25, 1, "transit")
     msg.threat[0].radius = 0.0
     with pytest.raises(ValueError, match=r"Observation.threat\[0\]: intensity must be >= 0 and radius > 0"):
         agent_conv.transit_observation_from_msg(msg)
@@ -373,11 +391,11 @@ def test_transit_markers_show_uavs_along_their_heading_and_the_popup_once_it_app
 
     scenario = load_scenario("ingress")
     world = TransitWorld(scenario, transit_foraging(scenario.transit))
-    before = world_conv.transit_markers(world, world_conv.sim_time(1, 1.0))
+    before = world_conv.transit_markers(world, sim_time(1, 1.0))
     assert "popup" not in {m.ns for m in before.markers}
     world.step = scenario.transit.popup.step
     world.arrived[2] = True
-    after = {(m.ns, m.id): m for m in world_conv.transit_markers(world, world_conv.sim_time(12, 1.0)).markers}
+    after = {(m.ns, m.id): m for m in world_conv.transit_markers(world, sim_time(12, 1.0)).markers}
     assert after[("popup", 0)].pose.position.x == scenario.transit.popup.centre[0] + 1.0
     assert len([k for k in after if k[0] == "hostile"]) == len(scenario.transit.hostile)
     arrow = after[("uavs", 1)]
@@ -394,7 +412,7 @@ def test_the_flown_curve_is_published_one_based_facing_ahead():
 
     curve = smooth_path([(0, 0), (5, 0), (5, 5)], Pose(0.0, 0.0, 0.0), SmoothingConfig(radius=1.0))
     points = np.array([(p.x, p.y) for p in curve])
-    msg = agent_conv.curve_to_msg(points, agent_conv.sim_time(3, 1.0))
+    msg = agent_conv.curve_to_msg(points, sim_time(3, 1.0))
     assert len(msg.poses) == len(curve) and msg.header.frame_id == protocol.FRAME_ID
     assert (msg.poses[0].pose.position.x, msg.poses[0].pose.position.y) == (1.0, 1.0)
     for pose, p in zip(msg.poses[:-1], curve[:-1], strict=True):

@@ -9,17 +9,19 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import pytest
 import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 
-from uav_agent import conversions as conv
 from uav_coop import protocol
+from uav_coop.cli import main as cli_main
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
-from uav_coop.sim.ingress import run_ingress
+from uav_coop.sim.results import comparable
 from uav_coop.sim.runner import run_mission
 from uav_coop_msgs.msg import MissionStatus
+from uav_coop_ros.node_tools import qos_profile
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
@@ -34,46 +36,71 @@ def write(tmp_path, scenario, name="scenario.yaml"):
     return str(path)
 
 
-TRANSIT_KEYS = ("steps", "arrival_step", "survival", "trajectories", "popup", "reference_paths", "replanned_paths")
+def in_process(tmp_path, *args):
+    """The same mission as ``uavcoop run`` writes it (in process, no ROS): its results.json."""
+    out = tmp_path / "in_process"
+    assert cli_main(["run", *args, "--out", str(out), "--no-plot"]) == 0
+    return json.loads((out / "results.json").read_text())
 
 
-def test_run_mission_flies_the_default_ingress_then_search_and_equals_the_core(tmp_path):
-    """The main job with no options: world, ground station and four UAV processes fly the
-    ingress (Pareto reference paths, foraging under the Dubins limit, the pop-up threat
-    reported over lossy links and replanned by the station), then search. All targets are
-    found, no turn breaks the limit, the pop-up is avoided, and it is the core's mission bit
-    for bit, message for message."""
-    proc = run_mission_sh("--out", str(tmp_path))
+def assert_same_mission(ros_doc, core_doc):
+    """The whole results.json, but for the documented timing keys (uav_coop.sim.results)."""
+    ros, core = comparable(ros_doc), comparable(core_doc)
+    for key in sorted(set(ros) | set(core)):
+        assert ros.get(key) == core.get(key), f"results.json differs at {key!r}"
+    assert ros == core
+
+
+@pytest.mark.parametrize(
+    "scenario, args",
+    [
+        ("default", ()),
+        ("lossy", ()),
+        ("relay", ("--planner", "ppp")),
+        ("ingress", ()),
+        ("transit", ()),
+    ],
+)
+def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scenario, args):
+    """One mission, two transports: run_mission.sh (world, one process per UAV, the ground
+    node where the scenario needs one) and `uavcoop run` write the same results.json, compared
+    whole but for TIMING_KEYS. `transit` has no ground station: its pop-up news is the
+    engine's broadcast replan, in both."""
+    proc = run_mission_sh("--scenario", scenario, *args, "--out", str(tmp_path / "ros"))
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "+ ground station" in proc.stderr
-    doc = json.loads((tmp_path / "results.json").read_text())
-    transit = doc["transit"]
-    assert doc["all_found"] and doc["credits"] == doc["max_credits"]
-    assert all(transit["arrived"]) and transit["turn_violations"] == 0 and transit["popup"]["avoided"]
-    core = run_ingress(load_scenario("ingress")).mission_dict()
-    for key in TRANSIT_KEYS:
-        assert transit[key] == core["transit"][key], key
-    assert transit["messages"] == core["transit"]["messages"]
-    assert doc["vehicles"] == core["vehicles"] and doc["targets"] == core["targets"] and doc["steps"] == core["steps"]
-    assert doc["messages"]["records"] == core["messages"]["records"]
-    assert (tmp_path / "transit.png").exists() and (tmp_path / "trajectories.png").exists()
-    assert "avoided: yes" in proc.stdout and "targets found 3/3" in proc.stdout
-    assert "pop-up threat reported" in (tmp_path / "logs" / "ground.log").read_text()
+    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
+    assert_same_mission(doc, in_process(tmp_path, scenario, *args))
+    if scenario in ("ingress", "transit"):
+        transit = doc["transit"]
+        assert all(transit["arrived"]) and transit["turn_violations"] == 0 and transit["popup"]["avoided"]
+        assert doc["all_found"] and doc["credits"] == doc["max_credits"]
+        assert (tmp_path / "ros" / "transit.png").exists() and "avoided: yes" in proc.stdout
+    if scenario == "relay":
+        assert doc["messages"]["ground"]["repeated"] > 0 and not doc["messages"]["ground"]["lost"]
+        assert "mission over" in (tmp_path / "ros" / "logs" / "ground.log").read_text()
+    if scenario == "ingress":
+        assert "pop-up threat reported" in (tmp_path / "ros" / "logs" / "ground.log").read_text()
+        # the search's station count starts afresh after the transit (once 240 against 122)
+        assert doc["messages"]["ground"]["transmissions"] == doc["steps"] - 1
+    if scenario == "transit":
+        assert "+ ground node" in proc.stderr  # it plans the reference paths; no station to wait for
+        assert "and the ground station" not in (tmp_path / "ros" / "logs" / "world.log").read_text()
+        assert doc["transit"]["popup"]["replanned_step"] == doc["transit"]["popup"]["detected_step"]
 
 
 def test_a_ground_link_that_drops_the_first_replan_message(tmp_path):
     """Seed 2 of the ingress: the station's first packet with the replan (one step after it
     replanned: the links have no delay) is lost on its way to UAVs 0 and 1. The next packets
     carry the same plan; every UAV flies it, the pop-up is avoided, as in the core."""
-    proc = run_mission_sh("--seed", "2", "--out", str(tmp_path))
+    proc = run_mission_sh("--seed", "2", "--out", str(tmp_path / "ros"))
     assert proc.returncode == 0, proc.stderr[-3000:]
-    popup = json.loads((tmp_path / "results.json").read_text())["transit"]["popup"]
+    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
+    popup = doc["transit"]["popup"]
     first_packet = popup["replanned_step"] + 1
     assert popup["adopted_step"][0] > first_packet and popup["adopted_step"][1] > first_packet  # lost
     assert all(step is not None for step in popup["adopted_step"]) and popup["avoided"]
-    core = run_ingress(replace(load_scenario("ingress"), seed=2)).mission_dict()
-    assert popup == core["transit"]["popup"]
-    log = (tmp_path / "logs" / "uav0.log").read_text()
+    assert_same_mission(doc, in_process(tmp_path, "ingress", "--seed", "2"))
+    log = (tmp_path / "ros" / "logs" / "uav0.log").read_text()
     assert f"step {popup['adopted_step'][0]}: took the station's plan revision 1" in log
 
 
@@ -101,28 +128,11 @@ def test_range_limited_links_match_the_core_and_two_missions_run_apart(tmp_path)
         proc, out = runs[name]
         assert proc.returncode == 0, proc.stderr[-3000:]
         doc = json.loads((out / "results.json").read_text())
-        core = run_mission(scenario, mode="agents")
-        assert doc["vehicles"] == core.to_dict()["vehicles"], name
-        assert doc["messages"]["links"] == core.messages["links"], name
-        assert doc["messages"]["records"] == core.messages["records"], name
+        assert_same_mission(doc, run_mission(scenario).to_dict())
     limited_doc = json.loads((tmp_path / "limited" / "results.json").read_text())
     assert limited_doc["messages"]["totals"]["dropped_range"] > 0
     lossy_totals = json.loads((tmp_path / "lossy" / "results.json").read_text())["messages"]["totals"]
     assert lossy_totals["dropped_loss"] > 0 and lossy_totals["dropped_range"] > 0
-
-
-def test_run_mission_starts_the_ground_station_and_equals_the_core(tmp_path):
-    """The built-in relay scenario as world, ground station and UAV processes, started by
-    run_mission.sh: the core's mission, message for message, repeats included."""
-    proc = run_mission_sh("--scenario", "relay", "--planner", "ppp", "--out", str(tmp_path))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "+ ground station" in proc.stderr
-    doc = json.loads((tmp_path / "results.json").read_text())
-    core = run_mission(load_scenario("relay"), "ppp")
-    assert doc["vehicles"] == core.to_dict()["vehicles"]
-    assert doc["messages"]["records"] == core.messages["records"]
-    assert doc["messages"]["ground"]["repeated"] == core.messages["ground"]["repeated"] > 0
-    assert "mission over" in (tmp_path / "logs" / "ground.log").read_text()
 
 
 def test_topic_echo_shows_link_truth_and_predictor_state_during_a_lossy_mission(tmp_path):
@@ -218,7 +228,7 @@ def watch_status(domain, until, timeout):
     node = rclpy.create_node("test_watcher", context=ctx)
     seen = []
     node.create_subscription(
-        MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, conv.qos_profile(protocol.LATCHED)
+        MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, qos_profile(protocol.LATCHED)
     )
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)

@@ -17,10 +17,11 @@ from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, Pa
 from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import GroundSpec, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
-from uav_coop.sim.agent import TeamReport
+from uav_coop.sim.mission import SearchObservation
+from uav_coop.sim.radio import TeamReport
 from uav_coop.sim.runner import run_mission
-from uav_coop.sim.world import Reading
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 from world_sim.world_node import WorldNode
 
@@ -153,7 +154,7 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
     scenario = load_scenario("default")
     agent = AgentNode(node_name="uav0", context=ros_context, parameter_overrides=[Parameter("uav_id", value=0)])
     driver = rclpy.create_node("test_world_side", context=ros_context)
-    qos = world_conv.qos_profile(protocol.LOCKSTEP)
+    qos = qos_profile(protocol.LOCKSTEP)
     obs_pub = driver.create_publisher(Observation, protocol.observation_topic(0), qos)
     delivery_pub = driver.create_publisher(RadioDelivery, protocol.radio_in_topic(0), qos)
     commands: list[Command] = []
@@ -170,7 +171,7 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
 
     try:
         spin_until(lambda: obs_pub.get_subscription_count() and delivery_pub.get_subscription_count(), "discovery")
-        stamp = world_conv.sim_time(0, 1.0)
+        stamp = sim_time(0, 1.0)
         teammate = TeamReport(sender=1, seq=0, step=0, cell=(20, 30), heading=2, sensed=(((20, 30), None),))
         good = agent_conv.report_to_msg(teammate, stamp)
         bad = TeamMessage(sender=2, step=0, cell_x=0, cell_y=4)  # cell (0, 4) is not 1-based
@@ -179,7 +180,7 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         assert commands == []  # nothing to answer before the observation
         spec = scenario.public.vehicles[0]
         me = VehicleState(0, spec.start, spec.heading)
-        obs_pub.publish(world_conv.observation_to_msg(me, Reading(0, 0, me.cell, None), 0, False, stamp))
+        obs_pub.publish(world_conv.observation_to_msg(SearchObservation(0, 0, me.cell, me.heading, None), stamp))
         spin_until(lambda: commands, "a command for step 0")
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
@@ -251,7 +252,7 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     # a late joiner: created after the plan was published
     viewer = rclpy.create_node("viewer", context=ros_context)
     got = {}
-    latched = agent_conv.qos_profile(protocol.LATCHED)
+    latched = qos_profile(protocol.LATCHED)
     viewer.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, lambda m: got.update(plan=m), latched)
     viewer.create_subscription(PathMsg, protocol.reference_path_topic(2), lambda m: got.update(path=m), latched)
     viewer.create_subscription(ParetoFront, protocol.PARETO_FRONT_TOPIC, lambda m: got.update(front=m), latched)
@@ -286,20 +287,21 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     latched (revision 1) and carried in every packet after that."""
     from uav_coop.planning.dubins import Pose
     from uav_coop.planning.pareto import ParetoConfig
-    from uav_coop.sim.transit import TransitReport, TransitStation, popup_threat
+    from uav_coop.sim.radio import TransitReport
+    from uav_coop.sim.transit import TransitStation, popup_threat
     from uav_coop_msgs.msg import GroundReport, ReferencePlan
 
     scenario = load_scenario("ingress")
     threat = popup_threat(scenario.transit)
     ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="ingress")])
     probe = rclpy.create_node("probe", context=ros_context)
-    lockstep = agent_conv.qos_profile(protocol.LOCKSTEP)
+    lockstep = qos_profile(protocol.LOCKSTEP)
     deliveries = probe.create_publisher(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep)
     packets: list[GroundReport] = []
     plans: list[ReferencePlan] = []
     probe.create_subscription(GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, packets.append, lockstep)
     probe.create_subscription(
-        ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, plans.append, agent_conv.qos_profile(protocol.LATCHED)
+        ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, plans.append, qos_profile(protocol.LATCHED)
     )
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (ground, probe):
@@ -321,8 +323,8 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
         msg = world_conv.radio_delivery_to_msg(
             step,
             4,
-            [agent_conv.transit_report_to_msg(r, agent_conv.sim_time(step, 1.0)) for r in carried],
-            agent_conv.sim_time(step, 1.0),
+            [agent_conv.transit_report_to_msg(r, sim_time(step, 1.0)) for r in carried],
+            sim_time(step, 1.0),
             Observation.PHASE_TRANSIT,
         )
         answered = len(packets)
@@ -354,7 +356,7 @@ def test_an_ingress_with_sensing_errors_and_a_seed_override_flies_the_core_missi
     """World, ground station and UAVs in process on an ingress whose foraging draws sensing
     errors: with the seed overridden on the world and on every UAV (as run_mission.sh
     --seed does), the flight is the core's for that seed, bit for bit."""
-    from uav_coop.sim.ingress import run_ingress
+    from uav_coop.sim.runner import run_ingress
 
     doc = scenario_to_dict(load_scenario("ingress"))
     doc["transit"]["foraging"] = {"sensing_sigma": 0.1}

@@ -11,15 +11,18 @@ from collections.abc import Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # The UAVs' conversions: the ground node reads their reports (transit_report_from_msg).
-from uav_agent.conversions import curve_to_msg, threat_to_msg, transit_report_from_msg  # noqa: F401
+from uav_agent.conversions import (  # noqa: F401
+    curve_to_msg,
+    plan_update_to_packet,
+    threat_to_msg,
+    transit_report_from_msg,
+)
 from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoSolution
-from uav_coop.protocol import QosSpec
-from uav_coop.sim.ground import GroundReport as CoreGroundReport
-from uav_coop.sim.transit import PlanUpdate, Threat
+from uav_coop.sim.radio import GroundReport as CoreGroundReport
+from uav_coop.sim.radio import PlanUpdate, Threat
 from uav_coop_msgs.msg import (
     GroundReport,
     Observation,
@@ -31,21 +34,6 @@ from uav_coop_msgs.msg import (
 )
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
-
-
-def qos_profile(spec: QosSpec) -> QoSProfile:
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=spec.depth,
-        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
-    )
-
-
-def sim_time(step: int, step_period_s: float) -> Time:
-    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
-    sec, nanosec = protocol.sim_time(step, step_period_s)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 def ground_report_to_msg(report: CoreGroundReport[TeamMessage], stamp: Time) -> GroundReport:
@@ -109,25 +97,6 @@ def plan_update_to_msg(update: PlanUpdate, stamp: Time, planning_ms: float) -> R
     return reference_plan_to_msg(
         update.solution, update.revision, stamp, sorted(update.paths), update.threats, update.planned_step, planning_ms
     )
-
-
-def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
-    """The replan as the station radios it: cell lists in UAV order, 1-based."""
-    msg = PlanPacket()
-    msg.revision = update.revision
-    msg.planned_step = update.planned_step
-    msg.planning_ms = float(planning_ms)
-    ids = sorted(update.paths)
-    msg.uav_ids = ids
-    ends, xs, ys = [], [], []
-    for uav in ids:
-        for x, y in update.paths[uav]:
-            xs.append(x + 1)
-            ys.append(y + 1)
-        ends.append(len(xs))
-    msg.path_ends, msg.cells_x, msg.cells_y = ends, xs, ys
-    msg.threats = [threat_to_msg(t) for t in update.threats]
-    return msg
 
 
 def transit_ground_report_to_msg(

@@ -21,13 +21,8 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -36,7 +31,8 @@ from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.transit import PlanUpdate, TransitStation, offline_plan, pareto_set
+from uav_coop.sim.radio import PlanUpdate
+from uav_coop.sim.transit import TransitStation, offline_plan, pareto_set
 from uav_coop_msgs.msg import (
     GroundReport,
     MissionStatus,
@@ -47,11 +43,7 @@ from uav_coop_msgs.msg import (
     ReferencePlan,
     TeamMessage,
 )
-
-# Matched lock-step pairs with one named profile: the default QoS-event handlers would only
-# add waitables (as in the world and UAV nodes).
-QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
-QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+from uav_coop_ros.node_tools import QUIET_PUB, QUIET_SUB, qos_profile, run_node, sim_time
 
 
 class GroundNode(Node):
@@ -91,12 +83,12 @@ class GroundNode(Node):
         self.transit_station: TransitStation | None = None
         self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
         self.finished = False
-        latched = conv.qos_profile(protocol.LATCHED)
+        latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
         self.station: GroundStation[TeamMessage] | None = None
         if scenario.ground is not None:
             self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
-            lockstep = conv.qos_profile(protocol.LOCKSTEP)
+            lockstep = qos_profile(protocol.LOCKSTEP)
             self.radio_pub = self.create_publisher(
                 GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lockstep, event_callbacks=QUIET_PUB
             )
@@ -126,7 +118,7 @@ class GroundNode(Node):
         t0 = time.perf_counter()
         solution = offline_plan(scenario)
         seconds = time.perf_counter() - t0
-        stamp = conv.sim_time(0, self.step_period)
+        stamp = sim_time(0, self.step_period)
         self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds))
         for i, path in enumerate(solution.paths):
             self.path_pubs[i].publish(conv.reference_path_to_msg(path, stamp))
@@ -140,7 +132,7 @@ class GroundNode(Node):
         """The λ sweep's non-dominated plans, once, after the plan the UAVs wait for."""
         t0 = time.perf_counter()
         front, solved = pareto_set(scenario, sweep)
-        self.front_pub.publish(conv.pareto_front_to_msg(front, solved, conv.sim_time(0, self.step_period)))
+        self.front_pub.publish(conv.pareto_front_to_msg(front, solved, sim_time(0, self.step_period)))
         self.get_logger().info(
             f"Pareto set: {len(front)} non-dominated plans of {solved} λ vectors in {time.perf_counter() - t0:.2f} s"
         )
@@ -168,9 +160,7 @@ class GroundNode(Node):
         for report in reports:
             self.station.receive(report)
         step = self.last_step + 1
-        self.radio_pub.publish(
-            conv.ground_report_to_msg(self.station.transmit(step), conv.sim_time(step, self.step_period))
-        )
+        self.radio_pub.publish(conv.ground_report_to_msg(self.station.transmit(step), sim_time(step, self.step_period)))
 
     def _on_transit_delivery(self, msg: RadioDelivery) -> None:
         station = self.transit_station
@@ -188,7 +178,7 @@ class GroundNode(Node):
             if update is not None:
                 self._publish_replan(update, station.replan_ms)
         step = self.last_step + 1
-        stamp = conv.sim_time(step, self.step_period)
+        stamp = sim_time(step, self.step_period)
         # seq = step: one packet per step, as the in-process runner numbers them
         self.radio_pub.publish(
             conv.transit_ground_report_to_msg(
@@ -197,7 +187,7 @@ class GroundNode(Node):
         )
 
     def _publish_replan(self, update: PlanUpdate, planning_ms: float) -> None:
-        stamp = conv.sim_time(update.planned_step, self.step_period)
+        stamp = sim_time(update.planned_step, self.step_period)
         self.plan_packet = conv.plan_update_to_packet(update, planning_ms)
         self.plan_pub.publish(conv.plan_update_to_msg(update, stamp, planning_ms))
         for uav, path in update.paths.items():
@@ -224,27 +214,7 @@ class GroundNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GroundNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.5)
-        return 0
-    except ParameterException as exc:  # a parameter of the wrong type or out of its range
-        print(f"ground_node: bad parameter: {exc}", file=sys.stderr)
-        return 2
-    except (ScenarioError, ValueError) as exc:
-        print(f"ground_node: {exc.args[0] if exc.args else exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node("ground_node", GroundNode, lambda node: node.finished, (ScenarioError, ValueError), args, 0.5)
 
 
 if __name__ == "__main__":

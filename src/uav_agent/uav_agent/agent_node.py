@@ -13,13 +13,8 @@ import sys
 import time
 from dataclasses import replace
 
-import rclpy
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
@@ -30,7 +25,7 @@ from uav_coop.estimation.teammates import POLICIES
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
-from uav_coop.sim.ingress import search_scenario
+from uav_coop.sim.mission import search_scenario
 from uav_coop.sim.transit import TransitAgent, transit_foraging, transit_smoothing
 from uav_coop_msgs.msg import (
     Command,
@@ -42,12 +37,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-
-# The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
-# so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
-# with them cost a quarter of every step.
-QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
-QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+from uav_coop_ros.node_tools import QUIET_PUB, QUIET_SUB, qos_profile, run_node, sim_time
 
 
 class AgentNode(Node):
@@ -153,13 +143,13 @@ class AgentNode(Node):
         self.seed = scenario.seed if seed < 0 else seed
         self.transit_agent: TransitAgent | None = None
         self.phase = Observation.PHASE_SEARCH if scenario.transit is None else Observation.PHASE_TRANSIT
-        self.last_stamp = conv.sim_time(0, self.step_period)
+        self.last_stamp = sim_time(0, self.step_period)
 
-        latched = conv.qos_profile(protocol.LATCHED)
+        latched = qos_profile(protocol.LATCHED)
         self.belief_pub = self.create_publisher(OccupancyGrid, protocol.belief_topic(uav_id), latched)
         self.plan_pub = self.create_publisher(Path, protocol.plan_topic(uav_id), latched)
         # Every update of every teammate matters to a recorder, none to a late joiner.
-        stats = conv.qos_profile(protocol.STATS)
+        stats = qos_profile(protocol.STATS)
         self.teammates_pub = self.create_publisher(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
         self.teammate_markers_pub = self.create_publisher(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
         if scenario.transit is None:
@@ -183,7 +173,7 @@ class AgentNode(Node):
 
     def _create_endpoints(self) -> None:
         uav_id = self.uav_id
-        lockstep = conv.qos_profile(protocol.LOCKSTEP)
+        lockstep = qos_profile(protocol.LOCKSTEP)
         self.radio_pub = self.create_publisher(
             TeamMessage, protocol.radio_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
         )
@@ -222,7 +212,7 @@ class AgentNode(Node):
             smoothing=transit_smoothing(spec),
         )
         self.curve_pub = self.create_publisher(
-            Path, protocol.reference_curve_topic(self.uav_id), conv.qos_profile(protocol.LATCHED)
+            Path, protocol.reference_curve_topic(self.uav_id), qos_profile(protocol.LATCHED)
         )
         self._publish_curve()
         self._create_endpoints()
@@ -297,6 +287,14 @@ class AgentNode(Node):
                 agent.receive(conv.transit_report_from_msg(report, self.n_uavs))
             except ValueError as exc:
                 self.get_logger().error(f"ignored a malformed radio message ({k}): {exc}")
+        for packet in msg.news:  # no station: the replan every UAV has at once
+            try:
+                agent.receive_plan(conv.plan_update_from_packet(packet, self.n_uavs, broadcast=True), int(msg.step))
+            except ValueError as exc:
+                self.get_logger().error(f"ignored malformed news: {exc}")
+                continue
+            self._publish_curve()
+            self.get_logger().info(f"step {msg.step}: the pop-up threat is known to all; flying the replan")
         for beacon in msg.ground_reports:
             for plan in beacon.plan:
                 if plan.revision <= agent.revision:
@@ -366,29 +364,14 @@ class AgentNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = AgentNode()
-        # rclpy's EventsExecutor (C++, no wait-set rebuild per callback) doubles the lock-step
-        # rate of the Python SingleThreadedExecutor (tests/bench/results/lockstep.md).
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.5)
-        return 0
-    except ParameterException as exc:  # a parameter of the wrong type or out of its range
-        print(f"uav_agent: bad parameter: {exc}", file=sys.stderr)
-        return 2
-    except (ScenarioError, PlannerOptionError, ValueError, KeyError) as exc:
-        print(f"uav_agent: {exc.args[0] if exc.args else exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(
+        "uav_agent",
+        AgentNode,
+        lambda node: node.finished,
+        (ScenarioError, PlannerOptionError, ValueError, KeyError),
+        args,
+        0.5,
+    )
 
 
 if __name__ == "__main__":

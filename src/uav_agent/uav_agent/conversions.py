@@ -16,18 +16,16 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop import protocol
 from uav_coop.planning.dubins import Pose as DubinsPose
-from uav_coop.protocol import QosSpec
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
-from uav_coop.sim.agent import TeammateView, TeamReport
-from uav_coop.sim.ground import GroundReport as CoreGroundReport
-from uav_coop.sim.transit import PlanUpdate, Threat, TransitReport
+from uav_coop.sim.agent import TeammateView
+from uav_coop.sim.radio import GroundReport as CoreGroundReport
+from uav_coop.sim.radio import PlanUpdate, TeamReport, Threat, TransitReport
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
@@ -41,21 +39,6 @@ from uav_coop_msgs.msg import Threat as ThreatMsg
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
-
-
-def qos_profile(spec: QosSpec) -> QoSProfile:
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=spec.depth,
-        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
-    )
-
-
-def sim_time(step: int, step_period_s: float) -> Time:
-    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
-    sec, nanosec = protocol.sim_time(step, step_period_s)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 def heading_from_deg(degrees: int, field: str) -> int:
@@ -397,8 +380,28 @@ def plan_update_from_msg(msg: ReferencePlan, n_uavs: int) -> PlanUpdate:
     return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
 
 
-def plan_update_from_packet(msg: PlanPacket, n_uavs: int) -> PlanUpdate:
-    """The station's plan as radioed; ``ValueError`` naming the field if it is malformed."""
+def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
+    """The replan as the station radios it: cell lists in UAV order, 1-based."""
+    msg = PlanPacket()
+    msg.revision = update.revision
+    msg.planned_step = update.planned_step
+    msg.planning_ms = float(planning_ms)
+    ids = sorted(update.paths)
+    msg.uav_ids = ids
+    ends, xs, ys = [], [], []
+    for uav in ids:
+        for x, y in update.paths[uav]:
+            xs.append(x + 1)
+            ys.append(y + 1)
+        ends.append(len(xs))
+    msg.path_ends, msg.cells_x, msg.cells_y = ends, xs, ys
+    msg.threats = [threat_to_msg(t) for t in update.threats]
+    return msg
+
+
+def plan_update_from_packet(msg: PlanPacket, n_uavs: int, broadcast: bool = False) -> PlanUpdate:
+    """The station's plan as radioed (``broadcast``: the news every UAV has at once, in a
+    mission without a station); ``ValueError`` naming the field if it is malformed."""
     ends = [int(e) for e in msg.path_ends]
     if len(ends) != len(msg.uav_ids) or len(msg.cells_x) != len(msg.cells_y):
         raise ValueError(
@@ -414,7 +417,7 @@ def plan_update_from_packet(msg: PlanPacket, n_uavs: int) -> PlanUpdate:
         paths[int(uav)] = cells_from_msg(msg.cells_x[start:end], msg.cells_y[start:end], f"PlanPacket path {k}")
         start = end
     threats = tuple(threat_from_msg(t, f"PlanPacket.threats[{k}]") for k, t in enumerate(msg.threats))
-    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
+    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step), broadcast)
 
 
 def curve_to_msg(points: np.ndarray, stamp: Time) -> Path:

@@ -34,7 +34,7 @@ REPO = HERE.parents[2]
 
 
 def fly(seed: int) -> dict[str, Any]:
-    from uav_coop.sim.ingress import run_ingress
+    from uav_coop.sim.runner import run_ingress
 
     result = run_ingress(replace(load_scenario("ingress"), seed=seed), with_bounds=False)
     transit = result.transit
@@ -66,7 +66,7 @@ def fly(seed: int) -> dict[str, Any]:
 def ros_run() -> dict[str, Any]:
     """One run_mission.sh on the default (ingress) scenario: its timing, and whether it
     equals the core's mission."""
-    from uav_coop.sim.ingress import run_ingress
+    from uav_coop.sim.runner import run_ingress
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

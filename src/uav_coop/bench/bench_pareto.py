@@ -32,7 +32,7 @@ from uav_coop.planning.graphcut import CornerLattice, cut_path, exact_path
 from uav_coop.planning.pareto import ParetoConfig, TransitProblem, lambda_sweep, pareto_front, pareto_paths
 from uav_coop.planning.risk import HostileArea, hazard_grid
 from uav_coop.scenario import load_scenario
-from uav_coop.sim.transit import run_transit
+from uav_coop.sim.runner import run_transit
 
 HERE = Path(__file__).resolve().parent
 TARGET_S = {50: 1.0, 200: 10.0}

@@ -18,6 +18,7 @@ from typing import Any
 
 from uav_coop.scenario import BUILTIN_SCENARIOS, Scenario, ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner
+from uav_coop.sim.results import RESULTS_FORMAT
 
 EXIT_USAGE = 2
 
@@ -75,7 +76,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, teammates=replace(scenario.teammates, policy=args.teammates))
     t0 = time.perf_counter()
     if scenario.transit is not None:  # ingress then search
-        from uav_coop.sim.ingress import run_ingress, search_scenario
+        from uav_coop.sim.mission import search_scenario
+        from uav_coop.sim.runner import run_ingress
 
         result = run_ingress(scenario, algorithm, options)
         search = search_scenario(scenario)
@@ -256,7 +258,7 @@ def _print_transit(doc: dict[str, Any]) -> None:
 def _cmd_transit(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from uav_coop.sim.transit import run_transit
+    from uav_coop.sim.runner import run_transit
     from uav_coop.studies.plots import transit_plot
 
     scenario = load_scenario(args.scenario)
@@ -304,12 +306,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.ground:
         print("yes" if scenario.ground is not None else "no")
         return 0
-    if args.ros and scenario.transit is not None and scenario.ground is None:
-        raise UsageError(
-            f"scenario {pub.name} ({scenario.source}): ground: is required with transit: in the ROS system "
-            "(the ground station replans after the pop-up threat); `uavcoop run` and `uavcoop transit` fly it "
-            "in process without one"
-        )
+    if args.ground_node:
+        print("yes" if scenario.ground is not None or scenario.transit is not None else "no")
+        return 0
     ground = scenario.ground
     station = (
         ""
@@ -338,7 +337,7 @@ def _transit_summary(scenario: Scenario) -> str:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from uav_coop.sim.runner import MissionResult
+    from uav_coop.sim.results import MissionResult
     from uav_coop.studies.plots import trajectory_plot
 
     path = Path(args.results)
@@ -348,8 +347,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise UsageError(f"{path}: no such results file") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise UsageError(f"{path}: not a results file ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != "uav_coop.results/1":
-        raise UsageError(f"{path}: not a uav_coop results file (no format uav_coop.results/1)")
+    if not isinstance(doc, dict) or doc.get("format") not in ("uav_coop.results/1", RESULTS_FORMAT):
+        raise UsageError(f"{path}: not a uav_coop results file (no format {RESULTS_FORMAT})")
     found = [t for t in doc["targets"] if t["found_step"] is not None]
     print(
         f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}, "
@@ -391,7 +390,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         out = Path(args.out) if args.out else path.parent
         search = scenario
         if scenario.transit is not None and doc.get("transit"):
-            from uav_coop.sim.ingress import search_scenario
+            from uav_coop.sim.mission import search_scenario
 
             search = search_scenario(scenario)
             print(f"  wrote {_transit_plot(scenario, doc['transit'], out / 'transit.png')}")
@@ -538,9 +537,10 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
     chk.add_argument("--ground", action="store_true", help="print only whether it has a ground station (yes/no)")
     chk.add_argument(
-        "--ros",
+        "--ground-node",
         action="store_true",
-        help="also check that the ROS system can fly it (a transit: section needs a ground: station there)",
+        help="print only whether the ROS system needs the ground node (yes/no): for a ground station, or to "
+        "plan a transit's reference paths",
     )
     chk.set_defaults(func=_cmd_check)
 

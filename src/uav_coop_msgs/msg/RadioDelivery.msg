@@ -14,3 +14,5 @@ GroundReport[] ground_reports  # the ground station's transmissions delivered to
 # through, receiver = N, and no ground_reports.
 uint8 phase                 # Observation.PHASE_*
 TransitReport[] transit_reports  # transit phase: the delivered UAV reports, in sender order
+PlanPacket[] news           # transit without a ground station: at most one, the replan after the
+                            #   pop-up threat's detection, which every UAV has at once (no radio)

@@ -7,23 +7,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_agent.conversions import threat_to_msg  # one Threat conversion for every node
 from uav_coop import protocol
-from uav_coop.planning.dubins import Pose as DubinsPose
-from uav_coop.protocol import QosSpec
 from uav_coop.scenario import Scenario
-from uav_coop.search.planners import VehicleState
+from uav_coop.search.kinematics import Cell
+from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, SearchObservation, TransitObservation
+from uav_coop.sim.radio import GroundHeader, PlanRecord, ReportHeader, TransitHeader
 from uav_coop.sim.relay import LinkCounts
-from uav_coop.sim.transit import Threat, TransitWorld
-from uav_coop.sim.world import Reading, World
+from uav_coop.sim.transit import TransitWorld
+from uav_coop.sim.world import World
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
@@ -35,80 +35,99 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros.node_tools import sim_time
 
 FRAME_ID = protocol.FRAME_ID
-
-
-def qos_profile(spec: QosSpec) -> QoSProfile:
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=spec.depth,
-        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
-    )
-
-
-def sim_time(step: int, step_period_s: float) -> Time:
-    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
-    sec, nanosec = protocol.sim_time(step, step_period_s)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 def clock_to_msg(step: int, step_period_s: float) -> Clock:
     return Clock(clock=sim_time(step, step_period_s))
 
 
-def observation_to_msg(
-    state: VehicleState, reading: Reading | None, step: int, mission_over: bool, stamp: Time
-) -> Observation:
+def search_observation_to_msg(obs: SearchObservation, stamp: Time) -> Observation:
     msg = Observation()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
-    msg.step = step
-    msg.uav_id = state.vehicle_id
-    msg.cell_x, msg.cell_y = state.cell[0] + 1, state.cell[1] + 1
-    msg.heading_deg = state.heading * 45
-    found = None if reading is None else reading.found_peak
-    msg.found_target = Observation.NO_TARGET if found is None else found
-    msg.mission_over = mission_over
+    msg.phase = Observation.PHASE_SEARCH
+    msg.step = obs.step
+    msg.uav_id = obs.uav
+    msg.cell_x, msg.cell_y = obs.cell[0] + 1, obs.cell[1] + 1
+    msg.heading_deg = obs.heading * 45
+    msg.found_target = Observation.NO_TARGET if obs.found_peak is None else obs.found_peak
+    msg.mission_over = obs.over
     return msg
 
 
-def transit_observation_to_msg(
-    uav_id: int, step: int, pose: DubinsPose, arrived: bool, threat: Threat | None, stamp: Time
-) -> Observation:
+def transit_observation_to_msg(obs: TransitObservation, stamp: Time) -> Observation:
     """A transit-phase observation: the continuous pose (1-based cells, radians), with the
     nearest cell and 45° heading for display, and the threat sensor's reading."""
     msg = Observation()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.phase = Observation.PHASE_TRANSIT
-    msg.step = step
-    msg.uav_id = uav_id
+    msg.step = obs.step
+    msg.uav_id = obs.uav
+    pose = obs.pose
     msg.x, msg.y, msg.heading_rad = pose.x + 1.0, pose.y + 1.0, pose.theta
     msg.cell_x, msg.cell_y = max(round(pose.x), 0) + 1, max(round(pose.y), 0) + 1
     msg.heading_deg = (round(pose.theta / (math.pi / 4)) % 8) * 45
     msg.found_target = Observation.NO_TARGET
-    msg.arrived = arrived
-    msg.threat = [] if threat is None else [threat_to_msg(threat)]
+    msg.arrived = obs.arrived
+    msg.threat = [] if obs.threat is None else [threat_to_msg(obs.threat)]
+    msg.mission_over = obs.over
     return msg
 
 
-def transit_command_from_msg(msg: Command) -> tuple[int, int, float, int]:
-    """``(step, uav_id, turn_rad, plan_revision)`` of a transit command; ``ValueError`` if
-    malformed (a turn that is not a finite number)."""
-    turn = float(msg.turn_rad)
-    if not math.isfinite(turn):
-        raise ValueError(f"Command from UAV {msg.uav_id}: turn_rad {turn} is not a finite number")
-    return int(msg.step), int(msg.uav_id), turn, int(msg.plan_revision)
+def observation_to_msg(obs: SearchObservation | TransitObservation, stamp: Time) -> Observation:
+    if isinstance(obs, TransitObservation):
+        return transit_observation_to_msg(obs, stamp)
+    return search_observation_to_msg(obs, stamp)
 
 
-def command_from_msg(msg: Command) -> tuple[int, int, int]:
-    """``(step, uav_id, wanted_heading)`` (heading in 45° units); ``ValueError`` if malformed."""
-    degrees = int(msg.wanted_heading_deg)
-    if degrees % 45 != 0:
-        raise ValueError(f"Command from UAV {msg.uav_id}: wanted_heading_deg {degrees} is not a multiple of 45")
-    return int(msg.step), int(msg.uav_id), (degrees // 45) % 8
+def _cells(xs: Sequence[int], ys: Sequence[int], width: int, height: int, what: str) -> tuple[Cell, ...]:
+    if len(xs) != len(ys):
+        raise ValueError(f"{what}: {len(xs)} x but {len(ys)} y")
+    cells = tuple((int(x) - 1, int(y) - 1) for x, y in zip(xs, ys, strict=True))
+    for x, y in cells:
+        if not (0 <= x < width and 0 <= y < height):
+            raise ValueError(f"{what}: cell ({x + 1}, {y + 1}) is off the {width}x{height} grid")
+    return cells
+
+
+def report_header_from_msg(msg: TeamMessage, width: int, height: int) -> ReportHeader:
+    """What the engine reads of a UAV's TeamMessage; ``ValueError`` for cells off the grid."""
+    sensed = _cells(msg.sensed_x, msg.sensed_y, width, height, f"TeamMessage from UAV {msg.sender}: sensed")
+    if len(msg.plan_x) != len(msg.plan_y):
+        raise ValueError(f"TeamMessage from UAV {msg.sender}: plan has {len(msg.plan_x)} x but {len(msg.plan_y)} y")
+    return ReportHeader(int(msg.sender), int(msg.seq), int(msg.step), sensed, len(msg.plan_x))
+
+
+def transit_header_from_msg(msg: TransitReport) -> TransitHeader:
+    return TransitHeader(int(msg.sender), int(msg.step), len(msg.threat) > 0)
+
+
+def plan_record_from_packet(packet: PlanPacket) -> PlanRecord:
+    """What the record keeps of a station's radioed plan; ``ValueError`` if malformed."""
+    ends = [int(e) for e in packet.path_ends]
+    if len(ends) != len(packet.uav_ids) or ends != sorted(ends) or (ends and ends[-1] != len(packet.cells_x)):
+        raise ValueError("PlanPacket: path_ends do not match uav_ids and the cells")
+    if len(packet.cells_x) != len(packet.cells_y):
+        raise ValueError("PlanPacket: cells_x and cells_y differ in length")
+    return PlanRecord(
+        int(packet.revision),
+        int(packet.planned_step),
+        float(packet.planning_ms),
+        tuple(int(u) for u in packet.uav_ids),
+        tuple(tuple(p) for p in paths_from_packet(packet)),
+        len(packet.threats),
+    )
+
+
+def ground_header_from_msg(msg: GroundReport, width: int, height: int) -> GroundHeader:
+    """What the engine reads of the station's GroundReport; ``ValueError`` if malformed."""
+    relayed = tuple(report_header_from_msg(m, width, height) for m in msg.relayed)
+    plan = plan_record_from_packet(msg.plan[0]) if msg.plan else None
+    return GroundHeader(int(msg.seq), int(msg.step), relayed, plan)
 
 
 def radio_delivery_to_msg(
@@ -117,10 +136,12 @@ def radio_delivery_to_msg(
     messages: Sequence[TeamMessage | TransitReport | GroundReport],
     stamp: Time,
     phase: int = Observation.PHASE_SEARCH,
+    news: PlanPacket | None = None,
 ) -> RadioDelivery:
     """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
     were radioed (not copied field by field), UAV reports and ground-station reports apart,
-    each ordered by sent step, then sender (delayed messages from earlier steps first)."""
+    each ordered by sent step, then sender (delayed messages from earlier steps first), and
+    the transit's broadcast news (no station)."""
     msg = RadioDelivery()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
@@ -132,15 +153,19 @@ def radio_delivery_to_msg(
     msg.transit_reports = [m for m in messages if isinstance(m, TransitReport)]
     msg.messages = sorted((m for m in messages if isinstance(m, TeamMessage)), key=lambda m: (m.step, m.sender))
     msg.ground_reports = sorted((m for m in messages if isinstance(m, GroundReport)), key=lambda m: (m.step, m.seq))
+    msg.news = [] if news is None else [news]
     return msg
 
 
-def plan_shape(report: GroundReport) -> protocol.PlanShape | None:
-    """What sizes the plan a station's report carries (``None``: it carries none)."""
-    if not report.plan:
-        return None
-    plan = report.plan[0]
-    return protocol.PlanShape(len(plan.uav_ids), len(plan.cells_x), len(plan.threats))
+def command_from_msg(msg: Command) -> tuple[int, int, float, int, str]:
+    """``(step, uav_id, control, plan_revision, phase)`` of a command: the wanted heading in
+    45° units (search) or the turn in rad (transit); ``ValueError`` if malformed."""
+    if msg.phase == Observation.PHASE_TRANSIT:
+        return int(msg.step), int(msg.uav_id), float(msg.turn_rad), int(msg.plan_revision), TRANSIT
+    degrees = int(msg.wanted_heading_deg)
+    if degrees % 45 != 0:
+        raise ValueError(f"Command from UAV {msg.uav_id}: wanted_heading_deg {degrees} is not a multiple of 45")
+    return int(msg.step), int(msg.uav_id), float((degrees // 45) % 8), int(msg.plan_revision), SEARCH
 
 
 def paths_from_packet(packet: PlanPacket) -> list[list[tuple[int, int]]]:
@@ -171,41 +196,23 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     return msg
 
 
-def _status(
-    scenario: Scenario, step: int, live: Sequence[int], lost: Sequence[int], late_commands: int, stamp: Time
-) -> MissionStatus:
+def mission_status_to_msg(mission: Mission[Any], stamp: Time) -> MissionStatus:
+    """Mission progress: the phase's step, who is live or lost, targets and credits so far."""
+    scenario = mission.scenario
+    world = mission.world
     msg = MissionStatus()
     msg.header.stamp = stamp
     msg.header.frame_id = FRAME_ID
     msg.scenario = scenario.name
-    msg.step = step
+    msg.step = mission.step
     msg.k_max = scenario.public.k_max
-    msg.state = MissionStatus.STATE_RUNNING
+    msg.state = MissionStatus.STATE_DONE if mission.done else MissionStatus.STATE_RUNNING
     msg.targets_total = len(scenario.truth.targets)
     msg.max_credits = sum(t.priority for t in scenario.truth.targets)
-    msg.live_uavs = sorted(live)
-    msg.lost_uavs = sorted(lost)
-    msg.late_commands = late_commands
-    return msg
-
-
-def transit_status_to_msg(
-    scenario: Scenario, step: int, live: Sequence[int], lost: Sequence[int], late_commands: int, stamp: Time
-) -> MissionStatus:
-    """Mission status during the transit (ingress) phase: step counts the transit's steps."""
-    msg = _status(scenario, step, live, lost, late_commands, stamp)
-    msg.phase = Observation.PHASE_TRANSIT
-    return msg
-
-
-def mission_status_to_msg(
-    scenario: Scenario, world: World, done: bool, late_commands: int, stamp: Time
-) -> MissionStatus:
-    msg = _status(
-        scenario, world.step, sorted(set(world.states) - world.lost), sorted(world.lost), late_commands, stamp
-    )
-    msg.phase = Observation.PHASE_SEARCH
-    msg.state = MissionStatus.STATE_DONE if done else MissionStatus.STATE_RUNNING
+    msg.live_uavs = sorted(mission.live)
+    msg.lost_uavs = sorted(mission.lost)
+    msg.late_commands = mission.late_commands
+    msg.phase = Observation.PHASE_TRANSIT if mission.phase == TRANSIT else Observation.PHASE_SEARCH
     msg.targets_found = len(world.found_step)
     msg.credits = world.credits
     return msg

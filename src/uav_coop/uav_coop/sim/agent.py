@@ -10,37 +10,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from uav_coop.comms.markov import FuzzyMarkovPredictor, IntervalStates, UpdateTimePredictor
 from uav_coop.estimation.teammates import TeammateEstimator, TeammateModel
-from uav_coop.protocol import team_message_size
 from uav_coop.scenario import PublicInfo
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
-
-if TYPE_CHECKING:
-    from uav_coop.sim.ground import GroundReport
-
-
-@dataclass(frozen=True)
-class TeamReport:
-    """What a UAV radios at step ``step`` (the core twin of ``uav_coop_msgs/TeamMessage``).
-
-    ``sensed`` holds the cells sensed since the sender's previous report, with the reading
-    (the found target's peak index, or ``None``). ``goal``/``plan`` announce the sender's
-    last plan (``None``/empty before its first). Cells are 0-based.
-    """
-
-    sender: int
-    seq: int
-    step: int
-    cell: Cell
-    heading: int
-    sensed: tuple[tuple[Cell, int | None], ...]
-    goal: Cell | None = None
-    plan: tuple[Cell, ...] = ()
+from uav_coop.sim.radio import GroundReport, ReceptionStats, TeamReport
 
 
 @dataclass(frozen=True)
@@ -58,54 +36,6 @@ class TeammateView:
     state_probabilities: tuple[float, ...]
     planned: VehicleState  # where this UAV plans it now
     reception: ReceptionStats
-
-
-def report_size(report: TeamReport) -> int:
-    """Bytes the report takes on the radio: its ``TeamMessage``'s serialized size
-    (:func:`uav_coop.protocol.team_message_size`)."""
-    return team_message_size(len(report.sensed), len(report.plan))
-
-
-@dataclass
-class ReceptionStats:
-    """Per-teammate reception as the receiver sees it, from sequence numbers alone: a
-    repeated seq is a duplicate; a seq below the highest seen arrived out of order (a
-    delayed message, still news); ``gaps`` counts the seqs below the highest never received
-    (so far: a late arrival fills one)."""
-
-    received: int = 0
-    duplicates: int = 0
-    reordered: int = 0
-    max_seq: int = -1
-    last_step: int = -1  # sent step of the newest report received
-    seen: set[int] = field(default_factory=set)
-
-    @property
-    def gaps(self) -> int:
-        return self.max_seq + 1 - self.received
-
-    def record(self, seq: int, step: int) -> bool:
-        """Count a message with sequence number ``seq`` sent at ``step``; ``False`` for a
-        duplicate. ``last_step`` only moves forward: a late message never rolls it back."""
-        if seq in self.seen:
-            self.duplicates += 1
-            return False
-        self.seen.add(seq)
-        self.received += 1
-        if seq < self.max_seq:
-            self.reordered += 1  # late, but news
-        self.max_seq = max(self.max_seq, seq)
-        self.last_step = max(self.last_step, step)
-        return True
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "received": self.received,
-            "duplicates": self.duplicates,
-            "reordered": self.reordered,
-            "gaps": self.gaps,
-            "last_step": self.last_step,
-        }
 
 
 @dataclass

@@ -15,49 +15,13 @@ the station go to :meth:`GroundStation.receive`. The ROS ground node runs the sa
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Generic, Protocol, TypeVar
+from typing import Any, Generic
 
-from uav_coop.protocol import ground_report_size
 from uav_coop.search.kinematics import Cell
-from uav_coop.sim.agent import ReceptionStats, TeamReport
-
-
-class Heard(Protocol):
-    """What the repeater reads of a report: a :class:`~uav_coop.sim.agent.TeamReport` in
-    process, the ``TeamMessage`` itself in the ROS ground node (repeated as received)."""
-
-    @property
-    def sender(self) -> int: ...
-    @property
-    def seq(self) -> int: ...
-    @property
-    def step(self) -> int: ...
-
-
-R = TypeVar("R", bound=Heard)
-
+from uav_coop.sim.radio import GroundReport, R, ReceptionStats
 
 #: How the station repeats (:class:`GroundStation`); scenario ``ground.repeat``.
 REPEAT_POLICIES = ("freshest", "once")
-
-
-@dataclass(frozen=True)
-class GroundReport(Generic[R]):
-    """What the ground station radios at step ``step`` (the core twin of
-    ``uav_coop_msgs/GroundReport``): the UAV reports it heard since its previous
-    transmission, in the order it heard them. ``sender`` is the station's id (the team
-    size); ``cell`` is 0-based."""
-
-    sender: int
-    seq: int
-    step: int
-    cell: Cell
-    relayed: tuple[R, ...] = ()
-
-
-def ground_report_bytes(report: GroundReport[TeamReport]) -> int:
-    """Bytes the report takes on the radio (:func:`uav_coop.protocol.ground_report_size`)."""
-    return ground_report_size([(len(r.sensed), len(r.plan)) for r in report.relayed])
 
 
 @dataclass

@@ -40,8 +40,6 @@ from typing import Any
 
 import numpy as np
 
-from uav_coop import protocol
-from uav_coop.comms.channels import CommsSpec
 from uav_coop.planning.dubins import Pose
 from uav_coop.planning.foraging import (
     Flyer,
@@ -66,7 +64,7 @@ from uav_coop.planning.risk import FloatGrid, HostileArea, PopupArea, hazard_gri
 from uav_coop.planning.smoothing import SmoothingConfig, smooth_path
 from uav_coop.scenario import Scenario, TransitSpec
 from uav_coop.search.kinematics import Cell
-from uav_coop.sim.relay import Relay
+from uav_coop.sim.radio import PlanUpdate, Threat, TransitReport
 
 #: OLFO's constant-velocity prediction runs at most this many steps past the last report.
 OLFO_MAX_STEPS = 20
@@ -171,45 +169,6 @@ def _cell(x: float, y: float, width: int, height: int) -> tuple[int, int]:
 
 def _paper(path: Sequence[Cell]) -> list[list[int]]:
     return [[x + 1, y + 1] for x, y in path]
-
-
-@dataclass(frozen=True)
-class Threat:
-    """A pop-up threat as a UAV senses and reports it: hazard ``intensity`` (1/cell) at
-    ``centre`` (cells, 0-based) falling with ``radius`` (cells), as a hostile area."""
-
-    centre: tuple[float, float]
-    intensity: float
-    radius: float
-
-    def grid(self, width: int, height: int) -> FloatGrid:
-        """Its hazard on the grid, shape (width, height)."""
-        return hazard_grid(width, height, [HostileArea(self.centre, self.intensity, self.radius)])
-
-
-@dataclass(frozen=True)
-class TransitReport:
-    """What a UAV radios every transit step: its pose at the start of the step (cells,
-    radians), whether it has arrived, and the pop-up threat it knows of. seq = step."""
-
-    sender: int
-    step: int
-    pose: Pose
-    arrived: bool
-    threat: Threat | None
-
-
-@dataclass(frozen=True)
-class PlanUpdate:
-    """The station's current plan, radioed in every packet once it has replanned: revision
-    n, each flying UAV's new reference path (cells, 0-based, from the cell the station last
-    heard it in to its goal) and the threats the plan avoids."""
-
-    revision: int
-    paths: dict[int, tuple[Cell, ...]]
-    threats: tuple[Threat, ...]
-    solution: ParetoSolution | None  # the planner's output (None: rebuilt from a message)
-    planned_step: int
 
 
 def wire_pose(pose: Pose) -> Pose:
@@ -442,7 +401,15 @@ class TransitAgent:
 
     def receive_plan(self, update: PlanUpdate, step: int) -> None:
         """A plan from the station: a newer revision replaces the reference (from where the
-        UAV is now) and teaches the threats it avoids."""
+        UAV is now) and teaches the threats it avoids. A broadcast (no station: news every UAV
+        has at once) teaches every UAV the threats and gives each one still flying its path."""
+        if update.broadcast:
+            for threat in update.threats:
+                self.learn(threat)
+            if self.uav_id in update.paths and not self.flyer.arrived:
+                self.adopt(update.paths[self.uav_id], step)
+            self.adopted = step
+            return
         if update.revision <= self.revision or self.uav_id not in update.paths or self.flyer.arrived:
             return
         self.adopt(update.paths[self.uav_id], step)
@@ -523,115 +490,6 @@ class TransitStation:
         return self.plan
 
 
-def transit_report_size(report: TransitReport) -> int:
-    return protocol.transit_report_size(report.threat is not None)
-
-
-def plan_update_size(update: PlanUpdate | None) -> int:
-    if update is None:
-        return protocol.ground_report_size([])
-    return protocol.ground_report_size([], plan_shape(update))
-
-
-def plan_shape(update: PlanUpdate) -> protocol.PlanShape:
-    """What sizes the plan's radio packet: UAVs in it, their paths' cells, threats."""
-    return protocol.PlanShape(len(update.paths), sum(len(p) for p in update.paths.values()), len(update.threats))
-
-
-def run_transit(
-    scenario: Scenario,
-    pareto: ParetoConfig | None = None,
-    foraging: ForagingConfig | None = None,
-    comms: CommsSpec | None = None,
-    teammates: str | None = None,
-    world_out: list[TransitWorld] | None = None,
-    smooth: bool = True,
-) -> TransitResult:
-    """Fly the scenario's transit phase: one :class:`TransitAgent` per UAV, the
-    :class:`TransitWorld` and, with ``ground:``, the :class:`TransitStation`, in the lock-step
-    exchange of the ROS system (sense → observe → radio → relay → decide → advance).
-    ``comms`` and ``teammates`` (naive, olfo) override the scenario's links and teammate
-    policy. Deterministic: the channel draws and the sensing errors (if any) are seeded by
-    the scenario's seed. ``world_out`` receives the final world (for an ingress).
-    ``smooth``: the UAVs fly their reference paths smoothed into Dubins-feasible curves
-    (:mod:`uav_coop.planning.smoothing`); ``False``: the grid polylines."""
-    spec = scenario.transit
-    if spec is None:
-        raise ValueError(f"scenario {scenario.name} has no transit: section")
-    pareto = pareto or ParetoConfig()
-    links = scenario.comms if comms is None else comms
-    policy = scenario.teammates.policy if teammates is None else teammates
-    if policy not in ("naive", "olfo"):
-        raise ValueError(f"teammates must be naive or olfo, got {policy!r}")
-    foraging = foraging or transit_foraging(spec)
-    known = known_hazard(scenario)
-    t0 = time.perf_counter()
-    plan = offline_plan(scenario, pareto)
-    plan_s = time.perf_counter() - t0
-    world = TransitWorld(scenario, foraging)
-    n = world.n
-    smoothing = transit_smoothing(spec) if smooth else None
-    agents = [TransitAgent(k, scenario, plan.paths[k], foraging, policy, known, smoothing=smoothing) for k in range(n)]
-    ground = scenario.ground
-    relay: Relay[TransitReport | PlanUpdate] = Relay(links, scenario.seed, n, None if ground is None else ground.comms)
-    station = None if ground is None else TransitStation(scenario, pareto, known)
-    replanned: ParetoSolution | None = None
-    replan_ms = 0.0
-    while not world.done:
-        step = world.step
-        sensed = world.sense()
-        reports = [agents[k].observe(step, wire_pose(world.poses[k]), world.arrived[k], sensed[k]) for k in range(n)]
-        for report in reports:
-            world.radioed(report.sender, step, report.threat is not None)
-        if station is None and world.detected_step == step and replanned is None:
-            # no station: the news is everybody's at once and every reference is replanned
-            threat = sensed[world.detected_by or 0]
-            assert threat is not None
-            for agent in agents:
-                agent.learn(threat)
-            poses = {k: (p.x, p.y) for k, p in enumerate(world.poses) if not world.arrived[k]}
-            t1 = time.perf_counter()
-            replanned = _plan_from(poses, known + threat.grid(*known.shape), scenario, pareto)
-            replan_ms = 1e3 * (time.perf_counter() - t1)
-            for k, path in zip(sorted(poses), replanned.paths, strict=True):
-                agents[k].adopt(path, step)
-            for agent in agents:
-                agent.adopted = step
-        positions = world.positions()
-        if ground is not None and relay.ground_id is not None:
-            positions[relay.ground_id] = ground.cell
-        for k, report in enumerate(reports):
-            relay.offer(k, step, positions, relay.nodes, report, size_bytes=transit_report_size(report), seq=step)
-        if station is not None and station.plan is not None and relay.ground_id is not None:
-            update = station.plan
-            relay.offer(
-                relay.ground_id, step, positions, range(n), update, size_bytes=plan_update_size(update), seq=step
-            )
-        for receiver, got in sorted(relay.collect(step).items()):
-            for message in got:
-                if isinstance(message, PlanUpdate):
-                    agents[receiver].receive_plan(message, step)
-                elif station is not None and receiver == relay.ground_id:
-                    station.receive(message, step)
-                else:
-                    agents[receiver].receive(message)
-        world.advance({k: agents[k].decide() for k in range(n) if not world.arrived[k]})
-    if station is not None and station.plan is not None:
-        replanned, replan_ms = station.plan.solution, station.replan_ms
-    if world_out is not None:
-        world_out.append(world)
-    return transit_result(
-        world,
-        plan,
-        None if replanned is None else replanned.paths,
-        [a.adopted for a in agents],
-        None if station is None or station.plan is None else station.plan.planned_step,
-        policy,
-        _message_totals(relay),
-        {"offline_plan_s": round(plan_s, 4), "replan_ms": round(replan_ms, 3)},
-    )
-
-
 def transit_foraging(spec: TransitSpec) -> ForagingConfig:
     """The foraging gains (the scenario's ``transit.foraging``, defaults otherwise) with the
     scenario's Dubins limits. The arrival radius is at least the minimum turn radius unless
@@ -699,11 +557,6 @@ def transit_result(
         trajectories=[[[p.x + 1, p.y + 1, round(math.degrees(p.theta), 3)] for p in t] for t in world.tracks],
         timing=timing,
     )
-
-
-def _message_totals(relay: Relay[Any]) -> dict[str, int]:
-    totals = relay.totals()
-    return {k: int(v) for k, v in totals.items()}
 
 
 def _plan_from(

@@ -106,6 +106,7 @@ def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float)
             config.planner_options.get(algorithm, {}),
             with_bounds=bound_values is None,
             distributions=distributions,
+            mode="auto",  # perfect links: one shared belief, the same flight with a quarter of the planning
         )
         if bound_values is None:
             bound_values = result.bounds

@@ -15,7 +15,7 @@ from matplotlib.patches import Circle
 
 from uav_coop.scenario import Scenario
 from uav_coop.search.maps import prior_map
-from uav_coop.sim.runner import MissionResult
+from uav_coop.sim.results import MissionResult
 from uav_coop.sim.transit import TransitResult
 
 _STYLE = {"es": ("tab:gray", "s"), "ppp": ("tab:blue", "o"), "mppp": ("tab:red", "^")}

@@ -48,7 +48,7 @@ class TransitStudyConfig:
 
 def _fly(args: tuple[Scenario, float, float, str, int, bool]) -> dict[str, Any]:
     from uav_coop.scenario import GroundSpec
-    from uav_coop.sim.transit import run_transit
+    from uav_coop.sim.runner import run_transit
 
     scenario, radius, loss, policy, seed, station = args
     comms = CommsSpec(range=radius, gilbert_elliott=bursty(loss))

@@ -1,0 +1,210 @@
+"""What a mission leaves: :class:`MissionResult` (the ``results.json`` document) and the
+pieces it is built from, shared by every driver of the engine (:mod:`uav_coop.sim.mission`).
+
+``results.json`` is compared whole between the in-process and the ROS run of a scenario and
+seed, but for :data:`TIMING_KEYS` (wall-clock and host facts).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uav_coop.scenario import Scenario, to_paper
+from uav_coop.search import bounds
+from uav_coop.search.maps import SearchBelief
+from uav_coop.sim.relay import Relay
+from uav_coop.sim.world import World
+
+#: Keys of ``results.json`` that hold wall-clock or host facts: the only keys in which the
+#: in-process and the ROS run of one scenario and seed may differ (the parity tests drop them).
+TIMING_KEYS: tuple[tuple[str, ...], ...] = (("timing",), ("transit", "timing"))
+
+
+def comparable(doc: dict[str, Any]) -> dict[str, Any]:
+    """A ``results.json`` document without :data:`TIMING_KEYS`: equal for equal missions."""
+    out = dict(doc)
+    for path in TIMING_KEYS:
+        if len(path) == 1:
+            out.pop(path[0], None)
+        elif isinstance(out.get(path[0]), dict):
+            out[path[0]] = {k: v for k, v in out[path[0]].items() if k != path[1]}
+    return out
+
+
+#: Version 2: ``messages`` carries the late and lost counts and the station's ``heard`` and
+#: ``lost`` in every transport, ``beliefs`` is the world's measure of what was delivered.
+RESULTS_FORMAT = "uav_coop.results/2"
+
+
+@dataclass
+class MissionResult:
+    """Outcome of one mission. :meth:`to_dict` is the ``results.json`` document; every
+    field but ``timing`` is a deterministic function of the scenario and seed."""
+
+    scenario: str
+    seed: int
+    algorithm: str
+    steps: int
+    k_max: int
+    all_found: bool
+    credits: int
+    max_credits: int
+    targets: list[dict[str, Any]]
+    trajectories: list[list[list[int]]]  # per vehicle: [[x, y, heading_deg], ...] from k = 0
+    bounds: dict[str, Any] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)
+    #: Radio ground truth (totals and per directed link); ``None`` for the shared runner,
+    #: which exchanges no messages.
+    messages: dict[str, Any] | None = None
+    #: How far the UAVs' maps drifted apart (:func:`belief_divergence`), per step; agents only.
+    beliefs: dict[str, Any] | None = None
+    #: The UAVs' policy for teammates between updates (naive or olfo).
+    teammates: str = "naive"
+    #: The transit (ingress) phase before the search, if the scenario has one
+    #: (:meth:`uav_coop.sim.transit.TransitResult.to_dict`).
+    transit: dict[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": RESULTS_FORMAT,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "algorithm": self.algorithm,
+            "teammates": self.teammates,
+            "steps": self.steps,
+            "k_max": self.k_max,
+            "all_found": self.all_found,
+            "credits": self.credits,
+            "max_credits": self.max_credits,
+            "targets": self.targets,
+            "vehicles": [{"id": i, "trajectory": t} for i, t in enumerate(self.trajectories)],
+            "bounds": self.bounds,
+            "messages": self.messages,
+            "beliefs": self.beliefs,
+            **({} if self.transit is None else {"transit": self.transit}),
+            "timing": self.timing,
+        }
+
+    def mission_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` without :data:`TIMING_KEYS`: equal for equal scenario and seed."""
+        return comparable(self.to_dict())
+
+    def write(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+        tmp.replace(path)  # never leave a half-written results file
+
+
+def mission_bounds(scenario: Scenario, distributions: list[np.ndarray] | None = None) -> dict[str, Any]:
+    """Oracle makespan and coverage-rate bound for a scenario. ``distributions`` are the
+    target distributions for the coverage bound; default: the prior peaks, normalised."""
+    pub = scenario.public
+    starts = [(v.start, v.heading) for v in pub.vehicles]
+    oracle = bounds.oracle_makespan(starts, [t.cell for t in scenario.truth.targets], pub.width, pub.height)
+    if distributions is None:
+        belief = SearchBelief(pub.peaks, pub.width, pub.height)
+        distributions = bounds.prior_distributions(belief.components)
+        basis = "prior"
+    else:
+        basis = "given"
+    coverage = bounds.coverage_bound(starts, distributions, pub.k_max, pub.width, pub.height)
+    return {"oracle_makespan": oracle, "coverage_bound": round(coverage, 3), "coverage_distribution": basis}
+
+
+def belief_divergence(visited: list[np.ndarray]) -> tuple[float, float]:
+    """How far the UAVs' maps are apart at one step, from their visited masks (each (W, H)
+    bool): ``(divergence, knowledge_gap)``. Divergence: the mean over pairs of the Jaccard
+    distance ``|V_i xor V_j| / |V_i or V_j|``. Knowledge gap: the mean over UAVs of the share
+    of the team's sensed cells (the union) that UAV does not know. Both are 0 under perfect
+    links and at most 1."""
+    union = np.logical_or.reduce(visited)
+    total = int(union.sum())
+    if total == 0 or len(visited) < 2:
+        return 0.0, 0.0
+    gap = float(np.mean([(total - int(v.sum())) / total for v in visited]))
+    pairs = []
+    for i in range(len(visited)):
+        for j in range(i + 1, len(visited)):
+            either = int(np.logical_or(visited[i], visited[j]).sum())
+            pairs.append(int(np.logical_xor(visited[i], visited[j]).sum()) / either if either else 0.0)
+    return float(np.mean(pairs)), gap
+
+
+def divergence_summary(series: list[tuple[float, float]]) -> dict[str, Any]:
+    div = [d for d, _ in series] or [0.0]
+    gap = [g for _, g in series] or [0.0]
+    return {
+        "divergence_mean": round(float(np.mean(div)), 4),
+        "divergence_max": round(max(div), 4),
+        "knowledge_gap_mean": round(float(np.mean(gap)), 4),
+        "knowledge_gap_final": round(gap[-1], 4),
+        "knowledge_gap_series": [round(g, 4) for g in gap],
+    }
+
+
+def relay_summary(relay: Relay[Any], end_step: int) -> dict[str, Any]:
+    """The ``messages`` section of results: totals, per-link counts and timing, and every
+    message's record (shared by the in-process runner and the ROS world node)."""
+    return {
+        "totals": relay.totals(),
+        "links": relay.to_dict(end_step),
+        "records": relay.records_to_dict(),
+    }
+
+
+def build_result(
+    scenario: Scenario,
+    name: str,
+    world: World,
+    trajectories: list[list[list[int]]],
+    plan_seconds: list[float],
+    with_bounds: bool,
+    distributions: list[np.ndarray] | None,
+    messages: dict[str, Any] | None,
+) -> MissionResult:
+    """The :class:`MissionResult` of a finished world (shared by the runners and the ROS
+    world node). ``plan_seconds``: per-step planning (or step) times, seconds."""
+    pub = scenario.public
+    steps = max(world.found_step.values(), default=0) if world.all_found else pub.k_max
+    targets = [
+        {
+            "id": t.peak,
+            "priority": t.priority,
+            "cell": to_paper(t.cell),
+            "found_step": world.found_step.get(t.peak),
+            "found_by": world.found_by.get(t.peak),
+        }
+        for t in scenario.truth.targets
+    ]
+    timing = planner_timing(plan_seconds, len(pub.vehicles))
+    return MissionResult(
+        scenario=pub.name,
+        seed=scenario.seed,
+        algorithm=name,
+        steps=steps,
+        k_max=pub.k_max,
+        all_found=world.all_found,
+        credits=world.credits,
+        max_credits=sum(t.priority for t in scenario.truth.targets),
+        targets=targets,
+        trajectories=trajectories,
+        bounds=mission_bounds(scenario, distributions) if with_bounds else {},
+        timing=timing,
+        messages=messages,
+    )
+
+
+def planner_timing(plan_seconds: list[float], n_vehicles: int) -> dict[str, float]:
+    """Planning time per step (``plan_seconds``: one entry per step, seconds), in ms."""
+    ms = np.array(plan_seconds) * 1e3 if plan_seconds else np.zeros(1)
+    return {
+        "planner_ms_per_step_mean": round(float(ms.mean()), 4),
+        "planner_ms_per_step_p99": round(float(np.percentile(ms, 99)), 4),
+        "planner_ms_per_vehicle_step_mean": round(float(ms.mean()) / max(n_vehicles, 1), 4),
+    }

@@ -1,0 +1,85 @@
+"""What every uav_coop node shares: the protocol's named QoS specs as rclpy profiles,
+simulated time stamps, quiet lock-step endpoints, and the Jazzy ``main()`` of a node.
+
+Pure but for :func:`run_node`, which spins a node: no node state lives here.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import TypeVar
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from uav_coop import protocol
+from uav_coop.protocol import QosSpec
+
+# The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
+# so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
+# with them cost a quarter of every step.
+QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    """The rclpy profile of one of :mod:`uav_coop.protocol`'s named QoS specs."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+def sim_time(step: int, step_period_s: float) -> Time:
+    """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
+    sec, nanosec = protocol.sim_time(step, step_period_s)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+N = TypeVar("N", bound=Node)
+
+
+def run_node(
+    name: str,
+    make: Callable[[], N],
+    finished: Callable[[N], bool],
+    user_errors: tuple[type[BaseException], ...] = (ValueError,),
+    args: list[str] | None = None,
+    spin_timeout_s: float = 0.1,
+) -> int:
+    """The Jazzy ``main()`` of a node: init, build it, spin it on rclpy's EventsExecutor (C++,
+    no wait-set rebuild per callback: it doubles the lock-step rate of the Python
+    SingleThreadedExecutor) until ``finished(node)``, then destroy it and shut down.
+
+    A user's mistake (a parameter of the wrong type or range, or one of ``user_errors``:
+    a bad scenario, option or value) exits 2 with one line naming it, never a traceback."""
+    rclpy.init(args=args)
+    node: N | None = None
+    try:
+        node = make()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not finished(node):
+            executor.spin_once(timeout_sec=spin_timeout_s)
+        return 0
+    except ParameterException as exc:  # a parameter of the wrong type or out of its range
+        print(f"{name}: bad parameter: {exc}", file=sys.stderr)
+        return 2
+    except user_errors as exc:
+        print(f"{name}: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
