@@ -8,12 +8,15 @@ lock-step exchange against null UAVs that plan nothing (null_uav.py). Per-proces
 step comes from results.json (world) and the UAVs' logs. Targets: >= 200 steps/s with 4
 UAVs on 2 cores, >= 50 with 16.
 
-Writes tests/bench/results/lockstep.json and lockstep.md.
-Run: ros2_ws/test.sh is not needed; `source ros2_ws/env.sh && python tests/bench/bench_lockstep.py`.
+With --out DIR it writes DIR/lockstep.json and lockstep.md (the committed ones are in
+tests/bench/results/). With --baseline CHECKOUT it instead compares the lock-step rate of
+this checkout with another's, run by run. Run it as
+`source ros2_ws/env.sh && python tests/bench/bench_lockstep.py --out tests/bench/results`.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -35,9 +38,8 @@ from std_msgs.msg import Header
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
 from uav_coop.scenario import border_team, load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.sim.agent import Agent
-from uav_coop.sim.relay import Relay
-from uav_coop.sim.world import World
+from uav_coop.sim.mission import Deliveries, Mission, StepStart
+from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
 from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
@@ -172,45 +174,36 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
 
 
 def message_sizes(scenario, steps: int = 40) -> dict:
-    """Mean serialized sizes (bytes) of each lock-step message, from the core's agents."""
-    pub = scenario.public
-    m = len(pub.vehicles)
-    agents = [Agent(pub, i, "mppp") for i in range(m)]
-    world = World(pub, scenario.truth)
-    relay = Relay(scenario.comms, scenario.seed, m)
+    """Mean serialized sizes (bytes) of each lock-step message, from the mission in process."""
     sizes: dict[str, list[int]] = {"Observation": [], "TeamMessage": [], "RadioDelivery": [], "Command": []}
     stamp = sim_time(0, 1.0)
-    for _ in range(steps):
-        delivered: dict[int, list] = {i: [] for i in range(m)}
-        for r in world.sense():
-            obs = world_conv.observation_to_msg(world.states[r.vehicle_id], r, world.step, False, stamp)
-            sizes["Observation"].append(len(serialize_message(obs)))
-            report = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
-            radio = agent_conv.report_to_msg(report, stamp)
-            sizes["TeamMessage"].append(len(serialize_message(radio)))
-            positions = {v: s.cell for v, s in world.states.items()}
-            relay.offer(r.vehicle_id, world.step, positions, range(m), (report, radio))
-        for receiver, got in relay.collect(world.step).items():
-            for report, radio in got:
-                agents[receiver].receive(report)
-                delivered[receiver].append(radio)
-        for receiver, radios in delivered.items():
-            delivery = world_conv.radio_delivery_to_msg(world.step, receiver, radios, stamp)
+    mission: Mission[Payload] = Mission(scenario)
+
+    def measure(start: StepStart, got: Deliveries[Payload]) -> None:
+        for obs in start.observations:
+            sizes["Observation"].append(len(serialize_message(world_conv.observation_to_msg(obs, stamp))))
+        for receiver, reports in got.to_uav.items():
+            radios = [agent_conv.report_to_msg(r, stamp) for r in reports]
+            sizes["TeamMessage"] += [len(serialize_message(m)) for m in radios]
+            delivery = world_conv.radio_delivery_to_msg(got.step, receiver, radios, stamp)
             sizes["RadioDelivery"].append(len(serialize_message(delivery)))
-        plans = [a.decide() for a in agents]
-        for p in plans:
-            sizes["Command"].append(len(serialize_message(agent_conv.command_to_msg(p, world.step, stamp))))
-        world.advance({p.vehicle_id: p.wanted_heading for p in plans})
+
+    plans: list[list] = []
+    fly(mission, LocalTeam(mission, observer=measure, record_plans=plans), max_steps=steps)
+    for step, team_plans in enumerate(plans):
+        for p in team_plans:
+            sizes["Command"].append(len(serialize_message(agent_conv.command_to_msg(p, step, stamp))))
     return {k: statistics.fmean(v) for k, v in sizes.items()}
 
 
 AGENT_CPU = re.compile(r"this UAV used ([0-9.]+) ms CPU per step")
 
 
-def one_run(m: int, path: Path, out: Path) -> dict:
+def one_run(m: int, path: Path, out: Path, ws: Path = WS) -> dict:
+    """One mission through ``ws``'s run_mission.sh (this checkout's, or a baseline's)."""
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out)],
+        [str(ws / "run_mission.sh"), "--scenario", str(path), "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=900,
@@ -219,14 +212,15 @@ def one_run(m: int, path: Path, out: Path) -> dict:
     if proc.returncode != 0:
         raise RuntimeError(f"run_mission.sh failed for {m} UAVs:\n{proc.stderr[-2000:]}")
     timing = json.loads((out / "results.json").read_text())["timing"]
+    cpu = timing.get("cpu_ms_per_step", timing.get("world_cpu_ms_per_step", 0.0))  # results format 2, 1
     agent_cpu = [float(AGENT_CPU.search(log.read_text()).group(1)) for log in sorted((out / "logs").glob("uav*.log"))]
     return {
         "steps": timing["steps"],
         "wall_s": timing["wall_s"],
         "steps_per_s": timing["steps_per_s"],
-        "world_cpu_ms_per_step": timing["world_cpu_ms_per_step"],
+        "world_cpu_ms_per_step": cpu,
         "uav_cpu_ms_per_step_mean": round(statistics.fmean(agent_cpu), 3),
-        "cpu_ms_per_step_total": round(timing["world_cpu_ms_per_step"] + sum(agent_cpu), 2),
+        "cpu_ms_per_step_total": round(cpu + sum(agent_cpu), 2),
         "process_wall_s": round(process_wall, 2),
     }
 
@@ -262,14 +256,131 @@ def mission(m: int, k_max: int, repeats: int) -> dict:
     }
 
 
-def main() -> None:
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("ROS_DOMAIN_ID", "88")
+def claim_domain() -> tuple[int, object]:
+    """A ROS domain no other run on this machine holds: the lock folder of run_mission.sh
+    and the tests."""
+    import fcntl
+    import random
+
+    lock_dir = Path(os.environ.get("TMPDIR", tempfile.gettempdir())) / "uav_coop_domains"
+    lock_dir.mkdir(parents=True, exist_ok=True)
+    for d in random.Random(os.getpid()).sample(range(1, 102), 101):
+        fh = (lock_dir / f"{d}.lock").open("w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        return d, fh
+    raise RuntimeError("no free ROS domain in 1..101")
+
+
+def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int) -> list[dict]:
+    """The same missions through this checkout's and ``baseline``'s run_mission.sh, run by
+    run in turn (the order alternating), on one machine in one run: the ratio of the median
+    rates says whether a change made the lock-step slower."""
+    rows = []
+    for m in teams:
+        scenario = team_scenario(m, k_max)
+        this, base = [], []
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "s.yaml"
+            path.write_text(yaml.safe_dump(scenario_to_dict(scenario)))
+            for r in range(repeats):
+                order = [(this, WS), (base, baseline)] if r % 2 == 0 else [(base, baseline), (this, WS)]
+                for runs, ws in order:
+                    runs.append(one_run(m, path, Path(tmp) / f"out{r}-{len(runs)}-{ws == WS}", ws)["steps_per_s"])
+                print(f"{m} UAVs, round {r + 1}: this {this[-1]:.1f}, baseline {base[-1]:.1f} steps/s", flush=True)
+        row = {
+            "uavs": m,
+            "steps_per_s_runs": this,
+            "baseline_steps_per_s_runs": base,
+            "steps_per_s_median": statistics.median(this),
+            "baseline_steps_per_s_median": statistics.median(base),
+        }
+        row["ratio"] = round(row["steps_per_s_median"] / row["baseline_steps_per_s_median"], 3)
+        rows.append(row)
+    return rows
+
+
+def write_baseline(out: Path, baseline: Path, rows: list[dict], repeats: int) -> None:
+    head = subprocess.run(["git", "-C", str(WS), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    base = subprocess.run(["git", "-C", str(baseline), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    doc = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "this_commit": head.stdout.strip(),
+        "baseline_commit": base.stdout.strip(),
+        "repeats": repeats,
+        "missions": rows,
+    }
+    (out / "lockstep_vs_baseline.json").write_text(json.dumps(doc, indent=1) + "\n")
+    lines = [
+        "# Lock-step rate against a baseline commit",
+        "",
+        f"{doc['machine']['cpus']} CPUs. The same mission through run_mission.sh of this checkout "
+        f"(`{doc['this_commit']}`, with its uncommitted changes if any) and of the baseline "
+        f"(`{doc['baseline_commit']}`), {repeats} runs each, in turn with the order alternating.",
+        "",
+        "| UAV processes | steps/s, median | runs | baseline steps/s, median | baseline runs | ratio |",
+        "|---:|---:|---|---:|---|---:|",
+    ]
+    for r in rows:
+        runs = ", ".join(f"{x:.0f}" for x in r["steps_per_s_runs"])
+        base_runs = ", ".join(f"{x:.0f}" for x in r["baseline_steps_per_s_runs"])
+        lines.append(
+            f"| {r['uavs']} | {r['steps_per_s_median']:.1f} | {runs} | {r['baseline_steps_per_s_median']:.1f} "
+            f"| {base_runs} | {r['ratio']:.3f} |"
+        )
+    (out / "lockstep_vs_baseline.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Prints its figures; writes lockstep.json and lockstep.md only with --out.",
+    )
+    parser.add_argument("--uavs", default="4,8,16", help="team sizes, comma-separated (default: 4,8,16)")
+    parser.add_argument("--repeats", type=int, default=REPEATS, help=f"runs per team size (default: {REPEATS})")
+    parser.add_argument("--k-max", type=int, default=150, help="mission length limit in steps (default: 150)")
+    parser.add_argument("--out", type=Path, help="folder for the result files (default: write none)")
+    parser.add_argument(
+        "--baseline",
+        type=Path,
+        metavar="CHECKOUT",
+        help="another checkout (set up with its ros2_ws/setup.sh): compare its lock-step rate with this one's, "
+        "run by run, instead of the full benchmark; writes lockstep_vs_baseline.{json,md} with --out",
+    )
+    args = parser.parse_args(argv)
+    try:
+        teams = [int(x) for x in args.uavs.split(",")]
+    except ValueError:
+        parser.error(f"--uavs: not a comma-separated list of team sizes: {args.uavs!r}")
+    if any(m < 1 for m in teams) or args.repeats < 1 or args.k_max < 1:
+        parser.error("--uavs, --repeats and --k-max must be positive")
+    baseline = None
+    if args.baseline is not None:
+        baseline = args.baseline / "ros2_ws" if (args.baseline / "ros2_ws").is_dir() else args.baseline
+        if not (baseline / "run_mission.sh").exists():
+            parser.error(f"--baseline: {args.baseline} is not a uav_coop checkout (no ros2_ws/run_mission.sh)")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    domain, _lock = claim_domain()  # held until this process ends
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    if baseline is not None:
+        rows = against_baseline(baseline, teams, args.k_max, args.repeats)
+        if args.out is not None:
+            write_baseline(args.out, baseline, rows, args.repeats)
+        else:
+            print(json.dumps(rows, indent=1))
+        return 0
     floor = rtt_floor()
     print(json.dumps(floor), flush=True)
     rows = []
-    for m in (4, 8, 16):
-        row = mission(m, k_max=150, repeats=REPEATS)
+    for m in teams:
+        row = mission(m, k_max=args.k_max, repeats=args.repeats)
         floor_run = protocol_floor(m)
         row["protocol_floor_steps_per_s"] = floor_run["steps_per_s"]
         row["protocol_floor_world_cpu_ms_per_step"] = floor_run["world_cpu_ms_per_step"]
@@ -285,9 +396,16 @@ def main() -> None:
         "rtt_floor": floor,
         "missions": rows,
     }
-    out = HERE / "results"
-    out.mkdir(exist_ok=True)
-    (out / "lockstep.json").write_text(json.dumps(result, indent=1) + "\n")
+    lines = lockstep_table(result, args.repeats)
+    if args.out is not None:
+        (args.out / "lockstep.json").write_text(json.dumps(result, indent=1) + "\n")
+        (args.out / "lockstep.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+def lockstep_table(result: dict, repeats: int) -> list[str]:
+    floor, rows = result["rtt_floor"], result["missions"]
     lines = [
         "# Lock-step ROS system benchmark",
         "",
@@ -295,7 +413,7 @@ def main() -> None:
         f"the lock-step topics): median {floor['rtt_ms_median']:.3f} ms over {floor['pings']} pings.",
         "",
         f"One `publish()` call of a small message to one subscriber: median {floor['publish_call_us_median']:.0f} µs. "
-        f"Each mission ran {REPEATS} times; the median run is shown, with every run's rate. "
+        f"Each mission ran {repeats} times; the median run is shown, with every run's rate. "
         "CPU is per step: the world's, and the sum over all processes.",
         "",
         "*Protocol floor*: this process plays the world against m `null_uav.py` processes that answer "
@@ -319,9 +437,8 @@ def main() -> None:
             f"| {r['uav_cpu_ms_per_step_mean']:.2f} | {r['messages_per_step']:.0f} | {r['lockstep_bytes_per_step']} "
             f"| {target} | {met} |"
         )
-    (out / "lockstep.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    return lines
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -9,10 +9,10 @@ import pytest
 from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, Transmission
 from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.agent import Agent
+from uav_coop.sim.mission import Mission
 from uav_coop.sim.radio import TeamReport
-from uav_coop.sim.relay import Relay
-from uav_coop.sim.runner import run_mission
-from uav_coop.sim.world import World
+from uav_coop.sim.runner import LocalTeam, run_mission
+from uav_coop.sim.runner import fly as run_steps
 from uav_coop.studies import montecarlo as mc
 
 
@@ -30,31 +30,26 @@ def test_agents_under_perfect_links_fly_the_shared_mission(algorithm):
 
 
 def fly(scenario, steps):
-    """Agents, world and relay by hand, so that the agents can be inspected afterwards."""
-    pub = scenario.public
-    agents = [Agent(pub, i, "mppp") for i in range(len(pub.vehicles))]
-    relay = Relay(scenario.comms, scenario.seed, len(agents))
-    world = World(pub, scenario.truth)
-    own = {i: set() for i in range(len(agents))}
-    received = {i: [] for i in range(len(agents))}
-    distances = []  # the true distance of every delivery
-    for _ in range(steps):
-        reports = {}
-        for r in world.sense():
-            own[r.vehicle_id].add(r.cell)
-            reports[r.vehicle_id] = agents[r.vehicle_id].observe(
-                world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak
-            )
-        positions = {v: s.cell for v, s in world.states.items()}
-        for sender, report in sorted(reports.items()):
-            relay.offer(sender, world.step, positions, range(len(agents)), (report, positions), seq=report.seq)
-        for receiver, delivered in sorted(relay.collect(world.step).items()):
-            for report, sent_positions in delivered:
-                agents[receiver].receive(report)
-                received[receiver].append(report)
-                distances.append(math.dist(sent_positions[report.sender], sent_positions[receiver]))
-        world.advance({a.vehicle_id: a.decide().wanted_heading for a in agents})
-    return agents, relay, own, received, distances
+    """``steps`` steps of the mission in process, watching what every agent observed and
+    received (with the true distance of every delivery: these links have no delay, so the
+    positions at delivery are those at sending)."""
+    mission = Mission(scenario)
+    n = mission.n
+    own = {i: set() for i in range(n)}
+    received = {i: [] for i in range(n)}
+    distances = []
+
+    def watch(start, got):
+        positions = mission.positions()
+        for obs in start.observations:
+            own[obs.uav].add(obs.cell)
+        for receiver, reports in got.to_uav.items():
+            received[receiver] += reports
+            distances.extend(math.dist(positions[r.sender], positions[receiver]) for r in reports)
+
+    team = LocalTeam(mission, observer=watch)
+    run_steps(mission, team, max_steps=steps)
+    return team.agents, mission, own, received, distances
 
 
 @pytest.mark.parametrize("comms", [CommsSpec(loss=1.0), CommsSpec(range=12.0), CommsSpec(range=20.0, loss=0.4)])
@@ -78,9 +73,9 @@ def test_an_agent_knows_only_its_own_readings_and_what_it_received(comms):
 def test_no_message_crosses_a_link_longer_than_the_range():
     radius = 12.0
     s = replace(load_scenario("default"), comms=CommsSpec(range=radius))
-    _, relay, _, _, distances = fly(s, 80)
+    _, mission, _, _, distances = fly(s, 80)
     assert distances and max(distances) <= radius
-    totals = relay.totals()
+    totals = mission.totals()
     assert totals["dropped_range"] > 0
     assert totals["sent"] == totals["delivered"] + totals["dropped_range"] == 80 * 4 * 3
     assert totals["delivered"] == len(distances)

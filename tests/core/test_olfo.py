@@ -10,9 +10,9 @@ from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import EstimatorConfig, TeammateEstimator, TeammateModel
 from uav_coop.scenario import load_scenario
 from uav_coop.sim.agent import Agent
-from uav_coop.sim.relay import Relay
-from uav_coop.sim.runner import run_mission
-from uav_coop.sim.world import World
+from uav_coop.sim.mission import Mission
+from uav_coop.sim.runner import LocalTeam, run_mission
+from uav_coop.sim.runner import fly as run_steps
 
 
 def test_the_filter_tracks_a_straight_flyer_between_sparse_reports():
@@ -52,38 +52,30 @@ def lossy(seed=4):
 
 
 def fly_and_score(scenario, policy, steps=120, max_gap=12):
-    """Agents by hand; per step, the error of every stale teammate's planned position
+    """The mission in process; per step, the error of every stale teammate's planned position
     against the truth (the UAV's estimate during a gap of at most ``max_gap`` steps since
     its last report: longer silences are beyond any prediction, and the Markov horizon)."""
-    pub = scenario.public
-    model = TeammateModel(policy)
-    agents = [Agent(pub, i, "mppp", {}, model) for i in range(len(pub.vehicles))]
-    relay = Relay(scenario.comms, scenario.seed, len(agents))
-    world = World(pub, scenario.truth)
-    own = {i: set() for i in range(len(agents))}
-    heard = {i: set() for i in range(len(agents))}
+    mission = Mission(scenario)
+    own = {i: set() for i in range(mission.n)}
+    heard = {i: set() for i in range(mission.n)}
     squared = []
-    for _ in range(steps):
-        readings = world.sense()
-        if world.all_found:
-            break
-        positions = {v: s.cell for v, s in world.states.items()}
-        for r in readings:
-            own[r.vehicle_id].add(r.cell)
-            report = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
-            relay.offer(r.vehicle_id, world.step, positions, range(len(agents)), report)
-        for receiver, got in relay.collect(world.step).items():
-            for report in got:
-                agents[receiver].receive(report)
+
+    def score(start, got):
+        positions = mission.positions()
+        for obs in start.observations:
+            own[obs.uav].add(obs.cell)
+        for receiver, reports in got.to_uav.items():
+            for report in reports:
                 heard[receiver] |= {c for c, _ in report.sensed}
-        for a in agents:
-            view = a.planning_view()
-            for v in view.vehicles:
-                last = a.reception[v.vehicle_id].last_step if v.vehicle_id != a.vehicle_id else world.step
-                if 0 <= last < world.step and world.step - last <= max_gap:
+        for a in team.agents:
+            for v in a.planning_view().vehicles:
+                last = a.reception[v.vehicle_id].last_step if v.vehicle_id != a.vehicle_id else got.step
+                if 0 <= last < got.step and got.step - last <= max_gap:
                     squared.append(math.dist(v.cell, positions[v.vehicle_id]) ** 2)
-        world.advance({a.vehicle_id: a.decide().wanted_heading for a in agents})
-    return agents, own, heard, math.sqrt(np.mean(squared))
+
+    team = LocalTeam(mission, teammates=TeammateModel(policy), observer=score)
+    run_steps(mission, team, max_steps=steps)
+    return team.agents, own, heard, math.sqrt(np.mean(squared))
 
 
 def test_olfo_estimates_stale_teammates_better_than_the_naive_policy():

@@ -191,9 +191,7 @@ def test_message_size_formulas_equal_what_rclpy_serializes(shape):
     assert len(serialize_message(msg)) == protocol.team_message_size(n_sensed, n_plan)
     relayed = [_team_msg(s, s, 3, n_sensed + s, max(n_plan - s, 0)) for s in range(3)]
     for repeats in (relayed[:0], relayed[:1], relayed):
-        ground = ground_conv.ground_report_to_msg(
-            GroundReport(3, 5, 4, (24, 24), tuple(repeats)), sim_time(4, 1.0)
-        )
+        ground = ground_conv.ground_report_to_msg(GroundReport(3, 5, 4, (24, 24), tuple(repeats)), sim_time(4, 1.0))
         shapes = [(len(m.sensed_x), len(m.plan_x)) for m in repeats]
         assert len(serialize_message(ground)) == protocol.ground_report_size(shapes)
         # the world's relay charges what its headers say: the same bytes

@@ -227,9 +227,7 @@ def watch_status(domain, until, timeout):
     rclpy.init(context=ctx, domain_id=domain)
     node = rclpy.create_node("test_watcher", context=ctx)
     seen = []
-    node.create_subscription(
-        MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, qos_profile(protocol.LATCHED)
-    )
+    node.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, qos_profile(protocol.LATCHED))
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     end = time.monotonic() + timeout

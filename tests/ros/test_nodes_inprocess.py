@@ -17,9 +17,10 @@ from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, Pa
 from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import GroundSpec, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
-from uav_coop.sim.mission import SearchObservation
+from uav_coop.sim.mission import Mission, SearchObservation
 from uav_coop.sim.radio import TeamReport
-from uav_coop.sim.runner import run_mission
+from uav_coop.sim.runner import LocalTeam, run_mission
+from uav_coop.sim.runner import fly as fly_in_process
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
 from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
@@ -73,6 +74,30 @@ def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0
     return world.result, finished
 
 
+def core_mission(scenario, lost=(), station_lost=False, algorithm=None, teammates=None):
+    """The same mission in process through the same engine, with ``lost`` UAVs (and the
+    station) out from the start, as the world marks what never connects."""
+    mission = Mission(
+        load_scenario(scenario) if isinstance(scenario, str) else scenario,
+        algorithm=algorithm,
+        teammates=None if teammates is None else teammates.policy,
+    )
+    for uav in lost:
+        mission.mark_lost(uav)
+    if station_lost:
+        mission.mark_station_lost()
+    fly_in_process(mission, LocalTeam(mission, teammates=teammates))
+    return mission.result()
+
+
+def assert_same(ros, core):
+    """Whole results, but for the documented timing keys."""
+    a, b = ros.mission_dict(), core.mission_dict()
+    for key in sorted(set(a) | set(b)):
+        assert a.get(key) == b.get(key), key
+    assert a == b
+
+
 def write(tmp_path, scenario):
     path = tmp_path / "scenario.yaml"
     path.write_text(yaml.safe_dump(scenario_to_dict(scenario)))
@@ -81,9 +106,8 @@ def write(tmp_path, scenario):
 
 def test_default_mission_equals_the_in_process_core(ros_context):
     result, finished = fly(ros_context, "default", 4)
-    core = run_mission(load_scenario("default"))
     assert result.all_found
-    assert result.trajectories == core.trajectories and result.targets == core.targets
+    assert_same(result, run_mission(load_scenario("default")))
     assert all(finished)  # every UAV saw the end of the mission
 
 
@@ -98,10 +122,7 @@ def test_default_mission_equals_the_in_process_core(ros_context):
 def test_lossy_range_limited_mission_matches_the_core_link_for_link(ros_context, tmp_path, comms):
     scenario = replace(load_scenario("default"), comms=comms, seed=3)
     result, _ = fly(ros_context, write(tmp_path, scenario), 4)
-    core = run_mission(scenario, mode="agents")
-    assert result.trajectories == core.trajectories
-    assert result.messages["links"] == core.messages["links"]
-    assert result.messages["records"] == core.messages["records"]
+    assert_same(result, run_mission(scenario))
     totals = result.messages["totals"]
     assert totals["dropped_loss"] > 0
     assert totals["dropped_range"] > 0 or totals["dropped_bandwidth"] > 0
@@ -115,8 +136,8 @@ def test_planner_parameter_is_used(ros_context):
         world_params=[Parameter("algorithm", value="ppp")],
         agent_params=[Parameter("planner", value="ppp")],
     )
-    core = run_mission(load_scenario("default"), "ppp")
-    assert result.algorithm == "ppp" and result.trajectories == core.trajectories
+    assert result.algorithm == "ppp"
+    assert_same(result, run_mission(load_scenario("default"), "ppp"))
 
 
 def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_path):
@@ -135,6 +156,7 @@ def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_pa
     assert result.steps <= 40
     stuck = result.trajectories[3]
     assert all(p == stuck[0] for p in stuck)  # a lost UAV neither moves nor senses
+    assert_same(result, core_mission(str(path), lost=[3]))
 
 
 def test_bad_parameters_are_refused_with_a_message(ros_context):
@@ -207,9 +229,9 @@ def test_olfo_agents_fly_the_core_olfo_mission(ros_context, tmp_path):
     recorded = Parameter("teammates", value="olfo")
     result, _ = fly(ros_context, write(tmp_path, scenario), 4, world_params=[recorded], agent_params=[olfo_param])
     assert result.teammates == "olfo"
-    olfo = run_mission(scenario, mode="agents", teammates=TeammateModel("olfo"))
-    naive = run_mission(scenario, mode="agents")
-    assert result.trajectories == olfo.trajectories
+    olfo = run_mission(scenario, teammates=TeammateModel("olfo"))
+    naive = run_mission(scenario)
+    assert_same(result, olfo)
     assert olfo.trajectories != naive.trajectories  # the policy made a difference here
 
 
@@ -220,16 +242,10 @@ def test_ground_station_node_repeats_like_the_core_station(ros_context, tmp_path
     station = GroundSpec((24, 24), CommsSpec(range=36.0, gilbert_elliott=bursty, delay=DelaySpec(0, 2)))
     scenario = replace(load_scenario("lossy"), ground=station, resend_window=3, seed=5)
     result, finished = fly(ros_context, write(tmp_path, scenario), 4, ground=True)
-    core = run_mission(scenario)
     assert all(finished)  # the UAVs and the station saw the end
-    assert result.trajectories == core.trajectories
-    assert result.messages["records"] == core.messages["records"]
+    assert_same(result, run_mission(scenario))
     ground = result.messages["ground"]
     assert not ground["lost"]
-    assert (ground["transmissions"], ground["repeated"]) == (
-        core.messages["ground"]["transmissions"],
-        core.messages["ground"]["repeated"],
-    )
     assert ground["repeated"] > 0 and result.messages["totals"]["dropped_loss"] > 0
 
 
@@ -240,6 +256,7 @@ def test_a_missing_ground_station_is_marked_lost_and_the_mission_goes_on(ros_con
     assert result.messages["ground"]["transmissions"] == 0
     # the UAVs' reports to it count as dropped, receiver lost
     assert result.messages["totals"]["dropped_receiver_lost"] > 0
+    assert_same(result, core_mission(scenario, station_lost=True))
 
 
 def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
@@ -300,9 +317,7 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     packets: list[GroundReport] = []
     plans: list[ReferencePlan] = []
     probe.create_subscription(GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, packets.append, lockstep)
-    probe.create_subscription(
-        ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, plans.append, qos_profile(protocol.LATCHED)
-    )
+    probe.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, plans.append, qos_profile(protocol.LATCHED))
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (ground, probe):
         executor.add_node(node)
@@ -364,11 +379,9 @@ def test_an_ingress_with_sensing_errors_and_a_seed_override_flies_the_core_missi
     ref = write(tmp_path, parse_scenario(doc, "noisy.yaml"))
     seed = [Parameter("seed", value=3)]
     result, finished = fly(ros_context, ref, 4, world_params=seed, agent_params=seed, deadline_s=240.0, ground=True)
-    core = run_ingress(replace(load_scenario(ref), seed=3)).mission_dict()
+    assert_same(result, run_ingress(replace(load_scenario(ref), seed=3)))
+    assert all(finished[:4])
     transit = result.to_dict()["transit"]
-    for key in ("trajectories", "popup", "survival", "arrival_step"):
-        assert transit[key] == core["transit"][key], key
-    assert result.to_dict()["vehicles"] == core["vehicles"] and all(finished[:4])
     other = run_ingress(replace(load_scenario(ref), seed=4)).mission_dict()
     assert other["transit"]["trajectories"] != transit["trajectories"]  # the seed matters
 
@@ -388,3 +401,4 @@ def test_a_uav_missing_from_the_ingress_is_lost_stays_put_and_does_not_search(ro
     assert result.messages["lost_uavs"] == [3]
     assert all(p == result.trajectories[3][0] for p in result.trajectories[3])  # nor in the search
     assert transit["turn_violations"] == 0
+    assert_same(result, core_mission(ref, lost=[3]))

@@ -43,7 +43,7 @@ from uav_coop_msgs.msg import (
     ReferencePlan,
     TeamMessage,
 )
-from uav_coop_ros.node_tools import QUIET_PUB, QUIET_SUB, qos_profile, run_node, sim_time
+from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
 
 
 class GroundNode(Node):
@@ -88,13 +88,8 @@ class GroundNode(Node):
         self.station: GroundStation[TeamMessage] | None = None
         if scenario.ground is not None:
             self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
-            lockstep = qos_profile(protocol.LOCKSTEP)
-            self.radio_pub = self.create_publisher(
-                GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lockstep, event_callbacks=QUIET_PUB
-            )
-            self.create_subscription(
-                RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery, lockstep, event_callbacks=QUIET_SUB
-            )
+            self.radio_pub = lockstep_publisher(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC)
+            lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery)
             cell = scenario.ground.cell
             self.get_logger().info(
                 f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "

@@ -37,7 +37,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-from uav_coop_ros.node_tools import QUIET_PUB, QUIET_SUB, qos_profile, run_node, sim_time
+from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
 
 
 class AgentNode(Node):
@@ -173,23 +173,12 @@ class AgentNode(Node):
 
     def _create_endpoints(self) -> None:
         uav_id = self.uav_id
-        lockstep = qos_profile(protocol.LOCKSTEP)
-        self.radio_pub = self.create_publisher(
-            TeamMessage, protocol.radio_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
-        )
+        self.radio_pub = lockstep_publisher(self, TeamMessage, protocol.radio_out_topic(uav_id))
         if self.scenario.transit is not None:
-            self.transit_pub = self.create_publisher(
-                TransitReport, protocol.transit_out_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
-            )
-        self.command_pub = self.create_publisher(
-            Command, protocol.command_topic(uav_id), lockstep, event_callbacks=QUIET_PUB
-        )
-        self.create_subscription(
-            Observation, protocol.observation_topic(uav_id), self._on_observation, lockstep, event_callbacks=QUIET_SUB
-        )
-        self.create_subscription(
-            RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery, lockstep, event_callbacks=QUIET_SUB
-        )
+            self.transit_pub = lockstep_publisher(self, TransitReport, protocol.transit_out_topic(uav_id))
+        self.command_pub = lockstep_publisher(self, Command, protocol.command_topic(uav_id))
+        lockstep_subscription(self, Observation, protocol.observation_topic(uav_id), self._on_observation)
+        lockstep_subscription(self, RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery)
 
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:

@@ -29,9 +29,8 @@ from pathlib import Path
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.scenario import GroundSpec, Scenario, border_team, load_scenario, parse_scenario, scenario_to_dict
-from uav_coop.sim.agent import Agent
-from uav_coop.sim.relay import Relay
-from uav_coop.sim.world import World
+from uav_coop.sim.mission import Deliveries, Mission, StepStart
+from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop.studies import montecarlo as mc
 
 HERE = Path(__file__).resolve().parent
@@ -49,31 +48,17 @@ def team(m: int) -> Scenario:
 
 
 def planning_time(m: int, policy: str, steps: int = 60) -> dict:
-    """Agents by hand so that only ``decide`` (with its view of the team) is timed."""
-    scenario = team(m)
-    pub = scenario.public
-    agents = [Agent(pub, i, "mppp", {}, TeammateModel(policy)) for i in range(m)]
-    relay: Relay[object] = Relay(scenario.comms, scenario.seed, m)
-    world = World(pub, scenario.truth)
-    seconds, stale = [], 0
-    for _ in range(steps):
-        readings = world.sense()
-        if world.all_found:
-            break
-        positions = {v: s.cell for v, s in world.states.items()}
-        for r in readings:
-            rep = agents[r.vehicle_id].observe(world.step, r.cell, world.states[r.vehicle_id].heading, r.found_peak)
-            relay.offer(r.vehicle_id, world.step, positions, range(m), rep)
-        for receiver, got in relay.collect(world.step).items():
-            for rep in got:
-                agents[receiver].receive(rep)  # type: ignore[arg-type]
-        commands = {}
-        for a in agents:
-            stale += sum(1 for s in a.reception.values() if s.last_step < world.step)
-            t0 = time.perf_counter()
-            commands[a.vehicle_id] = a.decide().wanted_heading
-            seconds.append(time.perf_counter() - t0)
-        world.advance(commands)
+    """The mission in process; only each agent's ``decide`` (with its view of the team) is
+    timed (:attr:`uav_coop.sim.runner.LocalTeam.decide_seconds`)."""
+    mission: Mission[Payload] = Mission(team(m))
+    stale_counts: list[int] = []
+
+    def count_stale(start: StepStart, got: Deliveries[Payload]) -> None:
+        stale_counts.append(sum(1 for a in crew.agents for s in a.reception.values() if s.last_step < got.step))
+
+    crew = LocalTeam(mission, teammates=TeammateModel(policy), observer=count_stale)
+    fly(mission, crew, max_steps=steps)
+    seconds, stale = crew.decide_seconds, sum(stale_counts)
     return {
         "vehicles": m,
         "policy": policy,

@@ -20,9 +20,9 @@ import time
 from pathlib import Path
 
 from uav_coop.scenario import border_team, load_scenario, parse_scenario
-from uav_coop.search.maps import SearchBelief
-from uav_coop.search.planners import TeamView, create_planner
-from uav_coop.sim.world import World
+from uav_coop.search.planners import Plan, Planner, TeamView
+from uav_coop.sim.mission import Mission
+from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop.studies import montecarlo as mc
 
 HERE = Path(__file__).resolve().parent
@@ -54,29 +54,38 @@ def team_scenario(n: int, m: int):
     return parse_scenario(doc, "<bench>")
 
 
+class WithPaths:
+    """A planner whose planned paths are built inside its timed call (the ROS node publishes
+    them, so they are part of the work)."""
+
+    def __init__(self, planner: Planner) -> None:
+        self.planner = planner
+
+    def plan(self, view: TeamView) -> list[Plan]:
+        plans = self.planner.plan(view)
+        for p in plans:
+            p.trajectory  # noqa: B018
+        return plans
+
+
 def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_seconds: float) -> dict:
     scenario = team_scenario(n, m)
-    pub = scenario.public
-    planner = create_planner(name, pub)
-    world = World(pub, scenario.truth)
-    belief = SearchBelief(pub.peaks, pub.width, pub.height)
-    for r in world.sense():
-        belief.sense(r.cell, r.found_peak)
-    samples = []
-    step = 0
-    while step < warm or len(samples) < min_steps or (sum(samples) < min_seconds and len(samples) < 200):
-        view = TeamView(world.step, belief, tuple(world.states[v] for v in sorted(world.states)))
-        t0 = time.perf_counter()
-        plans = planner.plan(view)
-        for p in plans:
-            p.trajectory  # noqa: B018  (planned paths are part of the work: the ROS node publishes them)
-        dt = time.perf_counter() - t0
-        if step >= warm:
-            samples.append(dt)
-        world.advance({p.vehicle_id: p.wanted_heading for p in plans})
-        for r in world.sense():
-            belief.sense(r.cell, r.found_peak)
-        step += 1
+    # One shared belief, no radio: the planner plans the whole team once per step
+    # (:class:`uav_coop.sim.runner.LocalTeam`, shared mode); planned paths are part of the
+    # work: the ROS node publishes them.
+    mission: Mission[Payload] = Mission(scenario, algorithm=name, radio=False)
+    team = LocalTeam(mission)
+    assert team.shared is not None
+    team.shared = (team.shared[0], WithPaths(team.shared[1]))
+
+    def enough() -> bool:
+        samples = team.plan_seconds[warm:]
+        return len(samples) >= min_steps and (sum(samples) >= min_seconds or len(samples) >= 200)
+
+    fly(mission, team, until=enough)
+    samples = team.plan_seconds[warm:]
+    if not samples:
+        raise RuntimeError(f"{name} {n}x{n} with {m} UAVs: the mission ended within the {warm} warm-up steps")
     samples.sort()
     mean = sum(samples) / len(samples)
     return {

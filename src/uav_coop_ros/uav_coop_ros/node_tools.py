@@ -7,11 +7,13 @@ Pure but for :func:`run_node`, which spins a node: no node state lives here.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
-from typing import TypeVar
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import rclpy
 from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -29,6 +31,18 @@ QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
 QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
+def lockstep_publisher(node: Node, msg_type: Any, topic: str) -> Any:
+    """A publisher of the lock-step exchange: its named profile, no QoS-event handlers."""
+    return node.create_publisher(msg_type, topic, qos_profile(protocol.LOCKSTEP), event_callbacks=QUIET_PUB)
+
+
+def lockstep_subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None]) -> Any:
+    """A subscription of the lock-step exchange: its named profile, no QoS-event handlers."""
+    return node.create_subscription(
+        msg_type, topic, callback, qos_profile(protocol.LOCKSTEP), event_callbacks=QUIET_SUB
+    )
+
+
 def qos_profile(spec: QosSpec) -> QoSProfile:
     """The rclpy profile of one of :mod:`uav_coop.protocol`'s named QoS specs."""
     return QoSProfile(
@@ -43,6 +57,34 @@ def sim_time(step: int, step_period_s: float) -> Time:
     """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
     sec, nanosec = protocol.sim_time(step, step_period_s)
     return Time(sec=sec, nanosec=nanosec)
+
+
+@dataclass(frozen=True)
+class Param:
+    """One node parameter: its name, typed default, description and (for numbers) the closed
+    range it must lie in; rclpy refuses a value of another type or out of the range."""
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(description=self.description)
+        if self.low is not None and self.high is not None:
+            if isinstance(self.default, int) and not isinstance(self.default, bool):
+                d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
+            else:
+                d.floating_point_range = [
+                    FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)
+                ]
+        return d
+
+
+def declare(node: Node, params: Sequence[Param]) -> dict[str, Any]:
+    """Declare ``params`` on ``node``; returns their values (overrides applied)."""
+    return {p.name: node.declare_parameter(p.name, p.default, p.descriptor()).value for p in params}
 
 
 N = TypeVar("N", bound=Node)

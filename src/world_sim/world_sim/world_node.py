@@ -15,7 +15,6 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -23,7 +22,7 @@ from visualization_msgs.msg import MarkerArray
 from ground_planner.conversions import plan_update_to_packet
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
-from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, StepStart
+from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, Stage, StepStart
 from uav_coop.sim.results import MissionResult
 from uav_coop_msgs.msg import (
     Command,
@@ -35,7 +34,15 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-from uav_coop_ros.node_tools import QUIET_PUB, QUIET_SUB, qos_profile, run_node, sim_time
+from uav_coop_ros.node_tools import (
+    Param,
+    declare,
+    lockstep_publisher,
+    lockstep_subscription,
+    qos_profile,
+    run_node,
+    sim_time,
+)
 from world_sim import conversions as conv
 
 PHASE_CODE = {TRANSIT: Observation.PHASE_TRANSIT, SEARCH: Observation.PHASE_SEARCH}
@@ -51,120 +58,63 @@ class Wait(Enum):
     DONE = "done"
 
 
-def _described(description: str, *, low: float | None = None, high: float | None = None) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=description)
-    if isinstance(low, int) and isinstance(high, int):
-        d.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
-    elif low is not None and high is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
-    return d
+PARAMETERS = (
+    Param("scenario", "default", "scenario file (YAML) or built-in name"),
+    Param("seed", -1, "seed of the channel models and the truth's draws; -1: the scenario's", -1, 2**31 - 1),
+    Param("algorithm", "", "the UAVs' planner, recorded in results.json; empty: the scenario's"),
+    Param("teammates", "", "the UAVs' teammate policy (naive, olfo), recorded in results.json; empty: the scenario's"),
+    Param("out_dir", "", "folder for results.json at the end; empty: write nothing"),
+    Param("step_deadline_s", 2.0, "wall seconds to wait for each phase of a step for late UAVs", 0.01, 3600.0),
+    Param("max_missed", 3, "deadlines a UAV (or the station) may miss in a row before it is lost", 1, 1000),
+    Param(
+        "startup_timeout_s", 60.0, "wall seconds to wait for every UAV to connect before the first step", 0.1, 3600.0
+    ),
+    Param("step_period_s", 1.0, "simulated seconds per step (/clock)", 1e-6, 3600.0),
+    Param(
+        "stats_every", 10, "publish per-link stats and ground-truth markers every N steps (and at the end)", 1, 10**5
+    ),
+    Param("pace_s", 0.0, "least wall seconds per step, to watch a mission live; 0: as fast as it goes", 0.0, 3600.0),
+    Param("stay_up", False, "keep the node (and its latched topics) up after the mission ends"),
+)
 
 
 class WorldNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("world_sim", **kwargs)
-        p = self.declare_parameter
-        p("scenario", "default", _described("scenario file (YAML) or built-in name"))
-        p(
-            "seed",
-            -1,
-            _described("seed of the channel models and the truth's draws; -1: the scenario's", low=-1, high=2**31 - 1),
-        )
-        p("algorithm", "", _described("the UAVs' planner, recorded in results.json; empty: the scenario's"))
-        p(
-            "teammates",
-            "",
-            _described("the UAVs' teammate policy (naive, olfo), recorded in results.json; empty: the scenario's"),
-        )
-        p("out_dir", "", _described("folder for results.json at the end; empty: write nothing"))
-        p(
-            "step_deadline_s",
-            2.0,
-            _described(
-                "wall seconds to wait for each phase of a step before going on without the late UAVs",
-                low=0.01,
-                high=3600.0,
-            ),
-        )
-        p(
-            "max_missed",
-            3,
-            _described("deadlines a UAV (or the station) may miss in a row before it is marked lost", low=1, high=1000),
-        )
-        p(
-            "startup_timeout_s",
-            60.0,
-            _described("wall seconds to wait for every UAV to connect before the first step", low=0.1, high=3600.0),
-        )
-        p("step_period_s", 1.0, _described("simulated seconds per step (/clock)", low=1e-6, high=3600.0))
-        p(
-            "stats_every",
-            10,
-            _described(
-                "publish per-link stats and ground-truth markers every N steps (and at the end)", low=1, high=100000
-            ),
-        )
-        p(
-            "pace_s",
-            0.0,
-            _described(
-                "least wall seconds per step, to watch a mission live; 0: as fast as the UAVs answer",
-                low=0.0,
-                high=3600.0,
-            ),
-        )
-        p("stay_up", False, _described("keep the node (and its latched topics) up after the mission ends"))
-        get = self.get_parameter
-        scenario = load_scenario(get("scenario").value)
-        seed = int(get("seed").value)
+        v = declare(self, PARAMETERS)
+        scenario = load_scenario(v["scenario"])
+        seed = int(v["seed"])
         scenario = replace(scenario, seed=seed) if seed >= 0 else scenario
         self.mission: Mission[Any] = Mission(
             scenario,
-            algorithm=get("algorithm").value or None,
-            teammates=get("teammates").value or None,
-            max_missed=int(get("max_missed").value),
+            algorithm=v["algorithm"] or None,
+            teammates=v["teammates"] or None,
+            max_missed=int(v["max_missed"]),
         )
-        out_dir = get("out_dir").value
+        out_dir = v["out_dir"]
         self.out_dir = Path(out_dir) if out_dir else None
-        self.deadline_s = float(get("step_deadline_s").value)
-        self.startup_timeout_s = float(get("startup_timeout_s").value)
-        self.step_period = float(get("step_period_s").value)
-        self.stats_every = int(get("stats_every").value)
-        self.pace_s = float(get("pace_s").value)
-        self.stay_up = bool(get("stay_up").value)
+        self.deadline_s = float(v["step_deadline_s"])
+        self.startup_timeout_s = float(v["startup_timeout_s"])
+        self.step_period = float(v["step_period_s"])
+        self.stats_every = int(v["stats_every"])
+        self.pace_s = float(v["pace_s"])
+        self.stay_up = bool(v["stay_up"])
         self.scenario = scenario
         self.n = n = self.mission.n
         self.grid = (scenario.public.width, scenario.public.height)
 
-        lockstep, latched = qos_profile(protocol.LOCKSTEP), qos_profile(protocol.LATCHED)
-        pub, sub = self.create_publisher, self.create_subscription
-        self.observation_pubs = [
-            pub(Observation, protocol.observation_topic(i), lockstep, event_callbacks=QUIET_PUB) for i in range(n)
-        ]
-        self.radio_in_pubs = [
-            pub(RadioDelivery, protocol.radio_in_topic(i), lockstep, event_callbacks=QUIET_PUB) for i in range(n)
-        ]
+        latched, pub = qos_profile(protocol.LATCHED), self.create_publisher
+        self.observation_pubs = [lockstep_publisher(self, Observation, protocol.observation_topic(i)) for i in range(n)]
+        self.radio_in_pubs = [lockstep_publisher(self, RadioDelivery, protocol.radio_in_topic(i)) for i in range(n)]
         for i in range(n):
-            sub(TeamMessage, protocol.radio_out_topic(i), self._on_radio, lockstep, event_callbacks=QUIET_SUB)
-            sub(Command, protocol.command_topic(i), self._on_command, lockstep, event_callbacks=QUIET_SUB)
+            lockstep_subscription(self, TeamMessage, protocol.radio_out_topic(i), self._on_radio)
+            lockstep_subscription(self, Command, protocol.command_topic(i), self._on_command)
             if self.mission.transit_world is not None:
-                sub(
-                    TransitReport,
-                    protocol.transit_out_topic(i),
-                    self._on_transit_radio,
-                    lockstep,
-                    event_callbacks=QUIET_SUB,
-                )
+                lockstep_subscription(self, TransitReport, protocol.transit_out_topic(i), self._on_transit_radio)
         self.station = self.mission.ground_id is not None
         if self.station:
-            self.ground_in_pub = pub(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep, event_callbacks=QUIET_PUB)
-            sub(
-                GroundReport,
-                protocol.GROUND_RADIO_OUT_TOPIC,
-                self._on_ground_radio,
-                lockstep,
-                event_callbacks=QUIET_SUB,
-            )
+            self.ground_in_pub = lockstep_publisher(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC)
+            lockstep_subscription(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, self._on_ground_radio)
         self.clock_pub = pub(Clock, protocol.CLOCK_TOPIC, qos_profile(protocol.CLOCK))
         self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
@@ -214,9 +164,9 @@ class WorldNode(Node):
         elif self.wait is Wait.PACE and now >= self.deadline:
             self._begin_step()
         elif self.wait is Wait.STEP and now > self.deadline:
-            if m.stage.name == "RADIO":
+            if m.stage is Stage.RADIO:
                 self._relay()
-            elif m.stage.name == "COMMAND":
+            elif m.stage is Stage.COMMAND:
                 self._advance()
 
     # --- the step cycle ----------------------------------------------------------------------------
@@ -225,7 +175,6 @@ class WorldNode(Node):
 
     def _begin_step(self) -> None:
         m = self.mission
-        lost_before = m.lost
         phase_before = m.phase
         self.step_started = time.monotonic()
         start: StepStart = m.begin_step()
@@ -234,12 +183,10 @@ class WorldNode(Node):
         for obs in (*start.farewells, *start.observations):
             self.observation_pubs[obs.uav].publish(conv.observation_to_msg(obs, stamp))
         self.clock_pub.publish(Clock(clock=stamp))
-        for obs in start.farewells:
-            why = "did not reach its ingress point" if phase_before != m.phase else "missed its deadlines"
-            self.get_logger().warning(f"UAV {obs.uav} {why}: out of the mission")
         if phase_before != m.phase and m.transit_record is not None:
+            for obs in start.farewells:
+                self.get_logger().warning(f"UAV {obs.uav} did not reach its ingress point: out of the mission")
             self._log_transit()
-        del lost_before
         self.status_pub.publish(conv.mission_status_to_msg(m, stamp))
         if m.done:
             self._finish()

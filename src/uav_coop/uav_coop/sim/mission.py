@@ -313,6 +313,10 @@ class Mission(Generic[P]):
         """The current phase's per-link counts, (sender, receiver) -> counts (for live stats)."""
         return self._relay.counts
 
+    def totals(self) -> dict[str, int]:
+        """The current phase's message totals so far (sent, delivered, dropped by reason)."""
+        return self._relay.totals()
+
     def mark_station_lost(self) -> None:
         self.station_lost = True
 

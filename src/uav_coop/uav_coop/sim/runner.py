@@ -14,7 +14,7 @@ tests) use it.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -30,7 +30,7 @@ from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.mission import Mission, SearchObservation, StepStart, TransitObservation
+from uav_coop.sim.mission import Deliveries, Mission, SearchObservation, StepStart, TransitObservation
 from uav_coop.sim.radio import (
     GroundHeader,
     GroundReport,
@@ -56,6 +56,11 @@ class LocalTeam:
     ``teammates``: the UAVs' model of teammates between updates (default: the scenario's);
     ``smooth``: transit references smoothed into Dubins-feasible curves (``False``: the grid
     polylines). ``record_plans``, if given, receives every search step's plans.
+    ``observer(start, deliveries)``, if given, is called every step once the deliveries are
+    in and before anyone decides (to inspect the team, e.g. ``team.agents``, mid-mission).
+
+    ``plan_seconds`` holds each search step's planning time (the whole team's), and
+    ``decide_seconds`` each single UAV's decision (agents only).
     """
 
     def __init__(
@@ -66,13 +71,16 @@ class LocalTeam:
         teammates: TeammateModel | None = None,
         smooth: bool = True,
         record_plans: list[list[Plan]] | None = None,
+        observer: Callable[[StepStart, Deliveries[Payload]], None] | None = None,
     ) -> None:
         scenario = mission.scenario
         model = scenario.teammates if teammates is None else teammates
         options = scenario.planner_options if planner_options is None else planner_options
         pub = mission.search_scenario.public
         self.record_plans = record_plans
+        self.observer = observer
         self.plan_seconds: list[float] = []
+        self.decide_seconds: list[float] = []
         self.agents: list[Agent] = []
         self.shared: tuple[SearchBelief, Any] | None = None
         if mission.radio:
@@ -128,6 +136,8 @@ class LocalTeam:
                     agent.receive(message)
             if got.news is not None:
                 agent.receive_plan(got.news, got.step)
+        if self.observer is not None:
+            self.observer(start, got)
         station = self.transit_station
         if station is not None and got.to_station is not None:
             for message in got.to_station:  # in the order heard: the first threat report replans
@@ -159,9 +169,14 @@ class LocalTeam:
                     self.station.receive(message)
             beacon = self.station.transmit(got.step + 1)
             mission.offer_ground(beacon, ground_header(beacon))
-        t0 = time.perf_counter()
-        plans = [self.agents[uav].decide() for uav in got.to_uav]
-        self.plan_seconds.append(time.perf_counter() - t0)
+        if self.observer is not None:
+            self.observer(start, got)
+        plans = []
+        for uav in got.to_uav:
+            t0 = time.perf_counter()
+            plans.append(self.agents[uav].decide())
+            self.decide_seconds.append(time.perf_counter() - t0)
+        self.plan_seconds.append(sum(self.decide_seconds[-len(plans) :]) if plans else 0.0)
         self._command(mission, plans)
 
     def _shared_step(self, mission: Mission[Payload], start: StepStart) -> None:
@@ -186,13 +201,25 @@ class LocalTeam:
             mission.command(plan.vehicle_id, mission.step, plan.wanted_heading)
 
 
-def fly(mission: Mission[Payload], team: LocalTeam) -> Mission[Payload]:
-    """Run ``mission`` to its end with ``team`` answering every step: the one in-process loop."""
-    while not mission.done:
+def fly(
+    mission: Mission[Payload],
+    team: LocalTeam,
+    *,
+    max_steps: int | None = None,
+    until: Callable[[], bool] | None = None,
+) -> Mission[Payload]:
+    """Run ``mission`` with ``team`` answering every step: the one in-process loop. It ends
+    with the mission, or (the mission left unfinished) after ``max_steps`` steps or once
+    ``until()`` is true (checked after each step)."""
+    steps = 0
+    while not mission.done and (max_steps is None or steps < max_steps):
         start = mission.begin_step()
         if mission.done:
             break
         team.step(mission, start)
+        steps += 1
+        if until is not None and until():
+            break
     return mission
 
 
