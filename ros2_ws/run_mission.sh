@@ -81,7 +81,7 @@ trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline" --pace "$pace")
 [ -n "$seed" ] && world_args+=(--seed "$seed")
 world_ros=()  # recorded in results.json
-[ -n "$planner" ] && world_ros+=(-p "algorithm:=$planner")
+[ -n "$planner" ] && world_ros+=(-p "planner:=$planner")
 [ -n "$teammates" ] && world_ros+=(-p "teammates:=$teammates")
 [ ${#world_ros[@]} -gt 0 ] && world_args+=(-- "${world_ros[@]}")
 uav_args=(--scenario "$scenario")

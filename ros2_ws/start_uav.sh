@@ -17,7 +17,7 @@ while [ $# -gt 0 ]; do
     --planner) params+=(-p "planner:=$2"); shift 2 ;;
     --option) options+=("$2"); shift 2 ;;
     --publish-every) params+=(-p "publish_every:=$2"); shift 2 ;;
-    --teammates) params+=(-p "teammate_policy:=$2"); shift 2 ;;
+    --teammates) params+=(-p "teammates:=$2"); shift 2 ;;
     --seed) params+=(-p "seed:=$2"); shift 2 ;;
     --) shift; break ;;
     *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;

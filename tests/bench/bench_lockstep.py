@@ -41,6 +41,7 @@ from uav_coop.scenario import border_team, load_scenario, parse_scenario, scenar
 from uav_coop.sim.mission import Deliveries, Mission, StepStart
 from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.domains import claim_domain
 from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
@@ -254,25 +255,6 @@ def mission(m: int, k_max: int, repeats: int) -> dict:
         "lockstep_bytes_per_step": round(lockstep_bytes),
         "message_bytes": {k: round(v, 1) for k, v in sizes.items()},
     }
-
-
-def claim_domain() -> tuple[int, object]:
-    """A ROS domain no other run on this machine holds: the lock folder of run_mission.sh
-    and the tests."""
-    import fcntl
-    import random
-
-    lock_dir = Path(os.environ.get("TMPDIR", tempfile.gettempdir())) / "uav_coop_domains"
-    lock_dir.mkdir(parents=True, exist_ok=True)
-    for d in random.Random(os.getpid()).sample(range(1, 102), 101):
-        fh = (lock_dir / f"{d}.lock").open("w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
-            continue
-        return d, fh
-    raise RuntimeError("no free ROS domain in 1..101")
 
 
 def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int) -> list[dict]:

@@ -16,13 +16,13 @@ from uav_coop.sim.runner import fly as run_steps
 from uav_coop.studies import montecarlo as mc
 
 
-@pytest.mark.parametrize("algorithm", ["es", "ppp", "mppp"])
-def test_agents_under_perfect_links_fly_the_shared_mission(algorithm):
+@pytest.mark.parametrize("planner", ["es", "ppp", "mppp"])
+def test_agents_under_perfect_links_fly_the_shared_mission(planner):
     base = load_scenario("default")
     scenarios = [base] + [mc.configuration_scenario(base, mc.MonteCarloConfig(seed=5), i, 1.0) for i in range(2)]
     for s in scenarios:
-        shared = run_mission(s, algorithm, mode="shared", with_bounds=False)
-        agents = run_mission(s, algorithm, mode="agents", with_bounds=False)
+        shared = run_mission(s, planner, mode="shared", with_bounds=False)
+        agents = run_mission(s, planner, mode="agents", with_bounds=False)
         assert agents.trajectories == shared.trajectories
         assert agents.targets == shared.targets and agents.steps == shared.steps
         totals = agents.messages["totals"]

@@ -111,8 +111,8 @@ def test_every_planner_takes_at_least_the_oracle_makespan(level):
     config = mc.MonteCarloConfig(seed=7)
     for index in range(3):
         s = mc.configuration_scenario(base, config, index, level)
-        for algorithm in ("es", "ppp", "mppp"):
-            r = run_mission(s, algorithm)
+        for planner in ("es", "ppp", "mppp"):
+            r = run_mission(s, planner)
             oracle = r.bounds["oracle_makespan"]
             assert oracle is not None
             assert r.steps >= min(oracle, r.k_max)

@@ -30,7 +30,7 @@ def test_run_default_writes_results_and_plot(tmp_path):
     proc = run_cli("run", "default", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "results.json").read_text())
-    assert doc["all_found"] and doc["algorithm"] == "mppp"
+    assert doc["all_found"] and doc["planner"] == "mppp"
     assert (tmp_path / "trajectories.png").stat().st_size > 10_000
     assert "oracle makespan" in proc.stdout
 
@@ -43,7 +43,8 @@ def test_run_default_writes_results_and_plot(tmp_path):
         (["run", "default", "--option", "noequals"], "--option: expected KEY=VALUE"),
         (["run", "no/such/file.yaml"], "file not found"),
         (["montecarlo", "--levels", "1,x"], "--levels: expected comma-separated numbers"),
-        (["montecarlo", "--algorithms", "es,zz"], "--algorithms: unknown zz"),
+        (["montecarlo", "--planners", "es,zz"], "--planners: unknown zz"),
+        (["montecarlo", "--algorithms", "es,ppp"], "--algorithms: renamed --planners"),
         (["montecarlo", "--configs", "0"], "--configs: must be at least 1"),
         (["--plugin", "no_such_module_xyz", "planners"], "--plugin no_such_module_xyz: cannot import it"),
     ],
@@ -58,7 +59,7 @@ def test_user_mistakes_exit_2_with_a_message(args, message, capsys, tmp_path):
 def test_help_explains_every_montecarlo_option():
     proc = run_cli("montecarlo", "--help")
     assert proc.returncode == 0
-    for option in ("--configs", "--levels", "--algorithms", "--seed", "--min-separation", "--workers", "--out"):
+    for option in ("--configs", "--levels", "--planners", "--seed", "--min-separation", "--workers", "--out"):
         assert option in proc.stdout
 
 

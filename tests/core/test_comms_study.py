@@ -23,7 +23,7 @@ def test_link_spec_reaches_the_requested_mean_loss_and_burst():
 
 def test_sweep_rows_reflect_their_links():
     config = cs.CommsStudyConfig(
-        n_configs=2, ranges=(8.0, math.inf), losses=(0.0, 0.5), algorithms=("mppp",), policies=("naive",)
+        n_configs=2, ranges=(8.0, math.inf), losses=(0.0, 0.5), planners=("mppp",), policies=("naive",)
     )
     rows = cs.run_comms_study(load_scenario("default"), config, workers=1, progress=False)
     assert len(rows) == 2 * 2 * 2
@@ -52,7 +52,7 @@ def test_cli_sweep_writes_its_outputs_and_refuses_bad_levels(tmp_path):
             "10,inf",
             "--losses",
             "0",
-            "--algorithms",
+            "--planners",
             "mppp",
             "--teammates",
             "naive",

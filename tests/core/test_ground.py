@@ -6,7 +6,8 @@ from dataclasses import replace
 import pytest
 
 from uav_coop.comms.channels import DROP_LOSS, DROP_RANGE, CommsSpec, DelaySpec, GilbertElliottSpec
-from uav_coop.scenario import GroundSpec, ScenarioError, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.model import GroundSpec
+from uav_coop.scenario import ScenarioError, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ground import GroundStation
 from uav_coop.sim.radio import GroundReport, TeamReport, ground_report_bytes
@@ -154,9 +155,9 @@ def test_a_perfect_station_out_of_direct_range_equals_direct_links_one_step_late
     base = load_scenario("default")
     no_direct = replace(base, comms=CommsSpec(range=0.5), ground=GroundSpec((24, 24), CommsSpec()))
     late = replace(base, comms=CommsSpec(delay=DelaySpec(1, 1)))
-    for algorithm in ("mppp", "ppp"):
-        via_ground = run_mission(no_direct, algorithm, with_bounds=False)
-        direct = run_mission(late, algorithm, with_bounds=False)
+    for planner in ("mppp", "ppp"):
+        via_ground = run_mission(no_direct, planner, with_bounds=False)
+        direct = run_mission(late, planner, with_bounds=False)
         assert via_ground.trajectories == direct.trajectories
         assert via_ground.steps == direct.steps and via_ground.all_found
         assert via_ground.messages["totals"]["dropped_range"] > 0

@@ -14,15 +14,10 @@ from uav_coop.scenario import load_scenario
 from uav_coop.sim.mission import search_scenario
 from uav_coop.sim.radio import Threat, TransitReport
 from uav_coop.sim.runner import run_ingress, run_mission, run_transit
-from uav_coop.sim.transit import (
-    TransitAgent,
-    TransitStation,
-    TransitWorld,
-    offline_plan,
-    popup_threat,
-    transit_foraging,
-    wire_pose,
-)
+from uav_coop.sim.transit.agent import TransitAgent
+from uav_coop.sim.transit.planning import offline_plan, popup_threat, transit_foraging, wire_pose
+from uav_coop.sim.transit.station import TransitStation
+from uav_coop.sim.transit.world import TransitWorld
 
 
 def test_the_default_ingress_finds_every_target_within_the_turn_limit_and_avoids_the_popup():
@@ -162,7 +157,7 @@ def test_transit_without_a_station_still_flies_in_process():
 
 def test_the_pareto_set_holds_the_scenarios_plan_or_one_that_dominates_it():
     from uav_coop.planning.pareto import dominates
-    from uav_coop.sim.transit import pareto_set
+    from uav_coop.sim.transit.planning import pareto_set
 
     scenario = load_scenario("ingress")
     front, solved = pareto_set(scenario, 6)

@@ -40,7 +40,7 @@ def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_pa
     rows = list(csv.DictReader((tmp_path / "runs.csv").open()))
     assert len(rows) == 12 and {"steps", "oracle_makespan", "coverage_bound"} <= set(rows[0])
     doc = json.loads((tmp_path / "summary.json").read_text())
-    assert {s["algorithm"] for s in doc["summary"]} == {"es", "ppp", "mppp"}
+    assert {s["planner"] for s in doc["summary"]} == {"es", "ppp", "mppp"}
     for s in doc["summary"]:
         assert s["max_credits"] == 2 * 6
         assert s["found_runs_below_oracle"] == 0

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from uav_coop.scenario import Truth, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.model import Truth
+from uav_coop.scenario import load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import (
     ExhaustivePlanner,
@@ -117,7 +118,7 @@ def test_a_user_planner_can_be_registered_and_run():
 
     s = load_scenario("default")
     result = run_mission(s, "test-straight-east", with_bounds=False)
-    assert result.algorithm == "test-straight-east"
+    assert result.planner == "test-straight-east"
     assert all(t[1][0] == t[0][0] + 1 or t[0][0] == 50 for t in result.trajectories)
     with pytest.raises(ValueError, match="already registered"):
         register_planner("test-straight-east")(lambda public: StraightEast(public))

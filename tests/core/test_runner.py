@@ -4,7 +4,8 @@ import itertools
 import json
 from dataclasses import replace
 
-from uav_coop.scenario import Truth, load_scenario
+from uav_coop.model import Truth
+from uav_coop.scenario import load_scenario
 from uav_coop.search.kinematics import HEADING_VECTORS, turn_between
 from uav_coop.sim.results import RESULTS_FORMAT
 from uav_coop.sim.runner import run_mission
@@ -12,9 +13,9 @@ from uav_coop.sim.runner import run_mission
 
 def test_same_scenario_and_seed_give_the_same_mission_bit_for_bit():
     s = load_scenario("default")
-    for algorithm in ("es", "ppp", "mppp"):
-        a = json.dumps(run_mission(s, algorithm).mission_dict(), sort_keys=True)
-        b = json.dumps(run_mission(s, algorithm).mission_dict(), sort_keys=True)
+    for planner in ("es", "ppp", "mppp"):
+        a = json.dumps(run_mission(s, planner).mission_dict(), sort_keys=True)
+        b = json.dumps(run_mission(s, planner).mission_dict(), sort_keys=True)
         assert a == b
 
 
@@ -34,7 +35,7 @@ def test_default_mission_finds_all_targets_and_reports_consistently(tmp_path):
     r.write(tmp_path / "results.json")
     doc = json.loads((tmp_path / "results.json").read_text())
     assert doc["format"] == RESULTS_FORMAT
-    for key in ("scenario", "seed", "algorithm", "steps", "all_found", "credits", "targets", "vehicles", "timing"):
+    for key in ("scenario", "seed", "planner", "steps", "all_found", "credits", "targets", "vehicles", "timing"):
         assert key in doc
     assert set(doc["targets"][0]) == {"id", "priority", "cell", "found_step", "found_by"}
     assert {"planner_ms_per_step_mean", "planner_ms_per_step_p99"} <= set(doc["timing"])

@@ -89,7 +89,7 @@ def test_the_transit_section_round_trips():
 
 
 def test_the_scenario_sets_foraging_gains_and_sensing_errors_are_seeded():
-    from uav_coop.sim.transit import transit_foraging
+    from uav_coop.sim.transit.planning import transit_foraging
 
     doc = scenario_to_dict(load_scenario("transit"))
     doc["transit"]["foraging"] = {"k_r": 0.0, "sensing_sigma": 0.2}
@@ -107,7 +107,8 @@ def test_teammates_over_lossy_links_fly_from_what_got_through():
     from uav_coop.comms.channels import CommsSpec
     from uav_coop.planning.dubins import Pose
     from uav_coop.sim.radio import TransitReport
-    from uav_coop.sim.transit import OLFO_MAX_STEPS, TransitAgent, transit_foraging
+    from uav_coop.sim.transit.agent import OLFO_MAX_STEPS, TransitAgent
+    from uav_coop.sim.transit.planning import transit_foraging
     from uav_coop.studies.transit_study import bursty
 
     scenario = load_scenario("transit")
@@ -142,7 +143,7 @@ def test_teammates_over_lossy_links_fly_from_what_got_through():
 
 def test_with_a_ground_station_the_replan_travels_over_its_links():
     from uav_coop.comms.channels import CommsSpec
-    from uav_coop.scenario import GroundSpec
+    from uav_coop.model import GroundSpec
 
     scenario = load_scenario("transit")
     # a perfect station: the report goes up in the detection step, the plan comes down in the next

@@ -293,7 +293,8 @@ def _station_update():
     from uav_coop.planning.dubins import Pose
     from uav_coop.planning.pareto import ParetoConfig
     from uav_coop.sim.radio import TransitReport
-    from uav_coop.sim.transit import TransitStation, popup_threat
+    from uav_coop.sim.transit.planning import popup_threat
+    from uav_coop.sim.transit.station import TransitStation
 
     scenario = load_scenario("ingress")
     threat = popup_threat(scenario.transit)
@@ -385,7 +386,8 @@ def test_transit_observation_and_command_round_trip_between_world_and_agent():
 def test_transit_markers_show_uavs_along_their_heading_and_the_popup_once_it_appeared():
     import math
 
-    from uav_coop.sim.transit import TransitWorld, transit_foraging
+    from uav_coop.sim.transit.planning import transit_foraging
+    from uav_coop.sim.transit.world import TransitWorld
 
     scenario = load_scenario("ingress")
     world = TransitWorld(scenario, transit_foraging(scenario.transit))

@@ -297,8 +297,6 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
     assert not (tmp_path / "out").exists()
     assert run_mission_sh("--scenario", str(tmp_path / "missing.yaml")).returncode == 2
     assert run_mission_sh("--planner", "nope", "--out", str(tmp_path / "o2")).returncode == 2
-    no_station = run_mission_sh("--scenario", "transit", "--out", str(tmp_path / "o3"))
-    assert no_station.returncode == 2 and "ground: is required with transit: in the ROS system" in no_station.stderr
     # a ground node for a scenario without a station: named, exit 2
     ground = subprocess.run(
         [str(WS / "start_ground.sh"), "--scenario", "default"], capture_output=True, text=True, timeout=120

@@ -15,7 +15,8 @@ from uav_agent.agent_node import AgentNode
 from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import TeammateModel
-from uav_coop.scenario import GroundSpec, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.model import GroundSpec
+from uav_coop.scenario import load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.mission import Mission, SearchObservation
 from uav_coop.sim.radio import TeamReport
@@ -74,12 +75,12 @@ def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0
     return world.result, finished
 
 
-def core_mission(scenario, lost=(), station_lost=False, algorithm=None, teammates=None):
+def core_mission(scenario, lost=(), station_lost=False, planner=None, teammates=None):
     """The same mission in process through the same engine, with ``lost`` UAVs (and the
     station) out from the start, as the world marks what never connects."""
     mission = Mission(
         load_scenario(scenario) if isinstance(scenario, str) else scenario,
-        algorithm=algorithm,
+        planner=planner,
         teammates=None if teammates is None else teammates.policy,
     )
     for uav in lost:
@@ -133,10 +134,10 @@ def test_planner_parameter_is_used(ros_context):
         ros_context,
         "default",
         4,
-        world_params=[Parameter("algorithm", value="ppp")],
+        world_params=[Parameter("planner", value="ppp")],
         agent_params=[Parameter("planner", value="ppp")],
     )
-    assert result.algorithm == "ppp"
+    assert result.planner == "ppp"
     assert_same(result, run_mission(load_scenario("default"), "ppp"))
 
 
@@ -166,6 +167,11 @@ def test_bad_parameters_are_refused_with_a_message(ros_context):
         AgentNode(context=ros_context, parameter_overrides=[Parameter("planner_options", value="{oops")])
     with pytest.raises(rclpy.exceptions.ParameterException):
         WorldNode(context=ros_context, parameter_overrides=[Parameter("max_missed", value=0)])
+    # one name per concept: an old name is refused naming the new one, never silently ignored
+    with pytest.raises(ValueError, match="parameter algorithm: renamed planner"):
+        WorldNode(context=ros_context, parameter_overrides=[Parameter("algorithm", value="ppp")])
+    with pytest.raises(ValueError, match="parameter teammate_policy: renamed teammates"):
+        AgentNode(context=ros_context, parameter_overrides=[Parameter("teammate_policy", value="olfo")])
 
 
 def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ros_context):
@@ -225,7 +231,7 @@ def test_olfo_agents_fly_the_core_olfo_mission(ros_context, tmp_path):
     scenario = replace(
         load_scenario("default"), comms=CommsSpec(range=15.0, gilbert_elliott=bursty), seed=4, resend_window=12
     )
-    olfo_param = Parameter("teammate_policy", value="olfo")
+    olfo_param = Parameter("teammates", value="olfo")
     recorded = Parameter("teammates", value="olfo")
     result, _ = fly(ros_context, write(tmp_path, scenario), 4, world_params=[recorded], agent_params=[olfo_param])
     assert result.teammates == "olfo"
@@ -262,7 +268,7 @@ def test_a_missing_ground_station_is_marked_lost_and_the_mission_goes_on(ros_con
 def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     from nav_msgs.msg import Path as PathMsg
 
-    from uav_coop.sim.transit import offline_plan
+    from uav_coop.sim.transit.planning import offline_plan
     from uav_coop_msgs.msg import ParetoFront, ReferencePlan
 
     ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="transit")])
@@ -284,7 +290,7 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
         node.destroy_node()
     assert set(got) == {"plan", "path", "front"}, "the latched plan did not reach a late subscriber"
     from uav_coop.planning.pareto import dominates
-    from uav_coop.sim.transit import pareto_set
+    from uav_coop.sim.transit.planning import pareto_set
 
     front, solved = pareto_set(load_scenario("transit"), 8)
     objectives = [list(s.objectives) for s in got["front"].solutions]
@@ -305,7 +311,8 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     from uav_coop.planning.dubins import Pose
     from uav_coop.planning.pareto import ParetoConfig
     from uav_coop.sim.radio import TransitReport
-    from uav_coop.sim.transit import TransitStation, popup_threat
+    from uav_coop.sim.transit.planning import popup_threat
+    from uav_coop.sim.transit.station import TransitStation
     from uav_coop_msgs.msg import GroundReport, ReferencePlan
 
     scenario = load_scenario("ingress")

@@ -10,7 +10,7 @@ uplinks let through) it answers at once with its ``GroundReport`` for step k + 1
 Planner: at start-up it plans eq. 1 on what is known before take-off and publishes the plan
 (``/ground/reference_plan``) and each UAV's path (``/uavN/reference_path``), latched: the
 UAVs load their paths from there before take-off. In the transit phase it is the
-:class:`uav_coop.sim.transit.TransitStation`: on the first UAV report of a pop-up threat
+:class:`uav_coop.sim.transit.station.TransitStation`: on the first UAV report of a pop-up threat
 that its (lossy) uplinks let through it replans from the poses it has heard, republishes
 the plan (revision 1) and radios it to the UAVs in every packet after that; the replan
 latency is logged and carried in the plan (``planning_ms``).
@@ -32,7 +32,8 @@ from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.ground import GroundStation
 from uav_coop.sim.radio import PlanUpdate
-from uav_coop.sim.transit import TransitStation, offline_plan, pareto_set
+from uav_coop.sim.transit.planning import offline_plan, pareto_set
+from uav_coop.sim.transit.station import TransitStation
 from uav_coop_msgs.msg import (
     GroundReport,
     MissionStatus,

@@ -26,7 +26,8 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.mission import search_scenario
-from uav_coop.sim.transit import TransitAgent, transit_foraging, transit_smoothing
+from uav_coop.sim.transit.agent import TransitAgent
+from uav_coop.sim.transit.planning import transit_foraging, transit_smoothing
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
@@ -37,7 +38,14 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
+from uav_coop_ros.node_tools import (
+    lockstep_publisher,
+    lockstep_subscription,
+    qos_profile,
+    refuse_renamed,
+    run_node,
+    sim_time,
+)
 
 
 class AgentNode(Node):
@@ -62,7 +70,7 @@ class AgentNode(Node):
             "planner",
             "",
             ParameterDescriptor(
-                description=f"planner ({', '.join(available_planners())}); empty: the scenario's algorithm"
+                description=f"planner ({', '.join(available_planners())}); empty: the scenario's planner"
             ),
         )
         self.declare_parameter(
@@ -82,7 +90,7 @@ class AgentNode(Node):
             ),
         )
         self.declare_parameter(
-            "teammate_policy",
+            "teammates",
             "",
             ParameterDescriptor(
                 description="teammates between updates: naive (last received state) or olfo (predicted); "
@@ -106,11 +114,12 @@ class AgentNode(Node):
                 integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)],
             ),
         )
+        refuse_renamed(self, {"teammate_policy": "teammates"})
         self.add_on_set_parameters_callback(self._refuse_changes)
 
         uav_id = self.get_parameter("uav_id").value
         scenario = load_scenario(self.get_parameter("scenario").value)
-        planner = self.get_parameter("planner").value or scenario.algorithm
+        planner = self.get_parameter("planner").value or scenario.planner
         try:
             options = json.loads(self.get_parameter("planner_options").value)
         except json.JSONDecodeError as exc:
@@ -122,23 +131,23 @@ class AgentNode(Node):
             raise ValueError("parameter step_period_s: must be positive")
         self.publish_every = int(self.get_parameter("publish_every").value)
         teammates = scenario.teammates
-        policy = self.get_parameter("teammate_policy").value
+        policy = self.get_parameter("teammates").value
         if policy:
             if policy not in POLICIES:
-                raise ValueError(f"parameter teammate_policy: must be one of {', '.join(POLICIES)}, got {policy!r}")
+                raise ValueError(f"parameter teammates: must be one of {', '.join(POLICIES)}, got {policy!r}")
             teammates = replace(teammates, policy=policy)
         order = int(self.get_parameter("markov_order").value)
         if order >= 0:
             teammates = replace(teammates, order=order, max_order=max(order, teammates.max_order, 1))
         ground_cell = None if scenario.ground is None else scenario.ground.cell
-        # An ingress mission (transit:) searches from the ingress points (uav_coop.sim.ingress).
+        # An ingress mission (transit:) searches from the ingress points (uav_coop.sim.mission.search_scenario).
         # The search agent exists from the start, so that a bad planner option fails now.
         search = scenario if scenario.transit is None else search_scenario(scenario)
         self.agent = Agent(search.public, uav_id, planner, options, teammates, scenario.resend_window, ground_cell)
         self.uav_id = uav_id
         self.scenario = scenario
         self.n_uavs = len(scenario.public.vehicles)
-        self.teammate_policy = teammates.policy
+        self.teammates = teammates.policy
         seed = int(self.get_parameter("seed").value)
         self.seed = scenario.seed if seed < 0 else seed
         self.transit_agent: TransitAgent | None = None
@@ -196,7 +205,7 @@ class AgentNode(Node):
             self.scenario,
             path,
             transit_foraging(spec),
-            self.teammate_policy,
+            self.teammates,
             seed=self.seed,
             smoothing=transit_smoothing(spec),
         )

@@ -28,7 +28,8 @@ from pathlib import Path
 
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import TeammateModel
-from uav_coop.scenario import GroundSpec, Scenario, border_team, load_scenario, parse_scenario, scenario_to_dict
+from uav_coop.model import GroundSpec, Scenario
+from uav_coop.scenario import border_team, load_scenario, parse_scenario, scenario_to_dict
 from uav_coop.sim.mission import Deliveries, Mission, StepStart
 from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop.studies import montecarlo as mc
@@ -96,29 +97,29 @@ VARIANTS: tuple[tuple[str, str, int, GroundSpec | None], ...] = (
 def _mission(args: tuple[str, int, int, int]) -> int:
     from uav_coop.sim.runner import run_mission
 
-    algorithm, variant, index, seed = args
+    planner, variant, index, seed = args
     _, policy, window, station = VARIANTS[variant]
     base = load_scenario("default")
     s = mc.configuration_scenario(base, mc.MonteCarloConfig(seed=seed), index, 1.0)
     s = replace(s, comms=CommsSpec() if variant == 0 else LOSSY, resend_window=window, ground=station)
-    r = run_mission(s, algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
+    r = run_mission(s, planner, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
     return r.steps if r.all_found else s.public.k_max
 
 
 def search_steps(configs: int, seed: int) -> list[dict]:
     rows = []
     with ProcessPoolExecutor(2) as pool:
-        for algorithm in ("ppp", "mppp"):
+        for planner in ("ppp", "mppp"):
             perfect = None
             for v, (label, policy, window, station) in enumerate(VARIANTS):
                 t0 = time.perf_counter()
-                steps = list(pool.map(_mission, [(algorithm, v, i, seed) for i in range(configs)]))
+                steps = list(pool.map(_mission, [(planner, v, i, seed) for i in range(configs)]))
                 mean = statistics.fmean(steps)
                 perfect = mean if perfect is None else perfect
                 olfo = policy == "olfo"
                 rows.append(
                     {
-                        "algorithm": algorithm,
+                        "planner": planner,
                         "variant": label,
                         "teammates": policy,
                         "resend_window": window,
@@ -129,7 +130,7 @@ def search_steps(configs: int, seed: int) -> list[dict]:
                         "meets_target": (mean / perfect <= TARGET_RATIO) if olfo else None,
                     }
                 )
-                print(f"{algorithm} {label}: mean steps {mean:.1f} ({time.perf_counter() - t0:.1f} s)", flush=True)
+                print(f"{planner} {label}: mean steps {mean:.1f} ({time.perf_counter() - t0:.1f} s)", flush=True)
     return rows
 
 
@@ -187,7 +188,7 @@ def main() -> None:
         target = f"≤ {TARGET_RATIO:g}" if r["meets_target"] is not None else ""
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         lines.append(
-            f"| {r['algorithm'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.3f} "
+            f"| {r['planner'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.3f} "
             f"| {target} | {met} |"
         )
     (out / "olfo.md").write_text("\n".join(lines) + "\n")

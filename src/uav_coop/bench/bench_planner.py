@@ -73,7 +73,7 @@ def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_secon
     # One shared belief, no radio: the planner plans the whole team once per step
     # (:class:`uav_coop.sim.runner.LocalTeam`, shared mode); planned paths are part of the
     # work: the ROS node publishes them.
-    mission: Mission[Payload] = Mission(scenario, algorithm=name, radio=False)
+    mission: Mission[Payload] = Mission(scenario, planner=name, radio=False)
     team = LocalTeam(mission)
     assert team.shared is not None
     team.shared = (team.shared[0], WithPaths(team.shared[1]))

@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uav_coop.scenario import BUILTIN_SCENARIOS, Scenario, ScenarioError, load_scenario
+from uav_coop.model import Scenario
+from uav_coop.scenario import BUILTIN_SCENARIOS, ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner
 from uav_coop.sim.results import RESULTS_FORMAT
 
@@ -62,12 +63,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from uav_coop.studies.plots import trajectory_plot
 
     scenario = load_scenario(args.scenario)
-    algorithm = (args.planner or scenario.algorithm).lower()
-    if algorithm not in available_planners():
-        raise UsageError(f"--planner: unknown planner {algorithm!r} (available: {', '.join(available_planners())})")
+    planner = (args.planner or scenario.planner).lower()
+    if planner not in available_planners():
+        raise UsageError(f"--planner: unknown planner {planner!r} (available: {', '.join(available_planners())})")
     options = dict(scenario.planner_options)
     options.update(dict(_parse_option(o) for o in args.option))
-    create_planner(algorithm, scenario.public, **options)  # reject bad options before any work
+    create_planner(planner, scenario.public, **options)  # reject bad options before any work
     from dataclasses import replace
 
     if args.seed is not None:
@@ -79,10 +80,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from uav_coop.sim.mission import search_scenario
         from uav_coop.sim.runner import run_ingress
 
-        result = run_ingress(scenario, algorithm, options)
+        result = run_ingress(scenario, planner, options)
         search = search_scenario(scenario)
     else:
-        result = run_mission(scenario, algorithm, options)
+        result = run_mission(scenario, planner, options)
         search = scenario
     wall = time.perf_counter() - t0
     out = Path(args.out)
@@ -94,7 +95,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             written.append(_transit_plot(scenario, result.transit, out / "transit.png"))
     b = result.bounds
     print(
-        f"scenario {result.scenario} ({scenario.source}), planner {algorithm.upper()}, seed {result.seed}, "
+        f"scenario {result.scenario} ({scenario.source}), planner {planner.upper()}, seed {result.seed}, "
         f"teammates {scenario.teammates.policy}"
     )
     if result.transit is not None:
@@ -133,17 +134,17 @@ def _cmd_comms_sweep(args: argparse.Namespace) -> int:
 
     base = load_scenario(args.scenario)
     try:
-        algorithms = tuple(a for a in args.algorithms.split(",") if a.strip() and a.strip().lower() != "es")
+        planners = tuple(a for a in args.planners.split(",") if a.strip() and a.strip().lower() != "es")
         from uav_coop.studies import montecarlo as mc
 
-        algorithms = mc.check_algorithms(algorithms or ("ppp", "mppp"), available_planners())
+        planners = mc.check_planners(planners or ("ppp", "mppp"), available_planners())
         config = cs.CommsStudyConfig(
             n_configs=args.configs,
             level=args.level,
             ranges=_parse_numbers(args.ranges, "--ranges") if args.ranges else cs.DEFAULT_RANGES,
             losses=_parse_numbers(args.losses, "--losses") if args.losses else cs.DEFAULT_LOSSES,
             burst=args.burst,
-            algorithms=algorithms,
+            planners=planners,
             policies=tuple(p.strip() for p in args.teammates.split(",") if p.strip()),
             seed=args.seed,
         )
@@ -152,10 +153,10 @@ def _cmd_comms_sweep(args: argparse.Namespace) -> int:
     workers = args.workers or os.cpu_count() or 1
     if workers < 1:
         raise UsageError(f"--workers: must be at least 1, got {args.workers}")
-    n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.algorithms) * len(config.policies)
+    n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.planners) * len(config.policies)
     print(
         f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
-        f"{len(config.losses)} loss levels x {len(config.algorithms)} planners x {len(config.policies)} policies "
+        f"{len(config.losses)} loss levels x {len(config.planners)} planners x {len(config.policies)} policies "
         f"= {n} missions on {workers} worker(s)",
         file=sys.stderr,
     )
@@ -175,6 +176,8 @@ def _cmd_comms_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    if args.renamed_algorithms is not None:
+        raise UsageError("--algorithms: renamed --planners (one name per concept)")
     from uav_coop.studies import montecarlo as mc
 
     if args.ranges or args.losses:
@@ -182,7 +185,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     base = load_scenario(args.scenario)
     try:
         levels = mc.parse_levels(args.levels)
-        algorithms = mc.check_algorithms(args.algorithms.split(","), available_planners())
+        planners = mc.check_planners(args.planners.split(","), available_planners())
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.configs < 1:
@@ -191,21 +194,21 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     if workers < 1:
         raise UsageError(f"--workers: must be at least 1, got {args.workers}")
     options: dict[str, Any] = dict(_parse_option(o) for o in args.option)
-    per_algo = {a: options for a in algorithms if a != "es"} if options else {}
-    for a in algorithms:
-        create_planner(a, base.public, **per_algo.get(a, {}))
+    per_planner = {a: options for a in planners if a != "es"} if options else {}
+    for a in planners:
+        create_planner(a, base.public, **per_planner.get(a, {}))
     config = mc.MonteCarloConfig(
         n_configs=args.configs,
         levels=levels,
-        algorithms=algorithms,
+        planners=planners,
         seed=args.seed,
         min_separation=args.min_separation,
-        planner_options=per_algo,
+        planner_options=per_planner,
     )
     mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
-    missions = args.configs * len(levels) * len(algorithms)
+    missions = args.configs * len(levels) * len(planners)
     print(
-        f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(algorithms)} algorithms "
+        f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
         f"= {missions} missions on {workers} worker(s)",
         file=sys.stderr,
     )
@@ -222,7 +225,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 
 
 def _transit_plot(scenario: Scenario, transit: dict[str, Any], path: Path) -> Path:
-    from uav_coop.sim.transit import TransitResult
+    from uav_coop.sim.transit.result import TransitResult
     from uav_coop.studies.plots import transit_plot
 
     return transit_plot(scenario, TransitResult.from_dict(transit), path)
@@ -317,7 +320,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     )
     print(
         f"scenario {pub.name} ({scenario.source}): {pub.width}x{pub.height} grid, {len(pub.vehicles)} vehicles, "
-        f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.algorithm}, "
+        f"{pub.n_targets} targets, k_max {pub.k_max}, planner {scenario.planner}, "
         f"links {scenario.comms.describe()}{station}, teammates {scenario.teammates.policy}"
         f"{_transit_summary(scenario)}: valid"
     )
@@ -349,9 +352,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
         raise UsageError(f"{path}: not a results file ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") not in ("uav_coop.results/1", RESULTS_FORMAT):
         raise UsageError(f"{path}: not a uav_coop results file (no format {RESULTS_FORMAT})")
+    if "planner" not in doc and "algorithm" in doc:  # format 1 named the planner "algorithm"
+        doc["planner"] = doc["algorithm"]
     found = [t for t in doc["targets"] if t["found_step"] is not None]
     print(
-        f"scenario {doc['scenario']}, planner {doc['algorithm'].upper()}, seed {doc['seed']}, "
+        f"scenario {doc['scenario']}, planner {doc['planner'].upper()}, seed {doc['seed']}, "
         f"teammates {doc.get('teammates', 'naive')}"
     )
     if doc.get("transit"):
@@ -378,7 +383,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         result = MissionResult(
             scenario=doc["scenario"],
             seed=doc["seed"],
-            algorithm=doc["algorithm"],
+            planner=doc["planner"],
             steps=doc["steps"],
             k_max=doc["k_max"],
             all_found=doc["all_found"],
@@ -434,9 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "scenario", help=f"scenario file (YAML) or the name of a built-in scenario ({', '.join(BUILTIN_SCENARIOS)})"
     )
-    run.add_argument(
-        "--planner", help=f"planner to use instead of the scenario's 'algorithm' ({', '.join(available_planners())})"
-    )
+    run.add_argument("--planner", help=f"planner to use instead of the scenario's ({', '.join(available_planners())})")
     run.add_argument(
         "--option",
         action="append",
@@ -458,7 +461,7 @@ def build_parser() -> argparse.ArgumentParser:
     mcp = sub.add_parser(
         "montecarlo",
         help="the seed-001 Figure 6 Monte Carlo study",
-        description="Run N random target configurations x uncertainty levels x algorithms in parallel worker "
+        description="Run N random target configurations x uncertainty levels x planners in parallel worker "
         "processes (seed 001 §4.2). Each configuration draws peak centres at random (at least "
         "--min-separation apart) and one direction per target; at level u each true target is "
         "u peak widths from its centre. Writes runs.csv, summary.json, summary.md and "
@@ -475,7 +478,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="0.5,1,1.5,2,2.5,3",
         help="uncertainty levels u, comma-separated multiples of the peak width v (default: %(default)s)",
     )
-    mcp.add_argument("--algorithms", default="es,ppp,mppp", help="planners to compare (default: %(default)s)")
+    mcp.add_argument("--planners", default="es,ppp,mppp", help="planners to compare (default: %(default)s)")
+    mcp.add_argument("--algorithms", dest="renamed_algorithms", help=argparse.SUPPRESS)  # refused by name
     mcp.add_argument(
         "--option",
         action="append",

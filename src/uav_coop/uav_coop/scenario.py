@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -23,8 +22,24 @@ import yaml
 
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
-from uav_coop.search.kinematics import Cell
+from uav_coop.model import (
+    REPEAT_POLICIES,
+    GroundSpec,
+    PopupEvent,
+    PublicInfo,
+    Scenario,
+    TargetSpec,
+    TransitSpec,
+    Truth,
+    VehicleSpec,
+    to_paper,
+)
+from uav_coop.search.kinematics import Cell, quantize_heading
 from uav_coop.search.maps import Peak
+from uav_coop.search.planners import PlannerOptionError, available_planners, create_planner, es_horizon
+
+#: Fields of earlier scenario files that now have another name: refused, naming the new one.
+RENAMED = {"algorithm": "planner"}
 
 #: Built-in scenarios, loadable by name instead of a path.
 BUILTIN_SCENARIOS = ("default", "lossy", "relay", "transit", "ingress")
@@ -38,142 +53,6 @@ class ScenarioError(ValueError):
         self.problems = problems
         lines = "\n".join(f"  {p}" for p in problems)
         super().__init__(f"invalid scenario {source}:\n{lines}")
-
-
-@dataclass(frozen=True)
-class VehicleSpec:
-    start: Cell  # 0-based
-    heading: int  # 0..7, 45° units
-
-
-@dataclass(frozen=True)
-class TargetSpec:
-    cell: Cell  # 0-based
-    priority: int  # mission credits for finding it (seed 001: 3/2/1)
-    peak: int  # index of the prior peak this target belongs to (ideal map flattening)
-
-
-@dataclass(frozen=True)
-class PublicInfo:
-    """What every vehicle may know before the mission: grid, prior map, team, horizon."""
-
-    name: str
-    width: int
-    height: int
-    k_max: int
-    peaks: tuple[Peak, ...]
-    vehicles: tuple[VehicleSpec, ...]
-    n_targets: int
-    target_priorities: tuple[int, ...]  # credit of the target of each peak, by peak index
-
-
-@dataclass(frozen=True)
-class Truth:
-    """What only the world knows: the true target cells."""
-
-    targets: tuple[TargetSpec, ...]
-
-
-@dataclass(frozen=True)
-class GroundSpec:
-    """The ground station (scenario ``ground:``): a radio node fixed at ``cell`` that repeats
-    every UAV report it hears to the whole team (:mod:`uav_coop.sim.ground`). Its links to and
-    from each UAV follow ``comms``, their own link class."""
-
-    cell: Cell
-    comms: CommsSpec = field(default_factory=CommsSpec)
-    repeat: str = "freshest"  # freshest | once (uav_coop.sim.ground.GroundStation)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"cell": to_paper(self.cell), "comms": self.comms.to_dict(), "repeat": self.repeat}
-
-
-@dataclass(frozen=True)
-class PopupEvent:
-    """The pop-up threat that appears in flight (scenario ``transit.popup``): from step
-    ``step`` on, hazard ``intensity`` at ``centre`` (cells, 0-based) falling with ``radius``;
-    a UAV within ``detect_range`` cells of the centre detects it."""
-
-    centre: tuple[float, float]
-    intensity: float
-    radius: float
-    step: int
-    detect_range: float
-
-
-@dataclass(frozen=True)
-class TransitSpec:
-    """The transit phase (scenario ``transit:``, seed 000 §4): each vehicle flies from its
-    start to its goal across known hostile areas and possible pop-up areas; one pop-up
-    threat appears in flight. Cells 0-based; lengths in cells; speed in cells per step."""
-
-    goals: tuple[Cell, ...]
-    hostile: tuple[tuple[tuple[float, float], float, float], ...]  # (centre, intensity, radius)
-    popup_areas: tuple[tuple[tuple[float, float], float, float, float], ...]  # (centre, p, intensity, radius)
-    popup: PopupEvent | None
-    speed: float
-    min_turn_radius: float
-    lambdas: tuple[float, ...]
-    max_steps: int
-    #: Gains of the foraging model (eq. 3) that the scenario sets, as (name, value) pairs
-    #: (see ``FORAGING_GAINS``); the others keep their defaults.
-    foraging: tuple[tuple[str, float], ...] = ()
-
-    def to_dict(self) -> dict[str, Any]:
-        def point(c: tuple[float, float]) -> list[float]:
-            return [c[0] + 1, c[1] + 1]
-
-        doc: dict[str, Any] = {
-            "goals": [to_paper(g) for g in self.goals],
-            "hostile": [{"centre": point(c), "intensity": i, "radius": r} for c, i, r in self.hostile],
-            "popup_areas": [
-                {"centre": point(c), "probability": p, "intensity": i, "radius": r} for c, p, i, r in self.popup_areas
-            ],
-            "dubins": {"speed": self.speed, "min_turn_radius": self.min_turn_radius},
-            "lambdas": list(self.lambdas),
-            "max_steps": self.max_steps,
-        }
-        if self.foraging:
-            doc["foraging"] = dict(self.foraging)
-        if self.popup is not None:
-            e = self.popup
-            doc["popup"] = {
-                "centre": point(e.centre),
-                "intensity": e.intensity,
-                "radius": e.radius,
-                "step": e.step,
-                "detect_range": e.detect_range,
-            }
-        return doc
-
-
-@dataclass(frozen=True)
-class Scenario:
-    public: PublicInfo
-    truth: Truth
-    algorithm: str = "mppp"
-    planner_options: dict[str, Any] = field(default_factory=dict)
-    seed: int = 0
-    source: str = "<memory>"
-    comms: CommsSpec = field(default_factory=CommsSpec)  # the world's channel model
-    teammates: TeammateModel = field(default_factory=TeammateModel)  # the UAVs' policy between updates
-    resend_window: int = 0  # radio.resend_window: steps of readings each report repeats
-    ground: GroundSpec | None = None  # the ground station, if the scenario has one
-    transit: TransitSpec | None = None  # the transit phase, if the scenario has one
-
-    @property
-    def name(self) -> str:
-        return self.public.name
-
-    def with_targets(self, cells: list[Cell]) -> Scenario:
-        """The same scenario with the true targets moved (0-based cells, by peak order)."""
-        targets = tuple(replace(t, cell=c) for t, c in zip(self.truth.targets, cells, strict=True))
-        return replace(self, truth=Truth(targets))
-
-
-def to_paper(cell: Cell) -> list[int]:
-    """0-based library cell → the paper's 1-based ``[x, y]``."""
-    return [cell[0] + 1, cell[1] + 1]
 
 
 def load_scenario(spec: str | Path) -> Scenario:
@@ -218,10 +97,11 @@ class _Checker:
             self.fail(where, f"must be a mapping, got {_describe(value)}")
             return None
         for key in value:
-            if key not in allowed:
-                self.fail(
-                    f"{where}.{key}" if where else str(key), f"unknown field (allowed: {', '.join(sorted(allowed))})"
-                )
+            name = f"{where}.{key}" if where else str(key)
+            if key not in allowed and name in RENAMED:
+                self.fail(name, f"renamed: write {RENAMED[name]} (one name per concept)")
+            elif key not in allowed:
+                self.fail(name, f"unknown field (allowed: {', '.join(sorted(allowed))})")
         return value
 
     def integer(self, value: Any, where: str, minimum: int | None = None) -> int | None:
@@ -369,7 +249,6 @@ def _parse_ground(
                                                    # absent: the same as the UAV links
       repeat: freshest          # freshest (default) | once: see uav_coop.sim.ground.GroundStation
     """
-    from uav_coop.sim.ground import REPEAT_POLICIES
 
     if raw is None or check.mapping(raw, "ground", {"cell", "comms", "repeat"}) is None:
         return None
@@ -620,7 +499,7 @@ _TOP_FIELDS = {
     "grid",
     "k_max",
     "seed",
-    "algorithm",
+    "planner",
     "planner_options",
     "vehicles",
     "prior",
@@ -636,7 +515,6 @@ _TOP_FIELDS = {
 
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     """Validate a parsed scenario document. Raises :class:`ScenarioError` listing every problem."""
-    from uav_coop.search.planners import available_planners
 
     check = _Checker()
     doc = check.mapping(data, "", _TOP_FIELDS)
@@ -738,17 +616,15 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
     default_k_max = None
     if width is not None and height is not None and vehicles:
-        from uav_coop.search.planners import es_horizon
-
         default_k_max = es_horizon(width, height, len(vehicles))
     k_max = check.integer(doc.get("k_max", default_k_max or 1), "k_max", minimum=1)
     seed = check.integer(doc.get("seed", 0), "seed", minimum=0)
 
-    algorithm = doc.get("algorithm", "mppp")
+    planner = doc.get("planner", "mppp")
     known = available_planners()
-    if not isinstance(algorithm, str) or algorithm.lower() not in known:
-        check.fail("algorithm", f"unknown planner {algorithm!r} (available: {', '.join(known)})")
-        algorithm = "mppp"
+    if not isinstance(planner, str) or planner.lower() not in known:
+        check.fail("planner", f"unknown planner {planner!r} (available: {', '.join(known)})")
+        planner = "mppp"
     options = doc.get("planner_options", {})
     if not isinstance(options, dict):
         check.fail("planner_options", f"must be a mapping, got {_describe(options)}")
@@ -770,16 +646,15 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     targets.sort(key=lambda t: t.peak)
     priorities = tuple(t.priority for t in targets)
     public = PublicInfo(name, width, height, k_max, tuple(peaks), tuple(vehicles), len(targets), priorities)
-    from uav_coop.search.planners import PlannerOptionError, create_planner
 
     try:  # a planner option the planner does not take is a mistake in this file
-        create_planner(algorithm, public, **options)
+        create_planner(planner, public, **options)
     except (PlannerOptionError, ValueError) as exc:
         raise ScenarioError(source, [f"planner_options: {exc}"]) from None
     return Scenario(
         public,
         Truth(tuple(targets)),
-        algorithm.lower(),
+        planner.lower(),
         dict(options),
         seed,
         source,
@@ -794,7 +669,6 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 def border_team(width: int, height: int, m: int) -> list[dict[str, Any]]:
     """``vehicles`` entries (scenario-file form) for ``m`` vehicles spread evenly along the
     grid's border, counter-clockwise from (1, 1), each heading toward the grid centre."""
-    from uav_coop.search.kinematics import quantize_heading
 
     w, h = width, height
     border = [(x, 0) for x in range(w)] + [(w - 1, y) for y in range(1, h)]
@@ -812,7 +686,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "grid": {"width": pub.width, "height": pub.height},
         "k_max": pub.k_max,
         "seed": scenario.seed,
-        "algorithm": scenario.algorithm,
+        "planner": scenario.planner,
         "planner_options": dict(scenario.planner_options),
         "vehicles": [{"start": to_paper(v.start), "heading": v.heading * 45} for v in pub.vehicles],
         "prior": {"peaks": [{"centre": to_paper(p.centre), "height": p.height, "width": p.width} for p in pub.peaks]},

@@ -87,6 +87,15 @@ def declare(node: Node, params: Sequence[Param]) -> dict[str, Any]:
     return {p.name: node.declare_parameter(p.name, p.default, p.descriptor()).value for p in params}
 
 
+def refuse_renamed(node: Node, renamed: dict[str, str]) -> None:
+    """Parameters that now have another name: each old name is declared (so that a value given
+    for it is seen, not silently ignored) and refused with ``ValueError`` naming the new one."""
+    for old, new in renamed.items():
+        value = node.declare_parameter(old, "", ParameterDescriptor(description=f"renamed: {new}")).value
+        if value != "":
+            raise ValueError(f"parameter {old}: renamed {new} (one name per concept)")
+
+
 N = TypeVar("N", bound=Node)
 
 

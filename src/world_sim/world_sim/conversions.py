@@ -17,12 +17,12 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_agent.conversions import threat_to_msg  # one Threat conversion for every node
 from uav_coop import protocol
-from uav_coop.scenario import Scenario
+from uav_coop.model import Scenario
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, SearchObservation, TransitObservation
 from uav_coop.sim.radio import GroundHeader, PlanRecord, ReportHeader, TransitHeader
 from uav_coop.sim.relay import LinkCounts
-from uav_coop.sim.transit import TransitWorld
+from uav_coop.sim.transit.world import TransitWorld
 from uav_coop.sim.world import World
 from uav_coop_msgs.msg import (
     Command,

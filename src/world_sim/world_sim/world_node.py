@@ -40,6 +40,7 @@ from uav_coop_ros.node_tools import (
     lockstep_publisher,
     lockstep_subscription,
     qos_profile,
+    refuse_renamed,
     run_node,
     sim_time,
 )
@@ -61,7 +62,7 @@ class Wait(Enum):
 PARAMETERS = (
     Param("scenario", "default", "scenario file (YAML) or built-in name"),
     Param("seed", -1, "seed of the channel models and the truth's draws; -1: the scenario's", -1, 2**31 - 1),
-    Param("algorithm", "", "the UAVs' planner, recorded in results.json; empty: the scenario's"),
+    Param("planner", "", "the UAVs' planner, recorded in results.json; empty: the scenario's"),
     Param("teammates", "", "the UAVs' teammate policy (naive, olfo), recorded in results.json; empty: the scenario's"),
     Param("out_dir", "", "folder for results.json at the end; empty: write nothing"),
     Param("step_deadline_s", 2.0, "wall seconds to wait for each phase of a step for late UAVs", 0.01, 3600.0),
@@ -82,12 +83,13 @@ class WorldNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("world_sim", **kwargs)
         v = declare(self, PARAMETERS)
+        refuse_renamed(self, {"algorithm": "planner"})
         scenario = load_scenario(v["scenario"])
         seed = int(v["seed"])
         scenario = replace(scenario, seed=seed) if seed >= 0 else scenario
         self.mission: Mission[Any] = Mission(
             scenario,
-            algorithm=v["algorithm"] or None,
+            planner=v["planner"] or None,
             teammates=v["teammates"] or None,
             max_missed=int(v["max_missed"]),
         )

@@ -8,7 +8,7 @@ description: >
 grid: {width: 50, height: 50}
 k_max: 625          # the exhaustive-search horizon: one 25x25 quadrant per vehicle
 seed: 0
-algorithm: mppp     # es | ppp | mppp (or any registered planner)
+planner: mppp     # es | ppp | mppp (or any registered planner)
 vehicles:           # start cell and initial heading (degrees, counter-clockwise from +x)
   - {start: [1, 1], heading: 45}
   - {start: [50, 1], heading: 135}

@@ -15,7 +15,7 @@ description: >
 grid: {width: 50, height: 50}
 k_max: 625
 seed: 0
-algorithm: mppp
+planner: mppp
 vehicles:           # take-off cell; heading (degrees) at take-off
   - {start: [1, 8], heading: 0}
   - {start: [1, 20], heading: 0}

@@ -1,6 +1,6 @@
 """Search planners behind one interface: exhaustive search (ES), PPP and MPPP (seed 001).
 
-A planner is built from the scenario's :class:`~uav_coop.scenario.PublicInfo` only (it
+A planner is built from the scenario's :class:`~uav_coop.model.PublicInfo` only (it
 never sees the truth) and is asked once per step for the whole team's plans given a
 :class:`TeamView`: the belief it plans on and the vehicles' states. PPP and MPPP are
 *sequential* (seed 001 §3): vehicle ``i``'s merit function depends on the plans of
@@ -9,7 +9,7 @@ running alone (one process per UAV) calls the same function on its own belief an
 its own plan; with perfect communication every vehicle computes the same team plan.
 
 Register your own planner with :func:`register_planner`; ``uavcoop run --planner NAME``
-and the scenario's ``algorithm`` field then accept it.
+and the scenario's ``planner`` field then accept it.
 """
 
 from __future__ import annotations
@@ -19,17 +19,15 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from uav_coop.model import PublicInfo
 from uav_coop.search.kinematics import Cell, quantize_heading, straight_path
 from uav_coop.search.maps import FloatGrid, SearchBelief, maxima, nearest_of
-
-if TYPE_CHECKING:
-    from uav_coop.scenario import PublicInfo
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from typing import Any
 
 from uav_coop.comms.markov import FuzzyMarkovPredictor, IntervalStates, UpdateTimePredictor
 from uav_coop.estimation.teammates import TeammateEstimator, TeammateModel
-from uav_coop.scenario import PublicInfo
+from uav_coop.model import PublicInfo
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner

@@ -17,11 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Generic
 
+from uav_coop.model import REPEAT_POLICIES
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.radio import GroundReport, R, ReceptionStats
-
-#: How the station repeats (:class:`GroundStation`); scenario ``ground.repeat``.
-REPEAT_POLICIES = ("freshest", "once")
 
 
 @dataclass

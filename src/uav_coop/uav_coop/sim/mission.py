@@ -40,10 +40,10 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from uav_coop.model import Scenario, to_paper
 from uav_coop.planning.dubins import Pose
 from uav_coop.planning.foraging import ForagingConfig
 from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
-from uav_coop.scenario import Scenario, to_paper
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.planners import VehicleState
 from uav_coop.sim.radio import (
@@ -64,16 +64,9 @@ from uav_coop.sim.results import (
     divergence_summary,
     relay_summary,
 )
-from uav_coop.sim.transit import (
-    TransitResult,
-    TransitWorld,
-    _plan_from,
-    known_hazard,
-    offline_plan,
-    transit_foraging,
-    transit_result,
-    wire_pose,
-)
+from uav_coop.sim.transit.planning import known_hazard, offline_plan, plan_from, transit_foraging, wire_pose
+from uav_coop.sim.transit.result import TransitResult, transit_result
+from uav_coop.sim.transit.world import TransitWorld
 from uav_coop.sim.world import World
 
 P = TypeVar("P")
@@ -106,7 +99,7 @@ class SearchObservation:
 @dataclass(frozen=True)
 class TransitObservation:
     """What the world tells UAV ``uav`` at the start of transit step ``step``: its pose (as
-    the wire carries it, :func:`uav_coop.sim.transit.wire_pose`), whether it has arrived,
+    the wire carries it, :func:`uav_coop.sim.transit.planning.wire_pose`), whether it has arrived,
     and its threat sensor. ``over``: it is out of the mission (the last it gets)."""
 
     uav: int
@@ -149,7 +142,7 @@ class Deliveries(Generic[P]):
 class Mission(Generic[P]):
     """One mission of ``scenario`` (see the module docstring for the step cycle).
 
-    ``algorithm``/``teammates`` are recorded in the result (the UAVs' planner and teammate
+    ``planner``/``teammates`` are recorded in the result (the UAVs' planner and teammate
     policy; default: the scenario's). ``transit``: fly the scenario's transit phase first (if
     it has one); ``search``: search after it. ``radio=False``: the team exchanges nothing
     (one shared belief, perfect communication): no relay, and the result has no
@@ -162,7 +155,7 @@ class Mission(Generic[P]):
         self,
         scenario: Scenario,
         *,
-        algorithm: str | None = None,
+        planner: str | None = None,
         teammates: str | None = None,
         transit: bool = True,
         search: bool = True,
@@ -182,7 +175,7 @@ class Mission(Generic[P]):
         if not radio and (fly_transit or not scenario.comms.perfect or scenario.ground is not None):
             raise ValueError("radio=False (a shared belief) needs perfect links, no ground station and no transit")
         self.scenario = scenario
-        self.algorithm = (algorithm or scenario.algorithm).lower()
+        self.planner = (planner or scenario.planner).lower()
         self.teammates = teammates or scenario.teammates.policy
         self.radio = radio
         self.max_missed = max_missed
@@ -520,7 +513,7 @@ class Mission(Generic[P]):
                 }
         result = build_result(
             self.search_scenario,
-            self.algorithm,
+            self.planner,
             self.world,
             self.trajectories,
             [],
@@ -626,7 +619,7 @@ class Mission(Generic[P]):
         assert threat is not None
         poses = {i: (p.x, p.y) for i, p in enumerate(tw.poses) if not tw.arrived[i]}
         t0 = time.perf_counter()
-        solution = _plan_from(poses, self._known + threat.grid(*self._known.shape), self.scenario, self.pareto)
+        solution = plan_from(poses, self._known + threat.grid(*self._known.shape), self.scenario, self.pareto)
         self._news_ms = 1e3 * (time.perf_counter() - t0)
         paths = dict(zip(sorted(poses), solution.paths, strict=True))
         self.news = PlanUpdate(1, paths, (threat,), solution, k, broadcast=True)

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from uav_coop.scenario import Scenario, to_paper
+from uav_coop.model import Scenario, to_paper
 from uav_coop.search import bounds
 from uav_coop.search.maps import SearchBelief
 from uav_coop.sim.relay import Relay
@@ -48,7 +48,7 @@ class MissionResult:
 
     scenario: str
     seed: int
-    algorithm: str
+    planner: str
     steps: int
     k_max: int
     all_found: bool
@@ -66,7 +66,7 @@ class MissionResult:
     #: The UAVs' policy for teammates between updates (naive or olfo).
     teammates: str = "naive"
     #: The transit (ingress) phase before the search, if the scenario has one
-    #: (:meth:`uav_coop.sim.transit.TransitResult.to_dict`).
+    #: (:meth:`uav_coop.sim.transit.result.TransitResult.to_dict`).
     transit: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -74,7 +74,7 @@ class MissionResult:
             "format": RESULTS_FORMAT,
             "scenario": self.scenario,
             "seed": self.seed,
-            "algorithm": self.algorithm,
+            "planner": self.planner,
             "teammates": self.teammates,
             "steps": self.steps,
             "k_max": self.k_max,
@@ -186,7 +186,7 @@ def build_result(
     return MissionResult(
         scenario=pub.name,
         seed=scenario.seed,
-        algorithm=name,
+        planner=name,
         steps=steps,
         k_max=pub.k_max,
         all_found=world.all_found,

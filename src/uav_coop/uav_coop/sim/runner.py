@@ -2,9 +2,9 @@
 
 :class:`LocalTeam` is the team as core objects in this process: one
 :class:`~uav_coop.sim.agent.Agent` per UAV for the search (or one shared planner when the team
-exchanges nothing), one :class:`~uav_coop.sim.transit.TransitAgent` per UAV for the transit,
+exchanges nothing), one :class:`~uav_coop.sim.transit.agent.TransitAgent` per UAV for the transit,
 and the ground station (:class:`~uav_coop.sim.ground.GroundStation`,
-:class:`~uav_coop.sim.transit.TransitStation`). It answers the engine exactly as the UAV and
+:class:`~uav_coop.sim.transit.station.TransitStation`). It answers the engine exactly as the UAV and
 ground processes answer the world node, in the same order: the station answers a step's
 delivery at once with its report for the next step. :func:`fly` is the one loop over the
 engine; :func:`run_mission`, :func:`run_transit` and :func:`run_ingress` (and the benches and
@@ -22,9 +22,9 @@ import numpy as np
 
 from uav_coop.comms.channels import CommsSpec
 from uav_coop.estimation.teammates import TeammateModel
+from uav_coop.model import Scenario
 from uav_coop.planning.foraging import ForagingConfig
 from uav_coop.planning.pareto import ParetoConfig
-from uav_coop.scenario import Scenario
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
@@ -43,7 +43,11 @@ from uav_coop.sim.radio import (
     transit_header,
 )
 from uav_coop.sim.results import MissionResult, planner_timing
-from uav_coop.sim.transit import TransitAgent, TransitResult, TransitStation, TransitWorld, transit_smoothing
+from uav_coop.sim.transit.agent import TransitAgent
+from uav_coop.sim.transit.planning import transit_smoothing
+from uav_coop.sim.transit.result import TransitResult
+from uav_coop.sim.transit.station import TransitStation
+from uav_coop.sim.transit.world import TransitWorld
 
 #: What the in-process team radios: the core twins of the ROS messages.
 Payload = TeamReport | GroundReport[TeamReport] | TransitReport | PlanUpdate | None
@@ -85,13 +89,13 @@ class LocalTeam:
         self.shared: tuple[SearchBelief, Any] | None = None
         if mission.radio:
             self.agents = [
-                Agent(pub, i, mission.algorithm, dict(options), model, scenario.resend_window, mission.ground_cell)
+                Agent(pub, i, mission.planner, dict(options), model, scenario.resend_window, mission.ground_cell)
                 for i in range(mission.n)
             ]
         else:
             self.shared = (
                 SearchBelief(pub.peaks, pub.width, pub.height),
-                create_planner(mission.algorithm, pub, **options),
+                create_planner(mission.planner, pub, **options),
             )
         ground = scenario.ground
         self.station: GroundStation[TeamReport] | None = None
@@ -225,7 +229,7 @@ def fly(
 
 def run_mission(
     scenario: Scenario,
-    algorithm: str | None = None,
+    planner: str | None = None,
     planner_options: dict[str, Any] | None = None,
     *,
     with_bounds: bool = True,
@@ -235,7 +239,7 @@ def run_mission(
     teammates: TeammateModel | None = None,
     starts: Mapping[int, tuple[Cell, int] | None] | None = None,
 ) -> MissionResult:
-    """Run one search mission in process. ``algorithm``/``planner_options`` override the
+    """Run one search mission in process. ``planner``/``planner_options`` override the
     scenario's. ``record_plans``, if given, receives every step's plans (for inspection).
 
     ``mode``: ``"agents"`` (default) runs one :class:`~uav_coop.sim.agent.Agent` per vehicle
@@ -261,7 +265,7 @@ def run_mission(
     model = scenario.teammates if teammates is None else teammates
     mission: Mission[Payload] = Mission(
         scenario,
-        algorithm=algorithm,
+        planner=planner,
         teammates=model.policy,
         transit=False,
         radio=not shared,
@@ -306,7 +310,7 @@ def run_transit(
 
 def run_ingress(
     scenario: Scenario,
-    algorithm: str | None = None,
+    planner: str | None = None,
     planner_options: dict[str, Any] | None = None,
     *,
     with_bounds: bool = True,
@@ -322,7 +326,7 @@ def run_ingress(
     if scenario.transit is None:
         raise ValueError(f"scenario {scenario.name} has no transit: section")
     model = scenario.teammates if teammates is None else teammates
-    mission: Mission[Payload] = Mission(scenario, algorithm=algorithm, teammates=model.policy, with_bounds=with_bounds)
+    mission: Mission[Payload] = Mission(scenario, planner=planner, teammates=model.policy, with_bounds=with_bounds)
     team = LocalTeam(mission, planner_options=planner_options, teammates=model)
     result = fly(mission, team).result()
     result.timing.update(planner_timing(team.plan_seconds, mission.n))

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from uav_coop.scenario import PublicInfo, Truth
+from uav_coop.model import PublicInfo, Truth
 from uav_coop.search.kinematics import Cell, step
 from uav_coop.search.planners import VehicleState
 

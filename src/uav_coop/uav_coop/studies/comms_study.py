@@ -27,7 +27,7 @@ import numpy as np
 
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
-from uav_coop.scenario import Scenario
+from uav_coop.model import Scenario
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
 
@@ -42,7 +42,7 @@ class CommsStudyConfig:
     ranges: tuple[float, ...] = DEFAULT_RANGES
     losses: tuple[float, ...] = DEFAULT_LOSSES
     burst: float = 5.0
-    algorithms: tuple[str, ...] = ("ppp", "mppp")
+    planners: tuple[str, ...] = ("ppp", "mppp")
     policies: tuple[str, ...] = ("naive", "olfo")
     seed: int = 0
 
@@ -79,15 +79,15 @@ def run_cell(base: Scenario, config: CommsStudyConfig, index: int, radius: float
         configuration_scenario(base, mc, index, config.level), comms=link_spec(radius, loss, config.burst)
     )
     rows = []
-    for algorithm in config.algorithms:
+    for planner in config.planners:
         for policy in config.policies:
-            r = run_mission(scenario, algorithm, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
+            r = run_mission(scenario, planner, with_bounds=False, mode="agents", teammates=TeammateModel(policy))
             totals = (r.messages or {}).get("totals", {})
             steps = max(r.steps, 1)
             rows.append(
                 {
                     "config": index,
-                    "algorithm": algorithm,
+                    "planner": planner,
                     "teammates": policy,
                     "range": radius,
                     "loss": loss,
@@ -113,7 +113,7 @@ def run_comms_study(
     tasks = [
         (base, config, i, r, loss) for loss in config.losses for r in config.ranges for i in range(config.n_configs)
     ]
-    per_task = len(config.algorithms) * len(config.policies)
+    per_task = len(config.planners) * len(config.policies)
     bar = Progress(len(tasks) * per_task, "missions", progress)
     rows: list[dict[str, Any]] = []
     workers = workers or os.cpu_count() or 1
@@ -126,19 +126,19 @@ def run_comms_study(
             for got in pool.map(_run_cell, tasks):
                 rows += got
                 bar.advance(per_task)
-    rows.sort(key=lambda r: (r["algorithm"], r["teammates"], r["loss"], r["range"], r["config"]))
+    rows.sort(key=lambda r: (r["planner"], r["teammates"], r["loss"], r["range"], r["config"]))
     return rows
 
 
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     groups: dict[tuple[str, str, float, float], list[dict[str, Any]]] = {}
     for r in rows:
-        groups.setdefault((r["algorithm"], r["teammates"], r["loss"], r["range"]), []).append(r)
+        groups.setdefault((r["planner"], r["teammates"], r["loss"], r["range"]), []).append(r)
     out = []
-    for (algorithm, policy, loss, radius), g in sorted(groups.items()):
+    for (planner, policy, loss, radius), g in sorted(groups.items()):
         out.append(
             {
-                "algorithm": algorithm,
+                "planner": planner,
                 "teammates": policy,
                 "loss": loss,
                 "range": radius,
@@ -171,7 +171,7 @@ def summary_markdown(summary: list[dict[str, Any]], config: CommsStudyConfig) ->
     ]
     for s in summary:
         lines.append(
-            f"| {s['algorithm'].upper()} | {s['teammates']} | {100 * s['loss']:.0f} % | {_range_label(s['range'])} "
+            f"| {s['planner'].upper()} | {s['teammates']} | {100 * s['loss']:.0f} % | {_range_label(s['range'])} "
             f"| {100 * s['detection_probability']:.0f} % | {s['mean_steps']:.1f} | {s['credits']}/{s['max_credits']} "
             f"| {s['sent_per_step']:.1f} | {s['delivered_per_step']:.1f} | {s['knowledge_gap_mean']:.3f} |"
         )
@@ -187,12 +187,12 @@ def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
     written = []
     for metric, label in (("detection_probability", "detection probability"), ("mean_steps", "mean steps")):
         fig, ax = plt.subplots(figsize=(7, 4))
-        keys = sorted({(s["algorithm"], s["teammates"], s["loss"]) for s in summary})
-        for algorithm, policy, loss in keys:
+        keys = sorted({(s["planner"], s["teammates"], s["loss"]) for s in summary})
+        for planner, policy, loss in keys:
             pts = sorted(
                 (s["range"], s[metric])
                 for s in summary
-                if (s["algorithm"], s["teammates"], s["loss"]) == (algorithm, policy, loss)
+                if (s["planner"], s["teammates"], s["loss"]) == (planner, policy, loss)
             )
             finite = [r for r, _ in pts if not math.isinf(r)]
             cap = (max(finite) * 1.5) if finite else 1.0
@@ -202,7 +202,7 @@ def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
                 [v for _, v in pts],
                 marker="o",
                 linestyle="-" if policy == "olfo" else "--",
-                label=f"{algorithm.upper()} {policy}, loss {100 * loss:.0f} %",
+                label=f"{planner.upper()} {policy}, loss {100 * loss:.0f} %",
             )
         ax.set_xlabel("communication range (cells; rightmost point: unlimited)")
         ax.set_ylabel(label)

@@ -4,8 +4,8 @@ For each of ``n_configs`` random configurations: peak centres drawn uniformly on
 with a minimum pairwise separation, and one direction per target. At uncertainty level
 ``u`` each true target is placed ``u · v_i`` from its peak centre along that direction
 (rounded to the nearest cell; a direction that lands off the grid, or on another target,
-is redrawn). The same configuration is used at every level and by every algorithm (common
-random numbers), so differences between algorithms are not sampling noise.
+is redrawn). The same configuration is used at every level and by every planner (common
+random numbers), so differences between planners are not sampling noise.
 
 Every random choice comes from ``numpy.random.default_rng`` seeded by ``(seed, config)`` or
 ``(seed, config, level)``: the study is the same whatever the number of workers.
@@ -27,23 +27,24 @@ from typing import Any
 
 import numpy as np
 
-from uav_coop.scenario import PublicInfo, Scenario, ScenarioError
+from uav_coop.model import PublicInfo, Scenario
+from uav_coop.scenario import ScenarioError
 from uav_coop.search import bounds
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.runner import run_mission
 
 DEFAULT_LEVELS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
-DEFAULT_ALGORITHMS = ("es", "ppp", "mppp")
+DEFAULT_PLANNERS = ("es", "ppp", "mppp")
 
 
 @dataclass(frozen=True)
 class MonteCarloConfig:
     n_configs: int = 50
     levels: tuple[float, ...] = DEFAULT_LEVELS
-    algorithms: tuple[str, ...] = DEFAULT_ALGORITHMS
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
     seed: int = 0
     min_separation: float = 16.0  # cells between peak centres (4 widths of the default v = 4)
-    planner_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # per algorithm
+    planner_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # per planner
 
 
 def _level_key(level: float) -> int:
@@ -93,17 +94,17 @@ def configuration_scenario(base: Scenario, config: MonteCarloConfig, index: int,
 
 
 def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
-    """One configuration at one level: every algorithm, plus the bounds (computed once)."""
+    """One configuration at one level: every planner, plus the bounds (computed once)."""
     scenario = configuration_scenario(base, config, index, level)
     pub = scenario.public
     distributions = [bounds.ring_distribution(p.centre, level * p.width, pub.width, pub.height) for p in pub.peaks]
     rows = []
     bound_values: dict[str, Any] | None = None
-    for algorithm in config.algorithms:
+    for planner in config.planners:
         result = run_mission(
             scenario,
-            algorithm,
-            config.planner_options.get(algorithm, {}),
+            planner,
+            config.planner_options.get(planner, {}),
             with_bounds=bound_values is None,
             distributions=distributions,
             mode="auto",  # perfect links: one shared belief, the same flight with a quarter of the planning
@@ -114,7 +115,7 @@ def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float)
             {
                 "config": index,
                 "level": level,
-                "algorithm": algorithm,
+                "planner": planner,
                 "steps": result.steps,
                 "all_found": result.all_found,
                 "credits": result.credits,
@@ -169,11 +170,11 @@ def run_montecarlo(
     on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """All missions of the study, in parallel worker processes. Rows sorted by
-    (config, level, algorithm order)."""
+    (config, level, planner order)."""
     # Longest first (high uncertainty runs to k_max), so that no worker idles at the end.
     tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
     workers = workers or os.cpu_count() or 1
-    bar = Progress(len(tasks) * len(config.algorithms), "missions", progress)
+    bar = Progress(len(tasks) * len(config.planners), "missions", progress)
     rows: list[dict[str, Any]] = []
     if workers == 1:
         for i, u in tasks:
@@ -189,19 +190,19 @@ def run_montecarlo(
                 bar.advance(len(got))
                 if on_rows is not None:
                     on_rows(got)
-    order = {a: k for k, a in enumerate(config.algorithms)}
-    rows.sort(key=lambda r: (r["config"], r["level"], order[r["algorithm"]]))
+    order = {a: k for k, a in enumerate(config.planners)}
+    rows.sort(key=lambda r: (r["config"], r["level"], order[r["planner"]]))
     return rows
 
 
 def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per algorithm and level: detection probability, steps, credits and the bounds."""
+    """Per planner and level: detection probability, steps, credits and the bounds."""
     groups: dict[tuple[str, float], list[dict[str, Any]]] = {}
     for r in rows:
-        groups.setdefault((r["algorithm"], r["level"]), []).append(r)
-    algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
+        groups.setdefault((r["planner"], r["level"]), []).append(r)
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
     out = []
-    for (algorithm, level), group in sorted(groups.items(), key=lambda kv: (algorithms.index(kv[0][0]), kv[0][1])):
+    for (planner, level), group in sorted(groups.items(), key=lambda kv: (planners.index(kv[0][0]), kv[0][1])):
         steps = np.array([r["steps"] for r in group], dtype=float)
         oracle = np.array([r["oracle_makespan"] for r in group], dtype=float)
         coverage = np.array([r["coverage_bound"] for r in group], dtype=float)
@@ -209,7 +210,7 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         mean_steps = float(steps.mean())
         out.append(
             {
-                "algorithm": algorithm,
+                "planner": planner,
                 "level": level,
                 "runs": len(group),
                 "detection_probability": float(found.mean()),
@@ -234,13 +235,13 @@ def summary_markdown(summary: Sequence[dict[str, Any]], meta: dict[str, Any]) ->
         f"Scenario `{meta['scenario']}`; uncertainty level u = true target's distance from its peak "
         "centre in peak widths v. Credits are summed over the configurations.",
         "",
-        "| algorithm | u | detection | mean steps | p90 steps | credits | oracle (mean) | coverage bound "
+        "| planner | u | detection | mean steps | p90 steps | credits | oracle (mean) | coverage bound "
         "| steps ÷ oracle | steps ÷ coverage |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for s in summary:
         lines.append(
-            f"| {s['algorithm'].upper()} | {s['level']:g} | {100 * s['detection_probability']:.0f} % "
+            f"| {s['planner'].upper()} | {s['level']:g} | {100 * s['detection_probability']:.0f} % "
             f"| {s['mean_steps']:.1f} | {s['p90_steps']:.0f} | {s['credits']}/{s['max_credits']} "
             f"| {s['mean_oracle_makespan']:.1f} | {s['mean_coverage_bound']:.1f} "
             f"| {s['steps_over_oracle']:.2f} | {s['steps_over_coverage']:.2f} |"
@@ -286,7 +287,7 @@ def config_meta(base: Scenario, config: MonteCarloConfig, workers: int, wall: fl
     meta = asdict(config)
     meta.update(scenario=base.name, workers=workers, wall_seconds=round(wall, 2), missions=missions)
     meta["levels"] = list(config.levels)
-    meta["algorithms"] = list(config.algorithms)
+    meta["planners"] = list(config.planners)
     return meta
 
 
@@ -300,9 +301,9 @@ def parse_levels(text: str) -> tuple[float, ...]:
     return levels
 
 
-def check_algorithms(names: Iterable[str], known: Sequence[str]) -> tuple[str, ...]:
+def check_planners(names: Iterable[str], known: Sequence[str]) -> tuple[str, ...]:
     algos = tuple(n.strip().lower() for n in names if n.strip())
     bad = [a for a in algos if a not in known]
     if bad or not algos:
-        raise ValueError(f"--algorithms: unknown {', '.join(bad) or '(none given)'} (available: {', '.join(known)})")
+        raise ValueError(f"--planners: unknown {', '.join(bad) or '(none given)'} (available: {', '.join(known)})")
     return algos

@@ -13,10 +13,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle
 
-from uav_coop.scenario import Scenario
+from uav_coop.model import Scenario
 from uav_coop.search.maps import prior_map
 from uav_coop.sim.results import MissionResult
-from uav_coop.sim.transit import TransitResult
+from uav_coop.sim.transit.result import TransitResult
 
 _STYLE = {"es": ("tab:gray", "s"), "ppp": ("tab:blue", "o"), "mppp": ("tab:red", "^")}
 
@@ -51,7 +51,7 @@ def trajectory_plot(scenario: Scenario, result: MissionResult, path: Path) -> Pa
         marker = "*" if t["found_step"] is not None else "x"
         ax.plot(t["cell"][0], t["cell"][1], marker, color="tab:blue", ms=14, mec="k")
     found = "all targets found" if result.all_found else "not all targets found"
-    ax.set_title(f"{result.scenario}: {result.algorithm.upper()}, {result.steps} steps, {found}")
+    ax.set_title(f"{result.scenario}: {result.planner.upper()}, {result.steps} steps, {found}")
     return _save_grid_plot(fig, ax, pub.width, pub.height, path)
 
 
@@ -60,7 +60,7 @@ def transit_plot(scenario: Scenario, result: TransitResult, path: Path) -> Path:
     (dashed), the replanned ones (dotted) and the pop-up threat (like seed 000 Figures 5–11);
     paper coordinates."""
     from uav_coop.planning.risk import hazard_grid
-    from uav_coop.sim.transit import known_areas
+    from uav_coop.sim.transit.planning import known_areas
 
     pub, spec = scenario.public, scenario.transit
     assert spec is not None
@@ -101,7 +101,7 @@ def _series(
     for s in summary:
         if levels is not None and s["level"] not in levels:
             continue
-        xs, ys = out.setdefault(s["algorithm"], ([], []))
+        xs, ys = out.setdefault(s["planner"], ([], []))
         xs.append(s["level"])
         ys.append(s[key])
     return out
@@ -120,8 +120,8 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
     low = [u for u in levels if u <= 1.5] or levels
     high = [u for u in levels if u > 1.5] or levels
     max_credits = max(s["max_credits"] for s in summary)
-    first_algo = summary[0]["algorithm"]
-    bound_rows = [s for s in summary if s["algorithm"] == first_algo]
+    first_planner = summary[0]["planner"]
+    bound_rows = [s for s in summary if s["planner"] == first_planner]
 
     def credits(ax: Any, which: Sequence[float], title: str) -> None:
         _plot_lines(ax, _series(summary, "credits", which))

@@ -20,7 +20,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
-from uav_coop.scenario import Scenario, load_scenario
+from uav_coop.model import Scenario
+from uav_coop.scenario import load_scenario
 
 
 def bursty(mean_loss: float, burst_steps: float = 5.0) -> GilbertElliottSpec | None:
@@ -47,7 +48,7 @@ class TransitStudyConfig:
 
 
 def _fly(args: tuple[Scenario, float, float, str, int, bool]) -> dict[str, Any]:
-    from uav_coop.scenario import GroundSpec
+    from uav_coop.model import GroundSpec
     from uav_coop.sim.runner import run_transit
 
     scenario, radius, loss, policy, seed, station = args
