@@ -4,10 +4,14 @@ import itertools
 import json
 from dataclasses import replace
 
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
 from uav_coop.model import Truth
 from uav_coop.scenario import load_scenario
 from uav_coop.search.kinematics import HEADING_VECTORS, turn_between
-from uav_coop.sim.results import RESULTS_FORMAT
+from uav_coop.sim.results import RESULTS_FORMAT, belief_divergence
 from uav_coop.sim.runner import run_mission
 
 
@@ -56,3 +60,28 @@ def test_planners_never_see_the_truth():
             (p.vehicle_id, p.goal, p.wanted_heading) for p in plans_b[k]
         ]
     assert ra.trajectories != rb.trajectories  # and afterwards they do differ
+
+
+@given(
+    st.integers(1, 12).flatmap(
+        lambda n: st.lists(
+            st.lists(st.booleans(), min_size=12, max_size=12).map(lambda b: np.array(b).reshape(3, 4)),
+            min_size=n,
+            max_size=n,
+        )
+    )
+)
+def test_belief_divergence_is_the_mean_pairwise_jaccard_distance_and_the_mean_gap(visited):
+    """The matrix-product form equals the definition, pair by pair, bit for bit."""
+    union = np.logical_or.reduce(visited)
+    total = int(union.sum())
+    pairs = [
+        int(np.logical_xor(a, b).sum()) / int(np.logical_or(a, b).sum()) if np.logical_or(a, b).any() else 0.0
+        for k, a in enumerate(visited)
+        for b in visited[k + 1 :]
+    ]
+    if total == 0 or len(visited) < 2:
+        expected = (0.0, 0.0)
+    else:
+        expected = (float(np.mean(pairs)), float(np.mean([(total - int(v.sum())) / total for v in visited])))
+    assert belief_divergence(visited) == expected

@@ -85,22 +85,18 @@ class WorldNode(Node):
         v = declare(self, PARAMETERS)
         refuse_renamed(self, {"algorithm": "planner"})
         scenario = load_scenario(v["scenario"])
-        seed = int(v["seed"])
-        scenario = replace(scenario, seed=seed) if seed >= 0 else scenario
+        scenario = replace(scenario, seed=v["seed"]) if v["seed"] >= 0 else scenario
         self.mission: Mission[Any] = Mission(
             scenario,
             planner=v["planner"] or None,
             teammates=v["teammates"] or None,
-            max_missed=int(v["max_missed"]),
+            max_missed=v["max_missed"],
         )
-        out_dir = v["out_dir"]
-        self.out_dir = Path(out_dir) if out_dir else None
-        self.deadline_s = float(v["step_deadline_s"])
-        self.startup_timeout_s = float(v["startup_timeout_s"])
-        self.step_period = float(v["step_period_s"])
-        self.stats_every = int(v["stats_every"])
-        self.pace_s = float(v["pace_s"])
-        self.stay_up = bool(v["stay_up"])
+        self.out_dir = Path(v["out_dir"]) if v["out_dir"] else None
+        # rclpy has checked each value's type and range (PARAMETERS)
+        self.deadline_s, self.startup_timeout_s = v["step_deadline_s"], v["startup_timeout_s"]
+        self.step_period, self.stats_every = v["step_period_s"], v["stats_every"]
+        self.pace_s, self.stay_up = v["pace_s"], v["stay_up"]
         self.scenario = scenario
         self.n = n = self.mission.n
         self.grid = (scenario.public.width, scenario.public.height)

@@ -122,17 +122,25 @@ def belief_divergence(visited: list[np.ndarray]) -> tuple[float, float]:
     bool): ``(divergence, knowledge_gap)``. Divergence: the mean over pairs of the Jaccard
     distance ``|V_i xor V_j| / |V_i or V_j|``. Knowledge gap: the mean over UAVs of the share
     of the team's sensed cells (the union) that UAV does not know. Both are 0 under perfect
-    links and at most 1."""
+    links and at most 1.
+
+    The pairwise intersections come from one matrix product (exact: counts below 2**53), so
+    the world can afford it every step for large teams."""
     union = np.logical_or.reduce(visited)
     total = int(union.sum())
-    if total == 0 or len(visited) < 2:
+    n = len(visited)
+    if total == 0 or n < 2:
         return 0.0, 0.0
-    gap = float(np.mean([(total - int(v.sum())) / total for v in visited]))
+    flat = np.stack(visited).reshape(n, -1).astype(np.float64)
+    counts = [int(c) for c in flat.sum(axis=1)]
+    inter = (flat @ flat.T).round().astype(np.int64)
+    gap = float(np.mean([(total - c) / total for c in counts]))
     pairs = []
-    for i in range(len(visited)):
-        for j in range(i + 1, len(visited)):
-            either = int(np.logical_or(visited[i], visited[j]).sum())
-            pairs.append(int(np.logical_xor(visited[i], visited[j]).sum()) / either if either else 0.0)
+    for i in range(n):
+        for j in range(i + 1, n):
+            both = int(inter[i, j])
+            either = counts[i] + counts[j] - both
+            pairs.append((either - both) / either if either else 0.0)
     return float(np.mean(pairs)), gap
 
 
