@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from uav_coop.model import Truth
 from uav_coop.scenario import load_scenario
 from uav_coop.search.kinematics import HEADING_VECTORS, turn_between
-from uav_coop.sim.results import RESULTS_FORMAT, belief_divergence
+from uav_coop.sim.results import RESULTS_FORMAT, Knowledge, belief_divergence
 from uav_coop.sim.runner import run_mission
 
 
@@ -85,3 +85,13 @@ def test_belief_divergence_is_the_mean_pairwise_jaccard_distance_and_the_mean_ga
     else:
         expected = (float(np.mean(pairs)), float(np.mean([(total - int(v.sum())) / total for v in visited])))
     assert belief_divergence(visited) == expected
+
+
+@given(st.integers(1, 9), st.lists(st.tuples(st.integers(0, 8), st.integers(0, 3), st.integers(0, 4)), max_size=80))
+def test_the_worlds_running_knowledge_counts_give_belief_divergence_of_its_masks(n, events):
+    """The engine keeps the counts up to date per learned cell; at every step they must give
+    what the definition gives on the UAVs' maps (repeats and unknown senders included)."""
+    knowledge = Knowledge(n)
+    for uav, x, y in events:
+        knowledge.learn(uav % n, (x, y))
+        assert knowledge.divergence() == belief_divergence(knowledge.masks(4, 5))

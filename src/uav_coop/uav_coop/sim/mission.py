@@ -58,8 +58,8 @@ from uav_coop.sim.radio import (
 )
 from uav_coop.sim.relay import LinkCounts, Relay
 from uav_coop.sim.results import (
+    Knowledge,
     MissionResult,
-    belief_divergence,
     build_result,
     divergence_summary,
     relay_summary,
@@ -419,7 +419,7 @@ class Mission(Generic[P]):
                     if isinstance(h, ReportHeader):
                         self._station_heard[h.sender].record(h.seq, h.step)
         if self._knowledge is not None:
-            self._divergence.append(belief_divergence(list(self._knowledge)))
+            self._divergence.append(self._knowledge.divergence())
         news = self.news if self.news is not None and self.news.planned_step == k else None
         self._answered = set(self._radios)
         self._commands = {}
@@ -556,12 +556,11 @@ class Mission(Generic[P]):
         self._station_sent = 0
         self._station_repeated = 0
         self._station_heard = {i: ReceptionStats() for i in range(self.n)}
-        self._knowledge: np.ndarray | None = None
+        self._knowledge: Knowledge | None = None
         self._divergence: list[tuple[float, float]] = []
         if self.phase == SEARCH:
             if self.radio:
-                pub = self.search_scenario.public
-                self._knowledge = np.zeros((self.n, pub.width, pub.height), dtype=bool)
+                self._knowledge = Knowledge(self.n)
             _record_states(self.world, self.trajectories)
 
     def _learn(self, uav: int, headers: list[Header]) -> None:
@@ -573,8 +572,8 @@ class Mission(Generic[P]):
             reports = h.relayed if isinstance(h, GroundHeader) else (h,)
             for r in reports:
                 if isinstance(r, ReportHeader) and r.sender != uav:
-                    for x, y in r.sensed:
-                        known[uav, x, y] = True
+                    for cell in r.sensed:
+                        known.learn(uav, cell)
 
     def _start_clock(self) -> None:
         self._step_t0 = time.perf_counter()
@@ -638,7 +637,7 @@ class Mission(Generic[P]):
             found = None if reading is None else reading.found_peak
             observations.append(SearchObservation(i, k, state.cell, state.heading, found, over))
             if self._knowledge is not None and not over:
-                self._knowledge[i, state.cell[0], state.cell[1]] = True
+                self._knowledge.learn(i, state.cell)
         self._radios = {}
         if over:
             self._phase_cpu[SEARCH].append(time.process_time() - self._cpu0)

@@ -144,6 +144,54 @@ def belief_divergence(visited: list[np.ndarray]) -> tuple[float, float]:
     return float(np.mean(pairs)), gap
 
 
+class Knowledge:
+    """What each of ``n`` UAVs knows of the map: the cells it sensed or a delivered report told
+    it of. The counts :func:`belief_divergence` needs (cells per UAV, cells per pair, the
+    team's union) are kept as cells are learned, so that :meth:`divergence` costs O(n²) per
+    step instead of a pass over every map; it equals ``belief_divergence(masks)``."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.cells: list[set[tuple[int, int]]] = [set() for _ in range(n)]
+        self._holders: dict[tuple[int, int], list[int]] = {}
+        self._both = [[0] * n for _ in range(n)]
+
+    def learn(self, uav: int, cell: tuple[int, int]) -> None:
+        if cell in self.cells[uav]:
+            return
+        self.cells[uav].add(cell)
+        holders = self._holders.setdefault(cell, [])
+        for other in holders:
+            self._both[uav][other] += 1
+            self._both[other][uav] += 1
+        holders.append(uav)
+
+    def masks(self, width: int, height: int) -> list[np.ndarray]:
+        """Each UAV's known cells as a (width, height) bool mask."""
+        out = []
+        for cells in self.cells:
+            mask = np.zeros((width, height), dtype=bool)
+            for x, y in cells:
+                mask[x, y] = True
+            out.append(mask)
+        return out
+
+    def divergence(self) -> tuple[float, float]:
+        """:func:`belief_divergence` of the UAVs' current knowledge, from the counts."""
+        total = len(self._holders)
+        if total == 0 or self.n < 2:
+            return 0.0, 0.0
+        counts = [len(c) for c in self.cells]
+        gap = float(np.mean([(total - c) / total for c in counts]))
+        pairs = []
+        for i in range(self.n):
+            for j in range(i + 1, self.n):
+                both = self._both[i][j]
+                either = counts[i] + counts[j] - both
+                pairs.append((either - both) / either if either else 0.0)
+        return float(np.mean(pairs)), gap
+
+
 def divergence_summary(series: list[tuple[float, float]]) -> dict[str, Any]:
     div = [d for d, _ in series] or [0.0]
     gap = [g for _, g in series] or [0.0]
