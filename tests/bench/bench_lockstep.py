@@ -265,18 +265,19 @@ def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int)
     for m in teams:
         scenario = team_scenario(m, k_max)
         this, base = [], []
-        this_cpu, base_cpu = [], []
+        this_cpu, base_cpu, this_uav, base_uav = [], [], [], []
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "s.yaml"
             doc = scenario_to_dict(scenario)
             doc.pop("planner")  # MPPP, every version's default: a file an older checkout reads too
             path.write_text(yaml.safe_dump(doc))
             for r in range(repeats):
-                order = [(this, this_cpu, WS), (base, base_cpu, baseline)]
-                for runs, cpus, ws in order if r % 2 == 0 else order[::-1]:
+                order = [(this, this_cpu, this_uav, WS), (base, base_cpu, base_uav, baseline)]
+                for runs, cpus, uavs, ws in order if r % 2 == 0 else order[::-1]:
                     run = one_run(m, path, Path(tmp) / f"out{r}-{len(runs)}-{ws == WS}", ws)
                     runs.append(run["steps_per_s"])
                     cpus.append(run["world_cpu_ms_per_step"])
+                    uavs.append(run["uav_cpu_ms_per_step_mean"])
                 print(f"{m} UAVs, round {r + 1}: this {this[-1]:.1f}, baseline {base[-1]:.1f} steps/s", flush=True)
         row = {
             "uavs": m,
@@ -286,6 +287,8 @@ def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int)
             "baseline_steps_per_s_median": statistics.median(base),
             "world_cpu_ms_per_step_median": statistics.median(this_cpu),
             "baseline_world_cpu_ms_per_step_median": statistics.median(base_cpu),
+            "uav_cpu_ms_per_step_median": statistics.median(this_uav),
+            "baseline_uav_cpu_ms_per_step_median": statistics.median(base_uav),
         }
         row["ratio"] = round(row["steps_per_s_median"] / row["baseline_steps_per_s_median"], 3)
         rows.append(row)
@@ -311,8 +314,8 @@ def write_baseline(out: Path, baseline: Path, rows: list[dict], repeats: int) ->
         f"(`{doc['baseline_commit']}`), {repeats} runs each, in turn with the order alternating.",
         "",
         "| UAV processes | steps/s, median | runs | baseline steps/s, median | baseline runs | ratio "
-        "| world CPU ms/step | baseline world CPU ms/step |",
-        "|---:|---:|---|---:|---|---:|---:|---:|",
+        "| world CPU ms/step | baseline | UAV CPU ms/step | baseline |",
+        "|---:|---:|---|---:|---|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         runs = ", ".join(f"{x:.0f}" for x in r["steps_per_s_runs"])
@@ -320,7 +323,8 @@ def write_baseline(out: Path, baseline: Path, rows: list[dict], repeats: int) ->
         lines.append(
             f"| {r['uavs']} | {r['steps_per_s_median']:.1f} | {runs} | {r['baseline_steps_per_s_median']:.1f} "
             f"| {base_runs} | {r['ratio']:.3f} | {r['world_cpu_ms_per_step_median']:.2f} "
-            f"| {r['baseline_world_cpu_ms_per_step_median']:.2f} |"
+            f"| {r['baseline_world_cpu_ms_per_step_median']:.2f} | {r['uav_cpu_ms_per_step_median']:.2f} "
+            f"| {r['baseline_uav_cpu_ms_per_step_median']:.2f} |"
         )
     (out / "lockstep_vs_baseline.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

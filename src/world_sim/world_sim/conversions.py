@@ -87,11 +87,10 @@ def observation_to_msg(obs: SearchObservation | TransitObservation, stamp: Time)
 def _cells(xs: Sequence[int], ys: Sequence[int], width: int, height: int, what: str) -> tuple[Cell, ...]:
     if len(xs) != len(ys):
         raise ValueError(f"{what}: {len(xs)} x but {len(ys)} y")
-    cells = tuple((int(x) - 1, int(y) - 1) for x, y in zip(xs, ys, strict=True))
-    for x, y in cells:
-        if not (0 <= x < width and 0 <= y < height):
-            raise ValueError(f"{what}: cell ({x + 1}, {y + 1}) is off the {width}x{height} grid")
-    return cells
+    if xs and (min(xs) < 1 or max(xs) > width or min(ys) < 1 or max(ys) > height):
+        x, y = next((x, y) for x, y in zip(xs, ys, strict=True) if not (1 <= x <= width and 1 <= y <= height))
+        raise ValueError(f"{what}: cell ({x}, {y}) is off the {width}x{height} grid")
+    return tuple((int(x) - 1, int(y) - 1) for x, y in zip(xs, ys, strict=True))
 
 
 def report_header_from_msg(msg: TeamMessage, width: int, height: int) -> ReportHeader:

@@ -61,6 +61,7 @@ from uav_coop.sim.results import (
     Knowledge,
     MissionResult,
     build_result,
+    divergence_from_terms,
     divergence_summary,
     relay_summary,
 )
@@ -419,7 +420,7 @@ class Mission(Generic[P]):
                     if isinstance(h, ReportHeader):
                         self._station_heard[h.sender].record(h.seq, h.step)
         if self._knowledge is not None:
-            self._divergence.append(self._knowledge.divergence())
+            self._divergence.append(self._knowledge.terms())  # the means at the end: off the step's path
         news = self.news if self.news is not None and self.news.planned_step == k else None
         self._answered = set(self._radios)
         self._commands = {}
@@ -524,7 +525,7 @@ class Mission(Generic[P]):
         result.timing = self._timing(SEARCH)
         result.teammates = self.teammates
         if self._knowledge is not None:
-            result.beliefs = divergence_summary(self._divergence)
+            result.beliefs = divergence_summary([divergence_from_terms(t) for t in self._divergence])
         if self.transit_record is not None:
             result.transit = self.transit_record.to_dict()
         self._result = result
@@ -557,7 +558,7 @@ class Mission(Generic[P]):
         self._station_repeated = 0
         self._station_heard = {i: ReceptionStats() for i in range(self.n)}
         self._knowledge: Knowledge | None = None
-        self._divergence: list[tuple[float, float]] = []
+        self._divergence: list[tuple[list[float], list[float]]] = []
         if self.phase == SEARCH:
             if self.radio:
                 self._knowledge = Knowledge(self.n)

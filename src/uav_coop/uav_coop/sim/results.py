@@ -178,21 +178,32 @@ class Knowledge:
 
     def divergence(self) -> tuple[float, float]:
         """:func:`belief_divergence` of the UAVs' current knowledge, from the counts."""
+        return divergence_from_terms(self.terms())
+
+    def terms(self) -> tuple[list[float], list[float]]:
+        """The terms whose means :meth:`divergence` is (one Jaccard distance per pair, one gap
+        per UAV): cheap to keep per step, the means taken once at the end."""
         total = len(self._holders)
         if total == 0 or self.n < 2:
-            return 0.0, 0.0
+            return [], []
         counts = [len(c) for c in self.cells]
-        gap = float(np.mean([(total - c) / total for c in counts]))
         pairs = []
         for i in range(self.n):
             for j in range(i + 1, self.n):
                 both = self._both[i][j]
                 either = counts[i] + counts[j] - both
                 pairs.append((either - both) / either if either else 0.0)
-        return float(np.mean(pairs)), gap
+        return pairs, [(total - c) / total for c in counts]
+
+
+def divergence_from_terms(terms: tuple[list[float], list[float]]) -> tuple[float, float]:
+    """``(divergence, knowledge_gap)`` from :meth:`Knowledge.terms`: the means of its terms."""
+    pairs, gaps = terms
+    return (float(np.mean(pairs)), float(np.mean(gaps))) if pairs else (0.0, 0.0)
 
 
 def divergence_summary(series: list[tuple[float, float]]) -> dict[str, Any]:
+    """The ``beliefs`` section from one ``(divergence, knowledge_gap)`` per step."""
     div = [d for d, _ in series] or [0.0]
     gap = [g for _, g in series] or [0.0]
     return {
