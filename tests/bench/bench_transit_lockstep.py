@@ -61,7 +61,7 @@ def run(m: int, repeat: int) -> dict:
         "repeat": repeat,
         "transit_steps": transit["steps"],
         "transit_steps_per_s": transit["timing"]["steps_per_s"],
-        "transit_world_cpu_ms_per_step": transit["timing"]["world_cpu_ms_per_step"],
+        "transit_world_cpu_ms_per_step": transit["timing"]["cpu_ms_per_step"],
         "search_steps": doc["timing"]["steps"],
         "search_steps_per_s": doc["timing"]["steps_per_s"],
         "all_arrived": all(transit["arrived"]),

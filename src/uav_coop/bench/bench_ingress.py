@@ -66,6 +66,7 @@ def fly(seed: int) -> dict[str, Any]:
 def ros_run() -> dict[str, Any]:
     """One run_mission.sh on the default (ingress) scenario: its timing, and whether it
     equals the core's mission."""
+    from uav_coop.sim.results import comparable
     from uav_coop.sim.runner import run_ingress
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,9 +78,7 @@ def ros_run() -> dict[str, Any]:
         if proc.returncode != 0:
             raise SystemExit(f"run_mission.sh failed:\n{proc.stderr[-3000:]}")
         doc = json.loads((Path(tmp) / "results.json").read_text())
-    core = run_ingress(load_scenario("ingress")).mission_dict()
-    same = all(doc["transit"][k] == core["transit"][k] for k in ("trajectories", "popup", "survival"))
-    same = same and doc["vehicles"] == core["vehicles"] and doc["messages"]["records"] == core["messages"]["records"]
+    same = comparable(doc) == run_ingress(load_scenario("ingress")).mission_dict()  # the whole file
     return {
         "process_wall_s": round(wall, 2),
         "transit_steps": doc["transit"]["steps"],
