@@ -12,7 +12,7 @@ from uav_coop.planning.dubins import Pose
 from uav_coop.planning.pareto import ParetoConfig
 from uav_coop.scenario import load_scenario
 from uav_coop.sim.mission import search_scenario
-from uav_coop.sim.radio import Threat, TransitReport
+from uav_coop.sim.radio import ReportHeader, Threat, TransitReport
 from uav_coop.sim.runner import run_ingress, run_mission, run_transit
 from uav_coop.sim.transit.agent import TransitAgent
 from uav_coop.sim.transit.planning import offline_plan, popup_threat, transit_foraging, wire_pose
@@ -170,3 +170,27 @@ def test_the_pareto_set_holds_the_scenarios_plan_or_one_that_dominates_it():
     )
     with pytest.raises(ValueError, match="count must be >= 1"):
         pareto_set(scenario, 0)
+
+
+@pytest.mark.parametrize("control", [math.nan, math.inf, -1, 8, 2.5])
+def test_the_engine_refuses_a_bad_search_command_counts_it_and_the_mission_goes_on(control):
+    """The engine is the trust boundary: a heading that is not 0..7 (NaN, inf, a fraction) is
+    refused by name and counted, never applied, and the UAV simply missed that step."""
+    from uav_coop.sim.mission import Mission
+
+    mission = Mission(load_scenario("default"))
+    start = mission.begin_step()
+    for obs in start.observations:
+        assert mission.offer_radio(obs.uav, None, ReportHeader(obs.uav, 0, 0, (obs.cell,), 0)) is None
+    assert mission.offer_radio(0, None, ReportHeader(0, 1, 0, (), 0)) == "a second message"
+    mission.relay()
+    assert mission.command(0, 0, control) == "heading not in 0..7"
+    assert mission.command(1, 5, 2) == "not this step"
+    assert mission.command(9, 0, 2) == "not a live UAV"
+    assert mission.command(1, 0, 2) is None
+    before = dict(mission.world.states)
+    mission.advance()
+    assert mission.late_commands == 3 and mission.late_radio == 1
+    assert mission.refused[("command", "heading not in 0..7")] == 1
+    assert mission.world.states[1].heading == 2 and mission.world.states[0].heading == before[0].heading
+    assert not mission.lost  # one missed step is not max_missed

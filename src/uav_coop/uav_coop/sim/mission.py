@@ -451,10 +451,9 @@ class Mission(Generic[P]):
             if revision > 0 and self.adopted[uav] is None:
                 self.adopted[uav] = self.step  # it took the station's plan in this step's radio
         else:
-            heading = int(control)
-            if heading != control or not 0 <= heading < 8:
+            if not (math.isfinite(control) and control == int(control) and 0 <= control < 8):
                 return self._refuse_command("heading not in 0..7")
-            self._commands[uav] = heading
+            self._commands[uav] = int(control)
         return None
 
     def advance(self) -> None:
