@@ -431,10 +431,6 @@ class Mission(Generic[P]):
         """UAV ``uav``'s control for step ``step`` (this one): its wanted heading (45° units,
         0..7) in the search, its turn (rad, finite) in the transit, with the plan revision it
         flies. ``phase``: the phase it was sent in (default: the current one)."""
-        if not self.radio and self.stage is Stage.RADIO:
-            self.stage = Stage.COMMAND  # a shared belief exchanges nothing: straight to commands
-            self._answered = set(self.live)
-            self._commands = {}
         if phase is not None and phase != self.phase:
             return self._refuse_command("wrong phase")
         if self.stage is not Stage.COMMAND or step != self.step:
@@ -460,8 +456,6 @@ class Mission(Generic[P]):
         """Apply the controls and move time on. Called when :attr:`commands_complete` or when
         the driver's deadline passed; UAVs without a radio message and a command this step
         missed it."""
-        if not self.radio and self.stage is Stage.RADIO:
-            self.stage, self._answered, self._commands = Stage.COMMAND, set(self.live), {}
         self._expect(Stage.COMMAND, "advance")
         for uav in sorted(self.live):
             if uav in self._commands and uav in self._answered:
@@ -642,6 +636,8 @@ class Mission(Generic[P]):
         if over:
             self._phase_cpu[SEARCH].append(time.process_time() - self._cpu0)
             self.stage = Stage.DONE
+        elif not self.radio:  # a shared belief exchanges nothing: straight to the commands
+            self.stage, self._answered, self._commands = Stage.COMMAND, set(self.live), {}
         else:
             self.stage = Stage.RADIO
         return StepStart(SEARCH, k, tuple(observations), farewells, over)
