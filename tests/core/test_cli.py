@@ -41,6 +41,11 @@ def test_run_default_writes_results_and_plot(tmp_path):
         (["run", "default", "--planner", "astar"], "--planner: unknown planner 'astar'"),
         (["run", "default", "--option", "assignment=sideways"], "assignment must be 'fixed' or 'nearest'"),
         (["run", "default", "--option", "noequals"], "--option: expected KEY=VALUE"),
+        (["run", "default", "--option", "depth=3"], "planner 'mppp': unknown option 'depth' (valid: assignment)"),
+        (
+            ["run", "default", "--planner", "es", "--option", "assignment=fixed"],
+            "unknown option 'assignment' (valid: none)",
+        ),
         (["run", "no/such/file.yaml"], "file not found"),
         (["montecarlo", "--levels", "1,x"], "--levels: expected comma-separated numbers"),
         (["montecarlo", "--planners", "es,zz"], "--planners: unknown zz"),

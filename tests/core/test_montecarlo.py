@@ -45,3 +45,25 @@ def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_pa
         assert s["max_credits"] == 2 * 6
         assert s["found_runs_below_oracle"] == 0
     assert "| MPPP | 0.5 |" in (tmp_path / "summary.md").read_text()
+
+
+def test_the_high_uncertainty_panel_never_plots_low_levels(tmp_path):
+    """A study with levels only up to 1.5v has no high-uncertainty data: that panel is left
+    empty (and says so), where it used to fall back to plotting the low levels again."""
+    from uav_coop.studies.plots import figure6, split_levels
+
+    assert split_levels([0.5, 2.0, 1.5, 3.0]) == ([0.5, 1.5], [2.0, 3.0])
+    assert split_levels([0.5, 1.0]) == ([0.5, 1.0], [])
+    assert split_levels([2.5]) == ([], [2.5])
+    row = {
+        "credits": 6,
+        "max_credits": 6,
+        "detection_probability": 1.0,
+        "mean_steps": 40.0,
+        "mean_oracle_makespan": 20.0,
+        "mean_coverage_bound": 10.0,
+    }
+    summary = [{"planner": "mppp", "level": u, **row} for u in (0.5, 1.0)]
+    written = figure6(summary, tmp_path)
+    assert {p.name for p in written} >= {"credits_low.png", "credits_high.png", "figure6.png"}
+    assert all(p.stat().st_size > 0 for p in written)

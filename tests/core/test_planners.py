@@ -130,7 +130,7 @@ def test_unknown_planner_and_bad_option_are_reported():
         create_planner("nope", s.public)
     with pytest.raises(PlannerOptionError, match="assignment"):
         create_planner("ppp", s.public, assignment="random")
-    with pytest.raises(PlannerOptionError, match="unexpected keyword"):
+    with pytest.raises(PlannerOptionError, match=r"planner 'es': unknown option 'horizon' \(valid: none\)"):
         create_planner("es", s.public, horizon=3)
 
 
@@ -174,3 +174,19 @@ def test_plan_for_one_vehicle_equals_its_part_of_the_team_plan(name):
                 team[vid].trajectory,
             )
         world.advance({v: p.wanted_heading for v, p in team.items()})
+
+
+def test_a_planner_names_the_options_it_takes_and_refuses_others_by_name():
+    """An option a planner does not take is refused naming the ones it does (never Python's
+    'unexpected keyword argument'); a planner taking **kwargs has no fixed list."""
+    from uav_coop.search.planners import PlannerOptionError, planner_options
+
+    public = load_scenario("default").public
+    assert planner_options("mppp") == planner_options("ppp") == ("assignment",)
+    assert planner_options("es") == ()
+    with pytest.raises(
+        PlannerOptionError, match=r"planner 'ppp': unknown option 'depth', 'speed' \(valid: assignment\)"
+    ):
+        create_planner("ppp", public, speed=2, depth=3)
+    with pytest.raises(KeyError, match="unknown planner 'astar'"):
+        planner_options("astar")

@@ -14,6 +14,7 @@ and the scenario's ``planner`` field then accept it.
 
 from __future__ import annotations
 
+import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
@@ -128,10 +129,32 @@ def create_planner(name: str, public: PublicInfo, **options: Any) -> Planner:
         factory = _REGISTRY[name.lower()]
     except KeyError:
         raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
+    valid = planner_options(name)  # a planner's own checks name bad values; this names bad keys
+    if valid is not None:
+        unknown = sorted(set(options) - set(valid))
+        if unknown:
+            takes = ", ".join(valid) if valid else "none"
+            raise PlannerOptionError(
+                f"planner {name!r}: unknown option {', '.join(map(repr, unknown))} (valid: {takes})"
+            )
     try:
         return factory(public, **options)
     except TypeError as exc:
         raise PlannerOptionError(f"planner {name!r}: {exc}") from None
+
+
+def planner_options(name: str) -> tuple[str, ...] | None:
+    """The keyword options planner ``name`` takes (from its signature, after the public info);
+    ``None`` when it takes any (``**kwargs``). Raises ``KeyError`` for an unknown name."""
+    try:
+        factory = _REGISTRY[name.lower()]
+    except KeyError:
+        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
+    params = list(inspect.signature(factory).parameters.values())[1:]
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return tuple(p.name for p in params if p.kind in kinds)
 
 
 # --- control law ---------------------------------------------------------------------------

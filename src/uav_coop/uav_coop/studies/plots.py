@@ -3,7 +3,7 @@ Carlo curves (Figure 6). Headless (Agg backend); each function returns the files
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -113,17 +113,30 @@ def _plot_lines(ax: Any, series: dict[str, tuple[list[float], list[float]]]) -> 
         ax.plot(xs, ys, marker=marker, color=color, label=algo.upper())
 
 
+#: Figure 6 splits its credit panels at this uncertainty level (multiples of v).
+LOW_HIGH_SPLIT = 1.5
+
+
+def split_levels(levels: Iterable[float]) -> tuple[list[float], list[float]]:
+    """The levels of Figure 6's low- and high-uncertainty credit panels; either may be
+    empty (a study with no level in that range), and then its panel says so."""
+    ordered = sorted(levels)
+    return [u for u in ordered if u <= LOW_HIGH_SPLIT], [u for u in ordered if u > LOW_HIGH_SPLIT]
+
+
 def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
     """Credits vs low and high uncertainty, detection probability and mean steps vs
     uncertainty, with the bounds drawn. One PNG per panel plus ``figure6.png`` with all four."""
-    levels = sorted({s["level"] for s in summary})
-    low = [u for u in levels if u <= 1.5] or levels
-    high = [u for u in levels if u > 1.5] or levels
+    low, high = split_levels({s["level"] for s in summary})
     max_credits = max(s["max_credits"] for s in summary)
     first_planner = summary[0]["planner"]
     bound_rows = [s for s in summary if s["planner"] == first_planner]
 
     def credits(ax: Any, which: Sequence[float], title: str) -> None:
+        if not which:
+            ax.text(0.5, 0.5, "no uncertainty level in this range", ha="center", va="center", transform=ax.transAxes)
+            ax.set(title=title, xlabel="uncertainty (multiples of v)", ylabel="mission credits")
+            return
         _plot_lines(ax, _series(summary, "credits", which))
         ax.axhline(max_credits, ls="--", color="k", lw=0.8, label="all found")
         ax.set(title=title, xlabel="uncertainty (multiples of v)", ylabel="mission credits")
@@ -173,7 +186,8 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
         for a in (ax, ax_all):
             draw(a)
             a.grid(alpha=0.3)
-            a.legend(fontsize=8)
+            if a.get_legend_handles_labels()[0]:
+                a.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
