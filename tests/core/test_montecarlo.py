@@ -32,15 +32,30 @@ def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_pa
     strip = [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in one]
     assert strip == [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in two]
     assert len(one) == 2 * 2 * 3
-    summary = mc.summarise(one)
-    meta = mc.config_meta(base, config, 1, 1.0, len(one))
+    summary = mc.summarise(one, seed=config.seed)
+    assert summary == mc.summarise(two, seed=config.seed)  # the bootstrap is seeded too
+    meta = mc.config_meta(base, config, 1, 1.0, len(one), one)
     written = mc.write_outputs(tmp_path, one, summary, meta)
     names = {p.name for p in written}
     assert {"runs.csv", "summary.json", "summary.md", "figure6.png", "steps.png", "detection.png"} <= names
+    assert "kaplan_meier.png" in names
     rows = list(csv.DictReader((tmp_path / "runs.csv").open()))
     assert len(rows) == 12 and {"steps", "oracle_makespan", "coverage_bound"} <= set(rows[0])
+    assert {r["format"] for r in rows} == {mc.RUNS_FORMAT}
     doc = json.loads((tmp_path / "summary.json").read_text())
+    assert doc["format"] == mc.SUMMARY_FORMAT
     assert {s["planner"] for s in doc["summary"]} == {"es", "ppp", "mppp"}
+    for s in doc["summary"]:
+        lo, hi = s["detection_ci95"]
+        assert 0.0 <= lo <= s["detection_probability"] <= hi <= 1.0
+        lo, hi = s["mean_steps_ci95"]
+        assert lo <= s["mean_steps"] + 1e-9 and s["mean_steps"] - 1e-9 <= hi
+    # every pair of planners at every level, on the two shared configurations
+    pairs = {(c["level"], c["a"], c["b"]) for c in doc["meta"]["paired"]}
+    assert pairs == {(u, a, b) for u in (0.5, 1.0) for a, b in (("es", "ppp"), ("es", "mppp"), ("ppp", "mppp"))}
+    assert all(c["n"] == 2 and 0.0 <= c["wilcoxon_p"] <= 1.0 for c in doc["meta"]["paired"])
+    table = (tmp_path / "summary.md").read_text()
+    assert "detection 95 %" in table and "Wilcoxon p" in table and "McNemar p" in table
     for s in doc["summary"]:
         assert s["max_credits"] == 2 * 6
         assert s["found_runs_below_oracle"] == 0

@@ -130,8 +130,8 @@ def main() -> None:
         t0 = time.perf_counter()
         mc_rows = mc.run_montecarlo(base, config, workers=2, progress=True)
         wall = time.perf_counter() - t0
-        summary = mc.summarise(mc_rows)
-        meta = mc.config_meta(base, config, 2, wall, len(mc_rows))
+        summary = mc.summarise(mc_rows, seed=config.seed)
+        meta = mc.config_meta(base, config, 2, wall, len(mc_rows), mc_rows)
         mc.write_outputs(out / "montecarlo", mc_rows, summary, meta)
         (out / "montecarlo" / "runs.csv").unlink()  # 900 rows; regenerate with `uavcoop montecarlo`
         result["montecarlo"] = {

@@ -215,8 +215,8 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     rows = mc.run_montecarlo(base, config, workers=workers, progress=not args.quiet)
     wall = time.perf_counter() - t0
-    summary = mc.summarise(rows)
-    meta = mc.config_meta(base, config, workers, wall, missions)
+    summary = mc.summarise(rows, seed=config.seed)
+    meta = mc.config_meta(base, config, workers, wall, missions, rows)
     written = mc.write_outputs(Path(args.out), rows, summary, meta, plots=not args.no_plots)
     print(mc.summary_markdown(summary, meta))
     for path in written:

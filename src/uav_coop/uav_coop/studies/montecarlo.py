@@ -14,6 +14,7 @@ Every random choice comes from ``numpy.random.default_rng`` seeded by ``(seed, c
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import math
 import os
@@ -32,6 +33,7 @@ from uav_coop.scenario import ScenarioError
 from uav_coop.search import bounds
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.runner import run_mission
+from uav_coop.studies import stats
 
 DEFAULT_LEVELS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 DEFAULT_PLANNERS = ("es", "ppp", "mppp")
@@ -91,6 +93,11 @@ def configuration_scenario(base: Scenario, config: MonteCarloConfig, index: int,
     peaks = tuple(replace(p, centre=c) for p, c in zip(pub.peaks, centres, strict=True))
     public = replace(pub, name=f"{pub.name}-mc{index}-u{level:g}", peaks=peaks)
     return replace(base, public=public).with_targets(cells)
+
+
+#: ``runs.csv`` (one row per mission; the ``format`` column) and ``summary.json``.
+RUNS_FORMAT = "uav_coop.runs/1"
+SUMMARY_FORMAT = "uav_coop.montecarlo/2"
 
 
 def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
@@ -195,8 +202,9 @@ def run_montecarlo(
     return rows
 
 
-def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per planner and level: detection probability, steps, credits and the bounds."""
+def summarise(rows: Sequence[dict[str, Any]], seed: int = 0) -> list[dict[str, Any]]:
+    """Per planner and level: detection probability (with its Wilson 95 % interval), steps
+    (mean with a seeded bootstrap 95 % interval, p90), credits and the bounds."""
     groups: dict[tuple[str, float], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault((r["planner"], r["level"]), []).append(r)
@@ -208,13 +216,17 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         coverage = np.array([r["coverage_bound"] for r in group], dtype=float)
         found = np.array([r["all_found"] for r in group], dtype=bool)
         mean_steps = float(steps.mean())
+        detection_ci = stats.wilson_interval(int(found.sum()), len(group))
+        steps_ci = stats.bootstrap_mean_interval(steps, seed=_bootstrap_seed(seed, planner, level))
         out.append(
             {
                 "planner": planner,
                 "level": level,
                 "runs": len(group),
                 "detection_probability": float(found.mean()),
+                "detection_ci95": [round(detection_ci[0], 4), round(detection_ci[1], 4)],
                 "mean_steps": mean_steps,
+                "mean_steps_ci95": [round(steps_ci[0], 2), round(steps_ci[1], 2)],
                 "p90_steps": float(np.percentile(steps, 90)),
                 "credits": int(sum(r["credits"] for r in group)),
                 "max_credits": int(sum(r["max_credits"] for r in group)),
@@ -228,6 +240,44 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _bootstrap_seed(seed: int, planner: str, level: float) -> int:
+    """A seed per (study seed, planner, level), the same in every run of the study."""
+    return int.from_bytes(hashlib.sha256(f"{seed}/{planner}/{level!r}".encode()).digest()[:8], "little")
+
+
+def paired(rows: Sequence[dict[str, Any]]) -> list[stats.PairedComparison]:
+    """Every pair of planners at every level, on the configurations both flew (common random
+    numbers: the same targets for both)."""
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    by: dict[tuple[str, float], dict[int, dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault((r["planner"], r["level"]), {})[r["config"]] = r
+    out = []
+    for level in sorted({r["level"] for r in rows}):
+        for i, a in enumerate(planners):
+            for b in planners[i + 1 :]:
+                ra, rb = by.get((a, level), {}), by.get((b, level), {})
+                shared = sorted(set(ra) & set(rb))
+                if not shared:
+                    continue
+                out.append(
+                    stats.paired_comparison(
+                        a,
+                        b,
+                        level,
+                        [ra[c]["steps"] for c in shared],
+                        [rb[c]["steps"] for c in shared],
+                        [bool(ra[c]["all_found"]) for c in shared],
+                        [bool(rb[c]["all_found"]) for c in shared],
+                    )
+                )
+    return out
+
+
+def _p(value: float) -> str:
+    return "< 0.001" if value < 0.001 else f"{value:.3f}"
+
+
 def summary_markdown(summary: Sequence[dict[str, Any]], meta: dict[str, Any]) -> str:
     lines = [
         f"# Monte Carlo study ({meta['n_configs']} configurations, seed {meta['seed']})",
@@ -235,17 +285,40 @@ def summary_markdown(summary: Sequence[dict[str, Any]], meta: dict[str, Any]) ->
         f"Scenario `{meta['scenario']}`; uncertainty level u = true target's distance from its peak "
         "centre in peak widths v. Credits are summed over the configurations.",
         "",
-        "| planner | u | detection | mean steps | p90 steps | credits | oracle (mean) | coverage bound "
-        "| steps ÷ oracle | steps ÷ coverage |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "Intervals are 95 %: Wilson for detection, a seeded percentile bootstrap for mean steps.",
+        "",
+        "| planner | u | detection | detection 95 % | mean steps | mean steps 95 % | p90 steps | credits "
+        "| oracle (mean) | coverage bound | steps ÷ oracle | steps ÷ coverage |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for s in summary:
+        d_lo, d_hi = s.get("detection_ci95", (math.nan, math.nan))
+        m_lo, m_hi = s.get("mean_steps_ci95", (math.nan, math.nan))
         lines.append(
             f"| {s['planner'].upper()} | {s['level']:g} | {100 * s['detection_probability']:.0f} % "
-            f"| {s['mean_steps']:.1f} | {s['p90_steps']:.0f} | {s['credits']}/{s['max_credits']} "
+            f"| {100 * d_lo:.0f}–{100 * d_hi:.0f} % | {s['mean_steps']:.1f} | {m_lo:.1f}–{m_hi:.1f} "
+            f"| {s['p90_steps']:.0f} | {s['credits']}/{s['max_credits']} "
             f"| {s['mean_oracle_makespan']:.1f} | {s['mean_coverage_bound']:.1f} "
             f"| {s['steps_over_oracle']:.2f} | {s['steps_over_coverage']:.2f} |"
         )
+    comparisons = meta.get("paired", [])
+    if comparisons:
+        lines += [
+            "",
+            "Paired comparisons on the same configurations: the mean step difference (first minus "
+            "second; negative: the first is faster) with the two-sided Wilcoxon signed-rank p-value, "
+            "and the configurations where only one of the two found every target with the exact "
+            "McNemar p-value. A p-value above 0.05 means this study cannot tell the two apart.",
+            "",
+            "| u | planners | configurations | mean step difference | Wilcoxon p | only first found all "
+            "| only second found all | McNemar p |",
+            "|---:|---|---:|---:|---:|---:|---:|---:|",
+        ]
+        for c in comparisons:
+            lines.append(
+                f"| {c['level']:g} | {c['a'].upper()} − {c['b'].upper()} | {c['n']} | {c['mean_step_difference']:+.1f} "
+                f"| {_p(c['wilcoxon_p'])} | {c['a_only']} | {c['b_only']} | {_p(c['mcnemar_p'])} |"
+            )
     lines += [
         "",
         f"Wall time {meta['wall_seconds']:.1f} s with {meta['workers']} worker processes "
@@ -266,25 +339,37 @@ def write_outputs(
     written = []
     runs = out / "runs.csv"
     with runs.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(fh, fieldnames=["format", *rows[0]])
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows({"format": RUNS_FORMAT, **r} for r in rows)
     written.append(runs)
     summary_json = out / "summary.json"
-    summary_json.write_text(json.dumps({"meta": meta, "summary": list(summary)}, indent=1) + "\n")
+    doc = {"format": SUMMARY_FORMAT, "meta": meta, "summary": list(summary)}
+    summary_json.write_text(json.dumps(doc, indent=1) + "\n")
     written.append(summary_json)
     summary_md = out / "summary.md"
     summary_md.write_text(summary_markdown(summary, meta))
     written.append(summary_md)
     if plots:
-        from uav_coop.studies.plots import figure6
+        from uav_coop.studies.plots import figure6, kaplan_meier_plot
 
         written.extend(figure6(summary, out))
+        written.append(kaplan_meier_plot(rows, out / "kaplan_meier.png"))
     return written
 
 
-def config_meta(base: Scenario, config: MonteCarloConfig, workers: int, wall: float, missions: int) -> dict[str, Any]:
+def config_meta(
+    base: Scenario,
+    config: MonteCarloConfig,
+    workers: int,
+    wall: float,
+    missions: int,
+    rows: Sequence[dict[str, Any]] = (),
+) -> dict[str, Any]:
+    """The study's description for ``summary.json``; with its ``rows``, also the paired
+    comparisons between its planners (:func:`paired`)."""
     meta = asdict(config)
+    meta["paired"] = [asdict(c) for c in paired(rows)]
     meta.update(scenario=base.name, workers=workers, wall_seconds=round(wall, 2), missions=missions)
     meta["levels"] = list(config.levels)
     meta["planners"] = list(config.planners)

@@ -3,6 +3,7 @@ Carlo curves (Figure 6). Headless (Agg backend); each function returns the files
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -107,10 +108,63 @@ def _series(
     return out
 
 
-def _plot_lines(ax: Any, series: dict[str, tuple[list[float], list[float]]]) -> None:
-    for algo, (xs, ys) in series.items():
-        color, marker = _STYLE.get(algo, (None, "d"))
-        ax.plot(xs, ys, marker=marker, color=color, label=algo.upper())
+def _plot_lines(
+    ax: Any,
+    series: dict[str, tuple[list[float], list[float]]],
+    intervals: dict[str, list[tuple[float, float]]] | None = None,
+) -> None:
+    """One line per planner; with ``intervals`` (per planner, one (low, high) per point) the
+    points carry 95 % error bars."""
+    for name, (xs, ys) in series.items():
+        color, marker = _STYLE.get(name, (None, "d"))
+        if intervals and name in intervals:
+            lo = [y - a for y, (a, _) in zip(ys, intervals[name], strict=True)]
+            hi = [b - y for y, (_, b) in zip(ys, intervals[name], strict=True)]
+            ax.errorbar(xs, ys, yerr=[lo, hi], marker=marker, color=color, capsize=3, label=f"{name.upper()} (95 %)")
+        else:
+            ax.plot(xs, ys, marker=marker, color=color, label=name.upper())
+
+
+def _intervals(summary: Sequence[dict[str, Any]], key: str) -> dict[str, list[tuple[float, float]]]:
+    out: dict[str, list[tuple[float, float]]] = {}
+    for s in summary:
+        if key in s:
+            out.setdefault(s["planner"], []).append((float(s[key][0]), float(s[key][1])))
+    return out
+
+
+def kaplan_meier_plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    """Per uncertainty level, each planner's Kaplan-Meier estimate of P(all targets found by
+    step t) (missions that did not find them all are censored where they stopped), against
+    the share of configurations whose coverage lower bound is at most t: no planner's curve
+    can rise above that one."""
+    from uav_coop.studies.stats import kaplan_meier
+
+    levels = sorted({r["level"] for r in rows})
+    cols = min(3, len(levels))
+    nrows = math.ceil(len(levels) / cols)
+    fig, axes = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.6 * nrows), squeeze=False)
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    for ax, level in zip(axes.ravel(), levels, strict=False):
+        here = [r for r in rows if r["level"] == level]
+        horizon = max(r["steps"] for r in here)
+        for name in planners:
+            mine = [r for r in here if r["planner"] == name]
+            xs, ys = kaplan_meier([r["steps"] for r in mine], [bool(r["all_found"]) for r in mine])
+            color, _ = _STYLE.get(name, (None, "d"))
+            ax.step([0, *xs, horizon], [0, *ys, ys[-1] if ys else 0], where="post", color=color, label=name.upper())
+        b = sorted(v for _, v in sorted({(r["config"], r["coverage_bound"]) for r in here}))  # one per configuration
+        share = [(k + 1) / len(b) for k in range(len(b))]
+        ax.step([0, *b, horizon], [0, *share, 1.0], where="post", color="k", ls=":", label="coverage lower bound")
+        ax.set(title=f"u = {level:g}v", xlabel="step t", ylabel="P(all targets found by t)", ylim=(-0.02, 1.02))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes.ravel()[len(levels) :]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 #: Figure 6 splits its credit panels at this uncertainty level (multiples of v).
@@ -142,7 +196,7 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
         ax.set(title=title, xlabel="uncertainty (multiples of v)", ylabel="mission credits")
 
     def detection(ax: Any) -> None:
-        _plot_lines(ax, _series(summary, "detection_probability"))
+        _plot_lines(ax, _series(summary, "detection_probability"), _intervals(summary, "detection_ci95"))
         ax.axhline(1.0, ls="--", color="k", lw=0.8, label="certain")
         ax.set(
             title="Detection probability vs uncertainty",
@@ -152,7 +206,7 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
         )
 
     def steps(ax: Any) -> None:
-        _plot_lines(ax, _series(summary, "mean_steps"))
+        _plot_lines(ax, _series(summary, "mean_steps"), _intervals(summary, "mean_steps_ci95"))
         ax.plot(
             [s["level"] for s in bound_rows],
             [s["mean_oracle_makespan"] for s in bound_rows],
