@@ -95,3 +95,15 @@ def test_cli_sweep_writes_its_outputs_and_refuses_bad_levels(tmp_path):
         )
         assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     assert not (tmp_path / "y").exists()
+
+
+def test_every_line_of_the_sweep_plot_has_its_own_style_and_the_unlimited_range_is_labelled():
+    keys = [(p, pol, loss) for p in ("ppp", "mppp") for pol in ("naive", "olfo") for loss in (0.0, 0.5)]
+    styles = cs.plot_styles(keys)
+    assert len({tuple(sorted(v.items())) for v in styles.values()}) == len(keys)  # no two alike
+    assert {styles[("ppp", "olfo", 0.0)]["linestyle"], styles[("ppp", "naive", 0.0)]["linestyle"]} == {"-", "--"}
+    assert styles[("ppp", "olfo", 0.5)]["marker"] != styles[("mppp", "olfo", 0.5)]["marker"]
+    where, ticks, labels = cs.range_axis([8.0, math.inf, 15.0, 8.0])
+    assert where > 15.0 and ticks == [8.0, 15.0, where] and labels == ["8", "15", "∞"]
+    where, ticks, labels = cs.range_axis([8.0, 15.0])
+    assert math.isnan(where) and labels == ["8", "15"]

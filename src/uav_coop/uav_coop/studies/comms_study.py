@@ -178,35 +178,67 @@ def summary_markdown(summary: list[dict[str, Any]], config: CommsStudyConfig) ->
     return "\n".join(lines) + "\n"
 
 
+#: Line style per teammate policy and marker per planner in the sweep's plots; the colour
+#: tells the loss level apart.
+POLICY_LINES = {"olfo": "-", "naive": "--"}
+PLANNER_MARKERS = {"es": "s", "ppp": "o", "mppp": "^"}
+
+
+def plot_styles(keys: list[tuple[str, str, float]]) -> dict[tuple[str, str, float], dict[str, Any]]:
+    """A distinct (colour, line style, marker) for every (planner, policy, loss) line: the line
+    style says the policy, the marker the planner and the colour the loss level."""
+    losses = sorted({loss for _, _, loss in keys})
+    palette = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive"]
+    extra = sorted({p for p, _, _ in keys} - set(PLANNER_MARKERS))
+    markers = {**PLANNER_MARKERS, **dict(zip(extra, "DvP*Xh<>", strict=False))}
+    return {
+        (planner, policy, loss): {
+            "color": palette[losses.index(loss) % len(palette)],
+            "linestyle": POLICY_LINES.get(policy, ":"),
+            "marker": markers.get(planner, "d"),
+        }
+        for planner, policy, loss in keys
+    }
+
+
+def range_axis(ranges: list[float]) -> tuple[float, list[float], list[str]]:
+    """Where the unlimited range is drawn (past the largest finite one) and the x ticks with
+    their labels, the unlimited one as ``∞``."""
+    finite = sorted({r for r in ranges if not math.isinf(r)})
+    unlimited = (finite[-1] * 1.25 if finite else 1.0) if any(math.isinf(r) for r in ranges) else math.nan
+    ticks = finite + ([] if math.isnan(unlimited) else [unlimited])
+    return unlimited, ticks, [f"{r:g}" for r in finite] + ([] if math.isnan(unlimited) else ["∞"])
+
+
 def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    keys = sorted({(s["planner"], s["teammates"], s["loss"]) for s in summary})
+    styles = plot_styles(keys)
+    unlimited, ticks, tick_labels = range_axis([s["range"] for s in summary])
     written = []
     for metric, label in (("detection_probability", "detection probability"), ("mean_steps", "mean steps")):
-        fig, ax = plt.subplots(figsize=(7, 4))
-        keys = sorted({(s["planner"], s["teammates"], s["loss"]) for s in summary})
-        for planner, policy, loss in keys:
-            pts = sorted(
-                (s["range"], s[metric])
-                for s in summary
-                if (s["planner"], s["teammates"], s["loss"]) == (planner, policy, loss)
-            )
-            finite = [r for r, _ in pts if not math.isinf(r)]
-            cap = (max(finite) * 1.5) if finite else 1.0
-            xs = [cap if math.isinf(r) else r for r, _ in pts]
+        fig, ax = plt.subplots(figsize=(7.5, 4.2))
+        for key in keys:
+            pts = sorted((s["range"], s[metric]) for s in summary if (s["planner"], s["teammates"], s["loss"]) == key)
+            xs = [unlimited if math.isinf(r) else r for r, _ in pts]
+            planner, policy, loss = key
             ax.plot(
-                xs,
-                [v for _, v in pts],
-                marker="o",
-                linestyle="-" if policy == "olfo" else "--",
-                label=f"{planner.upper()} {policy}, loss {100 * loss:.0f} %",
+                xs, [v for _, v in pts], **styles[key], label=f"{planner.upper()} {policy}, loss {100 * loss:.0f} %"
             )
-        ax.set_xlabel("communication range (cells; rightmost point: unlimited)")
+        ax.set_xticks(ticks, tick_labels)
+        ax.set_xlabel("communication range (cells; ∞: unlimited)")
         ax.set_ylabel(label)
-        ax.legend(fontsize=6, ncol=2)
+        ax.grid(alpha=0.3)
+        ax.legend(
+            fontsize=6,
+            ncol=2,
+            title="line: teammate policy (solid OLFO, dashed naive); marker: planner; colour: loss",
+            title_fontsize=6,
+        )
         fig.tight_layout()
         path = out / f"comms_{metric}.png"
         fig.savefig(path, dpi=110)
