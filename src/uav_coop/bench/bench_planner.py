@@ -13,6 +13,7 @@ summary.json, summary.md and figures). Run: ros2_ws/.venv/bin/python src/uav_coo
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -183,9 +184,9 @@ def update_readme(bench_lines: list[str], out: Path) -> None:
     summary = out / "montecarlo" / "summary.md"
     if summary.exists():
         md = summary.read_text().splitlines()
-        tables["montecarlo"] = (
-            "\n".join([*(r for r in md if r.startswith("|")), "", *(r for r in md if r.startswith("Wall time"))]) + "\n"
-        )
+        first = next(k for k, r in enumerate(md) if r.startswith("|"))
+        table = list(itertools.takewhile(lambda r: r.startswith("|"), md[first:]))  # the summary, not the tests
+        tables["montecarlo"] = "\n".join([*table, "", *(r for r in md if r.startswith("Wall time"))]) + "\n"
     for name, body in tables.items():
         begin = f"<!-- begin: {name} table (written by bench_planner.py) -->\n"
         end = f"<!-- end: {name} table -->"
