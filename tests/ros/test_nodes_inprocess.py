@@ -409,3 +409,25 @@ def test_a_uav_missing_from_the_ingress_is_lost_stays_put_and_does_not_search(ro
     assert all(p == result.trajectories[3][0] for p in result.trajectories[3])  # nor in the search
     assert transit["turn_violations"] == 0
     assert_same(result, core_mission(ref, lost=[3]))
+
+
+def test_the_world_binds_each_message_to_the_topic_it_came_on(ros_context):
+    """A TeamMessage or Command claiming UAV 0 but sent on UAV 3's topic is refused and
+    counted, never taken as UAV 0's; UAV 3's own message on its topic is taken."""
+    world = WorldNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="default")])
+    try:
+        world._begin_step()
+        stamp = sim_time(0, 1.0)
+        forged = agent_conv.report_to_msg(TeamReport(0, 0, 0, (0, 0), 1, (((0, 0), None),)), stamp)
+        world._on_radio(3, forged)
+        assert world.mission.refused[("radio", "claims another UAV's id")] == 1
+        own = agent_conv.report_to_msg(TeamReport(3, 0, 0, (49, 49), 5, (((49, 49), None),)), stamp)
+        world._on_radio(3, own)
+        assert world.mission.refused.total() == 1 and not world.mission.radio_complete
+        world.mission.relay()
+        world._on_command(3, Command(step=0, uav_id=0, wanted_heading_deg=90))
+        assert world.mission.refused[("command", "on another UAV's topic")] == 1
+        world._on_command(3, Command(step=0, uav_id=3, wanted_heading_deg=90))
+        assert world.mission.late_commands == 1 and world.mission.late_radio == 1
+    finally:
+        world.destroy_node()

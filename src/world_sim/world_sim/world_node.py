@@ -12,6 +12,7 @@ import sys
 import time
 from dataclasses import replace
 from enum import Enum
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -104,11 +105,14 @@ class WorldNode(Node):
         latched, pub = qos_profile(protocol.LATCHED), self.create_publisher
         self.observation_pubs = [lockstep_publisher(self, Observation, protocol.observation_topic(i)) for i in range(n)]
         self.radio_in_pubs = [lockstep_publisher(self, RadioDelivery, protocol.radio_in_topic(i)) for i in range(n)]
+        # Each UAV's topics speak for that UAV only: a message is bound to the topic it came on,
+        # so one claiming another UAV's id is refused by the engine (its sender check).
         for i in range(n):
-            lockstep_subscription(self, TeamMessage, protocol.radio_out_topic(i), self._on_radio)
-            lockstep_subscription(self, Command, protocol.command_topic(i), self._on_command)
+            lockstep_subscription(self, TeamMessage, protocol.radio_out_topic(i), partial(self._on_radio, i))
+            lockstep_subscription(self, Command, protocol.command_topic(i), partial(self._on_command, i))
             if self.mission.transit_world is not None:
-                lockstep_subscription(self, TransitReport, protocol.transit_out_topic(i), self._on_transit_radio)
+                topic = protocol.transit_out_topic(i)
+                lockstep_subscription(self, TransitReport, topic, partial(self._on_transit_radio, i))
         self.station = self.mission.ground_id is not None
         if self.station:
             self.ground_in_pub = lockstep_publisher(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC)
@@ -184,7 +188,7 @@ class WorldNode(Node):
         if phase_before != m.phase and m.transit_record is not None:
             for obs in start.farewells:
                 self.get_logger().warning(f"UAV {obs.uav} did not reach its ingress point: out of the mission")
-            self._log_transit()
+            self.get_logger().info(f"{m.transit_result().summary()}; search begins")
         self.status_pub.publish(conv.mission_status_to_msg(m, stamp))
         if m.done:
             self._finish()
@@ -194,17 +198,18 @@ class WorldNode(Node):
         if m.step > 0 and m.step % self.stats_every == 0:
             self._publish_stats(stamp)
 
-    def _on_radio(self, msg: TeamMessage) -> None:
+    def _on_radio(self, uav: int, msg: TeamMessage) -> None:
         try:
             header = conv.report_header_from_msg(msg, *self.grid)
         except ValueError as exc:
+            self.mission.refuse("radio", "malformed")
             self.get_logger().error(f"ignored a malformed radio message: {exc}", throttle_duration_sec=5.0)
             return
-        self.mission.offer_radio(int(msg.sender), msg, header)
+        self.mission.offer_radio(uav, msg, header)
         self._relay_if_complete()
 
-    def _on_transit_radio(self, msg: TransitReport) -> None:
-        self.mission.offer_radio(int(msg.sender), msg, conv.transit_header_from_msg(msg))
+    def _on_transit_radio(self, uav: int, msg: TransitReport) -> None:
+        self.mission.offer_radio(uav, msg, conv.transit_header_from_msg(msg))
         self._relay_if_complete()
 
     def _on_ground_radio(self, msg: GroundReport) -> None:
@@ -234,11 +239,15 @@ class WorldNode(Node):
             self.ground_in_pub.publish(delivery)
         self.deadline = time.monotonic() + self.deadline_s
 
-    def _on_command(self, msg: Command) -> None:
+    def _on_command(self, topic_uav: int, msg: Command) -> None:
         try:
             step, uav, control, revision, phase = conv.command_from_msg(msg)
         except ValueError as exc:
+            self.mission.refuse("command", "malformed")
             self.get_logger().error(f"ignored a malformed command: {exc}", throttle_duration_sec=5.0)
+            return
+        if uav != topic_uav:
+            self.mission.refuse("command", "on another UAV's topic")
             return
         self.mission.command(uav, step, control, revision, phase)
         if self.wait is Wait.STEP and self.mission.commands_complete:
@@ -265,16 +274,6 @@ class WorldNode(Node):
             self.marker_pub.publish(conv.transit_markers(m.transit_world, stamp))
         else:
             self.marker_pub.publish(conv.truth_markers(m.search_scenario, m.world, stamp))
-
-    def _log_transit(self) -> None:
-        t = self.mission.transit_result()
-        popup = t.popup
-        survival = ", ".join(f"{s:.3f}" for s in t.survival)
-        avoided = "avoided" if popup.get("avoided") else "not avoided" if popup.get("scheduled") else "none"
-        self.get_logger().info(
-            f"transit over after {t.steps} steps: arrived {sum(t.arrived)}/{self.n}, survival {survival}, "
-            f"turn-limit violations {t.turn_violations}, pop-up {avoided}; search begins"
-        )
 
     def _finish(self) -> None:
         m = self.mission

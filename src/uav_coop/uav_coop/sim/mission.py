@@ -220,9 +220,7 @@ class Mission(Generic[P]):
         self._news_ms = 0.0
 
         self.stage = Stage.IDLE
-        self.late_radio = 0
-        self.late_commands = 0
-        self.refused: Counter[tuple[str, str]] = Counter()  # (what, why) -> count
+        self.refused: Counter[tuple[str, str]] = Counter()  # (radio | command, why) -> count
         self.station_lost = False
         self._missed = dict.fromkeys(range(self.n), 0)
         self._station_missed = 0
@@ -264,6 +262,16 @@ class Mission(Generic[P]):
     @property
     def lost(self) -> set[int]:
         return set(self.world.lost)
+
+    @property
+    def late_radio(self) -> int:
+        """Radio messages refused so far (any reason)."""
+        return sum(n for (what, _), n in self.refused.items() if what == "radio")
+
+    @property
+    def late_commands(self) -> int:
+        """Commands refused so far (any reason)."""
+        return sum(n for (what, _), n in self.refused.items() if what == "command")
 
     @property
     def station_due(self) -> bool:
@@ -336,7 +344,9 @@ class Mission(Generic[P]):
             return self._refuse_radio("wrong phase")
         if self.stage is not Stage.RADIO or header.step != self.step:
             return self._refuse_radio("not this step")
-        if header.sender != sender or sender not in self.live:
+        if header.sender != sender:
+            return self._refuse_radio("claims another UAV's id")
+        if sender not in self.live:
             return self._refuse_radio("not a live UAV")
         if sender in self._radios:
             return self._refuse_radio("a second message")
@@ -510,7 +520,6 @@ class Mission(Generic[P]):
             self.planner,
             self.world,
             self.trajectories,
-            [],
             self.with_bounds,
             self.distributions,
             messages,
@@ -529,15 +538,19 @@ class Mission(Generic[P]):
         if self.stage is not stage:
             raise RuntimeError(f"{what}() while {self.stage.value} (expected: {stage.value})")
 
-    def _refuse_radio(self, why: str) -> str:
-        self.late_radio += 1
-        self.refused[("radio", why)] += 1
+    def refuse(self, what: str, why: str) -> str:
+        """Count a message refused before it reached the engine (``what``: radio or command),
+        as the engine counts its own refusals; returns ``why``."""
+        if what not in ("radio", "command"):
+            raise ValueError(f"what must be radio or command, got {what!r}")
+        self.refused[(what, why)] += 1
         return why
 
+    def _refuse_radio(self, why: str) -> str:
+        return self.refuse("radio", why)
+
     def _refuse_command(self, why: str) -> str:
-        self.late_commands += 1
-        self.refused[("command", why)] += 1
-        return why
+        return self.refuse("command", why)
 
     def _start_phase(self) -> None:
         """A fresh relay, station counters and knowledge for the phase that begins."""

@@ -230,13 +230,12 @@ def build_result(
     name: str,
     world: World,
     trajectories: list[list[list[int]]],
-    plan_seconds: list[float],
     with_bounds: bool,
     distributions: list[np.ndarray] | None,
     messages: dict[str, Any] | None,
 ) -> MissionResult:
-    """The :class:`MissionResult` of a finished world (shared by the runners and the ROS
-    world node). ``plan_seconds``: per-step planning (or step) times, seconds."""
+    """The :class:`MissionResult` of a finished world (the mission engine's); its ``timing``
+    is the driver's to fill."""
     pub = scenario.public
     steps = max(world.found_step.values(), default=0) if world.all_found else pub.k_max
     targets = [
@@ -249,7 +248,6 @@ def build_result(
         }
         for t in scenario.truth.targets
     ]
-    timing = planner_timing(plan_seconds, len(pub.vehicles))
     return MissionResult(
         scenario=pub.name,
         seed=scenario.seed,
@@ -262,7 +260,6 @@ def build_result(
         targets=targets,
         trajectories=trajectories,
         bounds=mission_bounds(scenario, distributions) if with_bounds else {},
-        timing=timing,
         messages=messages,
     )
 

@@ -44,6 +44,16 @@ class TransitResult:
         """The inverse of :meth:`to_dict` (for plotting a results file)."""
         return cls(**{k: v for k, v in doc.items() if k != "team_survival"})
 
+    def summary(self) -> str:
+        """One line for a log: steps, arrivals, survival, turn violations, the pop-up."""
+        survival = ", ".join(f"{x:.3f}" for x in self.survival)
+        popup = self.popup
+        avoided = "avoided" if popup.get("avoided") else "not avoided" if popup.get("scheduled") else "none"
+        return (
+            f"transit over after {self.steps} steps: arrived {sum(self.arrived)}/{len(self.arrived)}, survival "
+            f"{survival}, turn-limit violations {self.turn_violations}, pop-up {avoided}"
+        )
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "steps": self.steps,
