@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -169,7 +170,7 @@ def _cmd_comms_sweep(args: argparse.Namespace) -> int:
         "missions": n,
     }
     written = cs.write_outputs(Path(args.out), rows, config, meta, plots=not args.no_plots)
-    print(cs.summary_markdown(cs.summarise(rows), config))
+    print(cs.summary_markdown(cs.summarise(rows), asdict(config)))
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -18,6 +18,7 @@ import csv
 import json
 import math
 import os
+from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -155,15 +156,18 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _range_label(radius: float) -> str:
-    return "∞" if math.isinf(radius) else f"{radius:g}"
+def _range_label(radius: float | None) -> str:
+    # None: an unlimited range as the summary's JSON spells it.
+    return "∞" if radius is None or math.isinf(radius) else f"{radius:g}"
 
 
-def summary_markdown(summary: list[dict[str, Any]], config: CommsStudyConfig) -> str:
+def summary_markdown(summary: list[dict[str, Any]], meta: Mapping[str, Any]) -> str:
+    """The sweep's table; ``meta`` holds the study's ``n_configs``, ``level``, ``seed`` and
+    ``burst`` (a :class:`CommsStudyConfig` as a dict, or ``comms_summary.json``'s meta)."""
     lines = [
-        f"# Communication sweep ({config.n_configs} configurations at u = {config.level:g}, seed {config.seed})",
+        f"# Communication sweep ({meta['n_configs']} configurations at u = {meta['level']:g}, seed {meta['seed']})",
         "",
-        f"Bursty loss: Gilbert–Elliott, mean bursts of {config.burst:g} steps. Range in cells (∞: unlimited).",
+        f"Bursty loss: Gilbert–Elliott, mean bursts of {meta['burst']:g} steps. Range in cells (∞: unlimited).",
         "",
         "| planner | teammates | loss | range | detection | mean steps | credits | sent/step | delivered/step "
         "| knowledge gap |",
@@ -175,6 +179,32 @@ def summary_markdown(summary: list[dict[str, Any]], config: CommsStudyConfig) ->
             f"| {100 * s['detection_probability']:.0f} % | {s['mean_steps']:.1f} | {s['credits']}/{s['max_credits']} "
             f"| {s['sent_per_step']:.1f} | {s['delivered_per_step']:.1f} | {s['knowledge_gap_mean']:.3f} |"
         )
+    return "\n".join(lines) + "\n"
+
+
+def pivot_markdown(summary: list[dict[str, Any]], planner: str) -> str:
+    """One planner's mean steps (detection) by range (rows) and loss × teammate policy
+    (columns): the sweep's summary as the docs show it."""
+    rows = [s for s in summary if s["planner"] == planner]
+    losses = sorted({s["loss"] for s in rows})
+    policies = sorted({s["teammates"] for s in rows})
+    ranges = sorted({s["range"] for s in rows}, key=lambda r: math.inf if r is None else r)
+    cell = {(s["range"], s["loss"], s["teammates"]): s for s in rows}
+    names = {"olfo": "OLFO"}
+    head = " / ".join(names.get(p, p) for p in policies)
+    lines = [
+        "| range | " + " | ".join(f"loss {100 * loss:.0f} %: {head}" for loss in losses) + " |",
+        "|---:|" + "---:|" * len(losses),
+    ]
+    for radius in ranges:
+        cells = []
+        for loss in losses:
+            parts = []
+            for policy in policies:
+                s = cell.get((radius, loss, policy))
+                parts.append("—" if s is None else f"{s['mean_steps']:.0f} ({100 * s['detection_probability']:.0f} %)")
+            cells.append(" / ".join(parts))
+        lines.append(f"| {_range_label(radius)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -271,7 +301,7 @@ def write_outputs(
         writer.writerows(rows)
     doc = strict_json({"meta": {**meta, **asdict(config)}, "summary": summary})
     (out / "comms_summary.json").write_text(json.dumps(doc, indent=1, default=str, allow_nan=False) + "\n")
-    (out / "comms_summary.md").write_text(summary_markdown(summary, config))
+    (out / "comms_summary.md").write_text(summary_markdown(summary, asdict(config)))
     written = [runs, out / "comms_summary.json", out / "comms_summary.md"]
     if plots:
         written += plot(summary, out)

@@ -123,8 +123,9 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _range_label(radius: float) -> str:
-    return "∞" if math.isinf(radius) else f"{radius:g}"
+def _range_label(radius: float | None) -> str:
+    # None: an unlimited range as the results' JSON spells it.
+    return "∞" if radius is None or math.isinf(radius) else f"{radius:g}"
 
 
 def summary_markdown(summary: Sequence[dict[str, Any]]) -> str:

@@ -11,7 +11,7 @@ UAVs on 2 cores, >= 50 with 16.
 With --out DIR it writes DIR/lockstep.json and lockstep.md (the committed ones are in
 tests/bench/results/). With --baseline CHECKOUT it instead compares the lock-step rate of
 this checkout with another's, run by run. Run it as
-`source ros2_ws/env.sh && python tests/bench/bench_lockstep.py --out tests/bench/results`.
+`source ros2_ws/env.sh && python tests/bench/ros/bench_lockstep.py --out tests/bench/results`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import re
 import statistics
 import subprocess
@@ -45,8 +44,11 @@ from uav_coop_ros.domains import claim_domain
 from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import REPO, add_out_argument, int_list, machine, positive, publish
+
 HERE = Path(__file__).resolve().parent
-WS = HERE.parents[1] / "ros2_ws"
+WS = REPO / "ros2_ws"
 TARGETS = {4: 200.0, 16: 50.0}
 STATS_EVERY = 10  # the world node's default
 REPEATS = 5
@@ -295,29 +297,32 @@ def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int)
     return rows
 
 
-def write_baseline(out: Path, baseline: Path, rows: list[dict], repeats: int) -> None:
+def write_baseline(out: Path | None, baseline: Path, rows: list[dict], repeats: int) -> None:
     head = subprocess.run(["git", "-C", str(WS), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
     base = subprocess.run(["git", "-C", str(baseline), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
     doc = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
         "this_commit": head.stdout.strip(),
         "baseline_commit": base.stdout.strip(),
         "repeats": repeats,
         "missions": rows,
     }
-    (out / "lockstep_vs_baseline.json").write_text(json.dumps(doc, indent=1) + "\n")
+    publish(doc, "lockstep_vs_baseline", render_baseline, out)
+
+
+def render_baseline(doc: dict) -> str:
     lines = [
         "# Lock-step rate against a baseline commit",
         "",
         f"{doc['machine']['cpus']} CPUs. The same mission through run_mission.sh of this checkout "
         f"(`{doc['this_commit']}`, with its uncommitted changes if any) and of the baseline "
-        f"(`{doc['baseline_commit']}`), {repeats} runs each, in turn with the order alternating.",
+        f"(`{doc['baseline_commit']}`), {doc['repeats']} runs each, in turn with the order alternating.",
         "",
         "| UAV processes | steps/s, median | runs | baseline steps/s, median | baseline runs | ratio "
         "| world CPU ms/step | baseline | UAV CPU ms/step | baseline |",
         "|---:|---:|---|---:|---|---:|---:|---:|---:|---:|",
     ]
-    for r in rows:
+    for r in doc["missions"]:
         runs = ", ".join(f"{x:.0f}" for x in r["steps_per_s_runs"])
         base_runs = ", ".join(f"{x:.0f}" for x in r["baseline_steps_per_s_runs"])
         lines.append(
@@ -326,8 +331,7 @@ def write_baseline(out: Path, baseline: Path, rows: list[dict], repeats: int) ->
             f"| {r['baseline_world_cpu_ms_per_step_median']:.2f} | {r['uav_cpu_ms_per_step_median']:.2f} "
             f"| {r['baseline_uav_cpu_ms_per_step_median']:.2f} |"
         )
-    (out / "lockstep_vs_baseline.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -336,10 +340,16 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Prints its figures; writes lockstep.json and lockstep.md only with --out.",
     )
-    parser.add_argument("--uavs", default="4,8,16", help="team sizes, comma-separated (default: 4,8,16)")
-    parser.add_argument("--repeats", type=int, default=REPEATS, help=f"runs per team size (default: {REPEATS})")
-    parser.add_argument("--k-max", type=int, default=150, help="mission length limit in steps (default: 150)")
-    parser.add_argument("--out", type=Path, help="folder for the result files (default: write none)")
+    parser.add_argument(
+        "--uavs", type=int_list, default=[4, 8, 16], help="team sizes, comma-separated (default: 4,8,16)"
+    )
+    parser.add_argument("--repeats", type=positive, default=REPEATS, help=f"runs per team size (default: {REPEATS})")
+    parser.add_argument("--k-max", type=positive, default=150, help="mission length limit in steps (default: 150)")
+    parser.add_argument(
+        "--floor-steps", type=positive, default=300, help="steps of the protocol-floor exchange (default: 300)"
+    )
+    parser.add_argument("--pings", type=positive, default=400, help="round trips timed for the RTT (default: 400)")
+    add_out_argument(parser, "lockstep.json and lockstep.md (with --baseline: lockstep_vs_baseline.*)")
     parser.add_argument(
         "--baseline",
         type=Path,
@@ -348,35 +358,25 @@ def main(argv: list[str] | None = None) -> int:
         "run by run, instead of the full benchmark; writes lockstep_vs_baseline.{json,md} with --out",
     )
     args = parser.parse_args(argv)
-    try:
-        teams = [int(x) for x in args.uavs.split(",")]
-    except ValueError:
-        parser.error(f"--uavs: not a comma-separated list of team sizes: {args.uavs!r}")
-    if any(m < 1 for m in teams) or args.repeats < 1 or args.k_max < 1:
-        parser.error("--uavs, --repeats and --k-max must be positive")
+    teams = args.uavs
     baseline = None
     if args.baseline is not None:
         baseline = args.baseline / "ros2_ws" if (args.baseline / "ros2_ws").is_dir() else args.baseline
         if not (baseline / "run_mission.sh").exists():
             parser.error(f"--baseline: {args.baseline} is not a uav_coop checkout (no ros2_ws/run_mission.sh)")
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain, _lock = claim_domain()  # held until this process ends
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     if baseline is not None:
         rows = against_baseline(baseline, teams, args.k_max, args.repeats)
-        if args.out is not None:
-            write_baseline(args.out, baseline, rows, args.repeats)
-        else:
-            print(json.dumps(rows, indent=1))
+        write_baseline(args.out, baseline, rows, args.repeats)
         return 0
-    floor = rtt_floor()
+    floor = rtt_floor(args.pings)
     print(json.dumps(floor), flush=True)
     rows = []
     for m in teams:
         row = mission(m, k_max=args.k_max, repeats=args.repeats)
-        floor_run = protocol_floor(m)
+        floor_run = protocol_floor(m, args.floor_steps)
         row["protocol_floor_steps_per_s"] = floor_run["steps_per_s"]
         row["protocol_floor_world_cpu_ms_per_step"] = floor_run["world_cpu_ms_per_step"]
         row["share_of_floor"] = round(row["steps_per_s"] / floor_run["steps_per_s"], 3)
@@ -386,17 +386,13 @@ def main(argv: list[str] | None = None) -> int:
         row["meets_target"] = None if target is None else row["steps_per_s"] >= target
         rows.append(row)
         print(json.dumps(row), flush=True)
-    result = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
-        "rtt_floor": floor,
-        "missions": rows,
-    }
-    lines = lockstep_table(result, args.repeats)
-    if args.out is not None:
-        (args.out / "lockstep.json").write_text(json.dumps(result, indent=1) + "\n")
-        (args.out / "lockstep.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    result = {"machine": machine(), "repeats": args.repeats, "rtt_floor": floor, "missions": rows}
+    publish(result, "lockstep", render, args.out)
     return 0
+
+
+def render(result: dict) -> str:
+    return "\n".join(lockstep_table(result, result["repeats"])) + "\n"
 
 
 def lockstep_table(result: dict, repeats: int) -> list[str]:

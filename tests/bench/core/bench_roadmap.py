@@ -8,17 +8,15 @@ and random start/goal pairs from the west to the east edge. For each map: the gr
 integral on half-cell steps, read bilinearly, plus w_len · length), so the cost ratio is
 roadmap ÷ grid on the same measure; times are medians over the maps.
 
-Writes results/roadmap.{json,md}.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_roadmap.py [--maps N]
+With --out DIR writes DIR/roadmap.{json,md} (committed: tests/bench/results).
+Run: source ros2_ws/env.sh && python tests/bench/core/bench_roadmap.py [--maps N] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -28,7 +26,9 @@ from uav_coop.planning.pareto import ParetoConfig, TransitProblem, pareto_paths
 from uav_coop.planning.risk import HostileArea, hazard_grid
 from uav_coop.planning.roadmap import RoadmapConfig, build_roadmap, polyline_cost
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, int_list, machine, positive, publish
+
 SAMPLES = (100, 400, 1600)
 
 
@@ -47,7 +47,7 @@ def random_map(size: int, rng: np.random.Generator) -> tuple[np.ndarray, tuple[i
     return hazard_grid(size, size, areas), start, goal
 
 
-def one_map(size: int, seed: int) -> dict:
+def one_map(size: int, seed: int, sample_counts: list[int]) -> dict:
     rng = np.random.default_rng(seed)
     hazard, start, goal = random_map(size, rng)
     measure = RoadmapConfig()
@@ -57,18 +57,21 @@ def one_map(size: int, seed: int) -> dict:
     risk, length = polyline_cost(hazard, np.array(grid.paths[0], dtype=float), measure)
     grid_cost = risk + measure.length_weight * length
     row = {"size": size, "seed": seed, "grid_s": grid_s, "grid_cost": grid_cost, "roadmap": {}}
-    for samples in SAMPLES:
+    for samples in sample_counts:
         config = RoadmapConfig(samples=samples)
         t0 = time.perf_counter()
         roadmap = build_roadmap(hazard, [start, goal], config, np.random.default_rng(seed))
         path = roadmap.path(start, goal)
         seconds = time.perf_counter() - t0
-        row["roadmap"][samples] = {"s": seconds, "cost": path.cost, "ratio": path.cost / grid_cost}
+        row["roadmap"][str(samples)] = {"s": seconds, "cost": path.cost, "ratio": path.cost / grid_cost}
     return row
 
 
-def markdown(rows: list[dict]) -> str:
+def render(doc: dict) -> str:
+    rows = doc["rows"]
     lines = [
+        "# Importance/Voronoi waypoints vs the grid planner",
+        "",
         "| grid | maps | grid planner s (median) | samples | roadmap s (median) | roadmap ÷ grid time "
         "| cost ratio roadmap ÷ grid (mean) | (min … max) |",
         "|---|---:|---:|---:|---:|---:|---:|---|",
@@ -76,7 +79,7 @@ def markdown(rows: list[dict]) -> str:
     for size in sorted({r["size"] for r in rows}):
         here = [r for r in rows if r["size"] == size]
         grid_s = statistics.median(r["grid_s"] for r in here)
-        for samples in SAMPLES:
+        for samples in sorted(here[0]["roadmap"], key=int):  # JSON keys: strings
             s = statistics.median(r["roadmap"][samples]["s"] for r in here)
             ratios = [r["roadmap"][samples]["ratio"] for r in here]
             lines.append(
@@ -86,21 +89,17 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--maps", type=int, default=10, help="random maps per grid size (default 10)")
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    if args.maps < 1:
-        parser.error("--maps must be at least 1")
-    rows = [one_map(size, seed) for size in (50, 200) for seed in range(args.maps)]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version()}, "rows": rows}
-    (out / "roadmap.json").write_text(json.dumps(doc, indent=1) + "\n")
-    text = "# Importance/Voronoi waypoints vs the grid planner\n\n" + markdown(rows)
-    (out / "roadmap.md").write_text(text)
-    print(text)
+    parser.add_argument("--maps", type=positive, default=10, help="random maps per grid size (default 10)")
+    parser.add_argument("--grids", type=int_list, default=[50, 200], help="grid sizes (default 50,200)")
+    parser.add_argument(
+        "--samples", type=int_list, default=list(SAMPLES), help="importance samples per roadmap (default 100,400,1600)"
+    )
+    add_out_argument(parser, "roadmap.json and roadmap.md")
+    args = parser.parse_args(argv)
+    rows = [one_map(size, seed, args.samples) for size in args.grids for seed in range(args.maps)]
+    publish({"machine": machine(), "rows": rows}, "roadmap", render, args.out)
 
 
 if __name__ == "__main__":

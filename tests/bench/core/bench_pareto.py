@@ -12,17 +12,16 @@
 4. The Pareto front of a λ sweep: two UAVs that both want one safe corridor through a risky
    band (results/pareto_front.png): who gets it depends on λ.
 
-Writes results/pareto.json, results/pareto.md and results/pareto_front.png.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_pareto.py [--repeats N]
+With --out DIR writes DIR/pareto.json, pareto.md and pareto_front.png (committed:
+tests/bench/results). Run: source ros2_ws/env.sh && python tests/bench/core/bench_pareto.py [--repeats N] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -34,7 +33,9 @@ from uav_coop.planning.risk import HostileArea, hazard_grid
 from uav_coop.scenario import load_scenario
 from uav_coop.sim.runner import run_transit
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, int_list, machine, positive, publish
+
 TARGET_S = {50: 1.0, 200: 10.0}
 
 
@@ -107,7 +108,7 @@ def cut_vs_exact(size: int, repeats: int, seed: int) -> dict:
 REPLAN_TARGET_MS = 100.0
 
 
-def corridor_front(out: Path, count: int = 19) -> dict:
+def corridor_front(out: Path | None, count: int = 19) -> dict:
     """Two UAVs, one safe corridor through a risky band; the λ sweep and its front."""
     import matplotlib
 
@@ -120,9 +121,16 @@ def corridor_front(out: Path, count: int = 19) -> dict:
     problem = TransitProblem(hazard, ((0, 4), (0, 15)), ((29, 4), (29, 15)))
     config = ParetoConfig(length_weight=0.05, separation_weight=0.05, separation_range=2.0)
     front, every = pareto_front(problem, lambda_sweep(2, count), config)
+    ordered = sorted(front, key=lambda s: s.objectives[0])
+    summary = {
+        "lambdas": count,
+        "front_size": len(front),
+        "front": [{"lambdas": list(s.lambdas), "objectives": [round(j, 4) for j in s.objectives]} for s in ordered],
+    }
+    if out is None:
+        return summary
     fig, ax = plt.subplots(figsize=(5.2, 4.4))
     ax.plot([s.objectives[0] for s in every], [s.objectives[1] for s in every], "o", color="0.7", label="every λ")
-    ordered = sorted(front, key=lambda s: s.objectives[0])
     ax.plot(
         [s.objectives[0] for s in ordered], [s.objectives[1] for s in ordered], "-o", color="tab:red", label="front"
     )
@@ -133,18 +141,15 @@ def corridor_front(out: Path, count: int = 19) -> dict:
     ax.set_title("Pareto front: two UAVs, one safe corridor")
     ax.legend(fontsize=8)
     fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
     fig.savefig(out / "pareto_front.png", dpi=110)
     plt.close(fig)
-    return {
-        "lambdas": count,
-        "front_size": len(front),
-        "front": [{"lambdas": list(s.lambdas), "objectives": [round(j, 4) for j in s.objectives]} for s in ordered],
-    }
+    return summary
 
 
 def replan_time(repeats: int) -> dict:
     scenario = load_scenario("transit")
-    runs = [run_transit(scenario) for _ in range(max(repeats, 3))]
+    runs = [run_transit(scenario) for _ in range(repeats)]
     ms = [r.timing["replan_ms"] for r in runs]
     median = statistics.median(ms)
     return {
@@ -157,46 +162,49 @@ def replan_time(repeats: int) -> dict:
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=3, help="runs per size (default 3; the median is shown)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    if args.repeats < 1:
-        parser.error("--repeats must be at least 1")
+    parser.add_argument("--repeats", type=positive, default=3, help="runs per size (default 3; the median is shown)")
+    parser.add_argument("--seed", type=int, default=0, help="the random maps' seed (default 0)")
+    parser.add_argument("--grids", type=int_list, default=[50, 200], help="grid sizes (default 50,200)")
+    parser.add_argument("--teams", type=int_list, default=[4, 16], help="team sizes (default 4,16)")
+    add_out_argument(parser, "pareto.json, pareto.md and pareto_front.png")
+    args = parser.parse_args(argv)
     rows = []
-    for size in (50, 200):
-        for m in (4, 16):
+    for size in args.grids:
+        for m in args.teams:
             row = measure(size, m, args.repeats, args.seed)
             rows.append(row)
             print(json.dumps(row), flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    front = corridor_front(out)
+    front = corridor_front(args.out)
     replan = replan_time(args.repeats)
     print(json.dumps(replan), flush=True)
     cuts = []
-    for size in (50, 200):
+    for size in args.grids:
         row = cut_vs_exact(size, args.repeats, args.seed)
         cuts.append(row)
         print(json.dumps(row), flush=True)
     result = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
         "config": vars(ParetoConfig()),
         "seed": args.seed,
+        "repeats": args.repeats,
         "rows": rows,
         "graph_cut_vs_exact": cuts,
         "replan": replan,
         "corridor_front": front,
     }
-    (out / "pareto.json").write_text(json.dumps(result, indent=1) + "\n")
+    publish(result, "pareto", render, args.out)
+
+
+def render(result: dict) -> str:
+    rows, cuts, replan, front = result["rows"], result["graph_cut_vs_exact"], result["replan"], result["corridor_front"]
     lines = [
         "# Offline Pareto planner",
         "",
         "Whole-team reference paths (eq. 1, best responses by Dijkstra until none changes), "
-        f"equal λ, default weights {vars(ParetoConfig())}; 12 random hostile areas; starts on the "
-        f"west edge, goals on the east edge in reverse order. Median of {args.repeats} runs.",
+        f"equal λ, default weights {result['config']}; 12 random hostile areas; starts on the "
+        f"west edge, goals on the east edge in reverse order. Median of {result['repeats']} runs.",
         "",
         "| grid | UAVs | seconds (median) | runs | rounds | survival per UAV (mean) | target | met |",
         "|---|---:|---:|---|---:|---:|---:|---|",
@@ -235,8 +243,7 @@ def main() -> None:
         f"λ sweep of two UAVs sharing one safe corridor ({front['lambdas']} values of λ₁): "
         f"{front['front_size']} non-dominated objective vectors (`pareto_front.png`).",
     ]
-    (out / "pareto.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

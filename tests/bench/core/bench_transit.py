@@ -4,17 +4,16 @@ no loss and with 50 % bursty loss (10 channel seeds), naive vs OLFO teammates, w
 pop-up news global (no station) or carried by a ground station over lossy links (the plot
 shows the former).
 
-Writes results/transit_study.{json,md} and results/transit_study.png.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_transit.py [--seeds N] [--workers N]
+With --out DIR writes DIR/transit_study.{json,md} and DIR/transit_study.png (committed:
+tests/bench/results). Run: source ros2_ws/env.sh &&
+python tests/bench/core/bench_transit.py [--seeds N] [--workers N] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import platform
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -24,10 +23,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from uav_coop.studies.comms_study import strict_json
 from uav_coop.studies.transit_study import STATION_RANGE, TransitStudyConfig, run_study, summarise, summary_markdown
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, float_list, machine, positive, publish
 
 
 def plot(summary: list[dict], path: Path) -> Path:
@@ -55,40 +54,45 @@ def plot(summary: list[dict], path: Path) -> Path:
     return path
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=10, help="channel seeds per lossy configuration (default 10)")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    if args.seeds < 1 or args.workers < 1:
-        parser.error("--seeds and --workers must be at least 1")
+    parser.add_argument("--seeds", type=positive, default=10, help="channel seeds per lossy configuration (default 10)")
+    parser.add_argument("--workers", type=positive, default=2, help="worker processes (default 2)")
+    parser.add_argument(
+        "--ranges", type=float_list, help="communication ranges in cells, inf for unlimited (default 5,10,15,25,inf)"
+    )
+    add_out_argument(parser, "transit_study.json, transit_study.md and transit_study.png")
+    args = parser.parse_args(argv)
     config = TransitStudyConfig(seeds=args.seeds)
+    if args.ranges is not None:
+        config = TransitStudyConfig(seeds=args.seeds, ranges=tuple(args.ranges))
     t0 = time.perf_counter()
     rows = run_study(config, args.workers)
     wall = time.perf_counter() - t0
     summary = summarise(rows)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     doc = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
         "config": asdict(config),
+        "workers": args.workers,
         "wall_s": round(wall, 1),
         "summary": summary,
         "runs": rows,
     }
-    (out / "transit_study.json").write_text(json.dumps(strict_json(doc), indent=1, allow_nan=False) + "\n")
-    text = (
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        plot(summary, args.out / "transit_study.png")
+    publish(doc, "transit_study", render, args.out)
+
+
+def render(doc: dict) -> str:
+    return (
         "# Transit study\n\n"
-        f"Built-in `transit` scenario; {len(rows)} flights in {wall:.0f} s on {args.workers} workers. Loss: "
-        "Gilbert–Elliott, bursts of 5 steps; lossy rows average over the channel seeds. Pop-up news "
+        f"Built-in `transit` scenario; {len(doc['runs'])} flights in {doc['wall_s']:.0f} s on {doc['workers']} "
+        "workers. Loss: Gilbert–Elliott, bursts of 5 steps; lossy rows average over the channel seeds. Pop-up news "
         "*global*: known to all at detection, replanned at once; *station*: reported to a ground station at "
         f"the west edge's middle whose links reach {STATION_RANGE:g} cells with the same loss, which replans "
-        "and radios the plan.\n\n" + summary_markdown(summary)
+        "and radios the plan.\n\n" + summary_markdown(doc["summary"])
     )
-    (out / "transit_study.md").write_text(text)
-    plot(summary, out / "transit_study.png")
-    print(text)
 
 
 if __name__ == "__main__":

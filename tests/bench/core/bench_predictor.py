@@ -5,16 +5,16 @@
    Target: within 2 percentage points of the oracle after 200 intervals on bursty channels.
 2. Cost of one update, one prediction and one order selection (BIC), for max orders 1–3.
 
-Writes results/predictor.json, results/predictor.md and results/predictor_accuracy.png.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_predictor.py [--seeds N] [--intervals N]
+With --out DIR writes DIR/predictor.json, predictor.md and predictor_accuracy.png (committed:
+tests/bench/results). Run: source ros2_ws/env.sh &&
+python tests/bench/core/bench_predictor.py [--seeds N] [--intervals N] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
+import sys
 import time
 from pathlib import Path
 
@@ -23,7 +23,9 @@ import numpy as np
 from uav_coop.comms.markov import FuzzyMarkovPredictor, IntervalStates
 from uav_coop.studies.predictor import BENCH_MODELS, DEFAULT_THRESHOLDS, score
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, machine, positive, publish
+
 WINDOWS = ((0, 50), (50, 100), (100, 200), (200, None))
 TARGET_PP = 2.0
 
@@ -113,35 +115,39 @@ def plot(curves: dict[str, np.ndarray], path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=40, help="independent links per channel (default 40)")
-    parser.add_argument("--intervals", type=int, default=1000, help="intervals per link (default 1000)")
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    parser.add_argument("--seeds", type=positive, default=40, help="independent links per channel (default 40)")
+    parser.add_argument("--intervals", type=positive, default=1000, help="intervals per link (default 1000)")
+    add_out_argument(parser, "predictor.json, predictor.md and predictor_accuracy.png")
+    args = parser.parse_args(argv)
     rows, curves = accuracy_rows(args.seeds, args.intervals)
     costs = cost_rows()
     result = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
         "thresholds": list(DEFAULT_THRESHOLDS),
         "seeds": args.seeds,
         "intervals": args.intervals,
         "accuracy": rows,
         "cost": costs,
     }
-    (out / "predictor.json").write_text(json.dumps(result, indent=1) + "\n")
-    plot(curves, out / "predictor_accuracy.png")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        plot(curves, args.out / "predictor_accuracy.png")
+    publish(result, "predictor", render, args.out)
+
+
+def render(result: dict) -> str:
+    rows, costs, intervals = result["accuracy"], result["cost"], result["intervals"]
     lines = [
         "# Fuzzy Markov update-time predictor",
         "",
-        f"Thresholds {list(DEFAULT_THRESHOLDS)} steps; {args.seeds} links per channel, {args.intervals} intervals "
+        f"Thresholds {result['thresholds']} steps; {result['seeds']} links per channel, {intervals} intervals "
         "each, one message per step; order selected by BIC (max 2). Accuracy: the fraction of intervals whose "
         "fuzzy state was predicted right. The oracle knows the channel model, its parameters and its hidden state.",
         "",
         "| channel | "
-        + " | ".join(f"intervals {a}-{b or args.intervals}" for a, b in WINDOWS)
+        + " | ".join(f"intervals {a}-{b or intervals}" for a, b in WINDOWS)
         + " | gap after 200 (pp) | horizon MAE after 200, learned / oracle (steps) | target | met |",
         "|---|" + "---:|" * len(WINDOWS) + "---:|---:|---:|---|",
     ]
@@ -165,8 +171,7 @@ def main() -> None:
         lines.append(
             f"| {c['max_order']} | {c['update_us']:.1f} | {c['predict_us']:.1f} | {c['select_order_us']:.0f} |"
         )
-    (out / "predictor.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

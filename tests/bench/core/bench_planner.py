@@ -6,17 +6,16 @@
    realistic), then times the team plan over further steps and divides by the team size.
 2. Wall time of the default Monte Carlo study (900 missions, target <= 60 s on 2 cores).
 
-Writes results/planner.json, results/planner.md and results/montecarlo/ (the study's own
-summary.json, summary.md and figures). Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_planner.py
+With --out DIR writes DIR/planner.json, DIR/planner.md and DIR/montecarlo/ (the study's own
+summary.json, summary.md and figures); committed: tests/bench/results.
+Run: source ros2_ws/env.sh && python tests/bench/core/bench_planner.py [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
-import os
-import platform
+import sys
 import time
 from pathlib import Path
 
@@ -26,7 +25,9 @@ from uav_coop.sim.mission import Mission
 from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop.studies import montecarlo as mc
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, int_list, machine, publish
+
 TARGETS_MS = {(50, 4): 2.0, (1000, 4): 50.0}
 
 
@@ -100,19 +101,17 @@ def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_secon
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--grids", default="50,200,1000")
-    parser.add_argument("--teams", default="4,16,64")
-    parser.add_argument("--skip-montecarlo", action="store_true")
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    parser.add_argument("--grids", type=int_list, default=[50, 200, 1000], help="grid sizes (default 50,200,1000)")
+    parser.add_argument("--teams", type=int_list, default=[4, 16, 64], help="team sizes (default 4,16,64)")
+    parser.add_argument("--skip-montecarlo", action="store_true", help="do not time the default Monte Carlo study")
+    add_out_argument(parser, "planner.json, planner.md and montecarlo/")
+    args = parser.parse_args(argv)
 
     rows = []
-    for n in (int(g) for g in args.grids.split(",")):
-        for m in (int(t) for t in args.teams.split(",")):
+    for n in args.grids:
+        for m in args.teams:
             for name in ("ppp", "mppp"):
                 row = time_planner(name, n, m, warm=10, min_steps=3, min_seconds=1.0)
                 target = TARGETS_MS.get((n, m))
@@ -121,20 +120,18 @@ def main() -> None:
                 rows.append(row)
                 print(json.dumps(row), flush=True)
 
-    result = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()},
-        "planner": rows,
-    }
+    result: dict = {"machine": machine(), "planner": rows}
     if not args.skip_montecarlo:
         base = load_scenario("default")
         config = mc.MonteCarloConfig()
         t0 = time.perf_counter()
         mc_rows = mc.run_montecarlo(base, config, workers=2, progress=True)
         wall = time.perf_counter() - t0
-        summary = mc.summarise(mc_rows, seed=config.seed)
-        meta = mc.config_meta(base, config, 2, wall, len(mc_rows), mc_rows)
-        mc.write_outputs(out / "montecarlo", mc_rows, summary, meta)
-        (out / "montecarlo" / "runs.csv").unlink()  # 900 rows; regenerate with `uavcoop montecarlo`
+        if args.out is not None:
+            summary = mc.summarise(mc_rows, seed=config.seed)
+            meta = mc.config_meta(base, config, 2, wall, len(mc_rows), mc_rows)
+            mc.write_outputs(args.out / "montecarlo", mc_rows, summary, meta)
+            (args.out / "montecarlo" / "runs.csv").unlink()  # 900 rows; regenerate with `uavcoop montecarlo`
         result["montecarlo"] = {
             "missions": len(mc_rows),
             "workers": 2,
@@ -143,8 +140,10 @@ def main() -> None:
             "meets_target": wall <= 60,
         }
         print(json.dumps(result["montecarlo"]))
-    (out / "planner.json").write_text(json.dumps(result, indent=1) + "\n")
+    publish(result, "planner", render, args.out)
 
+
+def render(result: dict) -> str:
     lines = [
         "# Core benchmarks",
         "",
@@ -154,7 +153,7 @@ def main() -> None:
         "| planner | grid | vehicles | ms per vehicle-step (mean) | median | target | met |",
         "|---|---:|---:|---:|---:|---:|---|",
     ]
-    for r in rows:
+    for r in result["planner"]:
         target = "" if r["target_ms"] is None else f"≤ {r['target_ms']:g} ms"
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         lines.append(
@@ -166,34 +165,10 @@ def main() -> None:
         lines += [
             "",
             f"Default Monte Carlo: {mcr['missions']} missions in {mcr['wall_seconds']:.1f} s on "
-            f"{mcr['workers']} worker processes (target ≤ 60 s: {'met' if mcr['meets_target'] else '**not met**'}).",
+            f"{mcr['workers']} worker processes (target ≤ {mcr['target_seconds']} s: "
+            f"{'met' if mcr['meets_target'] else '**not met**'}).",
         ]
-    (out / "planner.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
-    if Path(args.out).resolve() == (HERE / "results").resolve():
-        update_readme(lines, out)
-
-
-def update_readme(bench_lines: list[str], out: Path) -> None:
-    """Rewrite the README's generated tables from the results just written."""
-    readme = HERE.parents[2] / "README.md"
-    text = readme.read_text()
-    rows = [line for line in bench_lines if line.startswith("|")]
-    notes = [line for line in bench_lines if line.startswith("Default Monte Carlo")]
-    tables = {"benchmark": "\n".join([*rows, "", *notes]) + "\n"}
-    summary = out / "montecarlo" / "summary.md"
-    if summary.exists():
-        md = summary.read_text().splitlines()
-        first = next(k for k, r in enumerate(md) if r.startswith("|"))
-        table = list(itertools.takewhile(lambda r: r.startswith("|"), md[first:]))  # the summary, not the tests
-        tables["montecarlo"] = "\n".join([*table, "", *(r for r in md if r.startswith("Wall time"))]) + "\n"
-    for name, body in tables.items():
-        begin = f"<!-- begin: {name} table (written by bench_planner.py) -->\n"
-        end = f"<!-- end: {name} table -->"
-        if begin in text and end in text:
-            head, rest = text.split(begin, 1)
-            text = head + begin + body + end + rest.split(end, 1)[1]
-    readme.write_text(text)
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -5,18 +5,18 @@ the search that follows in the same run. The teams are the built-in `ingress` sc
 with m UAVs taking off evenly along the west edge toward m ingress points at x = 30 (in
 reverse order, so that their paths cross). No throughput target is set for the transit.
 
-Writes tests/bench/results/transit_lockstep.json and transit_lockstep.md.
-Run: `source ros2_ws/env.sh && python tests/bench/bench_transit_lockstep.py [--repeats N]`.
+With --out DIR writes DIR/transit_lockstep.json and transit_lockstep.md (committed:
+tests/bench/results). Run:
+`source ros2_ws/env.sh && python tests/bench/ros/bench_transit_lockstep.py [--repeats N] [--out DIR]`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -24,8 +24,10 @@ import yaml
 
 from uav_coop.scenario import load_scenario, parse_scenario, scenario_to_dict
 
-HERE = Path(__file__).resolve().parent
-WS = HERE.parents[1] / "ros2_ws"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import REPO, add_out_argument, int_list, machine, positive, publish
+
+WS = REPO / "ros2_ws"
 TEAMS = (4, 8, 16)
 
 
@@ -70,13 +72,19 @@ def run(m: int, repeat: int) -> dict:
     }
 
 
-def markdown(rows: list[dict]) -> str:
+def render(doc: dict) -> str:
+    rows = doc["runs"]
     lines = [
+        "# Transit lock-step (ROS system)",
+        "",
+        f"The ingress mission with m UAV processes, world and ground station on {doc['machine']['cpus']} cores, "
+        "started by run_mission.sh; the search follows in the same run.",
+        "",
         "| UAVs | runs | transit steps/s (median; runs) | search steps/s (median) | world CPU ms per transit step "
         "| transit steps | all arrived | turn violations | pop-up avoided |",
         "|---:|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for m in TEAMS:
+    for m in sorted({r["uavs"] for r in rows}):
         here = [r for r in rows if r["uavs"] == m]
         if not here:
             continue
@@ -91,29 +99,18 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=3, help="runs per team size (default 3)")
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    if args.repeats < 1:
-        parser.error("--repeats must be at least 1")
+    parser.add_argument("--repeats", type=positive, default=3, help="runs per team size (default 3)")
+    parser.add_argument("--uavs", type=int_list, default=list(TEAMS), help="team sizes (default 4,8,16)")
+    add_out_argument(parser, "transit_lockstep.json and transit_lockstep.md")
+    args = parser.parse_args(argv)
     rows = []
     for repeat in range(args.repeats):  # interleaved: a slow spell of the machine hits every size
-        for m in TEAMS:
+        for m in args.uavs:
             rows.append(run(m, repeat))
             print(f"{m} UAVs, run {repeat + 1}: transit {rows[-1]['transit_steps_per_s']} steps/s", flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version()}, "runs": rows}
-    (out / "transit_lockstep.json").write_text(json.dumps(doc, indent=1) + "\n")
-    text = (
-        "# Transit lock-step (ROS system)\n\n"
-        f"The ingress mission with m UAV processes, world and ground station on {os.cpu_count()} cores, "
-        "started by run_mission.sh; the search follows in the same run.\n\n" + markdown(rows)
-    )
-    (out / "transit_lockstep.md").write_text(text)
-    print(text)
+    publish({"machine": machine(), "runs": rows}, "transit_lockstep", render, args.out)
 
 
 if __name__ == "__main__":

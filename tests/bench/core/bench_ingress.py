@@ -8,18 +8,17 @@ pop-up's detection, replan and adoption steps (and whether the station's first p
 was lost on the way to some UAV: adoption later than the step after the replan), whether
 it was avoided, and the search's steps.
 
-Writes results/ingress.{json,md}.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_ingress.py [--seeds N] [--no-ros]
+With --out DIR writes DIR/ingress.{json,md} (committed: tests/bench/results).
+Run: source ros2_ws/env.sh && python tests/bench/core/bench_ingress.py [--seeds N] [--no-ros] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -29,8 +28,8 @@ from typing import Any
 
 from uav_coop.scenario import load_scenario
 
-HERE = Path(__file__).resolve().parent
-REPO = HERE.parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import REPO, add_out_argument, machine, positive, publish
 
 
 def fly(seed: int) -> dict[str, Any]:
@@ -89,7 +88,8 @@ def ros_run() -> dict[str, Any]:
     }
 
 
-def markdown(rows: list[dict[str, Any]], ros: dict[str, Any] | None, wall: float) -> str:
+def render(doc: dict[str, Any]) -> str:
+    rows, ros, wall = doc["runs"], doc["ros"], doc["wall_s"]
     n = len(rows)
 
     def share(key: str) -> str:
@@ -130,32 +130,20 @@ def markdown(rows: list[dict[str, Any]], ros: dict[str, Any] | None, wall: float
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=20, help="channel seeds (default 20)")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seeds", type=positive, default=20, help="channel seeds (default 20)")
+    parser.add_argument("--workers", type=positive, default=2, help="worker processes (default 2)")
     parser.add_argument("--no-ros", action="store_true", help="skip the run_mission.sh run")
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    if args.seeds < 1 or args.workers < 1:
-        parser.error("--seeds and --workers must be at least 1")
+    add_out_argument(parser, "ingress.json and ingress.md")
+    args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
+    with ProcessPoolExecutor(min(args.workers, args.seeds)) as pool:
         rows = list(pool.map(fly, range(args.seeds)))
     wall = time.perf_counter() - t0
     ros = None if args.no_ros else ros_run()  # alone: the ROS timing is not shared with the pool
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
-        "wall_s": round(wall, 1),
-        "ros": ros,
-        "runs": rows,
-    }
-    (out / "ingress.json").write_text(json.dumps(doc, indent=1) + "\n")
-    text = markdown(rows, ros, wall)
-    (out / "ingress.md").write_text(text)
-    print(text)
+    doc = {"machine": machine(), "wall_s": round(wall, 1), "ros": ros, "runs": rows}
+    publish(doc, "ingress", render, args.out)
 
 
 if __name__ == "__main__":

@@ -10,17 +10,16 @@
    configurations (random targets at 1v). Target: OLFO mean steps within 1.25x of perfect
    links.
 
-Writes results/olfo.json and results/olfo.md.
-Run: ros2_ws/.venv/bin/python src/uav_coop/bench/bench_olfo.py [--configs N]
+With --out DIR writes DIR/olfo.json and DIR/olfo.md (committed: tests/bench/results).
+Run: source ros2_ws/env.sh && python tests/bench/core/bench_olfo.py [--configs N] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
@@ -34,7 +33,9 @@ from uav_coop.sim.mission import Deliveries, Mission, StepStart
 from uav_coop.sim.runner import LocalTeam, Payload, fly
 from uav_coop.studies import montecarlo as mc
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchlib import add_out_argument, int_list, machine, positive, publish
+
 BURSTY = GilbertElliottSpec(p_good_to_bad=0.2, p_bad_to_good=0.2, loss_good=0.0, loss_bad=1.0)
 LOSSY = CommsSpec(range=15.0, gilbert_elliott=BURSTY)
 TARGET_MS = 5.0
@@ -106,10 +107,10 @@ def _mission(args: tuple[str, int, int, int]) -> int:
     return r.steps if r.all_found else s.public.k_max
 
 
-def search_steps(configs: int, seed: int) -> list[dict]:
+def search_steps(configs: int, seed: int, planners: list[str]) -> list[dict]:
     rows = []
     with ProcessPoolExecutor(2) as pool:
-        for planner in ("ppp", "mppp"):
+        for planner in planners:
             perfect = None
             for v, (label, policy, window, station) in enumerate(VARIANTS):
                 t0 = time.perf_counter()
@@ -134,32 +135,44 @@ def search_steps(configs: int, seed: int) -> list[dict]:
     return rows
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--configs", type=int, default=50, help="target configurations (default 50)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=str(HERE / "results"))
-    args = parser.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    parser.add_argument("--configs", type=positive, default=50, help="target configurations (default 50)")
+    parser.add_argument("--seed", type=int, default=0, help="the configurations' seed (default 0)")
+    parser.add_argument("--teams", type=int_list, default=[4, 16], help="team sizes timed (default 4,16)")
+    parser.add_argument("--timing-steps", type=positive, default=60, help="steps timed per team (default 60)")
+    parser.add_argument(
+        "--planners",
+        type=lambda text: [p.strip() for p in text.split(",")],
+        default=["ppp", "mppp"],
+        help="planners of the search-steps table (default ppp,mppp)",
+    )
+    add_out_argument(parser, "olfo.json and olfo.md")
+    args = parser.parse_args(argv)
     timing = []
-    for m in (4, 16):
+    for m in args.teams:
         for policy in ("naive", "olfo"):
-            row = planning_time(m, policy)
+            row = planning_time(m, policy, args.timing_steps)
             row["target_ms"] = TARGET_MS if policy == "olfo" else None
             row["meets_target"] = row["ms_per_vehicle_step_mean"] <= TARGET_MS if policy == "olfo" else None
             timing.append(row)
             print(json.dumps(row), flush=True)
-    steps = search_steps(args.configs, args.seed)
+    steps = search_steps(args.configs, args.seed, args.planners)
     result = {
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "machine": machine(),
+        "seed": args.seed,
+        "configs": args.configs,
         "links": "range 15 cells, Gilbert-Elliott p_gb 0.2 p_bg 0.2 loss 0/1 (50 % loss, bursts of 5 steps)",
         "ground_station": "cell (25, 25); its links: range 36 cells, the same Gilbert-Elliott loss; "
         "repeats the freshest report of every UAV (unless it says once)",
         "planning": timing,
         "search": steps,
     }
-    (out / "olfo.json").write_text(json.dumps(result, indent=1) + "\n")
+    publish(result, "olfo", render, args.out)
+
+
+def render(result: dict) -> str:
+    timing, steps = result["planning"], result["search"]
     lines = [
         "# OLFO teammate estimation",
         "",
@@ -178,7 +191,7 @@ def main() -> None:
         )
     lines += [
         "",
-        f"Search steps over {args.configs} random target configurations (1v, seed {args.seed}); a mission "
+        f"Search steps over {result['configs']} random target configurations (1v, seed {result['seed']}); a mission "
         "that misses a target counts k_max.",
         "",
         "| planner | links and policy | mean steps | ÷ perfect links | target | met |",
@@ -191,8 +204,7 @@ def main() -> None:
             f"| {r['planner'].upper()} | {r['variant']} | {r['mean_steps']:.1f} | {r['over_perfect']:.3f} "
             f"| {target} | {met} |"
         )
-    (out / "olfo.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -1,0 +1,117 @@
+"""What every benchmark script shares: where results live, the ``--out`` rule, the machine
+record, and writing a result as JSON plus the Markdown table rendered from that JSON.
+
+A benchmark writes files only when asked (``--out DIR``); without it it prints its table.
+The Markdown is always rendered from the JSON document as it reads back from disk, so that
+``tests/bench/tables.py`` can re-render every committed table from its committed result and
+catch a result that changed without its table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+BENCH = Path(__file__).resolve().parent
+RESULTS = BENCH / "results"  # the committed results (outside the Python packages)
+REPO = BENCH.parents[1]
+
+Render = Callable[[dict[str, Any]], str]
+
+
+def add_out_argument(parser: argparse.ArgumentParser, names: str) -> None:
+    """``--out DIR``: the only way a benchmark writes anything."""
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help=f"write {names} into DIR (the committed copies live in tests/bench/results); "
+        "without --out nothing is written and the table is printed",
+    )
+
+
+def positive(text: str) -> int:
+    """An argparse type: an integer of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def int_list(text: str) -> list[int]:
+    """An argparse type: comma-separated integers of at least 1, e.g. ``4,16``."""
+    return [positive(part.strip()) for part in text.split(",") if part.strip()] or _empty(text)
+
+
+def float_list(text: str) -> list[float]:
+    """An argparse type: comma-separated non-negative numbers, ``inf`` allowed, e.g. ``5,15,inf``."""
+    values = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        try:
+            value = float(part)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{part!r} is not a number") from None
+        if math.isnan(value) or value < 0:
+            raise argparse.ArgumentTypeError(f"{part!r} must be a number of at least 0")
+        values.append(value)
+    return values or _empty(text)
+
+
+def _empty(text: str) -> list:  # type: ignore[type-arg]
+    raise argparse.ArgumentTypeError(f"{text!r} names no value")
+
+
+def machine() -> dict[str, Any]:
+    return {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
+
+
+def round_trip(doc: dict[str, Any]) -> dict[str, Any]:
+    """The document as it reads back from its JSON file (tuples become lists, and so on)."""
+    return json.loads(json.dumps(_finite(doc), allow_nan=False))
+
+
+def _finite(value: Any) -> Any:
+    # JSON has no NaN or infinity; the results say null (e.g. an unlimited range).
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def publish(doc: dict[str, Any], name: str, render: Render, out: Path | None) -> str:
+    """Render ``doc`` (as it reads back from JSON) and print it; with ``out``, write
+    ``out/name.json`` and ``out/name.md``. Returns the Markdown."""
+    doc = round_trip(doc)
+    text = render(doc)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_atomic(out / f"{name}.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        write_atomic(out / f"{name}.md", text)
+        print(f"wrote {out / name}.json and .md", file=sys.stderr)
+    print(text)
+    return text
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def load(name: str, results: Path = RESULTS) -> dict[str, Any]:
+    return json.loads((results / f"{name}.json").read_text())

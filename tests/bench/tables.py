@@ -1,0 +1,202 @@
+"""Regenerate, or check, every table that the docs quote from a committed result.
+
+Two kinds of check, both from the committed files in ``tests/bench/results``:
+1. each benchmark's ``NAME.md`` equals its script's ``render()`` of ``NAME.json`` (and the
+   Monte Carlo and communication-sweep summaries equal their study's rendering of their
+   ``summary.json``), so a result cannot change without its table;
+2. each generated block in ``README.md`` and ``docs/*.md``, written as::
+
+       <!-- generated: NAME -->
+       ...
+       <!-- end generated -->
+
+   equals what :data:`BLOCKS` renders for NAME from those results.
+
+``python tests/bench/tables.py`` checks and exits 1 naming every stale table;
+``--write`` rewrites them. ``tests/core/test_docs.py`` runs the check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+BENCH = Path(__file__).resolve().parent
+REPO = BENCH.parents[1]
+RESULTS = BENCH / "results"
+
+#: result name -> (script, its render function): the benchmark tables.
+BENCHES: dict[str, tuple[str, str]] = {
+    "figure5": ("core/bench_figure5.py", "render"),
+    "planner": ("core/bench_planner.py", "render"),
+    "predictor": ("core/bench_predictor.py", "render"),
+    "olfo": ("core/bench_olfo.py", "render"),
+    "pareto": ("core/bench_pareto.py", "render"),
+    "roadmap": ("core/bench_roadmap.py", "render"),
+    "ingress": ("core/bench_ingress.py", "render"),
+    "transit_study": ("core/bench_transit.py", "render"),
+    "lockstep": ("ros/bench_lockstep.py", "render"),
+    "lockstep_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
+    "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
+}
+
+BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
+
+
+def _module(script: str) -> ModuleType:
+    path = BENCH / script
+    name = "bench_tables_" + path.stem
+    if name in sys.modules:
+        return sys.modules[name]
+    sys.path.insert(0, str(BENCH))
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _json(path: Path) -> dict[str, Any]:
+    return json.loads(path.read_text())
+
+
+def render_bench(name: str, results: Path = RESULTS) -> str:
+    script, function = BENCHES[name]
+    render: Callable[[dict[str, Any]], str] = getattr(_module(script), function)
+    return render(_json(results / f"{name}.json"))
+
+
+def render_montecarlo(results: Path = RESULTS) -> str:
+    from uav_coop.studies import montecarlo as mc
+
+    doc = _json(results / "montecarlo" / "summary.json")
+    return mc.summary_markdown(doc["summary"], doc["meta"])
+
+
+def render_comms(results: Path = RESULTS) -> str:
+    from uav_coop.studies import comms_study as cs
+
+    doc = _json(results / "comms" / "comms_summary.json")
+    return cs.summary_markdown(doc["summary"], doc["meta"])
+
+
+def _tables_file(results: Path) -> dict[Path, str]:
+    """Every rendered table file: path -> the text it must have."""
+    files = {results / f"{name}.md": render_bench(name, results) for name in BENCHES}
+    files[results / "montecarlo" / "summary.md"] = render_montecarlo(results)
+    files[results / "comms" / "comms_summary.md"] = render_comms(results)
+    return files
+
+
+def _body(markdown: str) -> str:
+    """A table file without its '# title' line and the blank line after it."""
+    lines = markdown.splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    while lines and not lines[0].strip():
+        lines = lines[1:]
+    return "\n".join(lines) + "\n"
+
+
+def _first_table(markdown: str, then: str = "") -> str:
+    lines = markdown.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    end = start
+    while end < len(lines) and lines[end].startswith("|"):
+        end += 1
+    extra = [line for line in lines if then and line.startswith(then)]
+    return "\n".join(lines[start:end] + (["", *extra] if extra else [])) + "\n"
+
+
+def _after_first_table(markdown: str) -> str:
+    lines = markdown.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    end = start
+    while end < len(lines) and lines[end].startswith("|"):
+        end += 1
+    return "\n".join(lines[end:]).strip("\n") + "\n"
+
+
+def _comms_pivot(planner: str) -> Callable[[Path], str]:
+    def render(results: Path) -> str:
+        from uav_coop.studies import comms_study as cs
+
+        return cs.pivot_markdown(_json(results / "comms" / "comms_summary.json")["summary"], planner)
+
+    return render
+
+
+def _mission(results: Path) -> str:
+    from uav_coop.cli.report import mission_summary_lines
+
+    doc = _json(results / "mission" / "results.json")
+    return "```\n" + "\n".join(mission_summary_lines(doc)) + "\n```\n"
+
+
+#: Generated block name -> how it renders from the results folder.
+BLOCKS: dict[str, Callable[[Path], str]] = {
+    **{name: (lambda results, n=name: _body(render_bench(n, results))) for name in BENCHES},
+    "montecarlo": lambda results: _first_table(render_montecarlo(results), then="Wall time"),
+    "montecarlo-tests": lambda results: _after_first_table(render_montecarlo(results)),
+    "comms": lambda results: _body(render_comms(results)),
+    "comms-mppp": _comms_pivot("mppp"),
+    "comms-ppp": _comms_pivot("ppp"),
+    "mission": _mission,
+}
+
+
+def documents(root: Path = REPO) -> list[Path]:
+    return [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+
+
+def stale(results: Path = RESULTS, root: Path = REPO, write: bool = False) -> list[str]:
+    """What differs from its rendering (``write``: rewrite it). Each entry names the file
+    and, for a block, the block."""
+    problems = []
+    for path, text in _tables_file(results).items():
+        if path.read_text() != text:
+            problems.append(f"{path.relative_to(results.parent)}: differs from the rendering of its JSON")
+            if write:
+                path.write_text(text)
+    for doc in documents(root):
+        source = doc.read_text()
+
+        def replace(match: re.Match[str], doc: Path = doc) -> str:
+            name = match["name"]
+            if name not in BLOCKS:
+                problems.append(f"{doc.relative_to(root)}: unknown generated block {name!r} (known: {sorted(BLOCKS)})")
+                return match[0]
+            body = BLOCKS[name](results)
+            if match["body"] != body:
+                problems.append(f"{doc.relative_to(root)}: block {name!r} differs from its result")
+            return match[1] + body + match[4]
+
+        updated = BLOCK.sub(replace, source)
+        if write and updated != source:
+            doc.write_text(updated)
+    return problems
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--write", action="store_true", help="rewrite the stale tables instead of failing")
+    args = parser.parse_args(argv)
+    problems = stale(write=args.write)
+    for problem in problems:
+        print(("rewrote " if args.write else "stale: ") + problem)
+    if problems and not args.write:
+        print("tables.py: run `python tests/bench/tables.py --write` after re-running the benchmark", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
