@@ -16,24 +16,25 @@
 # makes each step last at least S wall seconds, to watch the mission with topic.sh.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+# shellcheck source=tools/args.sh
+source "$WS/tools/args.sh"
+me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0
 usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
-    --scenario) scenario="${2:?--scenario needs a value}"; shift 2 ;;
-    --out) out="${2:?--out needs a value}"; shift 2 ;;
-    --seed) seed="${2:?--seed needs a value}"; shift 2 ;;
-    --planner) planner="${2:?--planner needs a value}"; shift 2 ;;
-    --teammates) teammates="${2:?--teammates needs a value}"; shift 2 ;;
-    --deadline) deadline="${2:?--deadline needs a value}"; shift 2 ;;
-    --timeout) timeout="${2:?--timeout needs a value}"; shift 2 ;;
-    --pace) pace="${2:?--pace needs a value}"; shift 2 ;;
+    --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --out) out="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --seed) seed="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$seed"; shift 2 ;;
+    --planner) planner="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --teammates) teammates="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$teammates" naive olfo; shift 2 ;;
+    --deadline) deadline="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$deadline" 0.001; shift 2 ;;
+    --timeout) timeout="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$timeout" 0.001; shift 2 ;;
+    --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
-case "$seed" in ''|[0-9]*) ;; *) echo "run_mission.sh: --seed must be a non-negative integer" >&2; exit 2 ;; esac
-case "$teammates" in ''|naive|olfo) ;; *) echo "run_mission.sh: --teammates must be naive or olfo, got '$teammates'" >&2; exit 2 ;; esac
 
 "$WS/setup.sh" --quiet
 # shellcheck disable=SC1091
@@ -112,7 +113,7 @@ if command -v timeout >/dev/null; then
   # results.json (atomically, at the very end) but has not exited 10 s later is stuck in
   # DDS shutdown: Fast DDS 2.14 can deadlock destroying a writer while its peers leave
   # (eProsima/Fast-DDS#6502, seen once in 16-UAV runs). The results are complete; stop it.
-  deadline_at=$(( $(date +%s) + timeout ))
+  deadline_at=$(( $(date +%s) + $(awk -v v="$timeout" 'BEGIN { printf "%d", (v == int(v)) ? v : int(v) + 1 }') ))
   written_at=""
   while kill -0 "$world_pid" 2>/dev/null; do
     if [ "$(date +%s)" -ge "$deadline_at" ]; then

@@ -5,20 +5,27 @@
 # The scenario must be the world's (the UAV reads only its public part).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+# shellcheck source=tools/args.sh
+source "$WS/tools/args.sh"
+me=start_uav.sh
 if [ $# -lt 1 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
   sed -n '2,5p' "$0" | sed 's/^# \{0,1\}//'; [ $# -ge 1 ] && exit 0 || exit 2
 fi
 id="$1"; shift
-case "$id" in ''|*[!0-9]*) echo "start_uav.sh: ID must be a UAV index (0, 1, ...), got '$id'" >&2; exit 2 ;; esac
+case "$id" in ''|*[!0-9]*) echo "$me: ID must be a UAV index (0, 1, ...), got '$id'" >&2; exit 2 ;; esac
 scenario=default params=() options=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    --scenario) scenario="$2"; shift 2 ;;
-    --planner) params+=(-p "planner:=$2"); shift 2 ;;
-    --option) options+=("$2"); shift 2 ;;
-    --publish-every) params+=(-p "publish_every:=$2"); shift 2 ;;
-    --teammates) params+=(-p "teammates:=$2"); shift 2 ;;
-    --seed) params+=(-p "seed:=$2"); shift 2 ;;
+    --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --planner) v="$(value_of $me "$1" "$@")"; params+=(-p "planner:=$v"); shift 2 ;;
+    --option) v="$(value_of $me "$1" "$@")"
+              case "$v" in ?*=*) ;; *) echo "$me: --option expects KEY=VALUE, got '$v'" >&2; exit 2 ;; esac
+              options+=("$v"); shift 2 ;;
+    --publish-every) v="$(value_of $me "$1" "$@")"; need_count $me "$1" "$v"
+                     params+=(-p "publish_every:=$v"); shift 2 ;;
+    --teammates) v="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$v" naive olfo
+                 params+=(-p "teammates:=$v"); shift 2 ;;
+    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --) shift; break ;;
     *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -26,6 +33,11 @@ done
 "$WS/setup.sh" --quiet
 # shellcheck disable=SC1091
 source "$WS/env.sh"
+uavcoop check "$scenario" >/dev/null || exit 2
+n="$(uavcoop check "$scenario" --vehicles)"
+if [ "$((10#$id))" -ge "$n" ]; then
+  echo "$me: ID $id is not a UAV of scenario $scenario (it has $n: 0..$((n - 1)))" >&2; exit 2
+fi
 if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi
 if [ ${#options[@]} -gt 0 ]; then
   json="$(python -c 'import json, sys

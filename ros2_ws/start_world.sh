@@ -8,18 +8,21 @@
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+# shellcheck source=tools/args.sh
+source "$WS/tools/args.sh"
+me=start_world.sh
 scenario=default out="" params=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    --scenario) scenario="$2"; shift 2 ;;
-    --out) out="$2"; shift 2 ;;
-    --seed) params+=(-p "seed:=$2"); shift 2 ;;
-    --deadline) v="$2"; case "$v" in *.*) ;; *) v="$v.0" ;; esac  # a double parameter
-                params+=(-p "step_deadline_s:=$v"); shift 2 ;;
-    --max-missed) params+=(-p "max_missed:=$2"); shift 2 ;;
+    --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --out) out="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
+    --deadline) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0.001
+                params+=(-p "step_deadline_s:=$(as_double "$v")"); shift 2 ;;  # a double parameter
+    --max-missed) v="$(value_of $me "$1" "$@")"; need_count $me "$1" "$v"; params+=(-p "max_missed:=$v"); shift 2 ;;
     --stay-up) params+=(-p "stay_up:=true"); shift ;;
-    --pace) v="$2"; case "$v" in *.*) ;; *) v="$v.0" ;; esac
-            params+=(-p "pace_s:=$v"); shift 2 ;;
+    --pace) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0
+            params+=(-p "pace_s:=$(as_double "$v")"); shift 2 ;;
     -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) echo "start_world.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;

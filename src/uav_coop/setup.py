@@ -5,14 +5,14 @@ package_name = "uav_coop"
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(exclude=["bench", "bench.*"]),
+    packages=find_packages(),
     package_data={"uav_coop.scenarios": ["*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
     ],
     python_requires=">=3.11",
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib"],
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "filterpy"],
     extras_require={"test": ["pytest", "hypothesis", "mypy", "ruff"]},
     zip_safe=True,
     maintainer="uav_coop developers",

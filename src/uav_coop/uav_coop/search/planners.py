@@ -122,6 +122,17 @@ def available_planners() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def planner_description(name: str) -> str:
+    """The first line of planner ``name``'s docstring ('' if it has none). Raises
+    ``KeyError`` for an unknown name."""
+    try:
+        factory = _REGISTRY[name.lower()]
+    except KeyError:
+        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
+    lines = (factory.__doc__ or "").strip().splitlines()
+    return lines[0] if lines else ""
+
+
 def create_planner(name: str, public: PublicInfo, **options: Any) -> Planner:
     """Build planner ``name``. Raises ``KeyError`` for an unknown name and
     :class:`PlannerOptionError` for an option the planner does not take."""

@@ -232,6 +232,9 @@ class Mission(Generic[P]):
         self._step_t0 = 0.0
         self._phase_wall: dict[str, list[float]] = {TRANSIT: [], SEARCH: []}
         self._phase_cpu: dict[str, list[float]] = {TRANSIT: [], SEARCH: []}
+        # Each phase's first step start and last step end: the elapsed time, pauses included
+        # (a driver that paces the mission waits between steps; the step walls leave that out).
+        self._phase_span: dict[str, list[float]] = {TRANSIT: [], SEARCH: []}
         self._cpu0 = 0.0
         self._result: MissionResult | None = None
         self._start_phase()
@@ -479,7 +482,10 @@ class Mission(Generic[P]):
         else:
             self.world.advance({i: int(c) for i, c in self._commands.items()})
             _record_states(self.world, self.trajectories)
-        self._phase_wall[self.phase].append(time.perf_counter() - self._step_t0)
+        now = time.perf_counter()
+        self._phase_wall[self.phase].append(now - self._step_t0)
+        span = self._phase_span[self.phase]
+        span[:] = [span[0] if span else self._step_t0, now]
         self.stage = Stage.IDLE
 
     # --- results ------------------------------------------------------------------------------
@@ -696,8 +702,10 @@ class Mission(Generic[P]):
         walls = self._phase_wall[phase]
         wall = sum(walls)
         cpu = sum(self._phase_cpu[phase])
+        span = self._phase_span[phase]
         return {
             "wall_s": round(wall, 3),
+            "elapsed_s": round(span[1] - span[0], 3) if span else 0.0,
             "steps": len(walls),
             "steps_per_s": round(len(walls) / wall, 2) if wall > 0 else 0.0,
             "cpu_ms_per_step": round(1e3 * cpu / max(len(walls), 1), 3),

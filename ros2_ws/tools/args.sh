@@ -1,0 +1,51 @@
+# Argument checks shared by the node scripts (sourced, not run). Each check exits 2 with a
+# message naming the script, the option and the value, before anything starts.
+#   value_of SCRIPT OPTION "$@"         the option's value, or exit 2 if it has none
+#   need_uint SCRIPT OPTION VALUE        a non-negative integer in decimal digits (1x: refused)
+#   need_count SCRIPT OPTION VALUE       an integer of at least 1
+#   need_seconds SCRIPT OPTION VALUE MIN a decimal number of seconds >= MIN (0 or a tiny epsilon)
+#   need_one_of SCRIPT OPTION VALUE A B  one of the listed words
+#   as_double VALUE                      the value as a ROS double parameter literal (2 -> 2.0)
+
+value_of() {
+  local script="$1" option="$2"; shift 2
+  if [ $# -lt 2 ] || [ -z "$2" ] || [ "${2#--}" != "$2" ]; then
+    echo "$script: $option needs a value (see --help)" >&2; exit 2
+  fi
+  printf '%s' "$2"
+}
+
+need_uint() {
+  case "$3" in
+    ''|*[!0-9]*) echo "$1: $2 must be a non-negative integer, got '$3'" >&2; exit 2 ;;
+  esac
+  if [ "${#3}" -gt 18 ]; then echo "$1: $2 is too large: '$3'" >&2; exit 2; fi
+}
+
+need_count() {
+  need_uint "$@"
+  if [ "$((10#$3))" -lt 1 ]; then echo "$1: $2 must be at least 1, got '$3'" >&2; exit 2; fi
+}
+
+need_seconds() {
+  local script="$1" option="$2" value="$3" min="$4"
+  if ! [[ "$value" =~ ^[0-9]+([.][0-9]*)?$|^[.][0-9]+$ ]]; then
+    echo "$script: $option must be a number of seconds, got '$value'" >&2; exit 2
+  fi
+  if ! awk -v v="$value" -v m="$min" 'BEGIN { exit !(v + 0 >= m + 0) }'; then
+    if [ "$min" = 0 ]; then echo "$script: $option must be at least 0, got '$value'" >&2
+    else echo "$script: $option must be more than 0, got '$value'" >&2; fi
+    exit 2
+  fi
+}
+
+need_one_of() {
+  local script="$1" option="$2" value="$3"; shift 3
+  local word
+  for word in "$@"; do [ "$value" = "$word" ] && return 0; done
+  echo "$script: $option must be one of: $*; got '$value'" >&2; exit 2
+}
+
+as_double() {
+  case "$1" in *.*) printf '%s' "$1" ;; *) printf '%s.0' "$1" ;; esac
+}

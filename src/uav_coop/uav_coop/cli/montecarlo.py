@@ -1,0 +1,182 @@
+"""``uavcoop montecarlo``: the seed-001 Figure 6 study, or with ``--ranges``/``--losses`` the
+communication sweep."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from uav_coop.cli.common import UsageError, parse_numbers, parse_option, seed, workers
+from uav_coop.scenario import load_scenario
+from uav_coop.search.planners import available_planners, create_planner
+
+
+def _workers(args: argparse.Namespace, missions: int) -> int:
+    # More processes than missions only costs forks; results never depend on the count.
+    return max(1, min(args.workers or os.cpu_count() or 1, missions))
+
+
+def comms_sweep(args: argparse.Namespace) -> int:
+    from uav_coop.studies import comms_study as cs
+    from uav_coop.studies import montecarlo as mc
+
+    base = load_scenario(args.scenario)
+    try:
+        planners = tuple(a for a in args.planners.split(",") if a.strip() and a.strip().lower() != "es")
+        planners = mc.check_planners(planners or ("ppp", "mppp"), available_planners())
+        config = cs.CommsStudyConfig(
+            n_configs=args.configs,
+            level=args.level,
+            ranges=parse_numbers(args.ranges, "--ranges") if args.ranges else cs.DEFAULT_RANGES,
+            losses=parse_numbers(args.losses, "--losses") if args.losses else cs.DEFAULT_LOSSES,
+            burst=args.burst,
+            planners=planners,
+            policies=tuple(p.strip() for p in args.teammates.split(",") if p.strip()),
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.planners) * len(config.policies)
+    pool = _workers(args, n)
+    print(
+        f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
+        f"{len(config.losses)} loss levels x {len(config.planners)} planners x {len(config.policies)} policies "
+        f"= {n} missions on {pool} worker(s)",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    rows = cs.run_comms_study(base, config, workers=pool, progress=not args.quiet)
+    meta = {"scenario": base.name, "workers": pool, "wall_seconds": round(time.perf_counter() - t0, 2), "missions": n}
+    written = cs.write_outputs(Path(args.out), rows, config, meta, plots=not args.no_plots)
+    print(cs.summary_markdown(cs.summarise(rows), asdict(config)))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def command(args: argparse.Namespace) -> int:
+    if args.renamed_algorithms is not None:
+        raise UsageError("--algorithms: renamed --planners (one name per concept)")
+    from uav_coop.studies import montecarlo as mc
+
+    if args.ranges or args.losses:
+        return comms_sweep(args)
+    base = load_scenario(args.scenario)
+    try:
+        levels = mc.parse_levels(args.levels)
+        planners = mc.check_planners(args.planners.split(","), available_planners())
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.configs < 1:
+        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
+    options: dict[str, Any] = dict(parse_option(o) for o in args.option)
+    per_planner = {a: options for a in planners if a != "es"} if options else {}
+    for a in planners:
+        create_planner(a, base.public, **per_planner.get(a, {}))
+    config = mc.MonteCarloConfig(
+        n_configs=args.configs,
+        levels=levels,
+        planners=planners,
+        seed=args.seed,
+        min_separation=args.min_separation,
+        planner_options=per_planner,
+    )
+    mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
+    missions = args.configs * len(levels) * len(planners)
+    pool = _workers(args, missions)
+    print(
+        f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
+        f"= {missions} missions on {pool} worker(s)",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    rows = mc.run_montecarlo(base, config, workers=pool, progress=not args.quiet)
+    wall = time.perf_counter() - t0
+    summary = mc.summarise(rows, seed=config.seed)
+    meta = mc.config_meta(base, config, pool, wall, missions, rows)
+    written = mc.write_outputs(Path(args.out), rows, summary, meta, plots=not args.no_plots)
+    print(mc.summary_markdown(summary, meta))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    mcp = sub.add_parser(
+        "montecarlo",
+        help="the seed-001 Figure 6 Monte Carlo study",
+        description="Run N random target configurations x uncertainty levels x planners in parallel worker "
+        "processes (seed 001 §4.2). Each configuration draws peak centres at random (at least "
+        "--min-separation apart) and one direction per target; at level u each true target is "
+        "u peak widths from its centre. Writes runs.csv, summary.json, summary.md and "
+        "Figure-6-style PNGs to --out.",
+    )
+    mcp.add_argument(
+        "--scenario",
+        default="default",
+        help="base scenario: grid, team, peak heights/widths, k_max (default: %(default)s)",
+    )
+    mcp.add_argument("--configs", type=int, default=50, help="random target configurations (default: %(default)s)")
+    mcp.add_argument(
+        "--levels",
+        default="0.5,1,1.5,2,2.5,3",
+        help="uncertainty levels u, comma-separated multiples of the peak width v (default: %(default)s)",
+    )
+    mcp.add_argument("--planners", default="es,ppp,mppp", help="planners to compare (default: %(default)s)")
+    mcp.add_argument("--algorithms", dest="renamed_algorithms", help=argparse.SUPPRESS)  # refused by name
+    mcp.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="option for every non-ES planner, e.g. assignment=fixed; repeatable",
+    )
+    mcp.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default: %(default)s)")
+    mcp.add_argument(
+        "--min-separation",
+        type=_finite_float,
+        default=16.0,
+        help="minimum distance between peak centres, cells (default: %(default)s)",
+    )
+    mcp.add_argument(
+        "--workers",
+        type=workers,
+        default=None,
+        help="worker processes (default: one per core, at most one per mission); results do not depend on it",
+    )
+    sweep = mcp.add_argument_group(
+        "communication sweep",
+        "With --ranges or --losses: the agents fly every configuration at one uncertainty level (--level) "
+        "under each range and bursty loss level, with each teammate policy; writes comms_runs.csv, "
+        "comms_summary.{json,md} and detection/steps-vs-range PNGs. ES is left out (it does not use the radio).",
+    )
+    sweep.add_argument(
+        "--ranges", help="communication ranges, cells, comma-separated; inf: unlimited (e.g. 5,10,15,25,50,inf)"
+    )
+    sweep.add_argument("--losses", help="mean bursty loss levels in [0, 1), comma-separated (e.g. 0,0.25,0.5)")
+    sweep.add_argument(
+        "--burst", type=_finite_float, default=5.0, help="mean loss burst length, steps (default: %(default)s)"
+    )
+    sweep.add_argument(
+        "--level", type=_finite_float, default=1.0, help="uncertainty level u of the sweep (default: %(default)s)"
+    )
+    sweep.add_argument("--teammates", default="naive,olfo", help="teammate policies to compare (default: %(default)s)")
+    mcp.add_argument("--out", default="out/montecarlo", help="output folder (default: %(default)s)")
+    mcp.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    mcp.add_argument("--quiet", action="store_true", help="no progress bar")
+    mcp.set_defaults(func=command)

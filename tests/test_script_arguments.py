@@ -1,0 +1,43 @@
+"""The node scripts refuse bad arguments before any node starts: exit 2 and one line that
+names the script, the option and the value."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+WS = Path(__file__).resolve().parents[1] / "ros2_ws"
+
+CASES = [
+    ("run_mission.sh", ["--seed", "1x"], "--seed must be a non-negative integer, got '1x'"),
+    ("run_mission.sh", ["--seed", "-3"], "--seed must be a non-negative integer"),
+    ("run_mission.sh", ["--seed"], "--seed needs a value"),
+    ("run_mission.sh", ["--deadline", "0"], "--deadline must be more than 0"),
+    ("run_mission.sh", ["--deadline", "abc"], "--deadline must be a number of seconds, got 'abc'"),
+    ("run_mission.sh", ["--pace", "-1"], "--pace must be a number of seconds"),
+    ("run_mission.sh", ["--timeout", "-5"], "--timeout must be a number of seconds"),
+    ("run_mission.sh", ["--teammates", "psychic"], "--teammates must be one of: naive olfo"),
+    ("run_mission.sh", ["--out", "--seed", "1"], "--out needs a value"),
+    ("start_world.sh", ["--max-missed", "0"], "--max-missed must be at least 1"),
+    ("start_world.sh", ["--deadline", "1e3"], "--deadline must be a number of seconds"),
+    ("start_world.sh", ["--seed", "1.5"], "--seed must be a non-negative integer"),
+    ("start_uav.sh", ["x"], "ID must be a UAV index"),
+    ("start_uav.sh", ["0", "--seed", "1x"], "--seed must be a non-negative integer, got '1x'"),
+    ("start_uav.sh", ["0", "--publish-every", "0"], "--publish-every must be at least 1"),
+    ("start_uav.sh", ["0", "--option", "fixed"], "--option expects KEY=VALUE, got 'fixed'"),
+    ("start_uav.sh", ["0", "--teammates", "z"], "--teammates must be one of: naive olfo"),
+    ("start_uav.sh", ["0", "--planner"], "--planner needs a value"),
+    ("start_uav.sh", ["9"], "ID 9 is not a UAV of scenario default (it has 4: 0..3)"),
+    ("start_uav.sh", ["0", "--scenario", "no/such.yaml"], "no/such.yaml"),
+]
+
+
+@pytest.mark.parametrize(("script", "args", "message"), CASES, ids=[f"{c[0]} {' '.join(c[1])}" for c in CASES])
+def test_bad_arguments_exit_2_naming_the_problem(script, args, message):
+    proc = subprocess.run(["bash", str(WS / script), *args], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr and "unbound variable" not in proc.stderr
+    assert "starting" not in proc.stdout.lower()
