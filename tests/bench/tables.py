@@ -12,6 +12,9 @@ Two kinds of check, both from the committed files in ``tests/bench/results``:
 
    equals what :data:`BLOCKS` renders for NAME from those results.
 
+3. ``docs/scenario.schema.json`` equals the JSON Schema generated from the scenario's
+   field description (:mod:`uav_coop.scenario_fields`), whose field table is a block too.
+
 ``python tests/bench/tables.py`` checks and exits 1 naming every stale table;
 ``--write`` rewrites them. ``tests/core/test_docs.py`` runs the check.
 """
@@ -45,6 +48,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "lockstep": ("ros/bench_lockstep.py", "render"),
     "lockstep_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
+    "mission": ("ros/bench_mission.py", "render"),
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
@@ -122,7 +126,8 @@ def _after_first_table(markdown: str) -> str:
     end = start
     while end < len(lines) and lines[end].startswith("|"):
         end += 1
-    return "\n".join(lines[end:]).strip("\n") + "\n"
+    rest = [line for line in lines[end:] if not line.startswith("Wall time")]  # the first block has it
+    return "\n".join(rest).strip("\n") + "\n"
 
 
 def _comms_pivot(planner: str) -> Callable[[Path], str]:
@@ -132,6 +137,18 @@ def _comms_pivot(planner: str) -> Callable[[Path], str]:
         return cs.pivot_markdown(_json(results / "comms" / "comms_summary.json")["summary"], planner)
 
     return render
+
+
+def _scenario_fields(results: Path) -> str:
+    from uav_coop.scenario_fields import field_rows
+
+    return field_rows()
+
+
+def schema_text() -> str:
+    from uav_coop.scenario_fields import json_schema
+
+    return json.dumps(json_schema(), indent=2, ensure_ascii=False) + "\n"
 
 
 def _mission(results: Path) -> str:
@@ -149,7 +166,8 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
     "comms": lambda results: _body(render_comms(results)),
     "comms-mppp": _comms_pivot("mppp"),
     "comms-ppp": _comms_pivot("ppp"),
-    "mission": _mission,
+    "mission-summary": _mission,
+    "scenario-fields": _scenario_fields,
 }
 
 
@@ -166,6 +184,11 @@ def stale(results: Path = RESULTS, root: Path = REPO, write: bool = False) -> li
             problems.append(f"{path.relative_to(results.parent)}: differs from the rendering of its JSON")
             if write:
                 path.write_text(text)
+    schema = root / "docs" / "scenario.schema.json"
+    if not schema.exists() or schema.read_text() != schema_text():
+        problems.append("docs/scenario.schema.json: differs from uav_coop.scenario_fields.json_schema()")
+        if write:
+            schema.write_text(schema_text())
     for doc in documents(root):
         source = doc.read_text()
 

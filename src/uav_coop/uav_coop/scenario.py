@@ -20,6 +20,7 @@ from typing import Any
 
 import yaml
 
+from uav_coop import scenario_fields as fields
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.model import (
@@ -169,8 +170,7 @@ def _parse_comms(raw: Any, check: _Checker, section_name: str = "comms") -> Comm
       delay: {min_steps: 0, max_steps: 2}   # uniform integer delay; equal bounds: fixed
       bandwidth_bytes_per_step: 400         # per directed link
     """
-    allowed = {"range", "loss", "gilbert_elliott", "path_loss", "delay", "bandwidth_bytes_per_step"}
-    if raw is None or check.mapping(raw, section_name, allowed) is None:
+    if raw is None or check.mapping(raw, section_name, fields.names("comms")) is None:
         return CommsSpec()
     radius = math.inf
     if raw.get("range") is not None:
@@ -181,14 +181,14 @@ def _parse_comms(raw: Any, check: _Checker, section_name: str = "comms") -> Comm
     ge = None
     if raw.get("gilbert_elliott") is not None:
         where = f"{section_name}.gilbert_elliott"
-        fields = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
-        section = check.mapping(raw["gilbert_elliott"], where, set(fields))
+        keys = ("p_good_to_bad", "p_bad_to_good", "loss_good", "loss_bad")
+        section = check.mapping(raw["gilbert_elliott"], where, set(keys))
         if section is not None:
-            for key in fields[:2]:
+            for key in keys[:2]:
                 if key not in section:
                     check.fail(f"{where}.{key}", "is required")
             defaults = {"loss_good": 0.0, "loss_bad": 1.0}
-            values = {k: _probability(check, section.get(k, defaults.get(k)), f"{where}.{k}") for k in fields}
+            values = {k: _probability(check, section.get(k, defaults.get(k)), f"{where}.{k}") for k in keys}
             if all(v is not None for v in values.values()):
                 if values["p_good_to_bad"] + values["p_bad_to_good"] == 0:  # type: ignore[operator]
                     check.fail(where, "p_good_to_bad and p_bad_to_good cannot both be 0 (the chain never moves)")
@@ -219,7 +219,7 @@ def _parse_comms(raw: Any, check: _Checker, section_name: str = "comms") -> Comm
     delay = None
     if raw.get("delay") is not None:
         where = f"{section_name}.delay"
-        section = check.mapping(raw["delay"], where, {"min_steps", "max_steps"})
+        section = check.mapping(raw["delay"], where, fields.names("comms.delay"))
         if section is not None:
             lo = check.integer(section.get("min_steps", 0), f"{where}.min_steps", minimum=0)
             hi = check.integer(section.get("max_steps", lo if lo is not None else 0), f"{where}.max_steps", minimum=0)
@@ -250,7 +250,7 @@ def _parse_ground(
       repeat: freshest          # freshest (default) | once: see uav_coop.sim.ground.GroundStation
     """
 
-    if raw is None or check.mapping(raw, "ground", {"cell", "comms", "repeat"}) is None:
+    if raw is None or check.mapping(raw, "ground", fields.names("ground")) is None:
         return None
     repeat = raw.get("repeat", "freshest")
     if repeat not in REPEAT_POLICIES:
@@ -309,8 +309,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
       max_steps: 400
       foraging: {k_r: 3.0, sensing_sigma: 0.1}  # eq. 3's gains (FORAGING_GAINS), all optional
     """
-    allowed = {"goals", "hostile", "popup_areas", "popup", "dubins", "lambdas", "max_steps", "foraging"}
-    if raw is None or check.mapping(raw, "transit", allowed) is None:
+    if raw is None or check.mapping(raw, "transit", fields.names("transit")) is None:
         return None
     ok = True
     goals: list[Cell] = []
@@ -325,7 +324,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
             if cell is not None:
                 goals.append(cell)
 
-    def areas(key: str, fields: tuple[str, ...]) -> list[tuple[Any, ...]]:
+    def areas(key: str, keys: tuple[str, ...]) -> list[tuple[Any, ...]]:
         nonlocal ok
         out: list[tuple[Any, ...]] = []
         items = raw.get(key, [])
@@ -335,15 +334,15 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
             return out
         for k, item in enumerate(items):
             where = f"transit.{key}[{k}]"
-            if check.mapping(item, where, set(fields)) is None:
+            if check.mapping(item, where, set(keys)) is None:
                 ok = False
                 continue
-            missing = [f for f in fields if f not in item]
+            missing = [f for f in keys if f not in item]
             for f in missing:
                 check.fail(f"{where}.{f}", "is required")
             centre = _point(check, item.get("centre"), f"{where}.centre", width, height) if "centre" in item else None
             values: list[float | None] = []
-            for f in fields[1:]:
+            for f in keys[1:]:
                 if f not in item:
                     values.append(None)
                 elif f == "probability":
@@ -364,11 +363,11 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
     popup = None
     if raw.get("popup") is not None:
         e = raw["popup"]
-        fields = ("centre", "intensity", "radius", "step", "detect_range")
-        if check.mapping(e, "transit.popup", set(fields)) is None:
+        keys = ("centre", "intensity", "radius", "step", "detect_range")
+        if check.mapping(e, "transit.popup", fields.names("transit.popup")) is None:
             ok = False
         else:
-            for f in fields:
+            for f in keys:
                 if f not in e:
                     check.fail(f"transit.popup.{f}", "is required")
                     ok = False
@@ -385,7 +384,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
     speed, radius_min = 0.5, 1.5
     if raw.get("dubins") is not None:
         d = raw["dubins"]
-        if check.mapping(d, "transit.dubins", {"speed", "min_turn_radius"}) is None:
+        if check.mapping(d, "transit.dubins", fields.names("transit.dubins")) is None:
             ok = False
         else:
             sp = check.number(d.get("speed", speed), "transit.dubins.speed", positive=True)
@@ -449,8 +448,7 @@ def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
       order: null               # fixed order, or null: chosen from data (BIC)
       predicted_sites: false    # OLFO: predicted coverage also lowers D
     """
-    allowed = {"policy", "thresholds", "max_order", "order", "predicted_sites"}
-    if raw is None or check.mapping(raw, "teammates", allowed) is None:
+    if raw is None or check.mapping(raw, "teammates", fields.names("teammates")) is None:
         return TeammateModel()
     default = TeammateModel()
     policy = raw.get("policy", default.policy)
@@ -494,30 +492,11 @@ def _describe(value: Any) -> str:
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
-_TOP_FIELDS = {
-    "name",
-    "grid",
-    "k_max",
-    "seed",
-    "planner",
-    "planner_options",
-    "vehicles",
-    "prior",
-    "targets",
-    "description",
-    "comms",
-    "teammates",
-    "radio",
-    "ground",
-    "transit",
-}
-
-
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     """Validate a parsed scenario document. Raises :class:`ScenarioError` listing every problem."""
 
     check = _Checker()
-    doc = check.mapping(data, "", _TOP_FIELDS)
+    doc = check.mapping(data, "", fields.names())
     if doc is None:
         raise ScenarioError(source, check.problems)
     for required in ("grid", "vehicles", "prior", "targets"):
@@ -531,7 +510,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
     width = height = None
     grid = doc.get("grid")
-    if grid is not None and check.mapping(grid, "grid", {"width", "height"}) is not None:
+    if grid is not None and check.mapping(grid, "grid", fields.names("grid")) is not None:
         for key in ("width", "height"):
             if key not in grid:
                 check.fail(f"grid.{key}", "is required")
@@ -546,7 +525,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         else:
             for i, raw in enumerate(raw_vehicles):
                 where = f"vehicles[{i}]"
-                if check.mapping(raw, where, {"start", "heading"}) is None:
+                if check.mapping(raw, where, fields.names("vehicles[]")) is None:
                     continue
                 if "start" not in raw:
                     check.fail(f"{where}.start", "is required")
@@ -558,14 +537,14 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
 
     peaks: list[Peak] = []
     prior = doc.get("prior")
-    if prior is not None and check.mapping(prior, "prior", {"peaks"}) is not None:
+    if prior is not None and check.mapping(prior, "prior", fields.names("prior")) is not None:
         raw_peaks = prior.get("peaks")
         if not isinstance(raw_peaks, list) or not raw_peaks:
             check.fail("prior.peaks", f"must be a non-empty list, got {_describe(raw_peaks)}")
         else:
             for i, raw in enumerate(raw_peaks):
                 where = f"prior.peaks[{i}]"
-                if check.mapping(raw, where, {"centre", "height", "width"}) is None:
+                if check.mapping(raw, where, fields.names("prior.peaks[]")) is None:
                     continue
                 for key in ("centre", "height"):
                     if key not in raw:
@@ -590,7 +569,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
             seen_peaks: dict[int, int] = {}
             for i, raw in enumerate(raw_targets):
                 where = f"targets[{i}]"
-                if check.mapping(raw, where, {"cell", "priority", "peak"}) is None:
+                if check.mapping(raw, where, fields.names("targets[]")) is None:
                     continue
                 if "cell" not in raw:
                     check.fail(f"{where}.cell", "is required")
@@ -634,7 +613,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     teammates = _parse_teammates(doc.get("teammates"), check)
     resend_window = 0
     radio = doc.get("radio")
-    if radio is not None and check.mapping(radio, "radio", {"resend_window"}) is not None:
+    if radio is not None and check.mapping(radio, "radio", fields.names("radio")) is not None:
         window = check.integer(radio.get("resend_window", 0), "radio.resend_window", minimum=0)
         resend_window = 0 if window is None else window
     ground = _parse_ground(doc.get("ground"), check, width, height, comms)

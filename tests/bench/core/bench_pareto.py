@@ -76,8 +76,8 @@ def measure(size: int, m: int, repeats: int, seed: int) -> dict:
         "potential": round(solution.potential, 4),
         "uav_survival_mean": round(float(np.mean(solution.survival)), 4),
         "team_survival": round(float(np.prod(solution.survival)), 6),
-        "target_s": TARGET_S[size],
-        "meets_target": median <= TARGET_S[size],
+        "target_s": TARGET_S.get(size),
+        "meets_target": None if size not in TARGET_S else median <= TARGET_S[size],
     }
 
 
@@ -211,10 +211,11 @@ def render(result: dict) -> str:
     ]
     for r in rows:
         runs = ", ".join(f"{s:.3f}" for s in r["seconds_runs"])
-        met = "yes" if r["meets_target"] else "**no**"
+        met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
+        target = "" if r["target_s"] is None else f"≤ {r['target_s']:g} s"
         lines.append(
             f"| {r['grid']} | {r['uavs']} | {r['seconds_median']:.3f} | {runs} "
-            f"| {r['rounds']} | {r['uav_survival_mean']:.3f} | ≤ {r['target_s']:g} s | {met} |"
+            f"| {r['rounds']} | {r['uav_survival_mean']:.3f} | {target} | {met} |"
         )
     lines += [
         "",

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -55,7 +56,8 @@ def accuracy_rows(seeds: int, intervals: int) -> tuple[list[dict], dict[str, np.
                     "learned": round(learned.horizon_mae(200), 3),
                     "oracle": round(oracle.horizon_mae(200), 3),
                 },
-                "meets_target": (gap_pp <= TARGET_PP) if bursty else None,
+                # Fewer than 200 intervals: there is no "after 200" to judge.
+                "meets_target": (gap_pp <= TARGET_PP) if bursty and math.isfinite(gap_pp) else None,
                 "seconds": round(time.perf_counter() - t0, 2),
             }
         )
@@ -137,6 +139,11 @@ def main(argv: list[str] | None = None) -> None:
     publish(result, "predictor", render, args.out)
 
 
+def _f(value: float | None, digits: int) -> str:
+    # None: a window the run had no intervals for (the JSON's null for NaN).
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
 def render(result: dict) -> str:
     rows, costs, intervals = result["accuracy"], result["cost"], result["intervals"]
     lines = [
@@ -152,12 +159,13 @@ def render(result: dict) -> str:
         "|---|" + "---:|" * len(WINDOWS) + "---:|---:|---:|---|",
     ]
     for r in rows:
-        cells = " | ".join(f"{w['learned']:.3f} / {w['oracle']:.3f}" for w in r["windows"])
+        cells = " | ".join(f"{_f(w['learned'], 3)} / {_f(w['oracle'], 3)}" for w in r["windows"])
         target = f"≤ {TARGET_PP:g} pp" if r["bursty"] else ""
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         mae = r["horizon_mae_after_200"]
         lines.append(
-            f"| {r['channel']} | {cells} | {r['gap_after_200_pp']:.2f} | {mae['learned']:.2f} / {mae['oracle']:.2f} "
+            f"| {r['channel']} | {cells} | {_f(r['gap_after_200_pp'], 2)} "
+            f"| {_f(mae['learned'], 2)} / {_f(mae['oracle'], 2)} "
             f"| {target} | {met} |"
         )
     lines += [
