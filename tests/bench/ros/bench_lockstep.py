@@ -86,9 +86,12 @@ def rtt_floor(n_pings: int = 400) -> dict:
             pub.publish(msg)
             publish_calls.append(time.perf_counter() - t0)
             while seq not in got:
+                if time.perf_counter() - t0 > 30:
+                    raise SystemExit(f"bench_lockstep.py: ping {seq} got no answer in 30 s")
                 executor.spin_once(timeout_sec=1.0)
             rtts.append(time.perf_counter() - t0)
-        rtts, publish_calls = rtts[50:], publish_calls[50:]  # warm-up
+        warm = min(50, n_pings // 4)
+        rtts, publish_calls = rtts[warm:], publish_calls[warm:]
         return {
             "pings": len(rtts),
             "publish_call_us_median": round(1e6 * statistics.median(publish_calls), 1),

@@ -1,0 +1,100 @@
+"""Every command the README (and the planner guide) marks runnable runs as written, from the
+repository root, in order; and the ROS benchmarks answer --help without writing anything
+and run at a tiny size.
+
+A block is runnable when the line before its fence is ``<!-- runnable -->`` (a bash block:
+each line is one command) or ``<!-- runnable: NAME.py -->`` (a Python block saved as NAME.py
+on the path of the commands after it)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+BENCH = REPO / "tests" / "bench"
+sys.path.insert(0, str(BENCH))
+import tables  # noqa: E402
+
+BLOCK = re.compile(r"<!-- runnable(?:: (?P<file>[\w.]+))? -->\n```(?P<lang>\w+)\n(?P<body>.*?)```", re.S)
+
+
+def runnable_blocks(doc: Path) -> list[tuple[str | None, str, str]]:
+    return [(m["file"], m["lang"], m["body"]) for m in BLOCK.finditer(doc.read_text())]
+
+
+def test_the_readme_marks_its_commands_runnable_but_not_the_suite_itself():
+    blocks = runnable_blocks(REPO / "README.md")
+    commands = "\n".join(body for _, lang, body in blocks if lang == "bash")
+    assert "ros2_ws/run_mission.sh" in commands
+    assert "ros2_ws/test.sh" not in commands  # it is this very suite
+    assert len(blocks) >= 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("doc", ["README.md", "docs/planners.md"])
+def test_every_runnable_command_runs_as_written(doc, tmp_path):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    ran = 0
+    for name, lang, body in runnable_blocks(REPO / doc):
+        if name is not None:
+            (tmp_path / name).write_text(body)
+            continue
+        assert lang == "bash", f"{doc}: a runnable {lang} block needs a file name"
+        for line in body.splitlines():
+            command = line.split("  #", 1)[0].strip()
+            if not command:
+                continue
+            proc = subprocess.run(
+                ["bash", "-c", command], cwd=REPO, env=env, capture_output=True, text=True, timeout=600
+            )
+            assert proc.returncode == 0, f"{doc}: `{command}` exited {proc.returncode}:\n{proc.stderr[-3000:]}"
+            ran += 1
+    assert ran > 0
+
+
+ROS_BENCHES = ["ros/bench_lockstep.py", "ros/bench_transit_lockstep.py", "ros/bench_mission.py"]
+
+
+def bench(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, str(BENCH / script), *args], capture_output=True, text=True, cwd=cwd, timeout=900
+    )
+
+
+@pytest.mark.parametrize("script", ROS_BENCHES)
+def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
+    before = {p: p.stat().st_mtime for p in tables.RESULTS.rglob("*")}
+    proc = bench(script, "--help", cwd=tmp_path)
+    assert proc.returncode == 0 and "--out" in proc.stdout, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    assert {p: p.stat().st_mtime for p in tables.RESULTS.rglob("*")} == before
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("script", "args", "name"),
+    [
+        (
+            "ros/bench_lockstep.py",
+            ["--uavs", "2", "--repeats", "1", "--k-max", "8", "--floor-steps", "20", "--pings", "20"],
+            "lockstep",
+        ),
+        ("ros/bench_mission.py", ["--scenario", "default"], "mission"),
+    ],
+)
+def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, name, tmp_path):
+    out = tmp_path / "out"
+    proc = bench(script, *args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    doc = json.loads((out / f"{name}.json").read_text())
+    assert (out / f"{name}.md").read_text() == tables.render_bench(name, out)
+    if name == "mission":
+        assert doc["equals_core"] is True
+        assert (out / "mission" / "results.json").exists()
