@@ -122,3 +122,13 @@ def test_the_loader_and_the_schema_describe_the_same_fields():
     doc["description"] = "all fields"
     assert list(_validator().iter_errors(doc)) == []
     parse_scenario(doc)
+
+
+def test_the_topic_table_in_docs_lists_every_topic_the_protocol_names():
+    from uav_coop import protocol
+
+    table = (REPO / "docs/ros.md").read_text()
+    names = [getattr(protocol, n) for n in dir(protocol) if n.endswith("_TOPIC")]
+    names += [getattr(protocol, n)(7).replace("uav7", "uavN") for n in dir(protocol) if n.endswith("_topic")]
+    missing = [name for name in names if f"| `{name}` |" not in table]
+    assert not missing, f"docs/ros.md's topic table lacks {missing}"

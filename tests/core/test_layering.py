@@ -21,6 +21,7 @@ LAYER = {
     "planning": 1,
     "model": 1,
     "scenario": 1,
+    "scenario_fields": 1,
     "sim": 2,
     "studies": 3,
     "cli": 4,

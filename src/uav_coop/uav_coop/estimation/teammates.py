@@ -123,14 +123,14 @@ class TeammateModel:
     predicted to cover from its last report until the next update the Markov predictor
     expects (eq. 16's worst case ``l_j*``) also count as visited sites of ``D`` (not as
     sensed: their readings are unknown); off by default, it did worse in our comparison
-    (README). The UAV re-plans every step with whatever arrived: a moving horizon."""
+    (docs/comms.md). The UAV re-plans every step with whatever arrived: a moving horizon."""
 
     policy: str = "naive"
     thresholds: tuple[float, ...] = (1.0, 3.0, 6.0, 12.0)  # eq. 5's l_1..l_max, steps
     max_order: int = 2
     order: int | None = None  # None: chosen from data (BIC)
     estimator: EstimatorConfig = EstimatorConfig()
-    predicted_sites: bool = False  # OLFO: the predicted coverage also lowers D (an ablation; see README)
+    predicted_sites: bool = False  # OLFO: the predicted coverage also lowers D (an ablation; see docs/comms.md)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:

@@ -32,7 +32,7 @@ def peak_field(peak: Peak, width: int, height: int) -> FloatGrid:
     """One term of seed 001 eq. 2: ``c * exp(-||x - x̄||² / v²)`` over the grid, shape (W, H).
 
     The OCR of eq. 2 loses the denominator; we read it as ``v²`` (the alternative reading
-    ``2 v²`` only widens every peak by √2). The README states this choice.
+    ``2 v²`` only widens every peak by √2). docs/seed001.md states this choice.
     """
     xs = np.arange(width, dtype=np.float64)[:, None] - peak.centre[0]
     ys = np.arange(height, dtype=np.float64)[None, :] - peak.centre[1]

@@ -213,7 +213,7 @@ class SequentialMeritPlanner(Planner):
     ``assignment`` decides which vehicle takes merit function ``i``. ``"fixed"``:
     vehicles in id order, as the paper's notation reads. ``"nearest"``: greedily, the
     not-yet-assigned vehicle nearest (Chebyshev steps) to the maximum of ``merit^i`` (the
-    default: it reproduces the paper's Figure 5 step counts, see the README); ties
+    default: it reproduces the paper's Figure 5 step counts, see docs/seed001.md); ties
     go to the lower id. The paper says the assignment makes no difference as long as it is
     sequential; both are offered so that users can measure that.
     """
