@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import itertools
 import math
+import reprlib
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from uav_coop import safe_yaml
 from uav_coop import scenario_fields as fields
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec, PathLossSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
@@ -41,6 +43,9 @@ from uav_coop.search.planners import PlannerOptionError, available_planners, cre
 
 #: Fields of earlier scenario files that now have another name: refused, naming the new one.
 RENAMED = {"algorithm": "planner"}
+
+#: What a scenario file may be: its size, the nodes it expands to, its nesting and aliases.
+YAML_LIMITS = safe_yaml.YamlLimits()
 
 #: Built-in scenarios, loadable by name instead of a path.
 BUILTIN_SCENARIOS = ("default", "lossy", "relay", "transit", "ingress")
@@ -70,12 +75,20 @@ def load_scenario(spec: str | Path) -> Scenario:
             raise ScenarioError(source, [f"file not found{hint}"])
         if path.is_dir():
             raise ScenarioError(source, ["is a directory, not a scenario file"])
+        if not path.is_file():  # a FIFO or a device would be read forever
+            raise ScenarioError(source, ["is not a regular file"])
         try:
-            text = path.read_text(encoding="utf-8")
+            with path.open("rb") as fh:  # at most one byte more than a scenario may have
+                raw = fh.read(YAML_LIMITS.max_bytes + 1)
+            if len(raw) > YAML_LIMITS.max_bytes:
+                raise ScenarioError(source, [f"is more than the {YAML_LIMITS.max_bytes} bytes a scenario may have"])
+            text = raw.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ScenarioError(source, [f"cannot be read: {exc}"]) from None
     try:
-        data = yaml.safe_load(text)
+        data = safe_yaml.load(text, YAML_LIMITS)
+    except safe_yaml.YamlLimitError as exc:
+        raise ScenarioError(source, [str(exc)]) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -105,14 +118,24 @@ class _Checker:
                 self.fail(name, f"unknown field (allowed: {', '.join(sorted(allowed))})")
         return value
 
-    def integer(self, value: Any, where: str, minimum: int | None = None) -> int | None:
+    def integer(self, value: Any, where: str, minimum: int | None = None, maximum: int | None = None) -> int | None:
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(where, f"must be an integer, got {_describe(value)}")
             return None
         if minimum is not None and value < minimum:
             self.fail(where, f"must be at least {minimum}, got {value}")
             return None
+        if maximum is not None and value > maximum:
+            self.fail(where, f"must be at most {maximum}, got {value}")
+            return None
         return value
+
+    def count(self, value: list[Any], where: str, maximum: int) -> bool:
+        """Whether a list is short enough; if not, says so once (its items are not checked)."""
+        if len(value) > maximum:
+            self.fail(where, f"lists {len(value)} items, more than the {maximum} a scenario may have")
+            return False
+        return True
 
     def number(self, value: Any, where: str, positive: bool = False) -> float | None:
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
@@ -221,8 +244,11 @@ def _parse_comms(raw: Any, check: _Checker, section_name: str = "comms") -> Comm
         where = f"{section_name}.delay"
         section = check.mapping(raw["delay"], where, fields.names("comms.delay"))
         if section is not None:
-            lo = check.integer(section.get("min_steps", 0), f"{where}.min_steps", minimum=0)
-            hi = check.integer(section.get("max_steps", lo if lo is not None else 0), f"{where}.max_steps", minimum=0)
+            most = fields.MAX_DELAY_STEPS
+            lo = check.integer(section.get("min_steps", 0), f"{where}.min_steps", minimum=0, maximum=most)
+            hi = check.integer(
+                section.get("max_steps", lo if lo is not None else 0), f"{where}.max_steps", minimum=0, maximum=most
+            )
             if lo is not None and hi is not None:
                 if hi < lo:
                     check.fail(f"{where}.max_steps", f"must be at least min_steps ({lo}), got {hi}")
@@ -375,7 +401,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
                 centre = _point(check, e["centre"], "transit.popup.centre", width, height)
                 intensity = check.number(e["intensity"], "transit.popup.intensity", positive=True)
                 radius = check.number(e["radius"], "transit.popup.radius", positive=True)
-                step = check.integer(e["step"], "transit.popup.step", minimum=0)
+                step = check.integer(e["step"], "transit.popup.step", minimum=0, maximum=fields.MAX_STEPS)
                 detect = check.number(e["detect_range"], "transit.popup.detect_range", positive=True)
                 if None in (centre, intensity, radius, step, detect):
                     ok = False
@@ -407,7 +433,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
                     ok = False
             if ok and all(v is not None for v in values):
                 lambdas = tuple(float(v) for v in values)  # type: ignore[arg-type]
-    max_steps = check.integer(raw.get("max_steps", 400), "transit.max_steps", minimum=1)
+    max_steps = check.integer(raw.get("max_steps", 400), "transit.max_steps", minimum=1, maximum=fields.MAX_STEPS)
     foraging: list[tuple[str, float]] = []
     if raw.get("foraging") is not None:
         gains = raw["foraging"]
@@ -458,19 +484,18 @@ def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
     thresholds = default.thresholds
     if "thresholds" in raw:
         values = raw["thresholds"]
-        numbers = (
-            [check.number(v, f"teammates.thresholds[{i}]", positive=True) for i, v in enumerate(values)]
-            if isinstance(values, list) and values
-            else None
-        )
-        if numbers is None:
+        if not isinstance(values, list) or not values:
             check.fail("teammates.thresholds", f"must be a non-empty list of numbers, got {_describe(values)}")
-        elif all(n is not None for n in numbers):
-            if any(b <= a for a, b in itertools.pairwise(numbers)):  # type: ignore[operator]
-                check.fail("teammates.thresholds", f"must increase strictly, got {values}")
-            else:
-                thresholds = tuple(float(n) for n in numbers)  # type: ignore[arg-type]
-    max_order = check.integer(raw.get("max_order", default.max_order), "teammates.max_order", minimum=1)
+        elif check.count(values, "teammates.thresholds", fields.MAX_THRESHOLDS):
+            numbers = [check.number(v, f"teammates.thresholds[{i}]", positive=True) for i, v in enumerate(values)]
+            if all(n is not None for n in numbers):
+                if any(b <= a for a, b in itertools.pairwise(numbers)):  # type: ignore[operator]
+                    check.fail("teammates.thresholds", f"must increase strictly, got {_describe(values)}")
+                else:
+                    thresholds = tuple(float(n) for n in numbers)  # type: ignore[arg-type]
+    max_order = check.integer(
+        raw.get("max_order", default.max_order), "teammates.max_order", minimum=1, maximum=fields.MAX_ORDER
+    )
     max_order = default.max_order if max_order is None else max_order
     order = raw.get("order")
     if order is not None:
@@ -485,10 +510,14 @@ def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
     return TeammateModel(policy, thresholds, max_order, order, predicted_sites=sites)
 
 
+_SHORT = reprlib.Repr()  # Python 3.11's Repr takes no keyword arguments
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring, _SHORT.maxother = 2, 4, 4, 30, 30
+
+
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing"
-    text = repr(value)
+    text = _SHORT.repr(value)  # bounded: never the repr of a whole expansion
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
@@ -500,7 +529,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     if doc is None:
         raise ScenarioError(source, check.problems)
     for required in ("grid", "vehicles", "prior", "targets"):
-        if required not in doc:
+        if doc.get(required) is None:  # `grid:` with nothing after it is missing too
             check.fail(required, "is required")
 
     name = doc.get("name", Path(source).stem if not source.startswith("<") else "scenario")
@@ -514,15 +543,26 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         for key in ("width", "height"):
             if key not in grid:
                 check.fail(f"grid.{key}", "is required")
-        width = check.integer(grid.get("width", 0), "grid.width", minimum=2) if "width" in grid else None
-        height = check.integer(grid.get("height", 0), "grid.height", minimum=2) if "height" in grid else None
+        side = fields.MAX_GRID_SIDE
+        width = check.integer(grid.get("width", 0), "grid.width", minimum=2, maximum=side) if "width" in grid else None
+        height = (
+            check.integer(grid.get("height", 0), "grid.height", minimum=2, maximum=side) if "height" in grid else None
+        )
+        if width is not None and height is not None and width * height > fields.MAX_GRID_CELLS:
+            check.fail(
+                "grid",
+                f"{width}x{height} is {width * height} cells, "
+                f"more than the {fields.MAX_GRID_CELLS} a scenario may have",
+            )
+            width = height = None
 
     vehicles: list[VehicleSpec] = []
     raw_vehicles = doc.get("vehicles")
     if raw_vehicles is not None:
         if not isinstance(raw_vehicles, list) or not raw_vehicles:
             check.fail("vehicles", f"must be a non-empty list, got {_describe(raw_vehicles)}")
-        else:
+        elif check.count(raw_vehicles, "vehicles", fields.MAX_VEHICLES):
+            starts: dict[Cell, int] = {}
             for i, raw in enumerate(raw_vehicles):
                 where = f"vehicles[{i}]"
                 if check.mapping(raw, where, fields.names("vehicles[]")) is None:
@@ -531,6 +571,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                     check.fail(f"{where}.start", "is required")
                     continue
                 start = check.cell(raw["start"], f"{where}.start", width, height)
+                if start is not None and start in starts:
+                    # Two UAVs on one cell have collided before they start.
+                    check.fail(f"{where}.start", f"the same cell as vehicles[{starts[start]}].start")
+                    start = None
+                elif start is not None:
+                    starts[start] = i
                 heading = check.heading(raw.get("heading", 0), f"{where}.heading")
                 if start is not None and heading is not None:
                     vehicles.append(VehicleSpec(start, heading))
@@ -541,7 +587,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         raw_peaks = prior.get("peaks")
         if not isinstance(raw_peaks, list) or not raw_peaks:
             check.fail("prior.peaks", f"must be a non-empty list, got {_describe(raw_peaks)}")
-        else:
+        elif check.count(raw_peaks, "prior.peaks", fields.MAX_TARGETS):
             for i, raw in enumerate(raw_peaks):
                 where = f"prior.peaks[{i}]"
                 if check.mapping(raw, where, fields.names("prior.peaks[]")) is None:
@@ -563,7 +609,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     if raw_targets is not None:
         if not isinstance(raw_targets, list) or not raw_targets:
             check.fail("targets", f"must be a non-empty list, got {_describe(raw_targets)}")
-        else:
+        elif check.count(raw_targets, "targets", fields.MAX_TARGETS):
             if n_peaks and len(raw_targets) != n_peaks:
                 check.fail("targets", f"needs one target per prior peak: {n_peaks} peaks, {len(raw_targets)} targets")
             seen_peaks: dict[int, int] = {}
@@ -596,7 +642,13 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     default_k_max = None
     if width is not None and height is not None and vehicles:
         default_k_max = es_horizon(width, height, len(vehicles))
-    k_max = check.integer(doc.get("k_max", default_k_max or 1), "k_max", minimum=1)
+    if "k_max" not in doc and default_k_max is not None and default_k_max > fields.MAX_STEPS:
+        check.fail(
+            "k_max",
+            f"the default (the exhaustive-search horizon, {default_k_max}) is more than {fields.MAX_STEPS}: give k_max",
+        )
+        default_k_max = None
+    k_max = check.integer(doc.get("k_max", default_k_max or 1), "k_max", minimum=1, maximum=fields.MAX_STEPS)
     seed = check.integer(doc.get("seed", 0), "seed", minimum=0)
 
     planner = doc.get("planner", "mppp")
@@ -614,7 +666,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     resend_window = 0
     radio = doc.get("radio")
     if radio is not None and check.mapping(radio, "radio", fields.names("radio")) is not None:
-        window = check.integer(radio.get("resend_window", 0), "radio.resend_window", minimum=0)
+        window = check.integer(
+            radio.get("resend_window", 0), "radio.resend_window", minimum=0, maximum=fields.MAX_STEPS
+        )
         resend_window = 0 if window is None else window
     ground = _parse_ground(doc.get("ground"), check, width, height, comms)
     transit = _parse_transit(doc.get("transit"), check, width, height, len(vehicles))

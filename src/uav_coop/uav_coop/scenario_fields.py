@@ -18,6 +18,17 @@ _UNSET: Any = object()
 
 SCHEMA_ID = "https://uav-coop.example.org/scenario.schema.json"
 
+# Limits of what one scenario may ask for: well above every study here, far below what
+# exhausts a machine (a 2000 x 2000 grid's float maps take 32 MB each; planners keep several).
+MAX_GRID_SIDE = 4000
+MAX_GRID_CELLS = 4_000_000
+MAX_VEHICLES = 256
+MAX_TARGETS = 64
+MAX_STEPS = 100_000
+MAX_DELAY_STEPS = 1000
+MAX_ORDER = 6
+MAX_THRESHOLDS = 32
+
 
 @dataclass(frozen=True)
 class Field:
@@ -39,6 +50,7 @@ class Field:
     open: bool = False  # an object whose keys are free (planner_options)
     items: Field | None = None
     min_items: int | None = None
+    max_items: int | None = None
 
 
 def _probability(doc: str, default: Any = _UNSET, required: bool = False) -> Field:
@@ -84,8 +96,10 @@ def _comms(where: str) -> Field:
                 "object",
                 "uniform integer delay in steps (equal bounds: fixed); messages may overtake each other",
                 fields={
-                    "min_steps": Field("integer", "least delay, steps", default=0, minimum=0),
-                    "max_steps": Field("integer", "largest delay, steps (at least min_steps)", minimum=0),
+                    "min_steps": Field("integer", "least delay, steps", default=0, minimum=0, maximum=MAX_DELAY_STEPS),
+                    "max_steps": Field(
+                        "integer", "largest delay, steps (at least min_steps)", minimum=0, maximum=MAX_DELAY_STEPS
+                    ),
                 },
             ),
             "bandwidth_bytes_per_step": Field("integer", "bytes per step per directed link", minimum=1),
@@ -124,21 +138,25 @@ SCENARIO = Field(
             "the search area",
             required=True,
             fields={
-                "width": Field("integer", "cells along x", required=True, minimum=2),
-                "height": Field("integer", "cells along y", required=True, minimum=2),
+                "width": Field("integer", "cells along x", required=True, minimum=2, maximum=MAX_GRID_SIDE),
+                "height": Field("integer", "cells along y", required=True, minimum=2, maximum=MAX_GRID_SIDE),
             },
         ),
         "k_max": Field(
-            "integer", "mission horizon, steps (default: the exhaustive-search horizon for grid and team)", minimum=1
+            "integer",
+            "mission horizon, steps (default: the exhaustive-search horizon for grid and team)",
+            minimum=1,
+            maximum=MAX_STEPS,
         ),
         "seed": Field("integer", "seed of every random choice (channels, sensing errors)", default=0, minimum=0),
         "planner": Field("string", "es | ppp | mppp | any registered planner", default="mppp"),
         "planner_options": Field("object", "the planner's keyword options, e.g. {assignment: fixed}", open=True),
         "vehicles": Field(
             "array",
-            "the team, one entry per UAV",
+            "the team, one entry per UAV (no two on one start cell)",
             required=True,
             min_items=1,
+            max_items=MAX_VEHICLES,
             items=Field(
                 "object",
                 "one UAV",
@@ -158,6 +176,7 @@ SCENARIO = Field(
                     "the peaks",
                     required=True,
                     min_items=1,
+                    max_items=MAX_TARGETS,
                     items=Field(
                         "object",
                         "one peak",
@@ -175,6 +194,7 @@ SCENARIO = Field(
             "the truth: one target per peak",
             required=True,
             min_items=1,
+            max_items=MAX_TARGETS,
             items=Field(
                 "object",
                 "one target",
@@ -196,10 +216,15 @@ SCENARIO = Field(
                     "fuzzy interval states l_1..l_max, steps, strictly increasing (seed 000 eq. 5)",
                     default=[1, 3, 6, 12],
                     min_items=1,
+                    max_items=MAX_THRESHOLDS,
                     items=_positive("a threshold, steps"),
                 ),
-                "max_order": Field("integer", "Markov chain orders considered", default=2, minimum=1),
-                "order": Field("integer", "fixed order; null: chosen by BIC", minimum=0, nullable=True),
+                "max_order": Field(
+                    "integer", "Markov chain orders considered", default=2, minimum=1, maximum=MAX_ORDER
+                ),
+                "order": Field(
+                    "integer", "fixed order; null: chosen by BIC", minimum=0, maximum=MAX_ORDER, nullable=True
+                ),
                 "predicted_sites": Field("boolean", "OLFO: predicted coverage also lowers D", default=False),
             },
         ),
@@ -208,7 +233,7 @@ SCENARIO = Field(
             "what a report carries",
             fields={
                 "resend_window": Field(
-                    "integer", "each report repeats the last W steps' readings", default=0, minimum=0
+                    "integer", "each report repeats the last W steps' readings", default=0, minimum=0, maximum=MAX_STEPS
                 )
             },
         ),
@@ -261,7 +286,7 @@ SCENARIO = Field(
                         "centre": _AREA["centre"],
                         "intensity": _positive("hazard rate at the centre, 1/cell", required=True),
                         "radius": _AREA["radius"],
-                        "step": Field("integer", "when it appears, step", required=True, minimum=0),
+                        "step": Field("integer", "when it appears, step", required=True, minimum=0, maximum=MAX_STEPS),
                         "detect_range": _positive("a UAV this close detects it, cells", required=True),
                     },
                 ),
@@ -278,7 +303,7 @@ SCENARIO = Field(
                     "Pareto coefficients λ_j, one per vehicle, each in (0, 1) (seed 000 eq. 1; default equal)",
                     items=Field("number", "λ_j", exclusive_minimum=0.0, exclusive_maximum=1.0),
                 ),
-                "max_steps": Field("integer", "transit horizon, steps", default=400, minimum=1),
+                "max_steps": Field("integer", "transit horizon, steps", default=400, minimum=1, maximum=MAX_STEPS),
                 "foraging": Field(
                     "object",
                     "eq. 3's gains (seed 000), all optional",
@@ -330,6 +355,8 @@ def _schema(f: Field) -> dict[str, Any]:
             out["items"] = _schema(f.items)
         if f.min_items is not None:
             out["minItems"] = f.min_items
+        if f.max_items is not None:
+            out["maxItems"] = f.max_items
     elif f.kind != "any":
         out["type"] = f.kind
     for key, value in (
@@ -381,6 +408,8 @@ def _bounds(f: Field) -> str:
         parts.append(" \\| ".join(map(str, f.enum)))
     if f.min_items:
         parts.append(f"at least {f.min_items} item{'s' if f.min_items > 1 else ''}")
+    if f.max_items:
+        parts.append(f"at most {f.max_items} items")
     if f.nullable:
         parts.append("or null")
     return ", ".join(parts)
