@@ -1,5 +1,7 @@
 """Conversions between core types and messages, built in memory."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
@@ -18,6 +20,9 @@ from uav_coop_msgs.msg import GroundReport as GroundReportMsg
 from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
+#: The default scenario's: a 50x50 grid, 4 UAVs (the station is 4), 3 targets.
+BOUNDS = agent_conv.Bounds.of(load_scenario("default"))
+
 
 def test_team_report_round_trips():
     report = TeamReport(
@@ -33,34 +38,34 @@ def test_team_report_round_trips():
     msg = agent_conv.report_to_msg(report, sim_time(11, 1.0))
     assert (msg.cell_x, msg.cell_y, msg.heading_deg) == (1, 50, 315)  # paper coordinates, degrees
     assert list(msg.sensed_target) == [Observation.NO_TARGET, 1]
-    assert agent_conv.report_from_msg(msg) == report
+    assert agent_conv.report_from_msg(msg, BOUNDS) == report
     empty = TeamReport(sender=0, seq=0, step=0, cell=(0, 0), heading=1, sensed=((((0, 0)), None),))
-    assert agent_conv.report_from_msg(agent_conv.report_to_msg(empty, sim_time(0, 1.0))) == empty
+    assert agent_conv.report_from_msg(agent_conv.report_to_msg(empty, sim_time(0, 1.0)), BOUNDS) == empty
 
 
 def test_malformed_team_message_names_the_field():
     msg = TeamMessage(sender=3, cell_x=1, cell_y=1, heading_deg=0)
     msg.sensed_x, msg.sensed_y, msg.sensed_target = [1, 2], [1], [-1, -1]
     with pytest.raises(ValueError, match="sensed_x, sensed_y and sensed_target differ in length"):
-        agent_conv.report_from_msg(msg)
+        agent_conv.report_from_msg(msg, BOUNDS)
     msg = TeamMessage(sender=3, cell_x=0, cell_y=4, heading_deg=0)
-    with pytest.raises(ValueError, match=r"TeamMessage.cell: \(0, 4\) is not a 1-based grid cell"):
-        agent_conv.report_from_msg(msg)
+    with pytest.raises(ValueError, match=r"TeamMessage.cell: \(0, 4\) is not a cell of the 50x50 grid"):
+        agent_conv.report_from_msg(msg, BOUNDS)
     msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=30)
     with pytest.raises(ValueError, match="heading_deg: 30 is not a multiple of 45"):
-        agent_conv.report_from_msg(msg)
+        agent_conv.report_from_msg(msg, BOUNDS)
     msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=0, plan_x=[3, 4, 5], plan_y=[3, 0, 1])
-    with pytest.raises(ValueError, match=r"UAV 3: plan\[1\]: \(4, 0\) is not a 1-based grid cell"):
-        agent_conv.report_from_msg(msg)
+    with pytest.raises(ValueError, match=r"UAV 3: plan\[1\]: \(4, 0\) is not a cell of the 50x50 grid"):
+        agent_conv.report_from_msg(msg, BOUNDS)
     msg = TeamMessage(sender=3, cell_x=2, cell_y=4, heading_deg=0, plan_x=[3, 4], plan_y=[3])
     with pytest.raises(ValueError, match="UAV 3: plan: x and y differ in length"):
-        agent_conv.report_from_msg(msg)
+        agent_conv.report_from_msg(msg, BOUNDS)
 
 
 def test_observation_and_command_round_trip_between_world_and_agent():
     state = VehicleState(1, (49, 0), 3)
     msg = world_conv.observation_to_msg(SearchObservation(1, 4, (49, 0), 3, 2), sim_time(4, 0.5))
-    obs = agent_conv.observation_from_msg(msg)
+    obs = agent_conv.observation_from_msg(msg, BOUNDS)
     assert (obs.step, obs.uav_id, obs.cell, obs.heading, obs.found_peak, obs.mission_over) == (
         4,
         1,
@@ -136,8 +141,8 @@ def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():
     assert (msg.step, msg.receiver) == (4, 1)
     assert [m.sender for m in msg.messages] == [0, 2, 3]
     back = deserialize_message(serialize_message(msg), RadioDelivery)
-    assert [agent_conv.report_from_msg(m) for m in back.messages] == [
-        agent_conv.report_from_msg(r) for r in sorted(radios, key=lambda m: m.sender)
+    assert [agent_conv.report_from_msg(m, BOUNDS) for m in back.messages] == [
+        agent_conv.report_from_msg(r, BOUNDS) for r in sorted(radios, key=lambda m: m.sender)
     ]
     assert world_conv.radio_delivery_to_msg(5, 2, [], sim_time(5, 1.0)).messages == []
 
@@ -210,19 +215,20 @@ def test_the_world_refuses_a_report_whose_cells_are_off_the_grid():
 
 
 def test_ground_report_round_trips_into_the_agents_core_report_and_names_bad_repeats():
+    THREE = replace(BOUNDS, n_uavs=3)  # the station is UAV 3 here
     repeats = (_team_msg(0, 4, 6, 2, 3), _team_msg(2, 1, 5, 1, 0))
     msg = ground_conv.ground_report_to_msg(GroundReport(3, 8, 7, (24, 0), repeats), sim_time(7, 1.0))
     assert (msg.sender, msg.seq, msg.step, msg.cell_x, msg.cell_y) == (3, 8, 7, 25, 1)
-    back = agent_conv.ground_report_from_msg(deserialize_message(serialize_message(msg), GroundReportMsg))
-    assert back == GroundReport(3, 8, 7, (24, 0), tuple(agent_conv.report_from_msg(m) for m in repeats))
+    back = agent_conv.ground_report_from_msg(deserialize_message(serialize_message(msg), GroundReportMsg), THREE)
+    assert back == GroundReport(3, 8, 7, (24, 0), tuple(agent_conv.report_from_msg(m, THREE) for m in repeats))
     msg.relayed[1].plan_x = [0]
     msg.relayed[1].plan_y = [4]
-    with pytest.raises(ValueError, match=r"GroundReport 8: relayed\[1\]: .*plan\[0\]: \(0, 4\) is not a 1-based"):
-        agent_conv.ground_report_from_msg(msg)
+    with pytest.raises(ValueError, match=r"GroundReport 8: relayed\[1\]: .*plan\[0\]: \(0, 4\) is not a cell of"):
+        agent_conv.ground_report_from_msg(msg, THREE)
     msg.cell_x = 0
     msg.relayed = []
     with pytest.raises(ValueError, match=r"GroundReport.cell: \(0, 1\)"):
-        agent_conv.ground_report_from_msg(msg)
+        agent_conv.ground_report_from_msg(msg, THREE)
 
 
 def test_radio_delivery_carries_ground_reports_apart_and_the_uplink_is_checked():
@@ -233,12 +239,14 @@ def test_radio_delivery_carries_ground_reports_apart_and_the_uplink_is_checked()
     assert [m.sender for m in msg.messages] == [0, 2]
     assert [g.seq for g in msg.ground_reports] == [2, 3]
     up = world_conv.radio_delivery_to_msg(4, 4, team, sim_time(4, 1.0))
-    assert [m.sender for m in ground_conv.uplink_from_msg(up, 4, 4)] == [0, 2]
+    good, refused = ground_conv.uplink_from_msg(up, 4, BOUNDS)
+    assert [m.sender for m in good] == [0, 2] and refused == []
     with pytest.raises(ValueError, match=r"RadioDelivery.receiver: 1 is not the ground station \(4\)"):
-        ground_conv.uplink_from_msg(msg, 4, 4)
-    up.messages[1].sender = 7
-    with pytest.raises(ValueError, match=r"RadioDelivery.messages\[1\].sender: 7 is not a UAV \(0..3\)"):
-        ground_conv.uplink_from_msg(up, 4, 4)
+        ground_conv.uplink_from_msg(msg, 4, BOUNDS)
+    up.messages[1].sender = 7  # one bad report is refused, the others repeated
+    good, refused = ground_conv.uplink_from_msg(up, 4, BOUNDS)
+    assert [m.sender for m in good] == [0]
+    assert refused == ["messages[1]: TeamMessage.sender: 7 is not a UAV (0..3)"]
 
 
 def test_the_ground_link_is_published_with_the_teammates_and_drawn_as_the_station():
@@ -338,31 +346,31 @@ def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
         serialize_message(agent_conv.transit_report_to_msg(report, sim_time(7, 1.0))), TransitReportMsg
     )
     assert (msg.x, msg.y, msg.seq) == (4.25, 5.5, 7)  # 1-based on the wire
-    assert agent_conv.transit_report_from_msg(msg, 4) == report
+    assert agent_conv.transit_report_from_msg(msg, BOUNDS) == report
     with pytest.raises(ValueError, match=r"TransitReport.sender: 2 is not a UAV \(0..1\)"):
-        agent_conv.transit_report_from_msg(msg, 2)
+        agent_conv.transit_report_from_msg(msg, replace(BOUNDS, n_uavs=2))
     msg.x = math.nan
     with pytest.raises(ValueError, match=r"TransitReport\.x: nan is not a finite number"):
-        agent_conv.transit_report_from_msg(msg, 4)
+        agent_conv.transit_report_from_msg(msg, BOUNDS)
     plan = deserialize_message(
         serialize_message(ground_conv.plan_update_to_msg(update, sim_time(9, 1.0), 12.5)), ReferencePlan
     )
     assert list(plan.uav_ids) == [0, 1, 2] and plan.planned_step == 9 and plan.planning_ms == 12.5
-    back = agent_conv.plan_update_from_msg(plan, 4)
+    back = agent_conv.plan_update_from_msg(plan, BOUNDS)
     assert (back.revision, back.paths, back.threats, back.planned_step) == (1, update.paths, (threat,), 9)
     packet = deserialize_message(serialize_message(ground_conv.plan_update_to_packet(update, 12.5)), PlanPacket)
     assert list(packet.cells_x[: packet.path_ends[0]]) == [x + 1 for x, _ in update.paths[0]]
-    assert agent_conv.plan_update_from_packet(packet, 4).paths == update.paths
+    assert agent_conv.plan_update_from_packet(packet, BOUNDS).paths == update.paths
     assert world_conv.paths_from_packet(packet) == [list(update.paths[k]) for k in sorted(update.paths)]
     packet.path_ends = [packet.path_ends[0], packet.path_ends[0], packet.path_ends[2]]
     with pytest.raises(ValueError, match=r"PlanPacket.path_ends\[1\]: .* does not end a non-empty path"):
-        agent_conv.plan_update_from_packet(packet, 4)
+        agent_conv.plan_update_from_packet(packet, BOUNDS)
     plan.uav_ids = [0, 1, 7]
     with pytest.raises(ValueError, match=r"ReferencePlan.uav_ids\[2\]: 7 is not a UAV"):
-        agent_conv.plan_update_from_msg(plan, 4)
+        agent_conv.plan_update_from_msg(plan, BOUNDS)
     plan.uav_ids = [0, 1]
     with pytest.raises(ValueError, match="2 uav_ids for 3 paths"):
-        agent_conv.plan_update_from_msg(plan, 4)
+        agent_conv.plan_update_from_msg(plan, BOUNDS)
 
 
 def test_transit_observation_and_command_round_trip_between_world_and_agent():
@@ -374,13 +382,13 @@ def test_transit_observation_and_command_round_trip_between_world_and_agent():
     pose = Pose(10.4, 20.6, 3 * math.pi / 4 + 0.1)
     msg = world_conv.observation_to_msg(TransitObservation(1, 12, pose, False, threat), sim_time(12, 1.0))
     assert (msg.phase, msg.cell_x, msg.cell_y, msg.heading_deg) == (Observation.PHASE_TRANSIT, 11, 22, 135)
-    obs = agent_conv.transit_observation_from_msg(deserialize_message(serialize_message(msg), Observation))
+    obs = agent_conv.transit_observation_from_msg(deserialize_message(serialize_message(msg), Observation), BOUNDS)
     assert obs.pose.x == pytest.approx(pose.x) and obs.pose.theta == pose.theta and obs.threat == threat
     cmd = agent_conv.transit_command_to_msg(1, 12, -0.25, 1, sim_time(12, 1.0))
     assert world_conv.command_from_msg(cmd) == (12, 1, -0.25, 1, "transit")
     msg.threat[0].radius = 0.0
     with pytest.raises(ValueError, match=r"Observation.threat\[0\]: intensity must be >= 0 and radius > 0"):
-        agent_conv.transit_observation_from_msg(msg)
+        agent_conv.transit_observation_from_msg(msg, BOUNDS)
 
 
 def test_transit_markers_show_uavs_along_their_heading_and_the_popup_once_it_appeared():

@@ -368,9 +368,11 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     core = station.plan
     plan = packets[1].plan[0]
     assert plans[-1].revision == plan.revision == 1 and plan.planned_step == 8 and plan.planning_ms > 0
-    back = agent_conv.plan_update_from_packet(plan, 4)
+    back = agent_conv.plan_update_from_packet(plan, agent_conv.Bounds.of(scenario))
     assert back.paths == core.paths and back.threats == (threat,)
-    assert agent_conv.plan_update_from_msg(plans[-1], 4).paths == core.paths  # the latched plan for viewers
+    assert (
+        agent_conv.plan_update_from_msg(plans[-1], agent_conv.Bounds.of(scenario)).paths == core.paths
+    )  # the latched plan for viewers
     assert packets[2].plan[0] == plan  # the same plan in every packet
 
 

@@ -12,10 +12,12 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 
-# The UAVs' conversions: the ground node reads their reports (transit_report_from_msg).
+# The UAVs' conversions: the ground node reads their reports as a UAV does.
 from uav_agent.conversions import (  # noqa: F401
+    Bounds,
     curve_to_msg,
     plan_update_to_packet,
+    report_from_msg,
     threat_to_msg,
     transit_report_from_msg,
 )
@@ -48,15 +50,23 @@ def ground_report_to_msg(report: CoreGroundReport[TeamMessage], stamp: Time) -> 
     return msg
 
 
-def uplink_from_msg(msg: RadioDelivery, station_id: int, n_uavs: int) -> list[TeamMessage]:
-    """The UAV reports a delivery to the station holds; ``ValueError`` naming what is wrong
-    if it is not the station's or carries a sender outside the team."""
+def uplink_from_msg(msg: RadioDelivery, station_id: int, bounds: Bounds) -> tuple[list[TeamMessage], list[str]]:
+    """The UAV reports a delivery to the station holds, each checked as a UAV checks it (the
+    station repeats them to the team unchanged), and why it refused the others. ``ValueError``
+    if the delivery is not the station's or not of this mission."""
     if msg.receiver != station_id:
         raise ValueError(f"RadioDelivery.receiver: {msg.receiver} is not the ground station ({station_id})")
+    bounds.step(msg.step, "RadioDelivery.step")
+    bounds.length(len(msg.messages), "RadioDelivery.messages")
+    good, refused = [], []
     for k, team_msg in enumerate(msg.messages):
-        if not 0 <= team_msg.sender < n_uavs:
-            raise ValueError(f"RadioDelivery.messages[{k}].sender: {team_msg.sender} is not a UAV (0..{n_uavs - 1})")
-    return list(msg.messages)
+        try:
+            report_from_msg(team_msg, bounds)
+        except ValueError as exc:
+            refused.append(f"messages[{k}]: {exc}")
+            continue
+        good.append(team_msg)
+    return good, refused
 
 
 def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path:

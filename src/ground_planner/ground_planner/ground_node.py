@@ -45,6 +45,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
 )
 from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
+from uav_coop_ros.refusals import Refusals
 
 
 class GroundNode(Node):
@@ -79,6 +80,8 @@ class GroundNode(Node):
             raise ValueError("parameter step_period_s: must be positive")
         n = len(scenario.public.vehicles)
         self.n_uavs = n
+        self.bounds = conv.Bounds.of(scenario)
+        self.refusals = Refusals(self.get_logger())
         self.last_step = -1
         self.phase = Observation.PHASE_TRANSIT if scenario.transit is not None else Observation.PHASE_SEARCH
         self.transit_station: TransitStation | None = None
@@ -145,13 +148,15 @@ class GroundNode(Node):
         if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the repeater's turn
             self.phase = Observation.PHASE_SEARCH
             self.last_step = -1
+        try:
+            reports, refused = conv.uplink_from_msg(msg, self.station.station_id, self.bounds)
+        except ValueError as exc:
+            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, exc)
+            return
         if msg.step <= self.last_step:
             return  # a repeat
-        try:
-            reports = conv.uplink_from_msg(msg, self.station.station_id, self.n_uavs)
-        except ValueError as exc:
-            self.get_logger().error(f"ignored a malformed delivery: {exc}")
-            return
+        for why in refused:
+            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, why)
         self.last_step = int(msg.step)
         for report in reports:
             self.station.receive(report)
@@ -161,14 +166,19 @@ class GroundNode(Node):
     def _on_transit_delivery(self, msg: RadioDelivery) -> None:
         station = self.transit_station
         assert station is not None
+        if msg.receiver != self.bounds.ground_id or not 0 <= msg.step <= self.bounds.max_step:
+            self.refusals.refuse(
+                protocol.GROUND_RADIO_IN_TOPIC, f"RadioDelivery: receiver {msg.receiver}, step {msg.step}"
+            )
+            return
         if msg.step <= self.last_step:
             return  # a repeat
         self.last_step = int(msg.step)
         for k, radio in enumerate(msg.transit_reports):  # in the order heard: the first threat report replans
             try:
-                report = conv.transit_report_from_msg(radio, self.n_uavs)
+                report = conv.transit_report_from_msg(radio, self.bounds)
             except ValueError as exc:
-                self.get_logger().error(f"ignored a malformed report ({k}): {exc}")
+                self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, f"transit_reports[{k}]: {exc}")
                 continue
             update = station.receive(report, self.last_step)
             if update is not None:
@@ -206,6 +216,8 @@ class GroundNode(Node):
                 )
             )
             self.get_logger().info(f"mission over at step {msg.step}{heard}")
+            if self.refusals.counts:
+                self.get_logger().warning(self.refusals.summary())
             self.finished = True
 
 

@@ -46,6 +46,11 @@ from uav_coop_ros.node_tools import (
     run_node,
     sim_time,
 )
+from uav_coop_ros.refusals import Refusals
+
+PHASES = (Observation.PHASE_SEARCH, Observation.PHASE_TRANSIT)
+#: Deliveries held for a step whose observation has not come yet: one is the protocol's most.
+MAX_EARLY = 4
 
 
 class AgentNode(Node):
@@ -147,6 +152,10 @@ class AgentNode(Node):
         self.uav_id = uav_id
         self.scenario = scenario
         self.n_uavs = len(scenario.public.vehicles)
+        self.bounds = conv.Bounds.of(scenario)
+        self.refusals = Refusals(self.get_logger())
+        self.observation_topic = protocol.observation_topic(uav_id)
+        self.radio_in_topic = protocol.radio_in_topic(uav_id)
         self.teammates = teammates.policy
         seed = int(self.get_parameter("seed").value)
         self.seed = scenario.seed if seed < 0 else seed
@@ -195,10 +204,10 @@ class AgentNode(Node):
         spec = self.scenario.transit
         assert spec is not None
         try:
-            update = conv.plan_update_from_msg(msg, self.n_uavs)
+            update = conv.plan_update_from_msg(msg, self.bounds)
             path = update.paths[self.uav_id]
         except (ValueError, KeyError) as exc:
-            self.get_logger().error(f"ignored a malformed reference plan: {exc}")
+            self.refusals.refuse(protocol.REFERENCE_PLAN_TOPIC, exc)
             return
         self.transit_agent = TransitAgent(
             self.uav_id,
@@ -235,14 +244,19 @@ class AgentNode(Node):
             self.early = [d for d in self.early if d.phase == Observation.PHASE_SEARCH]
         self.last_stamp = msg.header.stamp
         try:
-            obs = conv.observation_from_msg(msg)
+            obs = conv.observation_from_msg(msg, self.bounds)
         except ValueError as exc:
-            self.get_logger().error(f"ignored a malformed observation: {exc}")
+            self.refusals.refuse(self.observation_topic, exc)
+            return
+        if obs.uav_id != self.uav_id:
+            self.refusals.refuse(
+                self.observation_topic, f"Observation.uav_id: {obs.uav_id} on UAV {self.uav_id}'s topic"
+            )
             return
         if obs.mission_over:
             cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(self.current_step + 1, 1)
             self.get_logger().info(f"mission over at step {obs.step}; this UAV used {cpu_ms:.2f} ms CPU per step")
-            self.finished = True
+            self._finish()
             return
         if obs.step <= self.current_step:
             return  # a repeat
@@ -257,13 +271,18 @@ class AgentNode(Node):
 
     def _on_transit_observation(self, msg: Observation) -> None:
         try:
-            obs = conv.transit_observation_from_msg(msg)
+            obs = conv.transit_observation_from_msg(msg, self.bounds)
         except ValueError as exc:
-            self.get_logger().error(f"ignored a malformed observation: {exc}")
+            self.refusals.refuse(self.observation_topic, exc)
+            return
+        if obs.uav_id != self.uav_id:
+            self.refusals.refuse(
+                self.observation_topic, f"Observation.uav_id: {obs.uav_id} on UAV {self.uav_id}'s topic"
+            )
             return
         if obs.mission_over:
             self.get_logger().warning(f"did not reach the ingress point by step {obs.step}: out of the mission")
-            self.finished = True
+            self._finish()
             return
         if self.transit_agent is None or self.phase != Observation.PHASE_TRANSIT or obs.step <= self.current_step:
             return  # a repeat
@@ -282,14 +301,14 @@ class AgentNode(Node):
         assert agent is not None
         for k, report in enumerate(msg.transit_reports):
             try:
-                agent.receive(conv.transit_report_from_msg(report, self.n_uavs))
+                agent.receive(conv.transit_report_from_msg(report, self.bounds))
             except ValueError as exc:
-                self.get_logger().error(f"ignored a malformed radio message ({k}): {exc}")
+                self.refusals.refuse(self.radio_in_topic, f"transit_reports[{k}]: {exc}")
         for packet in msg.news:  # no station: the replan every UAV has at once
             try:
-                agent.receive_plan(conv.plan_update_from_packet(packet, self.n_uavs, broadcast=True), int(msg.step))
+                agent.receive_plan(conv.plan_update_from_packet(packet, self.bounds, broadcast=True), int(msg.step))
             except ValueError as exc:
-                self.get_logger().error(f"ignored malformed news: {exc}")
+                self.refusals.refuse(self.radio_in_topic, exc)
                 continue
             self._publish_curve()
             self.get_logger().info(f"step {msg.step}: the pop-up threat is known to all; flying the replan")
@@ -298,9 +317,9 @@ class AgentNode(Node):
                 if plan.revision <= agent.revision:
                     continue  # the plan it flies already: no need to convert it again
                 try:
-                    update = conv.plan_update_from_packet(plan, self.n_uavs)
+                    update = conv.plan_update_from_packet(plan, self.bounds)
                 except ValueError as exc:
-                    self.get_logger().error(f"ignored a malformed plan from the station: {exc}")
+                    self.refusals.refuse(self.radio_in_topic, exc)
                     continue
                 before = agent.revision
                 agent.receive_plan(update, int(msg.step))
@@ -318,12 +337,24 @@ class AgentNode(Node):
             )
 
     def _on_delivery(self, msg: RadioDelivery) -> None:
+        if msg.receiver != self.uav_id:
+            self.refusals.refuse(
+                self.radio_in_topic, f"RadioDelivery.receiver: {msg.receiver} on UAV {self.uav_id}'s topic"
+            )
+            return
+        # A delivery may overtake its own step's observation (topics are not ordered against
+        # each other), never more: anything further ahead, or beyond the mission, is refused.
+        if not 0 <= msg.step <= self.current_step + 1 or msg.phase not in PHASES:
+            self.refusals.refuse(
+                self.radio_in_topic, f"RadioDelivery.step: {msg.step} (phase {msg.phase}) at step {self.current_step}"
+            )
+            return
         if msg.phase != self.phase:
             if msg.phase == Observation.PHASE_SEARCH:
-                self.early.append(msg)  # the search's first delivery before its first observation
+                self._hold(msg)  # the search's first delivery before its first observation
             return
         if msg.step > self.current_step:
-            self.early.append(msg)
+            self._hold(msg)
             return
         if msg.phase == Observation.PHASE_TRANSIT:
             self._on_transit_delivery(msg)
@@ -335,11 +366,11 @@ class AgentNode(Node):
         for _, _, _, radio in sorted(arrivals, key=lambda a: a[:3]):
             try:
                 if isinstance(radio, GroundReport):
-                    self.agent.receive_ground(conv.ground_report_from_msg(radio))
+                    self.agent.receive_ground(conv.ground_report_from_msg(radio, self.bounds))
                 else:
-                    self.agent.receive(conv.report_from_msg(radio))
+                    self.agent.receive(conv.report_from_msg(radio, self.bounds))
             except ValueError as exc:
-                self.get_logger().error(f"ignored a malformed radio message: {exc}")
+                self.refusals.refuse(self.radio_in_topic, exc)
         if msg.step == self.current_step and self.planned_step < msg.step:
             self.planned_step = msg.step  # plan once per step
             self._plan()
@@ -355,6 +386,18 @@ class AgentNode(Node):
             for view in views:
                 self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
             self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, self.current_step, stamp))
+
+    def _hold(self, msg: RadioDelivery) -> None:
+        if len(self.early) >= MAX_EARLY:
+            self.refusals.refuse(self.radio_in_topic, "RadioDelivery: too many deliveries ahead of their steps")
+            return
+        self.early.append(msg)
+
+    def _finish(self) -> None:
+        summary = self.refusals.summary()
+        if summary:
+            self.get_logger().warning(summary)
+        self.finished = True
 
     def _stamp(self):
         """The simulated time of the step being answered (its observation's stamp)."""

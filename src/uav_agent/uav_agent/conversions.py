@@ -2,7 +2,10 @@
 
 Cells in messages are the paper's 1-based coordinates, in the core 0-based; headings in
 messages are degrees, in the core 45° units. A malformed message raises ``ValueError``
-naming the field.
+naming the field: every message on the domain is untrusted, so each ``*_from_msg`` checks
+every field it reads against the mission's :class:`Bounds` (cells on the grid, known ids,
+target indices, steps within the horizon, finite numbers, matching array lengths) before
+the node lets it near its state.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_coop import protocol
+from uav_coop.model import Scenario
 from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
@@ -41,15 +45,69 @@ from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
 
+@dataclass(frozen=True)
+class Bounds:
+    """What a message of one mission can hold: cells of a ``width`` x ``height`` grid, UAV ids
+    ``0..n_uavs-1`` (the ground station's is ``n_uavs``), target indices ``0..n_targets-1``
+    and steps ``0..max_step``."""
+
+    width: int
+    height: int
+    n_uavs: int
+    n_targets: int
+    max_step: int
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> Bounds:
+        pub = scenario.public
+        transit = 0 if scenario.transit is None else scenario.transit.max_steps
+        # +1: the farewell of a mission that ran to its horizon comes one step after it.
+        return cls(pub.width, pub.height, len(pub.vehicles), pub.n_targets, max(pub.k_max, transit) + 1)
+
+    @property
+    def ground_id(self) -> int:
+        return self.n_uavs
+
+    def step(self, value: int, field: str) -> int:
+        if not 0 <= value <= self.max_step:
+            raise ValueError(f"{field}: step {value} is outside this mission (0..{self.max_step})")
+        return int(value)
+
+    def uav(self, value: int, field: str) -> int:
+        if not 0 <= value < self.n_uavs:
+            raise ValueError(f"{field}: {value} is not a UAV (0..{self.n_uavs - 1})")
+        return int(value)
+
+    def target(self, value: int, field: str) -> int | None:
+        if value == Observation.NO_TARGET:
+            return None
+        if not 0 <= value < self.n_targets:
+            raise ValueError(f"{field}: {value} is not a target (0..{self.n_targets - 1})")
+        return int(value)
+
+    def length(self, n: int, field: str) -> None:
+        # No honest list of cells is longer than the grid has cells (a path, a resend window).
+        limit = self.width * self.height * 4
+        if n > limit:
+            raise ValueError(f"{field}: {n} items, more than any message of this mission holds ({limit})")
+
+    def point(self, x: float, y: float, field: str) -> tuple[float, float]:
+        """A continuous 1-based position, finite and on the grid (within one cell of it)."""
+        x, y = _finite(x, f"{field}.x"), _finite(y, f"{field}.y")
+        if not (0.0 <= x <= self.width + 1.0 and 0.0 <= y <= self.height + 1.0):
+            raise ValueError(f"{field}: ({x:g}, {y:g}) is off the {self.width}x{self.height} grid")
+        return x, y
+
+
 def heading_from_deg(degrees: int, field: str) -> int:
     if degrees % 45 != 0:
         raise ValueError(f"{field}: {degrees} is not a multiple of 45 degrees")
     return (degrees // 45) % 8
 
 
-def cell_from_msg(x: int, y: int, field: str) -> Cell:
-    if x < 1 or y < 1:
-        raise ValueError(f"{field}: ({x}, {y}) is not a 1-based grid cell")
+def cell_from_msg(x: int, y: int, field: str, bounds: Bounds) -> Cell:
+    if not (1 <= x <= bounds.width and 1 <= y <= bounds.height):
+        raise ValueError(f"{field}: ({x}, {y}) is not a cell of the {bounds.width}x{bounds.height} grid")
     return (x - 1, y - 1)
 
 
@@ -63,14 +121,13 @@ class ObservationData:
     mission_over: bool
 
 
-def observation_from_msg(msg: Observation) -> ObservationData:
-    found = None if msg.found_target == Observation.NO_TARGET else int(msg.found_target)
+def observation_from_msg(msg: Observation, bounds: Bounds) -> ObservationData:
     return ObservationData(
-        step=int(msg.step),
-        uav_id=int(msg.uav_id),
-        cell=cell_from_msg(msg.cell_x, msg.cell_y, "Observation.cell"),
+        step=bounds.step(msg.step, "Observation.step"),
+        uav_id=bounds.uav(msg.uav_id, "Observation.uav_id"),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "Observation.cell", bounds),
         heading=heading_from_deg(int(msg.heading_deg), "Observation.heading_deg"),
-        found_peak=found,
+        found_peak=bounds.target(msg.found_target, "Observation.found_target"),
         mission_over=bool(msg.mission_over),
     )
 
@@ -94,35 +151,44 @@ def report_to_msg(report: TeamReport, stamp: Time) -> TeamMessage:
     return msg
 
 
-def cells_from_msg(xs: Sequence[int], ys: Sequence[int], field: str) -> tuple[Cell, ...]:
+def cells_from_msg(xs: Sequence[int], ys: Sequence[int], field: str, bounds: Bounds) -> tuple[Cell, ...]:
     """Parallel 1-based coordinate arrays as 0-based cells; ``ValueError`` naming the first
     bad one. Checked in bulk: a TeamMessage carries a whole planned path."""
     if len(xs) != len(ys):
         raise ValueError(f"{field}: x and y differ in length ({len(xs)}, {len(ys)})")
-    if xs and (min(xs) < 1 or min(ys) < 1):
-        bad = next(k for k, (x, y) in enumerate(zip(xs, ys, strict=True)) if x < 1 or y < 1)
-        cell_from_msg(int(xs[bad]), int(ys[bad]), f"{field}[{bad}]")
+    bounds.length(len(xs), field)
+    if xs and (min(xs) < 1 or min(ys) < 1 or max(xs) > bounds.width or max(ys) > bounds.height):
+        w, h = bounds.width, bounds.height
+        bad = next(k for k, (x, y) in enumerate(zip(xs, ys, strict=True)) if not (1 <= x <= w and 1 <= y <= h))
+        cell_from_msg(int(xs[bad]), int(ys[bad]), f"{field}[{bad}]", bounds)
     return tuple(zip([x - 1 for x in xs], [y - 1 for y in ys], strict=True))  # array.array items are ints
 
 
-def report_from_msg(msg: TeamMessage) -> TeamReport:
+def report_from_msg(msg: TeamMessage, bounds: Bounds) -> TeamReport:
+    sender = bounds.uav(msg.sender, "TeamMessage.sender")
     if not len(msg.sensed_x) == len(msg.sensed_y) == len(msg.sensed_target):
         raise ValueError(
-            f"TeamMessage from UAV {msg.sender}: sensed_x, sensed_y and sensed_target differ in length "
+            f"TeamMessage from UAV {sender}: sensed_x, sensed_y and sensed_target differ in length "
             f"({len(msg.sensed_x)}, {len(msg.sensed_y)}, {len(msg.sensed_target)})"
         )
-    sensed_cells = cells_from_msg(msg.sensed_x, msg.sensed_y, f"TeamMessage from UAV {msg.sender}: sensed")
+    sensed_cells = cells_from_msg(msg.sensed_x, msg.sensed_y, f"TeamMessage from UAV {sender}: sensed", bounds)
+    for t in set(msg.sensed_target):
+        bounds.target(t, f"TeamMessage from UAV {sender}: sensed_target")
     sensed = tuple(
         (cell, None if t == Observation.NO_TARGET else int(t))
         for cell, t in zip(sensed_cells, msg.sensed_target, strict=True)
     )
-    goal = None if (msg.goal_x, msg.goal_y) == (0, 0) else cell_from_msg(msg.goal_x, msg.goal_y, "TeamMessage.goal")
-    plan = cells_from_msg(msg.plan_x, msg.plan_y, f"TeamMessage from UAV {msg.sender}: plan")
+    goal = (
+        None
+        if (msg.goal_x, msg.goal_y) == (0, 0)
+        else cell_from_msg(msg.goal_x, msg.goal_y, "TeamMessage.goal", bounds)
+    )
+    plan = cells_from_msg(msg.plan_x, msg.plan_y, f"TeamMessage from UAV {sender}: plan", bounds)
     return TeamReport(
-        sender=int(msg.sender),
+        sender=sender,
         seq=int(msg.seq),
-        step=int(msg.step),
-        cell=cell_from_msg(msg.cell_x, msg.cell_y, "TeamMessage.cell"),
+        step=bounds.step(msg.step, "TeamMessage.step"),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "TeamMessage.cell", bounds),
         heading=heading_from_deg(int(msg.heading_deg), "TeamMessage.heading_deg"),
         sensed=sensed,
         goal=goal,
@@ -130,20 +196,23 @@ def report_from_msg(msg: TeamMessage) -> TeamReport:
     )
 
 
-def ground_report_from_msg(msg: GroundReport) -> CoreGroundReport[TeamReport]:
+def ground_report_from_msg(msg: GroundReport, bounds: Bounds) -> CoreGroundReport[TeamReport]:
     """The ground station's transmission; ``ValueError`` naming the first bad field (of the
     station's own, or of a report it repeats)."""
+    if msg.sender != bounds.ground_id:
+        raise ValueError(f"GroundReport.sender: {msg.sender} is not the ground station ({bounds.ground_id})")
+    bounds.length(len(msg.relayed), "GroundReport.relayed")
     relayed = []
     for k, team_msg in enumerate(msg.relayed):
         try:
-            relayed.append(report_from_msg(team_msg))
+            relayed.append(report_from_msg(team_msg, bounds))
         except ValueError as exc:
             raise ValueError(f"GroundReport {msg.seq}: relayed[{k}]: {exc}") from None
     return CoreGroundReport(
         sender=int(msg.sender),
         seq=int(msg.seq),
-        step=int(msg.step),
-        cell=cell_from_msg(msg.cell_x, msg.cell_y, "GroundReport.cell"),
+        step=bounds.step(msg.step, "GroundReport.step"),
+        cell=cell_from_msg(msg.cell_x, msg.cell_y, "GroundReport.cell", bounds),
         relayed=tuple(relayed),
     )
 
@@ -311,17 +380,16 @@ def threat_to_msg(threat: Threat) -> ThreatMsg:
     )
 
 
-def _pose_from_fields(x: float, y: float, theta: float, field: str) -> DubinsPose:
-    return DubinsPose(
-        _finite(x, f"{field}.x") - 1.0, _finite(y, f"{field}.y") - 1.0, _finite(theta, f"{field}.heading_rad")
-    )
+def _pose_from_fields(x: float, y: float, theta: float, field: str, bounds: Bounds) -> DubinsPose:
+    px, py = bounds.point(x, y, field)
+    return DubinsPose(px - 1.0, py - 1.0, _finite(theta, f"{field}.heading_rad"))
 
 
-def transit_observation_from_msg(msg: Observation) -> TransitObservationData:
+def transit_observation_from_msg(msg: Observation, bounds: Bounds) -> TransitObservationData:
     return TransitObservationData(
-        step=int(msg.step),
-        uav_id=int(msg.uav_id),
-        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "Observation"),
+        step=bounds.step(msg.step, "Observation.step"),
+        uav_id=bounds.uav(msg.uav_id, "Observation.uav_id"),
+        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "Observation", bounds),
         arrived=bool(msg.arrived),
         threat=threat_from_msg(msg.threat[0], "Observation.threat[0]") if msg.threat else None,
         mission_over=bool(msg.mission_over),
@@ -341,43 +409,47 @@ def transit_report_to_msg(report: TransitReport, stamp: Time) -> TransitReportMs
     return msg
 
 
-def transit_report_from_msg(msg: TransitReportMsg, n_uavs: int) -> TransitReport:
+def transit_report_from_msg(msg: TransitReportMsg, bounds: Bounds) -> TransitReport:
     """A UAV's transit report; ``ValueError`` naming the field if it is malformed."""
-    if not 0 <= msg.sender < n_uavs:
-        raise ValueError(f"TransitReport.sender: {msg.sender} is not a UAV (0..{n_uavs - 1})")
     return TransitReport(
-        sender=int(msg.sender),
-        step=int(msg.step),
-        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "TransitReport"),
+        sender=bounds.uav(msg.sender, "TransitReport.sender"),
+        step=bounds.step(msg.step, "TransitReport.step"),
+        pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "TransitReport", bounds),
         arrived=bool(msg.arrived),
         threat=threat_from_msg(msg.threat[0], "TransitReport.threat[0]") if msg.threat else None,
     )
 
 
-def path_cells(path: Path, field: str) -> tuple[Cell, ...]:
+def path_cells(path: Path, field: str, bounds: Bounds) -> tuple[Cell, ...]:
     """A reference path's cells, 0-based (its poses stand on 1-based cell centres)."""
+    bounds.length(len(path.poses), field)
     cells = []
     for k, pose in enumerate(path.poses):
         x, y = pose.pose.position.x, pose.pose.position.y
-        if not (math.isfinite(x) and math.isfinite(y)) or x < 0.5 or y < 0.5:
-            raise ValueError(f"{field}.poses[{k}]: ({x}, {y}) is not on a 1-based grid cell")
+        if not (math.isfinite(x) and math.isfinite(y)) or not (
+            0.5 <= x < bounds.width + 0.5 and 0.5 <= y < bounds.height + 0.5
+        ):
+            raise ValueError(
+                f"{field}.poses[{k}]: ({x}, {y}) is not on a cell of the {bounds.width}x{bounds.height} grid"
+            )
         cells.append((round(x) - 1, round(y) - 1))
     if not cells:
         raise ValueError(f"{field}: an empty path")
     return tuple(cells)
 
 
-def plan_update_from_msg(msg: ReferencePlan, n_uavs: int) -> PlanUpdate:
+def plan_update_from_msg(msg: ReferencePlan, bounds: Bounds) -> PlanUpdate:
     """The station's plan as radioed (or latched): revision, each UAV's path, the threats."""
     if len(msg.uav_ids) != len(msg.paths):
         raise ValueError(f"ReferencePlan: {len(msg.uav_ids)} uav_ids for {len(msg.paths)} paths")
+    bounds.length(len(msg.threats), "ReferencePlan.threats")
     paths = {}
     for k, (uav, path) in enumerate(zip(msg.uav_ids, msg.paths, strict=True)):
-        if not 0 <= uav < n_uavs:
-            raise ValueError(f"ReferencePlan.uav_ids[{k}]: {uav} is not a UAV (0..{n_uavs - 1})")
-        paths[int(uav)] = path_cells(path, f"ReferencePlan.paths[{k}]")
+        paths[bounds.uav(uav, f"ReferencePlan.uav_ids[{k}]")] = path_cells(path, f"ReferencePlan.paths[{k}]", bounds)
     threats = tuple(threat_from_msg(t, f"ReferencePlan.threats[{k}]") for k, t in enumerate(msg.threats))
-    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step))
+    return PlanUpdate(
+        int(msg.revision), paths, threats, None, bounds.step(msg.planned_step, "ReferencePlan.planned_step")
+    )
 
 
 def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
@@ -399,7 +471,7 @@ def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
     return msg
 
 
-def plan_update_from_packet(msg: PlanPacket, n_uavs: int, broadcast: bool = False) -> PlanUpdate:
+def plan_update_from_packet(msg: PlanPacket, bounds: Bounds, broadcast: bool = False) -> PlanUpdate:
     """The station's plan as radioed (``broadcast``: the news every UAV has at once, in a
     mission without a station); ``ValueError`` naming the field if it is malformed."""
     ends = [int(e) for e in msg.path_ends]
@@ -408,16 +480,17 @@ def plan_update_from_packet(msg: PlanPacket, n_uavs: int, broadcast: bool = Fals
             f"PlanPacket: {len(msg.uav_ids)} uav_ids, {len(ends)} path_ends, "
             f"{len(msg.cells_x)} cells_x and {len(msg.cells_y)} cells_y do not match"
         )
+    bounds.length(len(msg.threats), "PlanPacket.threats")
     paths, start = {}, 0
     for k, (uav, end) in enumerate(zip(msg.uav_ids, ends, strict=True)):
-        if not 0 <= uav < n_uavs:
-            raise ValueError(f"PlanPacket.uav_ids[{k}]: {uav} is not a UAV (0..{n_uavs - 1})")
+        uav_id = bounds.uav(uav, f"PlanPacket.uav_ids[{k}]")
         if not start < end <= len(msg.cells_x):
             raise ValueError(f"PlanPacket.path_ends[{k}]: {end} does not end a non-empty path after cell {start}")
-        paths[int(uav)] = cells_from_msg(msg.cells_x[start:end], msg.cells_y[start:end], f"PlanPacket path {k}")
+        paths[uav_id] = cells_from_msg(msg.cells_x[start:end], msg.cells_y[start:end], f"PlanPacket path {k}", bounds)
         start = end
     threats = tuple(threat_from_msg(t, f"PlanPacket.threats[{k}]") for k, t in enumerate(msg.threats))
-    return PlanUpdate(int(msg.revision), paths, threats, None, int(msg.planned_step), broadcast)
+    planned = bounds.step(msg.planned_step, "PlanPacket.planned_step")
+    return PlanUpdate(int(msg.revision), paths, threats, None, planned, broadcast)
 
 
 def curve_to_msg(points: np.ndarray, stamp: Time) -> Path:

@@ -101,7 +101,21 @@ def report_header_from_msg(msg: TeamMessage, width: int, height: int) -> ReportH
     return ReportHeader(int(msg.sender), int(msg.seq), int(msg.step), sensed, len(msg.plan_x))
 
 
-def transit_header_from_msg(msg: TransitReport) -> TransitHeader:
+def transit_header_from_msg(msg: TransitReport, width: int, height: int) -> TransitHeader:
+    """What the engine reads of a UAV's TransitReport; ``ValueError`` for a pose that is not
+    finite or off the grid, or a malformed threat."""
+    values = (msg.x, msg.y, msg.heading_rad)
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"TransitReport from UAV {msg.sender}: pose {values} is not finite")
+    if not (0.0 <= msg.x <= width + 1.0 and 0.0 <= msg.y <= height + 1.0):
+        raise ValueError(
+            f"TransitReport from UAV {msg.sender}: ({msg.x:g}, {msg.y:g}) is off the {width}x{height} grid"
+        )
+    if len(msg.threat) > 1:
+        raise ValueError(f"TransitReport from UAV {msg.sender}: {len(msg.threat)} threats (at most 1)")
+    for t in msg.threat:
+        if not all(math.isfinite(v) for v in (t.centre_x, t.centre_y, t.intensity, t.radius)) or t.radius <= 0:
+            raise ValueError(f"TransitReport from UAV {msg.sender}: a malformed threat")
     return TransitHeader(int(msg.sender), int(msg.step), len(msg.threat) > 0)
 
 

@@ -45,6 +45,7 @@ from uav_coop_ros.node_tools import (
     run_node,
     sim_time,
 )
+from uav_coop_ros.refusals import Refusals
 from world_sim import conversions as conv
 
 PHASE_CODE = {TRANSIT: Observation.PHASE_TRANSIT, SEARCH: Observation.PHASE_SEARCH}
@@ -101,6 +102,7 @@ class WorldNode(Node):
         self.scenario = scenario
         self.n = n = self.mission.n
         self.grid = (scenario.public.width, scenario.public.height)
+        self.refusals = Refusals(self.get_logger())  # the counts that matter are the engine's
 
         latched, pub = qos_profile(protocol.LATCHED), self.create_publisher
         self.observation_pubs = [lockstep_publisher(self, Observation, protocol.observation_topic(i)) for i in range(n)]
@@ -203,20 +205,26 @@ class WorldNode(Node):
             header = conv.report_header_from_msg(msg, *self.grid)
         except ValueError as exc:
             self.mission.refuse("radio", "malformed")
-            self.get_logger().error(f"ignored a malformed radio message: {exc}", throttle_duration_sec=5.0)
+            self.refusals.refuse(protocol.radio_out_topic(uav), exc)
             return
         self.mission.offer_radio(uav, msg, header)
         self._relay_if_complete()
 
     def _on_transit_radio(self, uav: int, msg: TransitReport) -> None:
-        self.mission.offer_radio(uav, msg, conv.transit_header_from_msg(msg))
+        try:
+            header = conv.transit_header_from_msg(msg, *self.grid)
+        except ValueError as exc:
+            self.mission.refuse("radio", "malformed")
+            self.refusals.refuse(protocol.transit_out_topic(uav), exc)
+            return
+        self.mission.offer_radio(uav, msg, header)
         self._relay_if_complete()
 
     def _on_ground_radio(self, msg: GroundReport) -> None:
         try:
             header = conv.ground_header_from_msg(msg, *self.grid)
         except ValueError as exc:
-            self.get_logger().error(f"ignored a malformed station report: {exc}", throttle_duration_sec=5.0)
+            self.refusals.refuse(protocol.GROUND_RADIO_OUT_TOPIC, exc)
             return
         if int(msg.sender) != self.mission.ground_id:
             return
@@ -244,7 +252,7 @@ class WorldNode(Node):
             step, uav, control, revision, phase = conv.command_from_msg(msg)
         except ValueError as exc:
             self.mission.refuse("command", "malformed")
-            self.get_logger().error(f"ignored a malformed command: {exc}", throttle_duration_sec=5.0)
+            self.refusals.refuse(protocol.command_topic(topic_uav), exc)
             return
         if uav != topic_uav:
             self.mission.refuse("command", "on another UAV's topic")

@@ -353,6 +353,15 @@ class Mission(Generic[P]):
             return self._refuse_radio("not a live UAV")
         if sender in self._radios:
             return self._refuse_radio("a second message")
+        tw = self.transit_world
+        # Nobody can know of the pop-up before some UAV has sensed it, and the world knows when.
+        if (
+            isinstance(header, TransitHeader)
+            and header.knows_threat
+            and tw is not None
+            and (tw.detected_step is None or header.step < tw.detected_step)
+        ):
+            return self._refuse_radio("knows of a threat nobody has detected")
         self._radios[sender] = (payload, header)
         if isinstance(header, TransitHeader) and self.transit_world is not None:
             self.transit_world.radioed(sender, header.step, header.knows_threat)
