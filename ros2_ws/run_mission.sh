@@ -62,11 +62,27 @@ done
 export ROS_DOMAIN_ID="$domain"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 
-mkdir -p "$out/logs"
-rm -f "$out/results.json"
+# One mission per output folder: a second one into the same --out would mix their files.
+mkdir -p "$out"
+exec {outfd}>"$out/.lock"
+if ! flock -n "$outfd"; then
+  echo "run_mission.sh: another mission is writing into $out; give this one another --out" >&2
+  exit 2
+fi
+# The mission runs in a fresh folder and its files replace the previous results only once it
+# has succeeded: a failed or interrupted rerun never destroys what was there.
+run_dir="$(mktemp -d "$out/.run.XXXXXX")"
+mkdir -p "$run_dir/logs"
+# The mission's secret: every control message carries a tag under a key derived from it
+# (docs/ros.md, Authentication); nodes of other missions on the domain cannot forge one.
+keydir="$(mktemp -d)"
+chmod 700 "$keydir"
+key_file="$keydir/mission.key"
+python -c 'import sys; from pathlib import Path; from uav_coop_ros.auth import new_key_file; new_key_file(Path(sys.argv[1]))' "$key_file"
 pids=()
 cleanup() {
   trap - EXIT INT TERM
+  rm -rf "$keydir"
   for pid in ${pids[@]+"${pids[@]}"}; do kill -TERM -- "-$pid" 2>/dev/null || true; done
   for _ in $(seq 50); do
     alive=0
@@ -79,32 +95,33 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 
-world_args=(--scenario "$scenario" --out "$out" --deadline "$deadline" --pace "$pace")
+world_args=(--scenario "$scenario" --out "$run_dir" --deadline "$deadline" --pace "$pace" --key-file "$key_file")
 [ -n "$seed" ] && world_args+=(--seed "$seed")
 world_ros=()  # recorded in results.json
 [ -n "$planner" ] && world_ros+=(-p "planner:=$planner")
 [ -n "$teammates" ] && world_ros+=(-p "teammates:=$teammates")
 [ ${#world_ros[@]} -gt 0 ] && world_args+=(-- "${world_ros[@]}")
-uav_args=(--scenario "$scenario")
+uav_args=(--scenario "$scenario" --key-file "$key_file")
 [ -n "$planner" ] && uav_args+=(--planner "$planner")
 [ -n "$teammates" ] && uav_args+=(--teammates "$teammates")
 [ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
 
 started=$(date +%s.%N)
-setsid "$WS/start_world.sh" "${world_args[@]}" > "$out/logs/world.log" 2>&1 &
+setsid "$WS/start_world.sh" "${world_args[@]}" > "$run_dir/logs/world.log" 2>&1 &
 world_pid=$!
 pids+=("$world_pid")
 for ((i = 0; i < n; i++)); do
-  setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$out/logs/uav$i.log" 2>&1 &
+  setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$run_dir/logs/uav$i.log" 2>&1 &
   pids+=("$!")
 done
 station=""
 if [ "$ground" = yes ]; then
-  setsid "$WS/start_ground.sh" --scenario "$scenario" > "$out/logs/ground.log" 2>&1 &
+  setsid "$WS/start_ground.sh" --scenario "$scenario" --key-file "$key_file" > "$run_dir/logs/ground.log" 2>&1 &
   pids+=("$!")
   station=" + ground node"
 fi
-echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes$station; logs in $out/logs" >&2
+echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes$station; logs in $out/logs" \
+  "(in $run_dir/logs while it runs)" >&2
 echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2
 
 rc=0
@@ -120,7 +137,7 @@ if command -v timeout >/dev/null; then
       echo "run_mission.sh: the mission did not end within $timeout s; stopping it" >&2
       rc=1; break
     fi
-    if [ -f "$out/results.json" ]; then
+    if [ -f "$run_dir/results.json" ]; then
       [ -n "$written_at" ] || written_at=$(date +%s)
       if [ $(( $(date +%s) - written_at )) -ge 10 ]; then
         echo "run_mission.sh: the world wrote results.json but did not exit within 10 s (a Fast DDS shutdown" \
@@ -133,10 +150,21 @@ if command -v timeout >/dev/null; then
 fi
 if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
 wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
-if [ "$rc" != 0 ] || [ ! -f "$out/results.json" ]; then
-  echo "run_mission.sh: the world exited with status $rc; its log:" >&2
-  tail -20 "$out/logs/world.log" >&2
+if [ "$rc" != 0 ] || [ ! -f "$run_dir/results.json" ]; then
+  echo "run_mission.sh: the world exited with status $rc; its log (all logs in $run_dir/logs):" >&2
+  tail -20 "$run_dir/logs/world.log" >&2
+  echo "run_mission.sh: the previous results in $out, if any, are untouched" >&2
   exit "$(( rc == 0 ? 1 : rc ))"
 fi
-uavcoop report "$out/results.json" --scenario "$scenario" --out "$out"
+uavcoop report "$run_dir/results.json" --scenario "$scenario" --out "$run_dir" | sed "s#$run_dir#$out#g"
+# Only now do the new files replace the old: logs first, results.json last (each a rename).
+rm -rf "$out/logs.old"
+[ -d "$out/logs" ] && mv "$out/logs" "$out/logs.old"
+mv "$run_dir/logs" "$out/logs"
+rm -rf "$out/logs.old"
+for f in transit.png trajectories.png; do
+  if [ -f "$run_dir/$f" ]; then mv -f "$run_dir/$f" "$out/$f"; else rm -f "$out/$f"; fi  # no stale plot of another scenario
+done
+mv -f "$run_dir/results.json" "$out/results.json"
+rmdir "$run_dir" 2>/dev/null || true
 echo "  results: $out/results.json (process wall time $wall s)"

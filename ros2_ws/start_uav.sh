@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Start one UAV node (uav_agent) on the current ROS domain; usable alone, e.g. on its own host.
 #   ros2_ws/start_uav.sh ID [--scenario FILE|NAME] [--planner NAME] [--option KEY=VALUE ...]
-#                           [--teammates naive|olfo] [--publish-every N] [--seed N] [-- ROS_ARGS...]
+#                           [--teammates naive|olfo] [--publish-every N] [--seed N] [--key-file F]
+#                           [-- ROS_ARGS...]
 # The scenario must be the world's (the UAV reads only its public part).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -9,7 +10,7 @@ WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$WS/tools/args.sh"
 me=start_uav.sh
 if [ $# -lt 1 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
-  sed -n '2,5p' "$0" | sed 's/^# \{0,1\}//'; [ $# -ge 1 ] && exit 0 || exit 2
+  sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; [ $# -ge 1 ] && exit 0 || exit 2
 fi
 id="$1"; shift
 case "$id" in ''|*[!0-9]*) echo "$me: ID must be a UAV index (0, 1, ...), got '$id'" >&2; exit 2 ;; esac
@@ -26,6 +27,7 @@ while [ $# -gt 0 ]; do
     --teammates) v="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$v" naive olfo
                  params+=(-p "teammates:=$v"); shift 2 ;;
     --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
+    --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
     --) shift; break ;;
     *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -6,6 +6,8 @@
 #   need_seconds SCRIPT OPTION VALUE MIN a decimal number of seconds >= MIN (0 or a tiny epsilon)
 #   need_one_of SCRIPT OPTION VALUE A B  one of the listed words
 #   as_double VALUE                      the value as a ROS double parameter literal (2 -> 2.0)
+#   need_key_file SCRIPT FILE            a mission key file that exists and only its owner can read
+#   absolute PATH                        PATH made absolute (nodes may run from another folder)
 
 value_of() {
   local script="$1" option="$2"; shift 2
@@ -48,4 +50,15 @@ need_one_of() {
 
 as_double() {
   case "$1" in *.*) printf '%s' "$1" ;; *) printf '%s.0' "$1" ;; esac
+}
+
+need_key_file() {
+  if [ ! -f "$2" ]; then echo "$1: --key-file: no such file '$2'" >&2; exit 2; fi
+  if [ -n "$(find "$2" -maxdepth 0 -perm /077 2>/dev/null)" ]; then
+    echo "$1: --key-file: '$2' is readable by others; chmod 600 it" >&2; exit 2
+  fi
+}
+
+absolute() {
+  printf '%s/%s' "$(cd "$(dirname "$1")" && pwd)" "$(basename "$1")"
 }

@@ -177,8 +177,9 @@ def test_bad_parameters_are_refused_with_a_message(ros_context):
 def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ros_context):
     """The world's topics are not ordered against each other: a RadioDelivery may be taken
     before the Observation of its step. The agent must keep it, apply it after observing,
-    answer exactly one Command for the step, and skip a malformed message without losing
-    the good ones delivered with it."""
+    answer exactly one Command for the step. A delivery with a malformed message in it is not
+    the world's (the world relays only messages it has checked): it is refused whole, and the
+    world's own delivery is still taken."""
     scenario = load_scenario("default")
     agent = AgentNode(node_name="uav0", context=ros_context, parameter_overrides=[Parameter("uav_id", value=0)])
     driver = rclpy.create_node("test_world_side", context=ros_context)
@@ -204,7 +205,8 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         good = agent_conv.report_to_msg(teammate, stamp)
         bad = TeamMessage(sender=2, step=0, cell_x=0, cell_y=4)  # cell (0, 4) is not 1-based
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good, bad], stamp))
-        spin_until(lambda: len(agent.early) == 1, "the early delivery is kept")
+        delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good], stamp))
+        spin_until(lambda: len(agent.early) == 2, "the early deliveries are kept")
         assert commands == []  # nothing to answer before the observation
         spec = scenario.public.vehicles[0]
         me = VehicleState(0, spec.start, spec.heading)
@@ -213,9 +215,10 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
         assert [c.step for c in commands] == [0]
+        assert agent.refusals.total == 1  # the forged delivery, once replayed after the observation
         assert agent.agent.team[1].cell == (20, 30)  # the good message was applied
         assert agent.agent.belief.visited[20, 30]
-        assert agent.agent.reception[2].received == 0  # the malformed one was not
+        assert agent.agent.reception[2].received == 0  # nothing of the forged delivery was
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [], stamp))  # a repeat of step 0
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)

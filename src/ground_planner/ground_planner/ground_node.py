@@ -44,6 +44,7 @@ from uav_coop_msgs.msg import (
     ReferencePlan,
     TeamMessage,
 )
+from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
 from uav_coop_ros.refusals import Refusals
 
@@ -60,6 +61,13 @@ class GroundNode(Node):
         )
         self.declare_parameter(
             "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
+        )
+        self.declare_parameter(
+            "key_file",
+            "",
+            ParameterDescriptor(
+                description="the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"
+            ),
         )
         self.declare_parameter(
             "pareto_sweep",
@@ -82,6 +90,7 @@ class GroundNode(Node):
         self.n_uavs = n
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
+        self.keys = Keyring.from_parameter(self.get_parameter("key_file").value)
         self.last_step = -1
         self.phase = Observation.PHASE_TRANSIT if scenario.transit is not None else Observation.PHASE_SEARCH
         self.transit_station: TransitStation | None = None
@@ -118,7 +127,9 @@ class GroundNode(Node):
         solution = offline_plan(scenario)
         seconds = time.perf_counter() - t0
         stamp = sim_time(0, self.step_period)
-        self.plan_pub.publish(conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds))
+        self.plan_pub.publish(
+            self.keys.sign(conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds), PLAN_ROLE)
+        )
         for i, path in enumerate(solution.paths):
             self.path_pubs[i].publish(conv.reference_path_to_msg(path, stamp))
         survival = ", ".join(f"{s:.3f}" for s in solution.survival)
@@ -141,6 +152,9 @@ class GroundNode(Node):
 
     def _on_delivery(self, msg: RadioDelivery) -> None:
         assert self.station is not None  # subscribed only with a station
+        if not self.keys.verify(msg, GROUND_ROLE):
+            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, "auth_tag: not this mission's world")
+            return
         if msg.phase == Observation.PHASE_TRANSIT:
             if self.phase == Observation.PHASE_TRANSIT and self.transit_station is not None:
                 self._on_transit_delivery(msg)
@@ -161,7 +175,8 @@ class GroundNode(Node):
         for report in reports:
             self.station.receive(report)
         step = self.last_step + 1
-        self.radio_pub.publish(conv.ground_report_to_msg(self.station.transmit(step), sim_time(step, self.step_period)))
+        report = conv.ground_report_to_msg(self.station.transmit(step), sim_time(step, self.step_period))
+        self.radio_pub.publish(self.keys.sign(report, GROUND_ROLE))
 
     def _on_transit_delivery(self, msg: RadioDelivery) -> None:
         station = self.transit_station
@@ -186,16 +201,15 @@ class GroundNode(Node):
         step = self.last_step + 1
         stamp = sim_time(step, self.step_period)
         # seq = step: one packet per step, as the in-process runner numbers them
-        self.radio_pub.publish(
-            conv.transit_ground_report_to_msg(
-                self.station.station_id, step, step, self.station.cell, self.plan_packet, stamp
-            )
+        packet = conv.transit_ground_report_to_msg(
+            self.station.station_id, step, step, self.station.cell, self.plan_packet, stamp
         )
+        self.radio_pub.publish(self.keys.sign(packet, GROUND_ROLE))
 
     def _publish_replan(self, update: PlanUpdate, planning_ms: float) -> None:
         stamp = sim_time(update.planned_step, self.step_period)
         self.plan_packet = conv.plan_update_to_packet(update, planning_ms)
-        self.plan_pub.publish(conv.plan_update_to_msg(update, stamp, planning_ms))
+        self.plan_pub.publish(self.keys.sign(conv.plan_update_to_msg(update, stamp, planning_ms), PLAN_ROLE))
         for uav, path in update.paths.items():
             self.path_pubs[uav].publish(conv.reference_path_to_msg(path, stamp))
         threat = update.threats[0]
@@ -206,6 +220,9 @@ class GroundNode(Node):
         )
 
     def _on_status(self, msg: MissionStatus) -> None:
+        if not self.keys.verify(msg, STATUS_ROLE):
+            self.refusals.refuse(protocol.MISSION_STATUS_TOPIC, "auth_tag: not this mission's world")
+            return
         if msg.state == MissionStatus.STATE_DONE and not self.finished:
             heard = (
                 ""

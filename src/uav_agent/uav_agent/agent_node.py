@@ -12,6 +12,7 @@ import json
 import sys
 import time
 from dataclasses import replace
+from typing import Any
 
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
@@ -26,11 +27,11 @@ from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.search.planners import PlannerOptionError, available_planners
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.mission import search_scenario
+from uav_coop.sim.radio import TeamReport
 from uav_coop.sim.transit.agent import TransitAgent
 from uav_coop.sim.transit.planning import transit_foraging, transit_smoothing
 from uav_coop_msgs.msg import (
     Command,
-    GroundReport,
     Observation,
     RadioDelivery,
     ReferencePlan,
@@ -38,6 +39,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
     lockstep_publisher,
     lockstep_subscription,
@@ -103,6 +105,13 @@ class AgentNode(Node):
             ),
         )
         self.declare_parameter(
+            "key_file",
+            "",
+            ParameterDescriptor(
+                description="the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"
+            ),
+        )
+        self.declare_parameter(
             "markov_order",
             -1,
             ParameterDescriptor(
@@ -154,6 +163,8 @@ class AgentNode(Node):
         self.n_uavs = len(scenario.public.vehicles)
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
+        self.keys = Keyring.from_parameter(self.get_parameter("key_file").value)
+        self.role = uav_role(uav_id)
         self.observation_topic = protocol.observation_topic(uav_id)
         self.radio_in_topic = protocol.radio_in_topic(uav_id)
         self.teammates = teammates.policy
@@ -201,6 +212,9 @@ class AgentNode(Node):
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:
             return  # replans reach the UAV over the radio, through the lossy links
+        if not self.keys.verify(msg, PLAN_ROLE):
+            self.refusals.refuse(protocol.REFERENCE_PLAN_TOPIC, "auth_tag: not this mission's ground station")
+            return
         spec = self.scenario.transit
         assert spec is not None
         try:
@@ -234,6 +248,9 @@ class AgentNode(Node):
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
     def _on_observation(self, msg: Observation) -> None:
+        if not self.keys.verify(msg, self.role):
+            self.refusals.refuse(self.observation_topic, "auth_tag: not this mission's world")
+            return
         if msg.phase == Observation.PHASE_TRANSIT:
             self._on_transit_observation(msg)
             return
@@ -264,10 +281,10 @@ class AgentNode(Node):
             self.cpu_at_step0 = time.process_time()
         self.current_step = obs.step
         report = self.agent.observe(obs.step, obs.cell, obs.heading, obs.found_peak)
-        self.radio_pub.publish(conv.report_to_msg(report, self._stamp()))
+        self.radio_pub.publish(self.keys.sign(conv.report_to_msg(report, self._stamp()), self.role))
         early, self.early = self.early, []
         for delivery in early:
-            self._on_delivery(delivery)
+            self._on_delivery(delivery, verified=True)
 
     def _on_transit_observation(self, msg: Observation) -> None:
         try:
@@ -291,52 +308,53 @@ class AgentNode(Node):
         self.current_step = obs.step
         self.last_stamp = msg.header.stamp
         report = self.transit_agent.observe(obs.step, obs.pose, obs.arrived, obs.threat)
-        self.transit_pub.publish(conv.transit_report_to_msg(report, self._stamp()))
+        self.transit_pub.publish(self.keys.sign(conv.transit_report_to_msg(report, self._stamp()), self.role))
         early, self.early = self.early, []
         for delivery in early:
-            self._on_delivery(delivery)
+            self._on_delivery(delivery, verified=True)
 
     def _on_transit_delivery(self, msg: RadioDelivery) -> None:
         agent = self.transit_agent
         assert agent is not None
-        for k, report in enumerate(msg.transit_reports):
-            try:
-                agent.receive(conv.transit_report_from_msg(report, self.bounds))
-            except ValueError as exc:
-                self.refusals.refuse(self.radio_in_topic, f"transit_reports[{k}]: {exc}")
-        for packet in msg.news:  # no station: the replan every UAV has at once
-            try:
-                agent.receive_plan(conv.plan_update_from_packet(packet, self.bounds, broadcast=True), int(msg.step))
-            except ValueError as exc:
-                self.refusals.refuse(self.radio_in_topic, exc)
-                continue
+        # The world relays only messages it has checked: a delivery with any malformed part is
+        # not the world's, and is refused whole before any of it is used.
+        try:
+            reports = [conv.transit_report_from_msg(r, self.bounds) for r in msg.transit_reports]
+            news = [conv.plan_update_from_packet(p, self.bounds, broadcast=True) for p in msg.news]
+            plans = [
+                conv.plan_update_from_packet(plan, self.bounds)
+                for beacon in msg.ground_reports
+                for plan in beacon.plan
+                if plan.revision > agent.revision  # the plan it flies already is no news
+            ]
+        except ValueError as exc:
+            self.refusals.refuse(self.radio_in_topic, exc)
+            return
+        for report in reports:
+            agent.receive(report)
+        for update in news:  # no station: the replan every UAV has at once
+            agent.receive_plan(update, int(msg.step))
             self._publish_curve()
             self.get_logger().info(f"step {msg.step}: the pop-up threat is known to all; flying the replan")
-        for beacon in msg.ground_reports:
-            for plan in beacon.plan:
-                if plan.revision <= agent.revision:
-                    continue  # the plan it flies already: no need to convert it again
-                try:
-                    update = conv.plan_update_from_packet(plan, self.bounds)
-                except ValueError as exc:
-                    self.refusals.refuse(self.radio_in_topic, exc)
-                    continue
-                before = agent.revision
-                agent.receive_plan(update, int(msg.step))
-                if agent.revision != before:
-                    self._publish_curve()
-                    self.get_logger().info(
-                        f"step {msg.step}: took the station's plan revision {agent.revision} "
-                        f"(planned at step {update.planned_step})"
-                    )
+        for update in plans:
+            before = agent.revision
+            agent.receive_plan(update, int(msg.step))
+            if agent.revision != before:
+                self._publish_curve()
+                self.get_logger().info(
+                    f"step {msg.step}: took the station's plan revision {agent.revision} "
+                    f"(planned at step {update.planned_step})"
+                )
         if msg.step == self.current_step and self.planned_step < msg.step:
             self.planned_step = msg.step
             turn = agent.decide()
-            self.command_pub.publish(
-                conv.transit_command_to_msg(self.uav_id, self.current_step, turn, agent.revision, self._stamp())
-            )
+            command = conv.transit_command_to_msg(self.uav_id, self.current_step, turn, agent.revision, self._stamp())
+            self.command_pub.publish(self.keys.sign(command, self.role))
 
-    def _on_delivery(self, msg: RadioDelivery) -> None:
+    def _on_delivery(self, msg: RadioDelivery, verified: bool = False) -> None:
+        if not verified and not self.keys.verify(msg, self.role):
+            self.refusals.refuse(self.radio_in_topic, "auth_tag: not this mission's world")
+            return
         if msg.receiver != self.uav_id:
             self.refusals.refuse(
                 self.radio_in_topic, f"RadioDelivery.receiver: {msg.receiver} on UAV {self.uav_id}'s topic"
@@ -360,17 +378,21 @@ class AgentNode(Node):
             self._on_transit_delivery(msg)
             return
         # A late delivery still informs the belief. The relay's order: sent step, then sender
-        # (the ground station, id N, after the UAVs), as in the in-process runner.
-        arrivals = [(int(m.step), int(m.sender), k, m) for k, m in enumerate(msg.messages)]
-        arrivals += [(int(g.step), int(g.sender), k, g) for k, g in enumerate(msg.ground_reports)]
+        # (the ground station, id N, after the UAVs), as in the in-process runner. A delivery
+        # with any malformed part is not the world's: refused whole, before any of it is used.
+        try:
+            reports = [conv.report_from_msg(m, self.bounds) for m in msg.messages]
+            beacons = [conv.ground_report_from_msg(g, self.bounds) for g in msg.ground_reports]
+        except ValueError as exc:
+            self.refusals.refuse(self.radio_in_topic, exc)
+            return
+        arrivals: list[tuple[int, int, int, Any]] = [(r.step, r.sender, k, r) for k, r in enumerate(reports)]
+        arrivals += [(g.step, g.sender, k, g) for k, g in enumerate(beacons)]
         for _, _, _, radio in sorted(arrivals, key=lambda a: a[:3]):
-            try:
-                if isinstance(radio, GroundReport):
-                    self.agent.receive_ground(conv.ground_report_from_msg(radio, self.bounds))
-                else:
-                    self.agent.receive(conv.report_from_msg(radio, self.bounds))
-            except ValueError as exc:
-                self.refusals.refuse(self.radio_in_topic, exc)
+            if isinstance(radio, TeamReport):
+                self.agent.receive(radio)
+            else:
+                self.agent.receive_ground(radio)
         if msg.step == self.current_step and self.planned_step < msg.step:
             self.planned_step = msg.step  # plan once per step
             self._plan()
@@ -378,7 +400,7 @@ class AgentNode(Node):
     def _plan(self) -> None:
         plan = self.agent.decide()
         stamp = self._stamp()
-        self.command_pub.publish(conv.command_to_msg(plan, self.current_step, stamp))
+        self.command_pub.publish(self.keys.sign(conv.command_to_msg(plan, self.current_step, stamp), self.role))
         if self.publish_every and self.current_step % self.publish_every == 0:
             self.belief_pub.publish(conv.belief_to_msg(self.agent.belief, stamp))
             self.plan_pub.publish(conv.plan_to_msg(plan, stamp))

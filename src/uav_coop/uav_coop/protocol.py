@@ -91,6 +91,10 @@ def plan_topic(uav_id: int) -> str:
 #: ``header.frame_id`` of every lock-step message.
 FRAME_ID = "map"
 
+#: Bytes of the ``auth_tag`` every control message ends with (a truncated HMAC-SHA256); the
+#: radio's size models charge them, with or without a mission key.
+AUTH_TAG_BYTES = 16
+
 
 class _CdrSize:
     """Running offset of a CDR body (XCDR1, as Fast DDS sends ROS 2 messages): each primitive
@@ -127,6 +131,7 @@ class _CdrSize:
         self.put(4, 2)  # goal_x, goal_y
         self.sequence(4, n_plan)  # plan_x
         self.sequence(4, n_plan)  # plan_y
+        self.put(1, AUTH_TAG_BYTES)  # auth_tag
 
 
 def team_message_size(n_sensed: int, n_plan: int, frame_id: str = FRAME_ID) -> int:
@@ -176,6 +181,7 @@ def ground_report_size(relayed: list[tuple[int, int]], plan: PlanShape | None = 
         cdr.put(4)  # threats: length
         for _ in range(plan.n_threats):
             cdr.put(8, 4)
+    cdr.put(1, AUTH_TAG_BYTES)  # auth_tag
     return 4 + cdr.offset
 
 
@@ -192,6 +198,7 @@ def transit_report_size(with_threat: bool, frame_id: str = FRAME_ID) -> int:
     cdr.put(4)  # threat: length
     if with_threat:
         cdr.put(8, 4)
+    cdr.put(1, AUTH_TAG_BYTES)  # auth_tag
     return 4 + cdr.offset
 
 

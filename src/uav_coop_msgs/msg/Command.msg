@@ -11,3 +11,5 @@ uint8 phase                 # Observation.PHASE_*: which of the controls below a
 float64 turn_rad            # transit: heading change over step k, rad, counter-clockwise
                             #   positive; |turn_rad| <= speed / min_turn_radius, else saturated
 uint32 plan_revision        # transit: the revision of the reference plan the UAV flies
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

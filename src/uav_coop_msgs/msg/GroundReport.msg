@@ -13,3 +13,5 @@ TeamMessage[] relayed       # the UAV reports heard since the previous transmiss
 uint8 phase                 # Observation.PHASE_*
 PlanPacket[<=1] plan        # transit phase: the station's current plan once it has replanned,
                             #   in every packet (a lost packet is made good by the next one)
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

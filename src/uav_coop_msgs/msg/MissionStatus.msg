@@ -14,3 +14,5 @@ uint16[] live_uavs          # ids of UAVs answering in time
 uint16[] lost_uavs          # ids marked lost (missed too many deadlines in a row)
 uint32 late_commands        # commands that arrived after their step's deadline
 uint8 phase                 # Observation.PHASE_*: transit (ingress) or search
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

@@ -16,3 +16,5 @@ uint8 phase                 # Observation.PHASE_*
 TransitReport[] transit_reports  # transit phase: the delivered UAV reports, in sender order
 PlanPacket[] news           # transit without a ground station: at most one, the replan after the
                             #   pop-up threat's detection, which every UAV has at once (no radio)
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

@@ -14,3 +14,5 @@ uint32 planned_step         # the transit step at which it was planned (0: befor
 float64 planning_ms         # wall time the planner took, ms (the replan latency)
 uint16[] uav_ids            # the UAV of each path, λ, J and survival above (a replan leaves out
                             #   the UAVs that have arrived)
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

@@ -15,3 +15,5 @@ int32 goal_x                # announced plan: the goal of the sender's last plan
 int32 goal_y                #   (0, 0: no plan announced yet)
 int32[] plan_x              # announced plan: its planned cells after the current one, 1-based
 int32[] plan_y
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

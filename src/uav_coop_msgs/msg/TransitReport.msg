@@ -10,3 +10,5 @@ float64 y
 float64 heading_rad         # counter-clockwise from +x
 bool arrived                # within the arrival radius of its goal: it flies no more
 Threat[<=1] threat          # the pop-up threat the sender knows of, if any
+uint8[16] auth_tag          # HMAC-SHA256 over this message with auth_tag zeroed, its first 16 bytes, under
+                            #   the key of the link it travels (docs/ros.md, Authentication); zeros: no key

@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
 from ground_planner.conversions import plan_update_to_packet
+from uav_agent import conversions as agent_conv
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, Stage, StepStart
@@ -35,6 +36,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros.auth import GROUND_ROLE, STATUS_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
     Param,
     declare,
@@ -77,6 +79,7 @@ PARAMETERS = (
         "stats_every", 10, "publish per-link stats and ground-truth markers every N steps (and at the end)", 1, 10**5
     ),
     Param("pace_s", 0.0, "least wall seconds per step, to watch a mission live; 0: as fast as it goes", 0.0, 3600.0),
+    Param("key_file", "", "the mission's key file (64 hex digits, readable by its owner only); empty: no tags"),
     Param("stay_up", False, "keep the node (and its latched topics) up after the mission ends"),
 )
 
@@ -103,6 +106,8 @@ class WorldNode(Node):
         self.n = n = self.mission.n
         self.grid = (scenario.public.width, scenario.public.height)
         self.refusals = Refusals(self.get_logger())  # the counts that matter are the engine's
+        self.bounds = agent_conv.Bounds.of(scenario)
+        self.keys = Keyring.from_parameter(v["key_file"])
 
         latched, pub = qos_profile(protocol.LATCHED), self.create_publisher
         self.observation_pubs = [lockstep_publisher(self, Observation, protocol.observation_topic(i)) for i in range(n)]
@@ -185,13 +190,15 @@ class WorldNode(Node):
         stamp = self._stamp()
         # The observations first: they start the UAVs' work; the bookkeeping below overlaps it.
         for obs in (*start.farewells, *start.observations):
-            self.observation_pubs[obs.uav].publish(conv.observation_to_msg(obs, stamp))
+            self.observation_pubs[obs.uav].publish(
+                self.keys.sign(conv.observation_to_msg(obs, stamp), uav_role(obs.uav))
+            )
         self.clock_pub.publish(Clock(clock=stamp))
         if phase_before != m.phase and m.transit_record is not None:
             for obs in start.farewells:
                 self.get_logger().warning(f"UAV {obs.uav} did not reach its ingress point: out of the mission")
             self.get_logger().info(f"{m.transit_result().summary()}; search begins")
-        self.status_pub.publish(conv.mission_status_to_msg(m, stamp))
+        self.status_pub.publish(self.keys.sign(conv.mission_status_to_msg(m, stamp), STATUS_ROLE))
         if m.done:
             self._finish()
             return
@@ -200,8 +207,20 @@ class WorldNode(Node):
         if m.step > 0 and m.step % self.stats_every == 0:
             self._publish_stats(stamp)
 
+    def _authentic(self, msg: Any, role: str, what: str, topic: str) -> bool:
+        """Whether ``msg`` carries its link's tag; if not, it is refused and counted."""
+        if self.keys.verify(msg, role):
+            return True
+        self.mission.refuse(what, "not authenticated")
+        self.refusals.refuse(topic, f"auth_tag: not this mission's {role}")
+        return False
+
     def _on_radio(self, uav: int, msg: TeamMessage) -> None:
+        if not self._authentic(msg, uav_role(uav), "radio", protocol.radio_out_topic(uav)):
+            return
         try:
+            # Every field as a UAV reads it: the world relays only messages a UAV can take.
+            agent_conv.report_from_msg(msg, self.bounds)
             header = conv.report_header_from_msg(msg, *self.grid)
         except ValueError as exc:
             self.mission.refuse("radio", "malformed")
@@ -211,6 +230,8 @@ class WorldNode(Node):
         self._relay_if_complete()
 
     def _on_transit_radio(self, uav: int, msg: TransitReport) -> None:
+        if not self._authentic(msg, uav_role(uav), "radio", protocol.transit_out_topic(uav)):
+            return
         try:
             header = conv.transit_header_from_msg(msg, *self.grid)
         except ValueError as exc:
@@ -221,7 +242,12 @@ class WorldNode(Node):
         self._relay_if_complete()
 
     def _on_ground_radio(self, msg: GroundReport) -> None:
+        if not self._authentic(msg, GROUND_ROLE, "radio", protocol.GROUND_RADIO_OUT_TOPIC):
+            return
         try:
+            agent_conv.ground_report_from_msg(msg, self.bounds)
+            for plan in msg.plan:
+                agent_conv.plan_update_from_packet(plan, self.bounds)
             header = conv.ground_header_from_msg(msg, *self.grid)
         except ValueError as exc:
             self.refusals.refuse(protocol.GROUND_RADIO_OUT_TOPIC, exc)
@@ -241,13 +267,16 @@ class WorldNode(Node):
         phase = PHASE_CODE[got.phase]
         news = None if got.news is None else plan_update_to_packet(got.news, 0.0)
         for uav, messages in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
-            self.radio_in_pubs[uav].publish(conv.radio_delivery_to_msg(got.step, uav, messages, stamp, phase, news))
+            delivery = conv.radio_delivery_to_msg(got.step, uav, messages, stamp, phase, news)
+            self.radio_in_pubs[uav].publish(self.keys.sign(delivery, uav_role(uav)))
         if got.to_station is not None and self.mission.ground_id is not None:
             delivery = conv.radio_delivery_to_msg(got.step, self.mission.ground_id, got.to_station, stamp, phase)
-            self.ground_in_pub.publish(delivery)
+            self.ground_in_pub.publish(self.keys.sign(delivery, GROUND_ROLE))
         self.deadline = time.monotonic() + self.deadline_s
 
     def _on_command(self, topic_uav: int, msg: Command) -> None:
+        if not self._authentic(msg, uav_role(topic_uav), "command", protocol.command_topic(topic_uav)):
+            return
         try:
             step, uav, control, revision, phase = conv.command_from_msg(msg)
         except ValueError as exc:

@@ -1,0 +1,155 @@
+"""Hostile messages into every node, from a fuzzer: an honest message with one field (or one
+nested element) replaced by anything its type carries on the wire (``hostile.mutate``).
+
+For each of at least 1,000 messages per node: the node's callback never raises, and a
+message it refuses (counted) leaves its state exactly as it was. Messages that happen to
+stay valid may change the state: they are what an honest peer could have sent."""
+
+from __future__ import annotations
+
+import pytest
+import rclpy
+from hostile import mutate
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rclpy.parameter import Parameter
+
+from ground_planner.ground_node import GroundNode
+from uav_agent import conversions as agent_conv
+from uav_agent.agent_node import AgentNode
+from uav_coop.sim.mission import SearchObservation
+from uav_coop.sim.radio import TeamReport
+from uav_coop_msgs.msg import Command
+from uav_coop_ros.node_tools import sim_time
+from world_sim import conversions as world_conv
+from world_sim.world_node import WorldNode
+
+FUZZ = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def team_msg(sender: int, step: int, seq: int | None = None):
+    sensed = (((sender + 3, 5), None), ((sender + 4, 5), None))
+    report = TeamReport(
+        sender, step if seq is None else seq, step, (sender + 3, 5), 2, sensed, (9, 9), ((4, 6), (5, 7))
+    )
+    return agent_conv.report_to_msg(report, sim_time(step, 1.0))
+
+
+# --- a UAV -------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def uav(context):
+    node = AgentNode(
+        node_name="fuzzed_uav1",
+        context=context,
+        parameter_overrides=[Parameter("uav_id", value=1), Parameter("scenario", value="default")],
+    )
+    node._on_observation(world_conv.observation_to_msg(SearchObservation(1, 0, (49, 0), 3, None), sim_time(0, 1.0)))
+    assert node.current_step == 0
+    yield node
+    node.destroy_node()
+
+
+def uav_state(node: AgentNode):
+    a = node.agent
+    return (
+        node.current_step,
+        node.planned_step,
+        len(node.early),
+        node.finished,
+        a.belief.visited.tobytes(),
+        tuple(a.belief.remaining_peaks),
+        repr(sorted(a.team.items())),
+        repr(sorted(a.reception.items())),
+    )
+
+
+@FUZZ
+@given(data=st.data(), kind=st.sampled_from(["observation", "delivery"]))
+def test_a_uav_survives_hostile_observations_and_deliveries_and_refusals_change_nothing(uav, data, kind):
+    k = uav.current_step
+    if kind == "observation":
+        cell = uav.agent.team[1].cell
+        honest = world_conv.observation_to_msg(SearchObservation(1, k + 1, cell, 3, None), sim_time(k + 1, 1.0))
+        callback = uav._on_observation
+    else:
+        honest = world_conv.radio_delivery_to_msg(k, 1, [team_msg(0, k), team_msg(2, k)], sim_time(k, 1.0))
+        callback = uav._on_delivery
+    msg = mutate(honest, data)
+    refused, before = uav.refusals.total, uav_state(uav)
+    callback(msg)
+    if uav.refusals.total > refused:
+        assert uav_state(uav) == before
+
+
+# --- the ground station -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def station(context):
+    node = GroundNode(
+        node_name="fuzzed_ground", context=context, parameter_overrides=[Parameter("scenario", value="relay")]
+    )
+    yield node
+    node.destroy_node()
+
+
+def station_state(node: GroundNode):
+    s = node.station
+    assert s is not None
+    return (node.last_step, repr(s))  # the station is a dataclass: its repr is its whole state
+
+
+@FUZZ
+@given(data=st.data())
+def test_the_station_survives_hostile_uplinks_and_refusals_change_nothing(station, data):
+    k = station.last_step + 1
+    honest = world_conv.radio_delivery_to_msg(k, 4, [team_msg(0, k), team_msg(3, k)], sim_time(k, 1.0))
+    msg = mutate(honest, data)
+    refused, before = station.refusals.total, station_state(station)
+    station._on_delivery(msg)
+    if station.refusals.total > refused:
+        after = station_state(station)
+        # One bad report in an uplink is refused and the rest repeated: the step moves on.
+        assert after == before or (after[0] == msg.step and len(msg.messages) > 0)
+
+
+# --- the world ----------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def world(context):
+    node = WorldNode(context=context, parameter_overrides=[Parameter("scenario", value="default")])
+    node.mission.begin_step()  # step 0, waiting for the UAVs' radio messages
+    yield node
+    node.destroy_node()
+
+
+def world_state(node: WorldNode):
+    m = node.mission
+    return (m.step, m.stage, sorted(m._radios), sorted(m._commands.items()), sorted(m.lost), m.world.step)
+
+
+@FUZZ
+@given(data=st.data(), kind=st.sampled_from(["radio", "command"]), uav=st.integers(0, 3))
+def test_the_world_survives_hostile_radio_and_commands_and_refusals_change_nothing(world, data, kind, uav):
+    m = world.mission
+    if kind == "radio":
+        msg = mutate(team_msg(uav, m.step, seq=0), data)
+        callback = world._on_radio
+    else:
+        msg = mutate(Command(step=m.step, uav_id=uav, wanted_heading_deg=90, phase=0), data)
+        callback = world._on_command
+    refused, before = sum(m.refused.values()), world_state(world)
+    callback(uav, msg)
+    if sum(m.refused.values()) > refused:
+        assert world_state(world) == before
