@@ -15,6 +15,8 @@ CORE = Path(__file__).resolve().parents[2] / "src" / "uav_coop" / "uav_coop"
 #: and lower layers' modules.
 LAYER = {
     "protocol": 0,
+    "outputs": 0,
+    "safe_yaml": 0,
     "search": 1,
     "comms": 1,
     "estimation": 1,

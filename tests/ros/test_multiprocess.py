@@ -321,9 +321,12 @@ def test_ctrl_c_stops_every_child(tmp_path):
         # suite itself runs as a background job (which ignores it), as a terminal's Ctrl-C would.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    world_log = tmp_path / "out" / "logs" / "world.log"
+
+    def started() -> bool:  # the mission runs in a fresh folder of its own inside --out
+        return any("starting" in log.read_text() for log in (tmp_path / "out").glob(".run.*/logs/world.log"))
+
     end = time.monotonic() + 60
-    while time.monotonic() < end and not (world_log.exists() and "starting" in world_log.read_text()):
+    while time.monotonic() < end and not started():
         time.sleep(0.1)
     assert len(processes_mentioning(f"scenario:={scenario}")) == 5  # the world and 4 UAVs are up
     proc.send_signal(signal.SIGINT)
@@ -333,3 +336,4 @@ def test_ctrl_c_stops_every_child(tmp_path):
         time.sleep(0.1)
     assert processes_mentioning(f"scenario:={scenario}") == []
     assert "interrupted" in proc.stderr.read()
+    assert not (tmp_path / "out" / "results.json").exists()  # an interrupted mission is no result

@@ -36,7 +36,17 @@ def ros_context():
     rclpy.try_shutdown(context=ctx)
 
 
-def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0, ground=False):
+def fly(
+    ctx,
+    scenario_ref,
+    n,
+    world_params=(),
+    agent_params=(),
+    deadline_s=120.0,
+    ground=False,
+    ground_params=(),
+    extra_nodes=(),
+):
     world = WorldNode(
         context=ctx,
         parameter_overrides=[
@@ -58,9 +68,11 @@ def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0
         for i in range(n)
     ]
     if ground:
-        agents.append(GroundNode(context=ctx, parameter_overrides=[Parameter("scenario", value=scenario_ref)]))
+        agents.append(
+            GroundNode(context=ctx, parameter_overrides=[Parameter("scenario", value=scenario_ref), *ground_params])
+        )
     executor = SingleThreadedExecutor(context=ctx)
-    for node in (world, *agents):
+    for node in (world, *agents, *extra_nodes):
         executor.add_node(node)
     end = time.monotonic() + deadline_s
     while not world.done and time.monotonic() < end:
@@ -69,6 +81,8 @@ def fly(ctx, scenario_ref, n, world_params=(), agent_params=(), deadline_s=120.0
     for _ in range(20):  # let the agents take their last observation
         executor.spin_once(timeout_sec=0.01)
     finished = [a.finished for a in agents]
+    for node in extra_nodes:
+        executor.remove_node(node)
     for node in (world, *agents):
         executor.remove_node(node)
         node.destroy_node()

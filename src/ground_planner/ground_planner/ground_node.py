@@ -45,7 +45,14 @@ from uav_coop_msgs.msg import (
     TeamMessage,
 )
 from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
-from uav_coop_ros.node_tools import lockstep_publisher, lockstep_subscription, qos_profile, run_node, sim_time
+from uav_coop_ros.node_tools import (
+    PeerWatch,
+    lockstep_publisher,
+    lockstep_subscription,
+    qos_profile,
+    run_node,
+    sim_time,
+)
 from uav_coop_ros.refusals import Refusals
 
 
@@ -96,6 +103,8 @@ class GroundNode(Node):
         self.transit_station: TransitStation | None = None
         self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
         self.finished = False
+        # Started by hand or not, the station leaves when its world does.
+        self.world_watch = PeerWatch(self, protocol.MISSION_STATUS_TOPIC, self._world_gone)
         latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
         self.station: GroundStation[TeamMessage] | None = None
@@ -218,6 +227,11 @@ class GroundNode(Node):
             f"{threat.centre[1] + 1:g}); replanned {len(update.paths)} UAVs in {planning_ms:.1f} ms (revision "
             f"{update.revision}), radioing it in every packet"
         )
+
+    def _world_gone(self) -> None:
+        if not self.finished:
+            self.get_logger().warning("the world is gone (nothing publishes /mission_status): leaving")
+            self.finished = True
 
     def _on_status(self, msg: MissionStatus) -> None:
         if not self.keys.verify(msg, STATUS_ROLE):

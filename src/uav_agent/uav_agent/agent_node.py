@@ -41,6 +41,7 @@ from uav_coop_msgs.msg import (
 )
 from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
+    PeerWatch,
     lockstep_publisher,
     lockstep_subscription,
     qos_profile,
@@ -196,6 +197,9 @@ class AgentNode(Node):
         # not ordered against each other.
         self.early: list[RadioDelivery] = []
         self.finished = False
+        # A UAV started by hand must not outlive its world: no world on its observation topic
+        # for a few seconds (stopped, killed, or gone with its host) ends it.
+        self.world_watch = PeerWatch(self, self.observation_topic, self._world_gone)
         self.get_logger().info(
             f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}, teammates {teammates.policy}"
         )
@@ -408,6 +412,11 @@ class AgentNode(Node):
             for view in views:
                 self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
             self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, self.current_step, stamp))
+
+    def _world_gone(self) -> None:
+        if not self.finished:
+            self.get_logger().warning(f"the world is gone (nothing publishes {self.observation_topic}): leaving")
+            self._finish()
 
     def _hold(self, msg: RadioDelivery) -> None:
         if len(self.early) >= MAX_EARLY:

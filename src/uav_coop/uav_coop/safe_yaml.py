@@ -42,32 +42,32 @@ class _BoundedLoader(yaml.SafeLoader):
     # quadratic bookkeeping of deeply nested flow collections) can run away.
     def fetch_flow_sequence_start(self) -> None:
         self._flow_guard()
-        super().fetch_flow_sequence_start()  # type: ignore[misc]
+        super().fetch_flow_sequence_start()
 
     def fetch_flow_mapping_start(self) -> None:
         self._flow_guard()
-        super().fetch_flow_mapping_start()  # type: ignore[misc]
+        super().fetch_flow_mapping_start()
 
     def _flow_guard(self) -> None:
-        if self.flow_level >= self.limits.max_depth:  # type: ignore[attr-defined]
-            mark = self.get_mark()  # type: ignore[attr-defined]
+        if self.flow_level >= self.limits.max_depth:
+            mark = self.get_mark()
             raise YamlLimitError(
                 f"line {mark.line + 1}, column {mark.column + 1}: nested deeper than {self.limits.max_depth} levels"
             )
 
-    def compose_node(self, parent: Node | None, index: Any) -> Node:  # type: ignore[override]
+    def compose_node(self, parent: Node | None, index: Any) -> Node | None:
         self._depth += 1
         try:
             if self._depth > self.limits.max_depth:
-                mark = self.peek_event().start_mark  # type: ignore[attr-defined]
+                mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
                 raise YamlLimitError(
                     f"line {mark.line + 1}, column {mark.column + 1}: nested deeper than {self.limits.max_depth} levels"
                 )
-            return super().compose_node(parent, index)  # type: ignore[no-any-return]
+            return super().compose_node(parent, index)
         finally:
             self._depth -= 1
 
-    def compose_document(self) -> Node | None:  # type: ignore[override]
+    def compose_document(self) -> Node | None:
         node = super().compose_document()
         if node is not None:
             self._check(node)

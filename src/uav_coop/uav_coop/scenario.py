@@ -490,7 +490,7 @@ def _parse_teammates(raw: Any, check: _Checker) -> TeammateModel:
             numbers = [check.number(v, f"teammates.thresholds[{i}]", positive=True) for i, v in enumerate(values)]
             if all(n is not None for n in numbers):
                 if any(b <= a for a, b in itertools.pairwise(numbers)):  # type: ignore[operator]
-                    check.fail("teammates.thresholds", f"must increase strictly, got {_describe(values)}")
+                    check.fail("teammates.thresholds", f"must increase strictly, got {values}")  # at most 32 items
                 else:
                     thresholds = tuple(float(n) for n in numbers)  # type: ignore[arg-type]
     max_order = check.integer(

@@ -134,3 +134,35 @@ def run_node(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+class PeerWatch:
+    """Notices when the node a topic comes from is gone: once it has had a publisher, no
+    publisher for ``grace_s`` wall seconds calls ``on_gone`` (once). Checked on the steady
+    clock, so it works whatever the node's clock is (``use_sim_time`` included); a node
+    started before its peer simply waits for it."""
+
+    def __init__(self, node: Node, topic: str, on_gone: Callable[[], None], grace_s: float = 3.0) -> None:
+        from rclpy.clock import Clock, ClockType
+
+        self.node, self.topic, self.on_gone, self.grace_s = node, topic, on_gone, grace_s
+        self.seen = False
+        self.silent_since: float | None = None
+        self.fired = False
+        self._clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = node.create_timer(0.5, self.check, clock=self._clock)
+
+    def check(self) -> None:
+        if self.fired:
+            return
+        now = self._clock.now().nanoseconds * 1e-9
+        if self.node.count_publishers(self.topic) > 0:
+            self.seen, self.silent_since = True, None
+            return
+        if not self.seen:
+            return
+        if self.silent_since is None:
+            self.silent_since = now
+        elif now - self.silent_since >= self.grace_s:
+            self.fired = True
+            self.on_gone()

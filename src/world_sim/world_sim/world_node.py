@@ -23,6 +23,7 @@ from visualization_msgs.msg import MarkerArray
 from ground_planner.conversions import plan_update_to_packet
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
+from uav_coop.outputs import OutputError
 from uav_coop.scenario import ScenarioError, load_scenario
 from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, Stage, StepStart
 from uav_coop.sim.results import MissionResult
@@ -319,7 +320,10 @@ class WorldNode(Node):
         result = m.result()
         self.result = result
         if self.out_dir is not None:
-            result.write(self.out_dir / "results.json")
+            try:
+                result.write(self.out_dir / "results.json")
+            except OutputError as exc:  # a full disk: the mission is lost, but said so, and no half file
+                self.get_logger().error(f"could not write the mission's results: {exc}")
         self.get_logger().info(
             f"mission over at step {m.world.step}: {len(m.world.found_step)}/{len(self.scenario.truth.targets)}"
             f" targets, credits {m.world.credits}, lost UAVs {sorted(m.lost) or 'none'}"

@@ -15,6 +15,7 @@ import sys
 from uav_coop import __version__
 from uav_coop.cli import check, montecarlo, planners, report, run, transit
 from uav_coop.cli.common import EXIT_USAGE, UsageError, load_plugins
+from uav_coop.outputs import OutputError
 from uav_coop.scenario import ScenarioError
 from uav_coop.search.planners import PlannerOptionError
 
@@ -53,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args))
     except ScenarioError as exc:
         print(f"uavcoop: {exc}", file=sys.stderr)
-    except (UsageError, PlannerOptionError, KeyError) as exc:
+    except (UsageError, PlannerOptionError, KeyError, OutputError) as exc:
         message = exc.args[0] if exc.args else str(exc)
         print(f"uavcoop: error: {message}", file=sys.stderr)
     except KeyboardInterrupt:

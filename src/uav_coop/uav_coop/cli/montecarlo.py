@@ -8,17 +8,18 @@ import os
 import sys
 import time
 from dataclasses import asdict
-from pathlib import Path
 from typing import Any
 
 from uav_coop.cli.common import UsageError, parse_numbers, parse_option, seed, workers
+from uav_coop.outputs import out_lock, prepare_out
 from uav_coop.scenario import load_scenario
 from uav_coop.search.planners import available_planners, create_planner
 
 
 def _workers(args: argparse.Namespace, missions: int) -> int:
-    # More processes than missions only costs forks; results never depend on the count.
-    return max(1, min(args.workers or os.cpu_count() or 1, missions))
+    # More processes than cores or missions only costs forks; results never depend on it.
+    cores = os.cpu_count() or 1
+    return max(1, min(args.workers or cores, cores, missions))
 
 
 def comms_sweep(args: argparse.Namespace) -> int:
@@ -43,6 +44,7 @@ def comms_sweep(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.planners) * len(config.policies)
     pool = _workers(args, n)
+    out = prepare_out(args.out)
     print(
         f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
         f"{len(config.losses)} loss levels x {len(config.planners)} planners x {len(config.policies)} policies "
@@ -50,9 +52,15 @@ def comms_sweep(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     t0 = time.perf_counter()
-    rows = cs.run_comms_study(base, config, workers=pool, progress=not args.quiet)
-    meta = {"scenario": base.name, "workers": pool, "wall_seconds": round(time.perf_counter() - t0, 2), "missions": n}
-    written = cs.write_outputs(Path(args.out), rows, config, meta, plots=not args.no_plots)
+    with out_lock(out):
+        rows = cs.run_comms_study(base, config, workers=pool, progress=not args.quiet)
+        meta = {
+            "scenario": base.name,
+            "workers": pool,
+            "wall_seconds": round(time.perf_counter() - t0, 2),
+            "missions": n,
+        }
+        written = cs.write_outputs(out, rows, config, meta, plots=not args.no_plots)
     print(cs.summary_markdown(cs.summarise(rows), asdict(config)))
     for path in written:
         print(f"wrote {path}")
@@ -89,17 +97,19 @@ def command(args: argparse.Namespace) -> int:
     mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
     missions = args.configs * len(levels) * len(planners)
     pool = _workers(args, missions)
+    out = prepare_out(args.out)
     print(
         f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
         f"= {missions} missions on {pool} worker(s)",
         file=sys.stderr,
     )
     t0 = time.perf_counter()
-    rows = mc.run_montecarlo(base, config, workers=pool, progress=not args.quiet)
-    wall = time.perf_counter() - t0
-    summary = mc.summarise(rows, seed=config.seed)
-    meta = mc.config_meta(base, config, pool, wall, missions, rows)
-    written = mc.write_outputs(Path(args.out), rows, summary, meta, plots=not args.no_plots)
+    with out_lock(out):
+        rows = mc.run_montecarlo(base, config, workers=pool, progress=not args.quiet)
+        wall = time.perf_counter() - t0
+        summary = mc.summarise(rows, seed=config.seed)
+        meta = mc.config_meta(base, config, pool, wall, missions, rows)
+        written = mc.write_outputs(out, rows, summary, meta, plots=not args.no_plots)
     print(mc.summary_markdown(summary, meta))
     for path in written:
         print(f"wrote {path}")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from uav_coop.cli.common import check_planner, parse_option, seed
 from uav_coop.cli.report import mission_summary_lines, transit_plot
 from uav_coop.model import Scenario
+from uav_coop.outputs import out_lock, prepare_out
 from uav_coop.scenario import BUILTIN_SCENARIOS, load_scenario
 from uav_coop.search.planners import available_planners, create_planner
 from uav_coop.sim.results import MissionResult
@@ -45,14 +45,17 @@ def command(args: argparse.Namespace) -> int:
     from uav_coop.studies.plots import trajectory_plot
 
     scenario, planner, options = prepare(args)
-    out = Path(args.out)
-    result, search = fly(scenario, planner, options)
-    result.write(out / "results.json")
-    written = [out / "results.json"]
-    if not args.no_plot:
-        written.append(trajectory_plot(search, result, out / "trajectories.png"))
-        if result.transit is not None:
-            written.append(transit_plot(scenario, result.transit, out / "transit.png"))
+    out = prepare_out(args.out)  # before the mission: a bad --out fails now, not after it
+    with out_lock(out):
+        result, search = fly(scenario, planner, options)
+        result.write(out / "results.json")
+        written = [out / "results.json"]
+        if not args.no_plot:
+            written.append(trajectory_plot(search, result, out / "trajectories.png"))
+            if result.transit is not None:
+                written.append(transit_plot(scenario, result.transit, out / "transit.png"))
+        if result.transit is None:
+            (out / "transit.png").unlink(missing_ok=True)  # an earlier ingress's, not this mission's
     for line in mission_summary_lines(result.to_dict(), source=str(scenario.source), targets=True):
         print(line)
     for path in written:

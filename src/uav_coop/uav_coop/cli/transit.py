@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from uav_coop.cli.common import UsageError, seed
+from uav_coop.outputs import out_lock, prepare_out, write_text
 from uav_coop.scenario import BUILTIN_SCENARIOS, load_scenario
 
 TRANSIT_FORMAT = "uav_coop.transit/1"
@@ -44,16 +44,14 @@ def command(args: argparse.Namespace) -> int:
         raise UsageError(f"scenario {scenario.name} ({scenario.source}) has no transit: section")
     if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)
-    result = run_transit(scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {"format": TRANSIT_FORMAT, "scenario": scenario.name, "seed": scenario.seed, **result.to_dict()}
-    tmp = out / "transit.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(out / "transit.json")
-    written = [out / "transit.json"]
-    if not args.no_plot:
-        written.append(transit_plot(scenario, result, out / "transit.png"))
+    out = prepare_out(args.out)
+    with out_lock(out):
+        result = run_transit(scenario)
+        doc = {"format": TRANSIT_FORMAT, "scenario": scenario.name, "seed": scenario.seed, **result.to_dict()}
+        write_text(out / "transit.json", json.dumps(doc, indent=1) + "\n")
+        written = [out / "transit.json"]
+        if not args.no_plot:
+            written.append(transit_plot(scenario, result, out / "transit.png"))
     for line in transit_lines(json.loads(json.dumps(doc)), str(scenario.source)):
         print(line)
     for path in written:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from uav_coop.model import Scenario, to_paper
+from uav_coop.outputs import write_text
 from uav_coop.search import bounds
 from uav_coop.search.maps import SearchBelief
 from uav_coop.sim.relay import Relay
@@ -95,10 +96,10 @@ class MissionResult:
         return comparable(self.to_dict())
 
     def write(self, path: Path) -> None:
+        """``results.json`` atomically (never half a file; :class:`~uav_coop.outputs.OutputError`
+        on a full disk, with the previous file, if any, left as it was)."""
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n")
-        tmp.replace(path)  # never leave a half-written results file
+        write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
 
 def mission_bounds(scenario: Scenario, distributions: list[np.ndarray] | None = None) -> dict[str, Any]:

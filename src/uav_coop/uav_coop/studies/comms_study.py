@@ -15,6 +15,7 @@ configurations, the same per-link seeds, for every cell of the sweep.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -29,6 +30,7 @@ import numpy as np
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.model import Scenario
+from uav_coop.outputs import save_figure, write_text
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
 
@@ -271,7 +273,7 @@ def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
         )
         fig.tight_layout()
         path = out / f"comms_{metric}.png"
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         plt.close(fig)
         written.append(path)
     return written
@@ -295,13 +297,14 @@ def write_outputs(
     out.mkdir(parents=True, exist_ok=True)
     summary = summarise(rows)
     runs = out / "comms_runs.csv"
-    with runs.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(runs, table.getvalue())
     doc = strict_json({"meta": {**meta, **asdict(config)}, "summary": summary})
-    (out / "comms_summary.json").write_text(json.dumps(doc, indent=1, default=str, allow_nan=False) + "\n")
-    (out / "comms_summary.md").write_text(summary_markdown(summary, asdict(config)))
+    write_text(out / "comms_summary.json", json.dumps(doc, indent=1, default=str, allow_nan=False) + "\n")
+    write_text(out / "comms_summary.md", summary_markdown(summary, asdict(config)))
     written = [runs, out / "comms_summary.json", out / "comms_summary.md"]
     if plots:
         written += plot(summary, out)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import math
 import os
@@ -29,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from uav_coop.model import PublicInfo, Scenario
+from uav_coop.outputs import write_text
 from uav_coop.scenario import ScenarioError
 from uav_coop.search import bounds
 from uav_coop.search.kinematics import Cell
@@ -338,17 +340,18 @@ def write_outputs(
     out.mkdir(parents=True, exist_ok=True)
     written = []
     runs = out / "runs.csv"
-    with runs.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=["format", *rows[0]])
-        writer.writeheader()
-        writer.writerows({"format": RUNS_FORMAT, **r} for r in rows)
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, fieldnames=["format", *rows[0]])
+    writer.writeheader()
+    writer.writerows({"format": RUNS_FORMAT, **r} for r in rows)
+    write_text(runs, table.getvalue())
     written.append(runs)
     summary_json = out / "summary.json"
     doc = {"format": SUMMARY_FORMAT, "meta": meta, "summary": list(summary)}
-    summary_json.write_text(json.dumps(doc, indent=1) + "\n")
+    write_text(summary_json, json.dumps(doc, indent=1) + "\n")
     written.append(summary_json)
     summary_md = out / "summary.md"
-    summary_md.write_text(summary_markdown(summary, meta))
+    write_text(summary_md, summary_markdown(summary, meta))
     written.append(summary_md)
     if plots:
         from uav_coop.studies.plots import figure6, kaplan_meier_plot

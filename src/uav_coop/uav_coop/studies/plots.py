@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle
 
 from uav_coop.model import Scenario
+from uav_coop.outputs import save_figure
 from uav_coop.search.maps import prior_map
 from uav_coop.sim.results import MissionResult
 from uav_coop.sim.transit.result import TransitResult
@@ -31,7 +32,7 @@ def _save_grid_plot(fig: Any, ax: Any, width: int, height: int, path: Path) -> P
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -162,7 +163,7 @@ def kaplan_meier_plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     for ax in axes.ravel()[len(levels) :]:
         ax.set_visible(False)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -243,11 +244,11 @@ def figure6(summary: Sequence[dict[str, Any]], out: Path) -> list[Path]:
             if a.get_legend_handles_labels()[0]:
                 a.legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(out / name, dpi=110)
+        save_figure(fig, out / name, dpi=110)
         plt.close(fig)
         written.append(out / name)
     fig_all.tight_layout()
-    fig_all.savefig(out / "figure6.png", dpi=110)
+    save_figure(fig_all, out / "figure6.png", dpi=110)
     plt.close(fig_all)
     written.append(out / "figure6.png")
     return written

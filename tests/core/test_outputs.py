@@ -1,0 +1,88 @@
+"""Outputs are never lost: a bad --out fails before the work, a full disk leaves the previous
+file and no partial one, two runs cannot share one folder, and a rerun replaces a result only
+once the new one is complete."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+
+import pytest
+
+from uav_coop import outputs
+from uav_coop.cli import main
+
+
+def no_space(*args, **kwargs):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_a_full_disk_keeps_the_previous_file_and_leaves_no_temporary(tmp_path, monkeypatch):
+    target = tmp_path / "results.json"
+    target.write_text("the previous result\n")
+    monkeypatch.setattr(outputs.os, "fsync", no_space)
+    with pytest.raises(outputs.OutputError, match="No space left on device"):
+        outputs.write_text(target, "the new one\n")
+    assert target.read_text() == "the previous result\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]
+
+
+def test_a_figure_is_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    png = outputs.save_figure(fig, tmp_path / "plot.png")
+    assert png.read_bytes().startswith(b"\x89PNG")
+    monkeypatch.setattr(outputs.os, "fsync", no_space)
+    with pytest.raises(outputs.OutputError):
+        outputs.save_figure(fig, tmp_path / "other.png")
+    plt.close(fig)
+    assert not (tmp_path / "other.png").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plot.png"]
+
+
+@pytest.mark.parametrize("command", [["run", "default"], ["transit", "transit"], ["montecarlo", "--configs", "1"]])
+def test_a_bad_out_fails_before_any_work_with_one_line(tmp_path, capsys, command):
+    a_file = tmp_path / "file"
+    a_file.write_text("")
+    for bad, why in ((a_file, "is a file, not a folder"), ("/proc/uav_coop", "cannot write there")):
+        assert main([*command, "--out", str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert why in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_full_disk_during_a_run_exits_2_and_keeps_the_previous_results(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    assert main(["run", "default", "--out", str(out), "--no-plot"]) == 0
+    before = (out / "results.json").read_text()
+    capsys.readouterr()
+    monkeypatch.setattr(outputs.os, "fsync", no_space)
+    assert main(["run", "default", "--seed", "3", "--out", str(out), "--no-plot"]) == 2
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and "nothing was changed there" in err
+    assert (out / "results.json").read_text() == before
+    assert json.loads(before)["seed"] == 0
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_two_runs_cannot_share_one_out(tmp_path, capsys):
+    out = outputs.prepare_out(tmp_path / "out")
+    with outputs.out_lock(out):  # another run holds it
+        assert main(["run", "default", "--out", str(out), "--no-plot"]) == 2
+    assert "another run is writing into it" in capsys.readouterr().err
+    assert not (out / "results.json").exists()
+    assert main(["run", "default", "--out", str(out), "--no-plot"]) == 0  # once it is free
+
+
+def test_a_rerun_of_another_scenario_leaves_no_stale_plot(tmp_path):
+    out = tmp_path / "out"
+    (out).mkdir()
+    (out / "transit.png").write_bytes(b"\x89PNG from an ingress run")
+    assert main(["run", "default", "--out", str(out)]) == 0
+    assert not (out / "transit.png").exists()
+    assert (out / "trajectories.png").read_bytes().startswith(b"\x89PNG")
