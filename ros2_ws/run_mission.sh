@@ -91,6 +91,9 @@ cleanup() {
     sleep 0.1
   done
   for pid in ${pids[@]+"${pids[@]}"}; do kill -KILL -- "-$pid" 2>/dev/null || true; done
+  # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
+  # owner is gone (never a live process's).
+  fastdds shm clean >/dev/null 2>&1 || true
 }
 trap cleanup EXIT
 trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM

@@ -3,6 +3,7 @@ station leave (exit 0, saying why), and a UAV or station alone waits for its wor
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -68,3 +69,48 @@ def test_a_uav_alone_waits_for_its_world(tmp_path, domain):
     finally:
         os.killpg(uav.pid, signal.SIGTERM)
         uav.wait(timeout=30)
+
+
+@pytest.mark.slow
+def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
+    proc = subprocess.Popen(
+        [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        wait_for(
+            lambda: any("starting" in p.read_text() for p in (tmp_path / "out").glob(".run.*/logs/world.log")),
+            120,
+            "the mission did not start",
+        )
+        out = subprocess.run(["pgrep", "-f", "agent_node.*__node:=uav1"], capture_output=True, text=True).stdout
+        pids = [int(p) for p in out.split()]
+        assert pids, "UAV 1's process was not found"
+        for pid in pids:
+            os.kill(pid, signal.SIGKILL)
+        assert proc.wait(timeout=300) == 0  # the mission goes on without UAV 1, marked lost
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert json.loads((tmp_path / "out" / "results.json").read_text())["messages"]["lost_uavs"] == [1]
+    # run_mission.sh cleaned what the killed process left: Fast DDS's own tool finds nothing.
+    clean = subprocess.run(["fastdds", "shm", "clean"], capture_output=True, text=True, timeout=60)
+    assert "0 zombie ports cleaned" in clean.stdout and "0 zombie segments cleaned" in clean.stdout
+
+
+def test_a_second_node_for_one_uav_id_is_refused_with_a_clear_line(tmp_path, domain):
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    first = start("start_uav.sh", "1", env=env, log=tmp_path / "first.log")
+    try:
+        wait_for(lambda: "ready" in (tmp_path / "first.log").read_text(), 60, "the first UAV did not start")
+        time.sleep(6.0)  # older than the grace: it is the one that stays
+        second = subprocess.run(
+            ["bash", str(WS / "start_uav.sh"), "1"], env=env, capture_output=True, text=True, timeout=60
+        )
+        assert "another node already runs UAV 1 on this domain" in second.stderr
+        assert first.poll() is None  # the first one stays
+    finally:
+        os.killpg(first.pid, signal.SIGTERM)
+        first.wait(timeout=30)

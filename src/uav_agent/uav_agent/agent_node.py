@@ -54,6 +54,8 @@ from uav_coop_ros.refusals import Refusals
 PHASES = (Observation.PHASE_SEARCH, Observation.PHASE_TRANSIT)
 #: Deliveries held for a step whose observation has not come yet: one is the protocol's most.
 MAX_EARLY = 4
+#: A UAV node younger than this (wall seconds) that meets another node of its id leaves.
+TWIN_GRACE_S = 5.0
 
 
 class AgentNode(Node):
@@ -200,6 +202,14 @@ class AgentNode(Node):
         # A UAV started by hand must not outlive its world: no world on its observation topic
         # for a few seconds (stopped, killed, or gone with its host) ends it.
         self.world_watch = PeerWatch(self, self.observation_topic, self._world_gone)
+        # Two nodes claiming one UAV id would both answer for it: the newcomer, seeing another
+        # publisher of its commands within its first seconds, leaves and says why.
+        from rclpy.clock import Clock, ClockType
+
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._born = self._steady.now().nanoseconds
+        self.create_timer(0.5, self._check_twin, clock=self._steady)
+        self.duplicate = False
         self.get_logger().info(
             f"UAV {uav_id} ready: scenario {scenario.name}, planner {planner}, teammates {teammates.policy}"
         )
@@ -412,6 +422,25 @@ class AgentNode(Node):
             for view in views:
                 self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
             self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, self.current_step, stamp))
+
+    def _check_twin(self) -> None:
+        if self.finished or self.duplicate:
+            return
+        topic = protocol.command_topic(self.uav_id)
+        if self.count_publishers(topic) <= 1:
+            return
+        young = (self._steady.now().nanoseconds - self._born) * 1e-9 < TWIN_GRACE_S
+        if young and self.current_step < 0:
+            self.get_logger().error(
+                f"another node already runs UAV {self.uav_id} on this domain (two publishers on {topic}): leaving"
+            )
+            self.duplicate = True
+            self._finish()
+        else:
+            self.get_logger().warning(
+                f"another node claims UAV {self.uav_id} ({topic}); its messages are not this one's"
+            )
+            self.duplicate = True
 
     def _world_gone(self) -> None:
         if not self.finished:
