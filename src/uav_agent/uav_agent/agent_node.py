@@ -202,8 +202,8 @@ class AgentNode(Node):
         # A UAV started by hand must not outlive its world: no world on its observation topic
         # for a few seconds (stopped, killed, or gone with its host) ends it.
         self.world_watch = PeerWatch(self, self.observation_topic, self._world_gone)
-        # Two nodes claiming one UAV id would both answer for it: the newcomer, seeing another
-        # publisher of its commands within its first seconds, leaves and says why.
+        # Two nodes claiming one UAV id would both answer for it: the newcomer, meeting another
+        # node of its name publishing its commands within its first seconds, leaves and says why.
         from rclpy.clock import Clock, ClockType
 
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -427,7 +427,10 @@ class AgentNode(Node):
         if self.finished or self.duplicate:
             return
         topic = protocol.command_topic(self.uav_id)
-        if self.count_publishers(topic) <= 1:
+        # Only a node of this one's own name is a twin (start_uav.sh names it uavN); any other
+        # publisher there is a stranger, whose messages the world refuses by their tags.
+        twins = [i for i in self.get_publishers_info_by_topic(topic) if i.node_name == self.get_name()]
+        if len(twins) <= 1:
             return
         young = (self._steady.now().nanoseconds - self._born) * 1e-9 < TWIN_GRACE_S
         if young and self.current_step < 0:
