@@ -1,0 +1,3 @@
+grid:
+  width: 50
+   height: 50

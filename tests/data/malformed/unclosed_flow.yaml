@@ -1,0 +1,1 @@
+grid: {width: 50, height: 50
