@@ -111,16 +111,21 @@ def test_forged_messages_on_every_topic_change_nothing(ros_context, key_file, sc
     n = len(load_scenario(scenario).public.vehicles)
     attacker = Attacker(ros_context, n, ground)
     keyed = [Parameter("key_file", value=key_file)]
-    result, finished = fly(
-        ros_context,
-        scenario,
-        n,
-        world_params=keyed,
-        agent_params=keyed,
-        ground=ground,
-        ground_params=keyed,
-        extra_nodes=[attacker.node],
-    )
+    try:
+        result, finished = fly(
+            ros_context,
+            scenario,
+            n,
+            world_params=keyed,
+            agent_params=keyed,
+            ground=ground,
+            ground_params=keyed,
+            extra_nodes=[attacker.node],
+        )
+    finally:
+        # Its lock-step publishers keep a history for late joiners: gone with the node, not
+        # with the context, so that no later test on this domain hears them.
+        attacker.node.destroy_node()
     base = load_scenario(scenario)
     core = run_ingress(base) if base.transit is not None else run_mission(base)
     assert attacker.sent > 0
@@ -132,4 +137,3 @@ def test_forged_messages_on_every_topic_change_nothing(ros_context, key_file, sc
         assert honest["messages"].pop(key) == 0
     assert attacked == honest  # the rest of the file, whole
     assert all(finished)
-    attacker.node.destroy_node()

@@ -78,7 +78,8 @@ def fly(
     while not world.done and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.1)
     assert world.done, f"mission did not end within {deadline_s} s (phase {world.phase})"
-    for _ in range(20):  # let the agents take their last observation
+    end = time.monotonic() + 10.0  # let the agents (and the station) take their last message
+    while not all(a.finished for a in agents) and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.01)
     finished = [a.finished for a in agents]
     for node in extra_nodes:

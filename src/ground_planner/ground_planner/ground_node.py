@@ -47,6 +47,7 @@ from uav_coop_msgs.msg import (
 from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import (
     PeerWatch,
+    latched_reader,
     lockstep_publisher,
     lockstep_subscription,
     qos_profile,
@@ -106,7 +107,7 @@ class GroundNode(Node):
         # Started by hand or not, the station leaves when its world does.
         self.world_watch = PeerWatch(self, protocol.MISSION_STATUS_TOPIC, self._world_gone)
         latched = qos_profile(protocol.LATCHED)
-        self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
+        self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched_reader())
         self.station: GroundStation[TeamMessage] | None = None
         if scenario.ground is not None:
             self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)

@@ -42,6 +42,7 @@ from uav_coop_msgs.msg import (
 from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
     PeerWatch,
+    latched_reader,
     lockstep_publisher,
     lockstep_subscription,
     qos_profile,
@@ -190,7 +191,9 @@ class AgentNode(Node):
             # Before take-off the UAV loads the station's reference path (revision 0, latched:
             # it may start before or after the ground node); its lock-step endpoints appear only
             # then, so the world starts the mission once every UAV has its path.
-            self.create_subscription(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, self._on_reference_plan, latched)
+            self.create_subscription(
+                ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, self._on_reference_plan, latched_reader()
+            )
 
         self.current_step = -1
         self.planned_step = -1
@@ -397,6 +400,8 @@ class AgentNode(Node):
         try:
             reports = [conv.report_from_msg(m, self.bounds) for m in msg.messages]
             beacons = [conv.ground_report_from_msg(g, self.bounds) for g in msg.ground_reports]
+            if any(r.sender == self.uav_id for r in reports):  # the relay never returns one's own
+                raise ValueError(f"RadioDelivery.messages: a report from UAV {self.uav_id} itself")
         except ValueError as exc:
             self.refusals.refuse(self.radio_in_topic, exc)
             return

@@ -53,6 +53,16 @@ def qos_profile(spec: QosSpec) -> QoSProfile:
     )
 
 
+def latched_reader() -> QoSProfile:
+    """What a node that *acts* on a latched topic subscribes with: the latched profile, but a
+    queue deeper than the writer's one sample. A reader keeps its last ``depth`` samples of
+    all writers together, so with depth 1 any publisher on the domain could push the honest
+    message out before it is taken; a refused forgery must not cost the real one."""
+    profile = qos_profile(protocol.LATCHED)
+    profile.depth = 16
+    return profile
+
+
 def sim_time(step: int, step_period_s: float) -> Time:
     """Simulated time of step ``k`` (:func:`uav_coop.protocol.sim_time`) as a message."""
     sec, nanosec = protocol.sim_time(step, step_period_s)
