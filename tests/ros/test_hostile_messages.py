@@ -62,6 +62,8 @@ def uav(context):
 def uav_state(node: AgentNode):
     a = node.agent
     return (
+        node.phase,
+        repr(node.last_stamp),
         node.current_step,
         node.planned_step,
         len(node.early),

@@ -16,6 +16,7 @@ from typing import Any
 
 from nav_msgs.msg import OccupancyGrid, Path
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
@@ -207,8 +208,6 @@ class AgentNode(Node):
         self.world_watch = PeerWatch(self, self.observation_topic, self._world_gone)
         # Two nodes claiming one UAV id would both answer for it: the newcomer, meeting another
         # node of its name publishing its commands within its first seconds, leaves and says why.
-        from rclpy.clock import Clock, ClockType
-
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._born = self._steady.now().nanoseconds
         self.create_timer(0.5, self._check_twin, clock=self._steady)
@@ -271,13 +270,7 @@ class AgentNode(Node):
         if msg.phase == Observation.PHASE_TRANSIT:
             self._on_transit_observation(msg)
             return
-        if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the search begins
-            self.phase = Observation.PHASE_SEARCH
-            self.current_step = -1
-            self.planned_step = -1
-            self.early = [d for d in self.early if d.phase == Observation.PHASE_SEARCH]
-        self.last_stamp = msg.header.stamp
-        try:
+        try:  # checked before anything changes: a refused observation leaves no trace
             obs = conv.observation_from_msg(msg, self.bounds)
         except ValueError as exc:
             self.refusals.refuse(self.observation_topic, exc)
@@ -287,6 +280,12 @@ class AgentNode(Node):
                 self.observation_topic, f"Observation.uav_id: {obs.uav_id} on UAV {self.uav_id}'s topic"
             )
             return
+        if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the search begins
+            self.phase = Observation.PHASE_SEARCH
+            self.current_step = -1
+            self.planned_step = -1
+            self.early = [d for d in self.early if d.phase == Observation.PHASE_SEARCH]
+        self.last_stamp = msg.header.stamp
         if obs.mission_over:
             cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(self.current_step + 1, 1)
             self.get_logger().info(f"mission over at step {obs.step}; this UAV used {cpu_ms:.2f} ms CPU per step")
