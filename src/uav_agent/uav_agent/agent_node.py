@@ -270,15 +270,8 @@ class AgentNode(Node):
         if msg.phase == Observation.PHASE_TRANSIT:
             self._on_transit_observation(msg)
             return
-        try:  # checked before anything changes: a refused observation leaves no trace
-            obs = conv.observation_from_msg(msg, self.bounds)
-        except ValueError as exc:
-            self.refusals.refuse(self.observation_topic, exc)
-            return
-        if obs.uav_id != self.uav_id:
-            self.refusals.refuse(
-                self.observation_topic, f"Observation.uav_id: {obs.uav_id} on UAV {self.uav_id}'s topic"
-            )
+        obs = self._checked(conv.observation_from_msg, msg)  # before anything changes
+        if obs is None:
             return
         if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the search begins
             self.phase = Observation.PHASE_SEARCH
@@ -302,16 +295,24 @@ class AgentNode(Node):
         for delivery in early:
             self._on_delivery(delivery, verified=True)
 
-    def _on_transit_observation(self, msg: Observation) -> None:
+    def _checked(self, convert: Any, msg: Observation) -> Any:
+        """The observation ``convert`` makes of ``msg``, if it is valid and this UAV's; else it
+        is refused (counted) and ``None``: a refused observation leaves no trace."""
         try:
-            obs = conv.transit_observation_from_msg(msg, self.bounds)
+            obs = convert(msg, self.bounds)
         except ValueError as exc:
             self.refusals.refuse(self.observation_topic, exc)
-            return
+            return None
         if obs.uav_id != self.uav_id:
             self.refusals.refuse(
                 self.observation_topic, f"Observation.uav_id: {obs.uav_id} on UAV {self.uav_id}'s topic"
             )
+            return None
+        return obs
+
+    def _on_transit_observation(self, msg: Observation) -> None:
+        obs = self._checked(conv.transit_observation_from_msg, msg)
+        if obs is None:
             return
         if obs.mission_over:
             self.get_logger().warning(f"did not reach the ingress point by step {obs.step}: out of the mission")
