@@ -19,6 +19,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from uav_coop.cli.common import positive_int as positive
+from uav_coop.outputs import strict_json
+
 BENCH = Path(__file__).resolve().parent
 RESULTS = BENCH / "results"  # the committed results (outside the Python packages)
 REPO = BENCH.parents[1]
@@ -35,17 +38,6 @@ def add_out_argument(parser: argparse.ArgumentParser, names: str) -> None:
         help=f"write {names} into DIR (the committed copies live in tests/bench/results); "
         "without --out nothing is written and the table is printed",
     )
-
-
-def positive(text: str) -> int:
-    """An argparse type: an integer of at least 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
-    return value
 
 
 def int_list(text: str) -> list[int]:
@@ -79,18 +71,7 @@ def machine() -> dict[str, Any]:
 
 def round_trip(doc: dict[str, Any]) -> dict[str, Any]:
     """The document as it reads back from its JSON file (tuples become lists, and so on)."""
-    return json.loads(json.dumps(_finite(doc), allow_nan=False))
-
-
-def _finite(value: Any) -> Any:
-    # JSON has no NaN or infinity; the results say null (e.g. an unlimited range).
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
+    return json.loads(json.dumps(strict_json(doc), allow_nan=False))
 
 
 def publish(doc: dict[str, Any], name: str, render: Render, out: Path | None) -> str:

@@ -110,23 +110,26 @@ def _body(markdown: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _first_table(markdown: str, then: str = "") -> str:
+def _split_first_table(markdown: str) -> tuple[list[str], list[str], list[str]]:
+    """The lines before a Markdown file's first table, the table, and the lines after it."""
     lines = markdown.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("|"))
     end = start
     while end < len(lines) and lines[end].startswith("|"):
         end += 1
-    extra = [line for line in lines if then and line.startswith(then)]
-    return "\n".join(lines[start:end] + (["", *extra] if extra else [])) + "\n"
+    return lines[:start], lines[start:end], lines[end:]
+
+
+def _first_table(markdown: str, then: str = "") -> str:
+    table = _split_first_table(markdown)[1]
+    extra = [line for line in markdown.splitlines() if then and line.startswith(then)]
+    return "\n".join(table + (["", *extra] if extra else [])) + "\n"
 
 
 def _after_first_table(markdown: str) -> str:
-    lines = markdown.splitlines()
-    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
-    end = start
-    while end < len(lines) and lines[end].startswith("|"):
-        end += 1
-    rest = [line for line in lines[end:] if not line.startswith("Wall time")]  # the first block has it
+    rest = [
+        line for line in _split_first_table(markdown)[2] if not line.startswith("Wall time")
+    ]  # the first block has it
     return "\n".join(rest).strip("\n") + "\n"
 
 

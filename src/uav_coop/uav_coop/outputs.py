@@ -16,10 +16,24 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import io
+import math
 import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
+
+
+def strict_json(value: Any) -> Any:
+    """``value`` with every non-finite float as ``None``: strict JSON has no ``Infinity`` or
+    ``NaN``, and ``null`` is the results' spelling of "unlimited" (a range) or "none" (a
+    statistic without data)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    return value
 
 
 class OutputError(OSError):

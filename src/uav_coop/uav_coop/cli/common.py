@@ -26,8 +26,8 @@ def seed(text: str) -> int:
     return int(stripped)
 
 
-def workers(text: str) -> int:
-    """argparse type of ``--workers``: at least 1."""
+def positive_int(text: str) -> int:
+    """argparse type of a count (``--workers``, a benchmark's sizes): an integer of at least 1."""
     try:
         value = int(text)
     except ValueError:
@@ -35,6 +35,9 @@ def workers(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
+
+
+workers = positive_int
 
 
 def parse_option(text: str) -> tuple[str, Any]:

@@ -30,7 +30,7 @@ import numpy as np
 from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.model import Scenario
-from uav_coop.outputs import save_figure, write_text
+from uav_coop.outputs import save_figure, strict_json, write_text
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
 
@@ -277,18 +277,6 @@ def plot(summary: list[dict[str, Any]], out: Path) -> list[Path]:
         plt.close(fig)
         written.append(path)
     return written
-
-
-def strict_json(value: Any) -> Any:
-    """``value`` with every infinite float (an unlimited range) as ``None``, the scenario
-    file's spelling of "unlimited": strict JSON has no ``Infinity``."""
-    if isinstance(value, float) and math.isinf(value):
-        return None
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict_json(v) for v in value]
-    return value
 
 
 def write_outputs(
