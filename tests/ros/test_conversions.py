@@ -120,13 +120,17 @@ def test_status_links_and_markers():
 
 
 def test_qos_profiles_follow_the_protocol():
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, LivelinessPolicy, ReliabilityPolicy
 
     lockstep = qos_profile(protocol.LOCKSTEP)
     assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 100
     latched = qos_profile(protocol.LATCHED)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
     assert qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
+    assert latched.liveliness == LivelinessPolicy.SYSTEM_DEFAULT
+    status = qos_profile(protocol.WORLD_STATUS)
+    assert status.liveliness == LivelinessPolicy.AUTOMATIC and status.depth == 1
+    assert status.liveliness_lease_duration.nanoseconds == round(protocol.WORLD_STATUS.liveliness_lease_s * 1e9)
 
 
 def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():

@@ -33,7 +33,8 @@ def wait_for(condition, timeout_s: float, what: str) -> None:
 
 
 @pytest.mark.slow
-def test_uavs_and_the_station_leave_when_their_world_is_stopped(tmp_path, domain):
+@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGKILL], ids=["stopped", "killed"])
+def test_uavs_and_the_station_leave_when_their_world_goes(tmp_path, domain, stop):
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     # A long, paced mission: it is still running when the world is stopped.
     world = start("start_world.sh", "--scenario", "relay", "--pace", "1", env=env, log=tmp_path / "world.log")
@@ -46,9 +47,11 @@ def test_uavs_and_the_station_leave_when_their_world_is_stopped(tmp_path, domain
         wait_for(lambda: "starting" in (tmp_path / "world.log").read_text(), 120, "the mission did not start")
         time.sleep(2.0)
         assert all(p.poll() is None for p in nodes), "a node left while its world ran"
-        os.killpg(world.pid, signal.SIGTERM)
+        os.killpg(world.pid, stop)
         world.wait(timeout=30)
-        wait_for(lambda: all(p.poll() is not None for p in nodes), 60, "a node outlived its world")
+        # A killed world tells nobody: its status writer's liveliness lease (3 s) runs out,
+        # well before DDS's 20 s participant lease would.
+        wait_for(lambda: all(p.poll() is not None for p in nodes), 15, "a node outlived its world")
         assert [p.returncode for p in nodes] == [0] * len(nodes)
         for name in [*(f"uav{i}" for i in range(4)), "ground"]:
             assert "the world is gone" in (tmp_path / f"{name}.log").read_text(), name

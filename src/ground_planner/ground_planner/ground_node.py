@@ -105,7 +105,7 @@ class GroundNode(Node):
         self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
         self.finished = False
         # Started by hand or not, the station leaves when its world does.
-        self.world_watch = PeerWatch(self, protocol.MISSION_STATUS_TOPIC, self._world_gone)
+        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone)
         latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched_reader())
         self.station: GroundStation[TeamMessage] | None = None
@@ -231,7 +231,7 @@ class GroundNode(Node):
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning("the world is gone (nothing publishes /mission_status): leaving")
+            self.get_logger().warning("the world is gone (no live world writes /mission_status): leaving")
             self.finished = True
 
     def _on_status(self, msg: MissionStatus) -> None:

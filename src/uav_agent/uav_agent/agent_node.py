@@ -33,6 +33,7 @@ from uav_coop.sim.transit.agent import TransitAgent
 from uav_coop.sim.transit.planning import transit_foraging, transit_smoothing
 from uav_coop_msgs.msg import (
     Command,
+    MissionStatus,
     Observation,
     RadioDelivery,
     ReferencePlan,
@@ -203,9 +204,9 @@ class AgentNode(Node):
         # not ordered against each other.
         self.early: list[RadioDelivery] = []
         self.finished = False
-        # A UAV started by hand must not outlive its world: no world on its observation topic
-        # for a few seconds (stopped, killed, or gone with its host) ends it.
-        self.world_watch = PeerWatch(self, self.observation_topic, self._world_gone)
+        # A UAV started by hand must not outlive its world: the world's status writer no longer
+        # alive (stopped, killed, or gone with its host) ends it.
+        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone)
         # Two nodes claiming one UAV id would both answer for it: the newcomer, meeting another
         # node of its name publishing its commands within its first seconds, leaves and says why.
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -452,7 +453,7 @@ class AgentNode(Node):
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning(f"the world is gone (nothing publishes {self.observation_topic}): leaving")
+            self.get_logger().warning("the world is gone (no live world writes /mission_status): leaving")
             self._finish()
 
     def _hold(self, msg: RadioDelivery) -> None:

@@ -33,6 +33,8 @@ class QosSpec:
     reliable: bool
     transient_local: bool
     depth: int
+    #: AUTOMATIC liveliness with this lease (seconds); None: DDS's default (infinite).
+    liveliness_lease_s: float | None = None
 
 
 #: The lock-step exchange: reliable, and deep enough that DDS never drops, so that the
@@ -42,6 +44,13 @@ LOCKSTEP = QosSpec(reliable=True, transient_local=True, depth=100)
 #: Stands in for a latched topic (ROS 1): the last value, kept for late joiners
 #: (mission status, ground-truth markers, a UAV's belief map and plan).
 LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
+#: The world's mission status: latched, and the world's heartbeat. Fast DDS asserts an
+#: AUTOMATIC writer alive from its own threads (a busy Python world still counts as alive),
+#: so a node watching it learns within one lease that its world was killed (``kill -9``, a
+#: lost host), not only after the 20 s participant lease. A reader asking no lease (``ros2
+#: topic echo``) still matches; a watcher asks the same lease, so a forger offering none
+#: cannot pass for a live world.
+WORLD_STATUS = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
 #: Per-link statistics: every update matters to a recorder, none to a late joiner.
 STATS = QosSpec(reliable=True, transient_local=False, depth=100)
 #: /clock, as ROS 2 publishes it: newest only, best effort.

@@ -19,7 +19,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_coop import protocol
 from uav_coop.protocol import QosSpec
@@ -45,12 +46,16 @@ def lockstep_subscription(node: Node, msg_type: Any, topic: str, callback: Calla
 
 def qos_profile(spec: QosSpec) -> QoSProfile:
     """The rclpy profile of one of :mod:`uav_coop.protocol`'s named QoS specs."""
-    return QoSProfile(
+    profile = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=spec.depth,
         reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local else DurabilityPolicy.VOLATILE,
     )
+    if spec.liveliness_lease_s is not None:
+        profile.liveliness = LivelinessPolicy.AUTOMATIC
+        profile.liveliness_lease_duration = Duration(nanoseconds=round(spec.liveliness_lease_s * 1e9))
+    return profile
 
 
 def latched_reader() -> QoSProfile:
@@ -147,20 +152,44 @@ def run_node(
 
 
 class PeerWatch:
-    """Notices when the node a topic comes from is gone: once it has had a publisher, no
-    publisher for ``grace_s`` wall seconds calls ``on_gone`` (once). Checked on the steady
-    clock, so it works whatever the node's clock is (``use_sim_time`` included); a node
-    started before its peer simply waits for it."""
+    """Notices when the world is gone: its mission-status writer (``protocol.WORLD_STATUS``,
+    a liveliness lease) is no longer alive, or, for a world on another middleware without
+    liveliness, no node publishes the status topic for ``grace_s`` wall seconds. Either calls
+    ``on_gone`` once. Liveliness catches a ``kill -9`` within the lease; a clean exit removes
+    the writer at once. A node started before its world simply waits for it.
 
-    def __init__(self, node: Node, topic: str, on_gone: Callable[[], None], grace_s: float = 3.0) -> None:
+    The watch has its own subscription (its callback takes nothing: a forged status is the
+    node's own subscription's business), asking the world's lease, so a writer offering a
+    longer one (or none) does not match it and cannot keep a dead world alive."""
+
+    def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = 3.0) -> None:
         from rclpy.clock import Clock, ClockType
 
-        self.node, self.topic, self.on_gone, self.grace_s = node, topic, on_gone, grace_s
+        self.node, self.on_gone, self.grace_s = node, on_gone, grace_s
+        self.topic = protocol.MISSION_STATUS_TOPIC
         self.seen = False
         self.silent_since: float | None = None
         self.fired = False
         self._clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self.subscription = node.create_subscription(
+            msg_type,
+            self.topic,
+            lambda _msg: None,
+            qos_profile(protocol.WORLD_STATUS),
+            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness, use_default_callbacks=False),
+        )
         self.timer = node.create_timer(0.5, self.check, clock=self._clock)
+
+    def _on_liveliness(self, event: Any) -> None:
+        if event.alive_count > 0:
+            self.seen = True
+        elif self.seen:
+            self._fire()
+
+    def _fire(self) -> None:
+        if not self.fired:
+            self.fired = True
+            self.on_gone()
 
     def check(self) -> None:
         if self.fired:
@@ -174,5 +203,4 @@ class PeerWatch:
         if self.silent_since is None:
             self.silent_since = now
         elif now - self.silent_since >= self.grace_s:
-            self.fired = True
-            self.on_gone()
+            self._fire()

@@ -126,7 +126,7 @@ class WorldNode(Node):
             self.ground_in_pub = lockstep_publisher(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC)
             lockstep_subscription(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, self._on_ground_radio)
         self.clock_pub = pub(Clock, protocol.CLOCK_TOPIC, qos_profile(protocol.CLOCK))
-        self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
+        self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, qos_profile(protocol.WORLD_STATUS))
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
 
