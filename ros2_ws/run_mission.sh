@@ -94,6 +94,14 @@ cleanup() {
   # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
   # owner is gone (never a live process's).
   fastdds shm clean >/dev/null 2>&1 || true
+  # A mission stopped before its end (Ctrl-C, SIGTERM, --timeout): the world left what it had,
+  # flagged partial. It goes to DIR/partial, never over a complete DIR/results.json.
+  if [ -f "$run_dir/results.json" ] && grep -q '"partial"' "$run_dir/results.json"; then
+    rm -rf "$out/partial"
+    mv "$run_dir" "$out/partial"
+    echo "run_mission.sh: the mission was stopped; what it had is in $out/partial (results.json flagged" \
+      "partial, and the logs); the previous results in $out, if any, are untouched" >&2
+  fi
 }
 trap cleanup EXIT
 trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
@@ -154,8 +162,10 @@ fi
 if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
 wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
 if [ "$rc" != 0 ] || [ ! -f "$run_dir/results.json" ]; then
-  echo "run_mission.sh: the world exited with status $rc; its log (all logs in $run_dir/logs):" >&2
-  tail -20 "$run_dir/logs/world.log" >&2
+  if ! kill -0 "$world_pid" 2>/dev/null; then
+    echo "run_mission.sh: the world exited with status $rc; its log (all logs in $run_dir/logs):" >&2
+    tail -20 "$run_dir/logs/world.log" >&2
+  fi  # else --timeout: cleanup stops the world, which leaves what it had (DIR/partial)
   echo "run_mission.sh: the previous results in $out, if any, are untouched" >&2
   exit "$(( rc == 0 ? 1 : rc ))"
 fi

@@ -5,6 +5,7 @@ import json
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -95,3 +96,36 @@ def test_the_worlds_running_knowledge_counts_give_belief_divergence_of_its_masks
     for uav, x, y in events:
         knowledge.learn(uav % n, (x, y))
         assert knowledge.divergence() == belief_divergence(knowledge.masks(4, 5))
+
+
+@pytest.mark.parametrize(("name", "flown"), [("default", 40), ("ingress", 5), ("ingress", 165)])
+def test_a_mission_stopped_part_way_leaves_what_it_had_flagged_partial(name, flown):
+    from uav_coop.cli.report import mission_summary_lines
+    from uav_coop.sim.mission import Mission
+    from uav_coop.sim.runner import LocalTeam, Payload, fly, run_ingress
+
+    scenario = load_scenario(name)
+    whole = run_ingress(scenario) if scenario.transit is not None else run_mission(scenario)
+    assert "partial" not in whole.to_dict()  # a complete result carries no flag
+    mission: Mission[Payload] = Mission(scenario)
+    team = LocalTeam(mission)
+    fly(mission, team, max_steps=flown)
+    assert not mission.done
+    doc = mission.partial_result("a test stopped it").to_dict()
+    part = doc["partial"]
+    assert part == {"reason": "a test stopped it", "phase": mission.phase, "step": mission.step}
+    if mission.phase == "search":
+        # The mission so far is a prefix of the whole one (same seed): trajectories and finds.
+        k = mission.step
+        assert 0 < k < whole.steps and doc["steps"] == k
+        assert (doc.get("transit") is None) == (scenario.transit is None)
+        for a, b in zip(doc["vehicles"], whole.to_dict()["vehicles"], strict=True):
+            assert a["trajectory"] == b["trajectory"][: k + 1]
+        for a, b in zip(doc["targets"], whole.targets, strict=True):
+            assert a["found_step"] == (b["found_step"] if (b["found_step"] or k + 1) <= k else None)
+    else:
+        assert doc["steps"] == 0 and "transit" not in doc
+    assert any(line.startswith("  PARTIAL: the mission was stopped") for line in mission_summary_lines(doc))
+    # Stopping is not finishing: the mission flies on to the same end as the whole one.
+    fly(mission, team)
+    assert mission.result().mission_dict() == whole.mission_dict()

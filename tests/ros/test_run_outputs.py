@@ -1,5 +1,5 @@
-"""run_mission.sh's outputs: two missions cannot share an --out, and a failed rerun leaves
-the previous results as they were."""
+"""run_mission.sh's outputs: two missions cannot share an --out, a failed rerun leaves the
+previous results as they were, and a stopped mission leaves what it had, flagged partial."""
 
 from __future__ import annotations
 
@@ -61,3 +61,47 @@ def test_a_failed_rerun_leaves_the_previous_results(tmp_path):
     assert failed.returncode != 0
     assert "the previous results in" in failed.stderr
     assert (out / "results.json").read_text() == before
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["timeout", "sigterm"])
+def test_a_stopped_mission_leaves_what_it_had_flagged_partial_beside_the_previous_results(tmp_path, how):
+    out = tmp_path / "out"
+    out.mkdir()
+    previous = '{"earlier": "complete results"}\n'
+    (out / "results.json").write_text(previous)
+    # Paced: 95 steps of at least 0.4 s, still running when it is stopped.
+    cmd = [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(out), "--pace", "0.4"]
+    if how == "timeout":
+        stopped = subprocess.run([*cmd, "--timeout", "20"], capture_output=True, text=True, timeout=300)
+        assert stopped.returncode == 1
+        stderr = stopped.stderr
+    else:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not any(
+            "starting" in p.read_text() for p in out.glob(".run.*/logs/world.log")
+        ):
+            time.sleep(0.2)
+        time.sleep(4.0)  # some steps flown
+        proc.terminate()
+        _, stderr = proc.communicate(timeout=120)
+        assert proc.returncode == 130
+    assert "what it had is in" in stderr, stderr
+    assert (out / "results.json").read_text() == previous  # never over a complete result
+    doc = json.loads((out / "partial" / "results.json").read_text())
+    partial = doc["partial"]
+    assert partial["phase"] == "search" and 0 < partial["step"] < doc["k_max"]
+    assert doc["steps"] == partial["step"]
+    assert all(t["found_step"] is None or t["found_step"] <= partial["step"] for t in doc["targets"])
+    # What it had is the mission so far: one trajectory point per flown step (and the start).
+    assert all(len(v["trajectory"]) == partial["step"] + 1 for v in doc["vehicles"])
+    assert (out / "partial" / "logs" / "world.log").is_file()
+    assert not list(out.glob(".run.*"))
+    report = subprocess.run(
+        [str(WS / "uavcoop.sh"), "report", str(out / "partial" / "results.json")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "PARTIAL: the mission was stopped" in report.stdout, report.stdout + report.stderr

@@ -121,13 +121,16 @@ def run_node(
     user_errors: tuple[type[BaseException], ...] = (ValueError,),
     args: list[str] | None = None,
     spin_timeout_s: float = 0.1,
+    on_stop: Callable[[N], None] | None = None,
 ) -> int:
     """The Jazzy ``main()`` of a node: init, build it, spin it on rclpy's EventsExecutor (C++,
     no wait-set rebuild per callback: it doubles the lock-step rate of the Python
     SingleThreadedExecutor) until ``finished(node)``, then destroy it and shut down.
 
     A user's mistake (a parameter of the wrong type or range, or one of ``user_errors``:
-    a bad scenario, option or value) exits 2 with one line naming it, never a traceback."""
+    a bad scenario, option or value) exits 2 with one line naming it, never a traceback.
+    ``on_stop(node)`` runs when the node is stopped (SIGINT, SIGTERM, a shutdown) before it
+    has finished: what it must leave behind, it leaves then."""
     rclpy.init(args=args)
     node: N | None = None
     try:
@@ -136,6 +139,8 @@ def run_node(
         executor.add_node(node)
         while rclpy.ok() and not finished(node):
             executor.spin_once(timeout_sec=spin_timeout_s)
+        if not finished(node) and on_stop is not None:
+            on_stop(node)  # rclpy's signal handler shut the context down between callbacks
         return 0
     except ParameterException as exc:  # a parameter of the wrong type or out of its range
         print(f"{name}: bad parameter: {exc}", file=sys.stderr)
@@ -144,6 +149,8 @@ def run_node(
         print(f"{name}: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None and on_stop is not None and not finished(node):
+            on_stop(node)
         return 0
     finally:
         if node is not None:

@@ -331,8 +331,33 @@ class WorldNode(Node):
         self.done = not self.stay_up
 
 
+    def leave_partial(self) -> None:
+        """Stopped before the end (Ctrl-C, SIGTERM, ``--timeout``): a mission that had begun
+        leaves what it had, as ``results.json`` flagged ``partial`` (why, the phase, the step).
+        The driver (``run_mission.sh``) files it apart from any complete result."""
+        if self.out_dir is None or self.wait in (Wait.CONNECT, Wait.DONE):
+            return
+        m = self.mission
+        result = m.partial_result("stopped before its end (a signal or a shutdown)")
+        try:
+            result.write(self.out_dir / "results.json")
+        except OutputError as exc:
+            self.get_logger().error(f"could not write the partial results: {exc}")
+            return
+        self.get_logger().warning(
+            f"stopped in the {m.phase} phase at step {m.step}: partial results in {self.out_dir / 'results.json'}"
+        )
+
+
 def main(args: list[str] | None = None) -> int:
-    return run_node("world_sim", WorldNode, lambda node: node.done, (ScenarioError, ValueError), args)
+    return run_node(
+        "world_sim",
+        WorldNode,
+        lambda node: node.done,
+        (ScenarioError, ValueError),
+        args,
+        on_stop=lambda node: node.leave_partial(),
+    )
 
 
 if __name__ == "__main__":

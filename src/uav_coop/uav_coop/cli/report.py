@@ -54,6 +54,12 @@ def mission_summary_lines(doc: dict[str, Any], source: str | None = None, target
         f"scenario {doc['scenario']}{where}, planner {doc['planner'].upper()}, seed {doc['seed']}, "
         f"teammates {doc.get('teammates', 'naive')}"
     ]
+    partial = doc.get("partial")
+    if partial:
+        lines.append(
+            f"  PARTIAL: the mission was stopped ({partial.get('reason')}) in its {partial.get('phase')} phase"
+            f" at step {partial.get('step')}; what it had is below"
+        )
     if doc.get("transit"):
         lines += transit_lines(doc["transit"])
     lines.append(

@@ -512,6 +512,25 @@ class Mission(Generic[P]):
             )
         if self._result is not None:
             return self._result
+        self._result = self._build_result()
+        return self._result
+
+    def partial_result(self, reason: str) -> MissionResult:
+        """What a mission stopped before its end leaves (``results.json`` with ``partial``):
+        the search as far as its last completed step (``steps`` is that step, not k_max), the
+        transit's record if the transit was over, and ``partial`` saying why, in which phase
+        and at which step. Called between steps, as a node's shutdown is."""
+        if not self._search_on:
+            raise RuntimeError("a transit-only mission: see transit_result")
+        result = self._build_result()
+        if self.phase == SEARCH:
+            result.steps = self.world.step
+        else:
+            result.steps = 0
+        result.partial = {"reason": reason, "phase": self.phase, "step": self.step}
+        return result
+
+    def _build_result(self) -> MissionResult:
         messages: dict[str, Any] | None = None
         if self.radio:
             messages = {
@@ -545,7 +564,6 @@ class Mission(Generic[P]):
             result.beliefs = divergence_summary([divergence_from_terms(t) for t in self._divergence])
         if self.transit_record is not None:
             result.transit = self.transit_record.to_dict()
-        self._result = result
         return result
 
     # --- internals ----------------------------------------------------------------------------

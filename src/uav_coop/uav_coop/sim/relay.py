@@ -152,7 +152,7 @@ class Relay(Generic[Payload]):
         """Inter-arrival intervals (steps between deliveries) and age of information (steps
         since the freshest delivered message was sent, over steps ``0..end_step`` once the
         first message arrived) of one directed link."""
-        arrivals = self._arrivals[(sender, receiver)]
+        arrivals = [a for a in self._arrivals[(sender, receiver)] if a[0] <= end_step]
         if not arrivals:
             return {"intervals_mean": None, "intervals_max": None, "aoi_mean": None, "aoi_max": None}
         steps = sorted({a for a, _ in arrivals})

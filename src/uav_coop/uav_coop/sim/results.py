@@ -69,6 +69,9 @@ class MissionResult:
     #: The transit (ingress) phase before the search, if the scenario has one
     #: (:meth:`uav_coop.sim.transit.result.TransitResult.to_dict`).
     transit: dict[str, Any] | None = None
+    #: Set only for a mission stopped before its end (:meth:`Mission.partial_result`): why,
+    #: in which phase and at which step. A complete result has no ``partial`` key.
+    partial: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -88,6 +91,7 @@ class MissionResult:
             "messages": self.messages,
             "beliefs": self.beliefs,
             **({} if self.transit is None else {"transit": self.transit}),
+            **({} if self.partial is None else {"partial": self.partial}),
             "timing": self.timing,
         }
 
