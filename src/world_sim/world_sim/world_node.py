@@ -330,7 +330,6 @@ class WorldNode(Node):
         )
         self.done = not self.stay_up
 
-
     def leave_partial(self) -> None:
         """Stopped before the end (Ctrl-C, SIGTERM, ``--timeout``): a mission that had begun
         leaves what it had, as ``results.json`` flagged ``partial`` (why, the phase, the step).
