@@ -57,7 +57,13 @@ def test_a_search_only_scenario_has_no_transit_to_fly():
         (lambda t: t.update(goals=[[49, 42]]), "transit.goals: must list one goal cell per vehicle (4)"),
         (lambda t: t.update(lambdas=[0.5, 0.5, 1.0, 0.2]), "transit.lambdas[2]: must be in (0, 1)"),
         (lambda t: t["popup"].pop("step"), "transit.popup.step: is required"),
-        (lambda t: t["hostile"][0].update(radius=-1), "transit.hostile[0].radius: must be positive, got -1"),
+        (
+            lambda t: t["hostile"][0].update(radius=-1),
+            "transit.hostile[0].radius: must be from 0.1 to 8000 cells, got -1",
+        ),
+        (lambda t: t["hostile"][0].update(radius=1e-320), "transit.hostile[0].radius: must be from 0.1 to 8000 cells"),
+        (lambda t: t["hostile"][0].update(intensity=1e308), "transit.hostile[0].intensity: must be at least 0 and at"),
+        (lambda t: t["popup"].update(intensity=0), "transit.popup.intensity: must be above 0 and at most 100"),
         (
             lambda t: t["popup_areas"][1].update(probability=2),
             "transit.popup_areas[1].probability: must be a probability",

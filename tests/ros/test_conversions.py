@@ -377,6 +377,29 @@ def test_transit_report_and_plan_round_trip_into_the_core_and_name_bad_fields():
         agent_conv.plan_update_from_msg(plan, BOUNDS)
 
 
+@pytest.mark.parametrize(
+    ("field", "value", "expected"),
+    [
+        ("intensity", 1e308, r"threat\[0\]\.intensity: must be at least 0 and at most 100"),
+        ("intensity", -0.5, r"threat\[0\]\.intensity: must be at least 0"),
+        ("radius", 1e-320, r"threat\[0\]\.radius: must be from 0\.1 to 8000 cells"),
+        ("radius", 1e300, r"threat\[0\]\.radius: must be from 0\.1"),
+        ("centre_x", 1e300, r"threat\[0\]\.centre: \(1e\+300, .*\) is off the"),
+    ],
+)
+def test_a_threat_out_of_any_scenario_s_ranges_is_refused_naming_its_field(field, value, expected):
+    # Each of these, planned around, overflowed the station's risk sums (it crashed).
+    from uav_coop.planning.dubins import Pose
+    from uav_coop.sim.radio import Threat, TransitReport
+
+    report = TransitReport(1, 3, Pose(3.0, 4.0, 0.0), False, Threat((10.0, 10.0), 0.5, 3.0))
+    msg = agent_conv.transit_report_to_msg(report, sim_time(3, 1.0))
+    assert agent_conv.transit_report_from_msg(msg, BOUNDS) == report
+    setattr(msg.threat[0], field, value)
+    with pytest.raises(ValueError, match=expected):
+        agent_conv.transit_report_from_msg(msg, BOUNDS)
+
+
 def test_transit_observation_and_command_round_trip_between_world_and_agent():
     import math
 
@@ -391,7 +414,7 @@ def test_transit_observation_and_command_round_trip_between_world_and_agent():
     cmd = agent_conv.transit_command_to_msg(1, 12, -0.25, 1, sim_time(12, 1.0))
     assert world_conv.command_from_msg(cmd) == (12, 1, -0.25, 1, "transit")
     msg.threat[0].radius = 0.0
-    with pytest.raises(ValueError, match=r"Observation.threat\[0\]: intensity must be >= 0 and radius > 0"):
+    with pytest.raises(ValueError, match=r"Observation.threat\[0\].radius: must be from 0.1 to 8000 cells, got 0"):
         agent_conv.transit_observation_from_msg(msg, BOUNDS)
 
 

@@ -21,7 +21,7 @@ from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from visualization_msgs.msg import Marker, MarkerArray
 
-from uav_coop import protocol
+from uav_coop import protocol, scenario_fields
 from uav_coop.model import Scenario
 from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.search.kinematics import Cell
@@ -362,13 +362,15 @@ def _finite(value: float, field: str) -> float:
     return value
 
 
-def threat_from_msg(msg: ThreatMsg, field: str) -> Threat:
-    intensity = _finite(msg.intensity, f"{field}.intensity")
-    radius = _finite(msg.radius, f"{field}.radius")
-    if intensity < 0 or radius <= 0:
-        raise ValueError(f"{field}: intensity must be >= 0 and radius > 0, got {intensity:g} and {radius:g}")
-    centre = (_finite(msg.centre_x, f"{field}.centre_x") - 1.0, _finite(msg.centre_y, f"{field}.centre_y") - 1.0)
-    return Threat(centre, intensity, radius)
+def threat_from_msg(msg: ThreatMsg, field: str, bounds: Bounds) -> Threat:
+    """A threat: its centre on the grid, its intensity and radius in a scenario's ranges (an
+    absurd one would overflow the risk sums of whoever plans around it)."""
+    for kind in ("intensity", "radius"):
+        problem = scenario_fields.hazard_problem(kind, _finite(getattr(msg, kind), f"{field}.{kind}"))
+        if problem is not None:
+            raise ValueError(f"{field}.{kind}: {problem}")
+    x, y = bounds.point(msg.centre_x, msg.centre_y, f"{field}.centre")
+    return Threat((x - 1.0, y - 1.0), float(msg.intensity), float(msg.radius))
 
 
 def threat_to_msg(threat: Threat) -> ThreatMsg:
@@ -391,7 +393,7 @@ def transit_observation_from_msg(msg: Observation, bounds: Bounds) -> TransitObs
         uav_id=bounds.uav(msg.uav_id, "Observation.uav_id"),
         pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "Observation", bounds),
         arrived=bool(msg.arrived),
-        threat=threat_from_msg(msg.threat[0], "Observation.threat[0]") if msg.threat else None,
+        threat=threat_from_msg(msg.threat[0], "Observation.threat[0]", bounds) if msg.threat else None,
         mission_over=bool(msg.mission_over),
     )
 
@@ -416,7 +418,7 @@ def transit_report_from_msg(msg: TransitReportMsg, bounds: Bounds) -> TransitRep
         step=bounds.step(msg.step, "TransitReport.step"),
         pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "TransitReport", bounds),
         arrived=bool(msg.arrived),
-        threat=threat_from_msg(msg.threat[0], "TransitReport.threat[0]") if msg.threat else None,
+        threat=threat_from_msg(msg.threat[0], "TransitReport.threat[0]", bounds) if msg.threat else None,
     )
 
 
@@ -446,7 +448,7 @@ def plan_update_from_msg(msg: ReferencePlan, bounds: Bounds) -> PlanUpdate:
     paths = {}
     for k, (uav, path) in enumerate(zip(msg.uav_ids, msg.paths, strict=True)):
         paths[bounds.uav(uav, f"ReferencePlan.uav_ids[{k}]")] = path_cells(path, f"ReferencePlan.paths[{k}]", bounds)
-    threats = tuple(threat_from_msg(t, f"ReferencePlan.threats[{k}]") for k, t in enumerate(msg.threats))
+    threats = tuple(threat_from_msg(t, f"ReferencePlan.threats[{k}]", bounds) for k, t in enumerate(msg.threats))
     return PlanUpdate(
         int(msg.revision), paths, threats, None, bounds.step(msg.planned_step, "ReferencePlan.planned_step")
     )
@@ -488,7 +490,7 @@ def plan_update_from_packet(msg: PlanPacket, bounds: Bounds, broadcast: bool = F
             raise ValueError(f"PlanPacket.path_ends[{k}]: {end} does not end a non-empty path after cell {start}")
         paths[uav_id] = cells_from_msg(msg.cells_x[start:end], msg.cells_y[start:end], f"PlanPacket path {k}", bounds)
         start = end
-    threats = tuple(threat_from_msg(t, f"PlanPacket.threats[{k}]") for k, t in enumerate(msg.threats))
+    threats = tuple(threat_from_msg(t, f"PlanPacket.threats[{k}]", bounds) for k, t in enumerate(msg.threats))
     planned = bounds.step(msg.planned_step, "PlanPacket.planned_step")
     return PlanUpdate(int(msg.revision), paths, threats, None, planned, broadcast)
 

@@ -307,6 +307,18 @@ def _point(
     return (x - 1, y - 1)
 
 
+def _hazard_value(check: _Checker, value: Any, where: str, kind: str, positive: bool = False) -> float | None:
+    """A hostile area's ``intensity`` or ``radius``, in its range (scenario_fields)."""
+    number = check.number(value, where)
+    if number is None:
+        return None
+    problem = fields.hazard_problem(kind, number, positive)
+    if problem is not None:
+        check.fail(where, problem)
+        return None
+    return number
+
+
 #: The foraging gains a scenario may set (``transit.foraging``), each with whether it must be
 #: positive (else >= 0): uav_coop.planning.foraging.ForagingConfig's fields.
 FORAGING_GAINS = {
@@ -374,10 +386,7 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
                 elif f == "probability":
                     values.append(_probability(check, item[f], f"{where}.{f}"))
                 else:
-                    values.append(check.number(item[f], f"{where}.{f}", positive=(f == "radius")))
-                    if f == "intensity" and values[-1] is not None and values[-1] < 0:
-                        check.fail(f"{where}.{f}", f"must be at least 0, got {values[-1]:g}")
-                        values[-1] = None
+                    values.append(_hazard_value(check, item[f], f"{where}.{f}", f))
             if centre is None or any(v is None for v in values) or missing:
                 ok = False
                 continue
@@ -399,8 +408,8 @@ def _parse_transit(raw: Any, check: _Checker, width: int | None, height: int | N
                     ok = False
             if ok:
                 centre = _point(check, e["centre"], "transit.popup.centre", width, height)
-                intensity = check.number(e["intensity"], "transit.popup.intensity", positive=True)
-                radius = check.number(e["radius"], "transit.popup.radius", positive=True)
+                intensity = _hazard_value(check, e["intensity"], "transit.popup.intensity", "intensity", positive=True)
+                radius = _hazard_value(check, e["radius"], "transit.popup.radius", "radius")
                 step = check.integer(e["step"], "transit.popup.step", minimum=0, maximum=fields.MAX_STEPS)
                 detect = check.number(e["detect_range"], "transit.popup.detect_range", positive=True)
                 if None in (centre, intensity, radius, step, detect):

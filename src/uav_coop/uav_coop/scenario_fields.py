@@ -28,6 +28,27 @@ MAX_STEPS = 100_000
 MAX_DELAY_STEPS = 1000
 MAX_ORDER = 6
 MAX_THRESHOLDS = 32
+#: A hostile area's hazard: beyond this rate (1/cell) at the centre, survival through it is
+#: nil (e^-100) anyway; a larger one only overflows the risk sums.
+MAX_HAZARD_INTENSITY = 100.0
+#: A hostile area's radius, cells: below a tenth of a cell it is no area (its Gaussian
+#: underflows), above twice the largest grid it covers every grid alike.
+MIN_AREA_RADIUS = 0.1
+MAX_AREA_RADIUS = 2.0 * MAX_GRID_SIDE
+
+
+def hazard_problem(kind: str, value: float, positive: bool = False) -> str | None:
+    """What is wrong with a hostile area's ``intensity`` or ``radius`` (``kind``), if anything:
+    the one range check of scenario files and of threats in messages."""
+    if kind == "intensity":
+        low_ok = value > 0 if positive else value >= 0
+        if not (low_ok and value <= MAX_HAZARD_INTENSITY):
+            low = "above 0" if positive else "at least 0"
+            return f"must be {low} and at most {MAX_HAZARD_INTENSITY:g} (1/cell), got {value:g}"
+        return None
+    if not MIN_AREA_RADIUS <= value <= MAX_AREA_RADIUS:
+        return f"must be from {MIN_AREA_RADIUS:g} to {MAX_AREA_RADIUS:g} cells, got {value:g}"
+    return None
 
 
 @dataclass(frozen=True)
@@ -109,8 +130,10 @@ def _comms(where: str) -> Field:
 
 _AREA = {
     "centre": Field("point", "centre [x, y], cells (1-based, may be fractional)", required=True),
-    "intensity": Field("number", "hazard rate at the centre, 1/cell", required=True, minimum=0.0),
-    "radius": _positive("radius, cells", required=True),
+    "intensity": Field(
+        "number", "hazard rate at the centre, 1/cell", required=True, minimum=0.0, maximum=MAX_HAZARD_INTENSITY
+    ),
+    "radius": Field("number", "radius, cells", required=True, minimum=MIN_AREA_RADIUS, maximum=MAX_AREA_RADIUS),
 }
 
 FORAGING_DOC = {
@@ -284,7 +307,13 @@ SCENARIO = Field(
                     "the pop-up threat of this mission",
                     fields={
                         "centre": _AREA["centre"],
-                        "intensity": _positive("hazard rate at the centre, 1/cell", required=True),
+                        "intensity": Field(
+                            "number",
+                            "hazard rate at the centre, 1/cell",
+                            required=True,
+                            exclusive_minimum=0.0,
+                            maximum=MAX_HAZARD_INTENSITY,
+                        ),
                         "radius": _AREA["radius"],
                         "step": Field("integer", "when it appears, step", required=True, minimum=0, maximum=MAX_STEPS),
                         "detect_range": _positive("a UAV this close detects it, cells", required=True),
