@@ -94,6 +94,8 @@ cleanup() {
   # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
   # owner is gone (never a live process's).
   fastdds shm clean >/dev/null 2>&1 || true
+  # ...but not a port whose owner left cleanly while a peer of it was killed (uav_coop_ros/shm.py).
+  python -m uav_coop_ros.shm --quiet 2>/dev/null || true
   # A mission stopped before its end (Ctrl-C, SIGTERM, --timeout): the world left what it had,
   # flagged partial. It goes to DIR/partial, never over a complete DIR/results.json.
   if [ -f "$run_dir/results.json" ] && grep -q '"partial"' "$run_dir/results.json"; then

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import time
 from pathlib import Path
 
 import pytest
+from faults import SHM, clean_and_list_leftovers, domain_ports
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
@@ -55,6 +57,8 @@ def test_uavs_and_the_station_leave_when_their_world_goes(tmp_path, domain, stop
         assert [p.returncode for p in nodes] == [0] * len(nodes)
         for name in [*(f"uav{i}" for i in range(4)), "ground"]:
             assert "the world is gone" in (tmp_path / f"{name}.log").read_text(), name
+        # What the killed world held, the clean-ups run_mission.sh runs remove, all of it.
+        assert clean_and_list_leftovers(domain) == []
     finally:
         for p in [world, *nodes]:
             if p.poll() is None:
@@ -93,14 +97,20 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
         assert pids, "UAV 1's process was not found"
         for pid in pids:
             os.kill(pid, signal.SIGKILL)
-        assert proc.wait(timeout=300) == 0  # the mission goes on without UAV 1, marked lost
+        _, stderr = proc.communicate(timeout=300)
+        assert proc.returncode == 0, stderr  # the mission goes on without UAV 1, marked lost
     finally:
         if proc.poll() is None:
             proc.kill()
     assert json.loads((tmp_path / "out" / "results.json").read_text())["messages"]["lost_uavs"] == [1]
-    # run_mission.sh cleaned what the killed process left: Fast DDS's own tool finds nothing.
+    # run_mission.sh cleaned what the killed process left: Fast DDS's own tool finds no zombie,
+    # and no file of the mission's domain is left.
     clean = subprocess.run(["fastdds", "shm", "clean"], capture_output=True, text=True, timeout=60)
     assert "0 zombie ports cleaned" in clean.stdout and "0 zombie segments cleaned" in clean.stdout
+    domain = int(re.search(r"run_mission.sh: domain (\d+)", stderr).group(1))
+    ports = domain_ports(domain)
+    left = [p.name for p in SHM.glob("*fastrtps_port*") if int(re.search(r"port(\d+)", p.name).group(1)) in ports]
+    assert left == []
 
 
 def test_a_second_node_for_one_uav_id_is_refused_with_a_clear_line(tmp_path, domain):
