@@ -45,6 +45,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "roadmap": ("core/bench_roadmap.py", "render"),
     "ingress": ("core/bench_ingress.py", "render"),
     "transit_study": ("core/bench_transit.py", "render"),
+    "malformed": ("core/bench_malformed.py", "render"),
     "lockstep": ("ros/bench_lockstep.py", "render"),
     "lockstep_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
@@ -170,6 +171,9 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
     "comms-mppp": _comms_pivot("mppp"),
     "comms-ppp": _comms_pivot("ppp"),
     "mission-summary": _mission,
+    "malformed-summary": lambda results: (
+        "\n".join(_split_first_table(_body(render_bench("malformed", results)))[0]).strip("\n") + "\n"
+    ),
     "scenario-fields": _scenario_fields,
 }
 

@@ -6,6 +6,11 @@ file's size, the nodes the document expands to (aliases counted at every use), t
 depth and the aliases themselves, and refuses duplicate mapping keys (which PyYAML
 silently resolves to the last one). Every refusal is a :class:`YamlLimitError` that says
 which limit and where, raised before the expansion is built.
+
+It runs on libyaml (PyYAML's C parser): the limits are checked on the parser's event
+stream, which libyaml makes without recursion, before anything is composed, so a file at
+the limits is refused or read in a fraction of a second (PyYAML's pure-Python scanner took
+8 s for 200,000 nodes).
 """
 
 from __future__ import annotations
@@ -29,84 +34,79 @@ class YamlLimitError(ValueError):
     """A document beyond a limit, or with a duplicate key."""
 
 
-def _where(node: Node) -> str:
+def _where(node: Node | yaml.Event) -> str:
     mark = node.start_mark
-    return f"line {mark.line + 1}, column {mark.column + 1}"
+    return "" if mark is None else f"line {mark.line + 1}, column {mark.column + 1}"
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    limits = YamlLimits()
-    _depth = 0
+def _check_events(text: str | bytes, limits: YamlLimits) -> None:
+    """Depth, expanded size and alias uses, from libyaml's events: each alias counts the
+    nodes of its anchor's subtree (as expanded) again, so the bound is on the expansion
+    without ever building it."""
+    try:
+        _walk_events(text, limits)
+    except yaml.MarkedYAMLError as exc:
+        # libyaml's own nesting bound (1000) can fire while it looks ahead, before ours
+        if "nesting" in str(exc.problem) and exc.problem_mark is not None:
+            where = f"line {exc.problem_mark.line + 1}, column {exc.problem_mark.column + 1}"
+            raise YamlLimitError(f"{where}: nested deeper than {limits.max_depth} levels") from None
+        raise
 
-    # Depth is bounded while scanning and composing, before PyYAML's own recursion (and its
-    # quadratic bookkeeping of deeply nested flow collections) can run away.
-    def fetch_flow_sequence_start(self) -> None:
-        self._flow_guard()
-        super().fetch_flow_sequence_start()
 
-    def fetch_flow_mapping_start(self) -> None:
-        self._flow_guard()
-        super().fetch_flow_mapping_start()
-
-    def _flow_guard(self) -> None:
-        if self.flow_level >= self.limits.max_depth:
-            mark = self.get_mark()
-            raise YamlLimitError(
-                f"line {mark.line + 1}, column {mark.column + 1}: nested deeper than {self.limits.max_depth} levels"
-            )
-
-    def compose_node(self, parent: Node | None, index: Any) -> Node | None:
-        self._depth += 1
-        try:
-            if self._depth > self.limits.max_depth:
-                mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
-                raise YamlLimitError(
-                    f"line {mark.line + 1}, column {mark.column + 1}: nested deeper than {self.limits.max_depth} levels"
-                )
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def compose_document(self) -> Node | None:
-        node = super().compose_document()
-        if node is not None:
-            self._check(node)
-        return node
-
-    def _check(self, root: Node) -> None:
-        # The composed graph shares aliased nodes; walking it with an explicit stack counts
-        # each use, without ever building the expansion, and without recursion.
-        limits = self.limits
-        nodes = 0
-        seen_ids: dict[int, int] = {}
-        stack: list[tuple[Node, int]] = [(root, 1)]
-        while stack:
-            node, depth = stack.pop()
+def _walk_events(text: str | bytes, limits: YamlLimits) -> None:
+    nodes = aliases = depth = 0
+    anchored: dict[str, int] = {}  # anchor -> nodes its subtree expands to
+    open_at: list[tuple[str | None, int]] = []  # per open collection: (anchor, nodes before it)
+    for event in yaml.parse(text, Loader=yaml.CSafeLoader):
+        if isinstance(event, yaml.ScalarEvent):
             nodes += 1
-            if nodes > limits.max_nodes:
-                raise YamlLimitError(f"expands to more than {limits.max_nodes} nodes (aliases count at each use)")
+            if event.anchor is not None:
+                anchored[event.anchor] = 1
+        elif isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
             if depth > limits.max_depth:
-                raise YamlLimitError(f"{_where(node)}: nested deeper than {limits.max_depth} levels")
-            if isinstance(node, ScalarNode):
-                continue
-            uses = seen_ids.get(id(node), 0)
-            seen_ids[id(node)] = uses + 1
-            if uses and sum(n - 1 for n in seen_ids.values()) > limits.max_aliases:
+                raise YamlLimitError(f"{_where(event)}: nested deeper than {limits.max_depth} levels")
+            open_at.append((event.anchor, nodes))
+            nodes += 1
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+            anchor, before = open_at.pop()
+            if anchor is not None:
+                anchored[anchor] = nodes - before
+        elif isinstance(event, yaml.AliasEvent):
+            aliases += 1
+            if aliases > limits.max_aliases:
                 raise YamlLimitError(f"uses aliases more than {limits.max_aliases} times")
-            if isinstance(node, SequenceNode):
-                stack.extend((child, depth + 1) for child in node.value)
-            elif isinstance(node, MappingNode):
-                keys: dict[Any, Node] = {}
-                for key_node, value_node in node.value:
-                    if isinstance(key_node, ScalarNode):
-                        key = key_node.value
-                        if key in keys and key_node.tag != "tag:yaml.org,2002:merge":
-                            raise YamlLimitError(
-                                f"{_where(key_node)}: duplicate key {key!r} (first at {_where(keys[key])})"
-                            )
-                        keys[key] = key_node
-                    stack.append((key_node, depth + 1))
-                    stack.append((value_node, depth + 1))
+            nodes += anchored.get(event.anchor or "", 1)  # an unknown anchor: the composer refuses it
+        else:
+            continue
+        if nodes > limits.max_nodes:
+            raise YamlLimitError(f"expands to more than {limits.max_nodes} nodes (aliases count at each use)")
+
+
+def _check_keys(root: Node) -> None:
+    """No mapping has a key twice (a merge key ``<<`` aside). Each node is visited once,
+    however often it is aliased, with an explicit stack (no recursion)."""
+    seen: set[int] = set()
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ScalarNode) or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, SequenceNode):
+            stack.extend(node.value)
+        elif isinstance(node, MappingNode):
+            keys: dict[Any, Node] = {}
+            for key_node, value_node in node.value:
+                if isinstance(key_node, ScalarNode):
+                    key = key_node.value
+                    if key in keys and key_node.tag != "tag:yaml.org,2002:merge":
+                        raise YamlLimitError(
+                            f"{_where(key_node)}: duplicate key {key!r} (first at {_where(keys[key])})"
+                        )
+                    keys[key] = key_node
+                stack.extend((key_node, value_node))
 
 
 def load(text: str | bytes, limits: YamlLimits = YamlLimits()) -> Any:
@@ -114,9 +114,13 @@ def load(text: str | bytes, limits: YamlLimits = YamlLimits()) -> Any:
     size = len(text.encode("utf-8") if isinstance(text, str) else text)
     if size > limits.max_bytes:
         raise YamlLimitError(f"is {size} bytes, more than the {limits.max_bytes} a scenario may have")
-    loader_class = type("Loader", (_BoundedLoader,), {"limits": limits})
-    loader = loader_class(text)
+    _check_events(text, limits)
+    loader = yaml.CSafeLoader(text)
     try:
-        return loader.get_single_data()
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        _check_keys(root)
+        return loader.construct_document(root)
     finally:
         loader.dispose()

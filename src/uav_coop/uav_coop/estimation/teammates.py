@@ -17,8 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import KalmanFilter
 
 from uav_coop.search.kinematics import Cell, quantize_heading
 
@@ -44,6 +42,10 @@ class TeammateEstimator:
         self.width, self.height = width, height
         self.max_extrapolation = config.max_extrapolation
         self.max_ahead = config.max_ahead
+        # filterpy imports scipy.stats (0.6 s): only a mission that estimates teammates pays it
+        from filterpy.common import Q_discrete_white_noise
+        from filterpy.kalman import KalmanFilter
+
         kf = KalmanFilter(dim_x=4, dim_z=2)
         kf.F = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, 1.0]])
         kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
