@@ -128,9 +128,9 @@ def test_qos_profiles_follow_the_protocol():
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
     assert qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
     assert latched.liveliness == LivelinessPolicy.SYSTEM_DEFAULT
-    status = qos_profile(protocol.WORLD_STATUS)
+    status = qos_profile(protocol.WORLD_ALIVE)
     assert status.liveliness == LivelinessPolicy.AUTOMATIC and status.depth == 1
-    assert status.liveliness_lease_duration.nanoseconds == round(protocol.WORLD_STATUS.liveliness_lease_s * 1e9)
+    assert status.liveliness_lease_duration.nanoseconds == round(protocol.WORLD_ALIVE.liveliness_lease_s * 1e9)
 
 
 def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():

@@ -231,7 +231,7 @@ class GroundNode(Node):
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning("the world is gone (no live world writes /mission_status): leaving")
+            self.get_logger().warning("the world is gone (no live world writes /world/alive): leaving")
             self.finished = True
 
     def _on_status(self, msg: MissionStatus) -> None:

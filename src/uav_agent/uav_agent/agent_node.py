@@ -453,7 +453,7 @@ class AgentNode(Node):
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning("the world is gone (no live world writes /mission_status): leaving")
+            self.get_logger().warning("the world is gone (no live world writes /world/alive): leaving")
             self._finish()
 
     def _hold(self, msg: RadioDelivery) -> None:

@@ -44,13 +44,14 @@ LOCKSTEP = QosSpec(reliable=True, transient_local=True, depth=100)
 #: Stands in for a latched topic (ROS 1): the last value, kept for late joiners
 #: (mission status, ground-truth markers, a UAV's belief map and plan).
 LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
-#: The world's mission status: latched, and the world's heartbeat. Fast DDS asserts an
-#: AUTOMATIC writer alive from its own threads (a busy Python world still counts as alive),
-#: so a node watching it learns within one lease that its world was killed (``kill -9``, a
-#: lost host), not only after the 20 s participant lease. A reader asking no lease (``ros2
-#: topic echo``) still matches; a watcher asks the same lease, so a forger offering none
-#: cannot pass for a live world.
-WORLD_STATUS = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
+#: The world's heartbeat (``WORLD_ALIVE_TOPIC``): latched, with a liveliness lease. Fast
+#: DDS asserts an AUTOMATIC writer alive from its own threads (a busy Python world still
+#: counts as alive), so a node watching it learns within one lease that its world was
+#: killed (``kill -9``, a lost host), not only after the 20 s participant lease. Nothing is
+#: published on it after start-up, so watching costs no step anything. A reader asking no
+#: lease (``ros2 topic echo``) still matches; a watcher asks the same lease, so a forger
+#: offering none cannot pass for a live world.
+WORLD_ALIVE = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
 #: Per-link statistics: every update matters to a recorder, none to a late joiner.
 STATS = QosSpec(reliable=True, transient_local=False, depth=100)
 #: /clock, as ROS 2 publishes it: newest only, best effort.
@@ -65,6 +66,8 @@ def sim_time(step: int, step_period_s: float) -> tuple[int, int]:
 
 CLOCK_TOPIC = "/clock"
 MISSION_STATUS_TOPIC = "/mission_status"
+#: One MissionStatus when the world is up; its writer's liveliness is the world's heartbeat.
+WORLD_ALIVE_TOPIC = "/world/alive"
 LINK_STATS_TOPIC = "/link_stats"
 TRUTH_MARKERS_TOPIC = "/world/markers"
 

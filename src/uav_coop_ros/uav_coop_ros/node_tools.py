@@ -159,21 +159,21 @@ def run_node(
 
 
 class PeerWatch:
-    """Notices when the world is gone: its mission-status writer (``protocol.WORLD_STATUS``,
-    a liveliness lease) is no longer alive, or, for a world on another middleware without
-    liveliness, no node publishes the status topic for ``grace_s`` wall seconds. Either calls
+    """Notices when the world is gone: its heartbeat writer (``protocol.WORLD_ALIVE_TOPIC``,
+    with a liveliness lease) is no longer alive, or, for a world on another middleware
+    without liveliness, no node publishes that topic for ``grace_s`` wall seconds. Either calls
     ``on_gone`` once. Liveliness catches a ``kill -9`` within the lease; a clean exit removes
     the writer at once. A node started before its world simply waits for it.
 
-    The watch has its own subscription (its callback takes nothing: a forged status is the
-    node's own subscription's business), asking the world's lease, so a writer offering a
-    longer one (or none) does not match it and cannot keep a dead world alive."""
+    The watch's subscription takes no data (the world publishes one status there, at
+    start-up); it asks the world's lease, so a writer offering a longer one (or none) does
+    not match it and cannot keep a dead world alive."""
 
     def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = 3.0) -> None:
         from rclpy.clock import Clock, ClockType
 
         self.node, self.on_gone, self.grace_s = node, on_gone, grace_s
-        self.topic = protocol.MISSION_STATUS_TOPIC
+        self.topic = protocol.WORLD_ALIVE_TOPIC
         self.seen = False
         self.silent_since: float | None = None
         self.fired = False
@@ -182,7 +182,7 @@ class PeerWatch:
             msg_type,
             self.topic,
             lambda _msg: None,
-            qos_profile(protocol.WORLD_STATUS),
+            qos_profile(protocol.WORLD_ALIVE),
             event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness, use_default_callbacks=False),
         )
         self.timer = node.create_timer(0.5, self.check, clock=self._clock)

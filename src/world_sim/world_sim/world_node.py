@@ -126,7 +126,9 @@ class WorldNode(Node):
             self.ground_in_pub = lockstep_publisher(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC)
             lockstep_subscription(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, self._on_ground_radio)
         self.clock_pub = pub(Clock, protocol.CLOCK_TOPIC, qos_profile(protocol.CLOCK))
-        self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, qos_profile(protocol.WORLD_STATUS))
+        self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
+        # The heartbeat the UAVs and the station watch (liveliness, not data): one status now.
+        self.alive_pub = pub(MissionStatus, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
 
@@ -135,6 +137,7 @@ class WorldNode(Node):
         self.step_started = 0.0
         self.result: MissionResult | None = None
         self.done = False
+        self.alive_pub.publish(self.keys.sign(conv.mission_status_to_msg(self.mission, self._stamp()), STATUS_ROLE))
         self.timer = self.create_timer(0.01, self._tick)
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
 
