@@ -18,12 +18,14 @@ replays from other missions; replays within the mission are refused by the step 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import os
 import secrets
 import stat
 import struct
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -60,47 +62,66 @@ def _element(kind: str) -> tuple[str, int | None]:
     return name, int(size)
 
 
+#: id(message) -> (the message, its encoding): nested messages already encoded.
+Memo = dict[int, tuple[Any, bytes]]
+
+
 def _encoder(kind: str) -> Any:
     if kind in _SCALARS:
         fmt = "<" + _SCALARS[kind]
-        return lambda v, out: out.append(struct.pack(fmt, v))
+        return lambda v, out, memo: out.append(struct.pack(fmt, v))
     if kind == "string":
-        return lambda v, out: out.append(struct.pack("<I", len(b := v.encode())) + b)
+        return lambda v, out, memo: out.append(struct.pack("<I", len(b := v.encode())) + b)
     if kind.startswith("sequence<") or kind.endswith("]"):
         element, _ = _element(kind)
         if element in _SCALARS:
             dtype = np.dtype("<" + _SCALARS[element]) if element != "boolean" else np.dtype("?")
 
-            def array(v: Any, out: list[bytes]) -> None:
+            def array(v: Any, out: list[bytes], memo: Memo | None) -> None:
                 data = np.asarray(v, dtype=dtype).tobytes()
                 out.append(struct.pack("<I", len(v)) + data)
 
             return array
 
-        def messages(v: Any, out: list[bytes]) -> None:
+        def messages(v: Any, out: list[bytes], memo: Memo | None) -> None:
             out.append(struct.pack("<I", len(v)))
             for item in v:
-                _encode(item, out)
+                _nested(item, out, memo)
 
         return messages
-    return lambda v, out: _encode(v, out)  # a nested message
+    return _nested
 
 
-def _encode(msg: Any, out: list[bytes], skip: str = "") -> None:
+def _nested(msg: Any, out: list[bytes], memo: Memo | None) -> None:
+    """A message inside another, encoded once per ``memo`` (the world relays each UAV's
+    message in every teammate's delivery: one encoding, not one per delivery)."""
+    if memo is None:
+        _encode(msg, out)
+        return
+    hit = memo.get(id(msg))
+    if hit is None or hit[0] is not msg:  # the message itself is kept, so its id is not reused
+        parts: list[bytes] = []
+        _encode(msg, parts, memo=memo)
+        hit = memo[id(msg)] = (msg, b"".join(parts))
+    out.append(hit[1])
+
+
+def _encode(msg: Any, out: list[bytes], skip: str = "", memo: Memo | None = None) -> None:
     plan = _ENCODERS.get(type(msg))
     if plan is None:
         plan = [(name, _encoder(kind)) for name, kind in msg.get_fields_and_field_types().items()]
         _ENCODERS[type(msg)] = plan
     for name, encode in plan:
         if name != skip:
-            encode(getattr(msg, name), out)
+            encode(getattr(msg, name), out, memo)
 
 
-def canonical(msg: Any) -> bytes:
+def canonical(msg: Any, memo: Memo | None = None) -> bytes:
     """``msg``'s type and every field but its own ``auth_tag``, in one fixed little-endian
-    encoding: what the tag covers."""
+    encoding: what the tag covers. ``memo``: nested messages encoded before are reused (they
+    must not have changed since)."""
     out = [type(msg).__module__.encode(), b".", type(msg).__name__.encode(), b"\0"]
-    _encode(msg, out, skip="auth_tag")
+    _encode(msg, out, skip="auth_tag", memo=memo)
     return b"".join(out)
 
 
@@ -144,6 +165,17 @@ class Keyring:
     def __init__(self, secret: bytes | None) -> None:
         self.secret = secret
         self._keys: dict[str, bytes] = {}
+        self._memo: Memo | None = None
+
+    @contextlib.contextmanager
+    def nested_once(self) -> Iterator[None]:
+        """Within it, a message nested in several signed ones (a report relayed to every
+        teammate) is encoded once; the nested messages must not change meanwhile."""
+        self._memo = {}
+        try:
+            yield
+        finally:
+            self._memo = None
 
     @classmethod
     def from_parameter(cls, key_file: str) -> Keyring:
@@ -161,7 +193,7 @@ class Keyring:
         return self._keys[role]
 
     def _tag(self, msg: Any, role: str) -> bytes:
-        return hmac.new(self.key(role), canonical(msg), hashlib.sha256).digest()[:TAG_BYTES]
+        return hmac.new(self.key(role), canonical(msg, self._memo), hashlib.sha256).digest()[:TAG_BYTES]
 
     def sign(self, msg: Any, role: str) -> Any:
         """``msg`` with its tag for ``role``'s link (zeros without a secret); returns ``msg``."""

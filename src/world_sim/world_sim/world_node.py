@@ -270,12 +270,13 @@ class WorldNode(Node):
         stamp = self._stamp()
         phase = PHASE_CODE[got.phase]
         news = None if got.news is None else plan_update_to_packet(got.news, 0.0)
-        for uav, messages in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
-            delivery = conv.radio_delivery_to_msg(got.step, uav, messages, stamp, phase, news)
-            self.radio_in_pubs[uav].publish(self.keys.sign(delivery, uav_role(uav)))
-        if got.to_station is not None and self.mission.ground_id is not None:
-            delivery = conv.radio_delivery_to_msg(got.step, self.mission.ground_id, got.to_station, stamp, phase)
-            self.ground_in_pub.publish(self.keys.sign(delivery, GROUND_ROLE))
+        with self.keys.nested_once():  # each report goes into many deliveries: encode it once
+            for uav, messages in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
+                delivery = conv.radio_delivery_to_msg(got.step, uav, messages, stamp, phase, news)
+                self.radio_in_pubs[uav].publish(self.keys.sign(delivery, uav_role(uav)))
+            if got.to_station is not None and self.mission.ground_id is not None:
+                delivery = conv.radio_delivery_to_msg(got.step, self.mission.ground_id, got.to_station, stamp, phase)
+                self.ground_in_pub.publish(self.keys.sign(delivery, GROUND_ROLE))
         self.deadline = time.monotonic() + self.deadline_s
 
     def _on_command(self, topic_uav: int, msg: Command) -> None:
