@@ -7,20 +7,23 @@
 #
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
-#                          [--pace SECONDS]
+#                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
 # seed, planner and teammate policy,
 # --deadline 2 (per step phase), --timeout 600 (whole mission, wall seconds); --pace S
-# makes each step last at least S wall seconds, to watch the mission with topic.sh.
+# makes each step last at least S wall seconds, to watch the mission with ros2.sh.
+# --domain N: use ROS domain N instead of claiming a free one (e.g. to share it with another
+# team); --team NAME: run every node in namespace /NAME (two teams can share a domain);
+# --sim-time: every node runs with use_sim_time:=true on the world's /clock.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
-scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -30,6 +33,9 @@ while [ $# -gt 0 ]; do
     --teammates) teammates="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$teammates" naive olfo; shift 2 ;;
     --deadline) deadline="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$deadline" 0.001; shift 2 ;;
     --timeout) timeout="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$timeout" 0.001; shift 2 ;;
+    --domain) domain="$(value_of $me "$1" "$@")"; need_domain $me "$1" "$domain"; shift 2 ;;
+    --team) team="$(value_of $me "$1" "$@")"; need_name $me "$1" "$team"; shift 2 ;;
+    --sim-time) sim_time=yes; shift ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
@@ -49,16 +55,14 @@ fi
 n="$(uavcoop check "$scenario" --vehicles)"
 ground="$(uavcoop check "$scenario" --ground-node)"  # a station, or a transit's reference paths
 
-# A free domain: one whose lock no other run_mission.sh on this machine holds.
-lockdir="${TMPDIR:-/tmp}/uav_coop_domains"
-mkdir -p "$lockdir"
-domain=""
-for d in $(shuf -i 1-101); do
-  exec {lockfd}>"$lockdir/$d.lock"
-  if flock -n "$lockfd"; then domain="$d"; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "run_mission.sh: no free ROS domain in 1..101" >&2; exit 1; }
+# A free domain, claimed as ROS 2's own tests claim one (domain_coordinator's port, on
+# loopback: uav_coop_ros/domains.py). The claim lives in a helper that holds it until this
+# script's end closes its input, however the script ends. --domain N skips the claim.
+if [ -z "$domain" ]; then
+  coproc DOMAIN_CLAIM { exec python -m uav_coop_ros.domains; }
+  read -r domain <&"${DOMAIN_CLAIM[0]}" || true
+  [ -n "$domain" ] || { echo "run_mission.sh: no free ROS domain on this machine" >&2; exit 1; }
+fi
 export ROS_DOMAIN_ID="$domain"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 
@@ -93,6 +97,7 @@ cleanup() {
   for pid in ${pids[@]+"${pids[@]}"}; do kill -KILL -- "-$pid" 2>/dev/null || true; done
   # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
   # owner is gone (never a live process's).
+  [ -n "${DOMAIN_CLAIM_PID:-}" ] && { kill "$DOMAIN_CLAIM_PID" 2>/dev/null || true; }  # the domain is free again
   fastdds shm clean >/dev/null 2>&1 || true
   # ...but not a port whose owner left cleanly while a peer of it was killed (uav_coop_ros/shm.py).
   python -m uav_coop_ros.shm --quiet 2>/dev/null || true
@@ -108,13 +113,18 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 
+# What every node gets: its team's namespace, and sim time if asked.
+every=()
+[ -n "$team" ] && every+=(--team "$team")
+[ "$sim_time" = yes ] && every+=(--sim-time)
 world_args=(--scenario "$scenario" --out "$run_dir" --deadline "$deadline" --pace "$pace" --key-file "$key_file")
+world_args+=(${every[@]+"${every[@]}"})
 [ -n "$seed" ] && world_args+=(--seed "$seed")
 world_ros=()  # recorded in results.json
 [ -n "$planner" ] && world_ros+=(-p "planner:=$planner")
 [ -n "$teammates" ] && world_ros+=(-p "teammates:=$teammates")
 [ ${#world_ros[@]} -gt 0 ] && world_args+=(-- "${world_ros[@]}")
-uav_args=(--scenario "$scenario" --key-file "$key_file")
+uav_args=(--scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"})
 [ -n "$planner" ] && uav_args+=(--planner "$planner")
 [ -n "$teammates" ] && uav_args+=(--teammates "$teammates")
 [ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
@@ -129,11 +139,12 @@ for ((i = 0; i < n; i++)); do
 done
 station=""
 if [ "$ground" = yes ]; then
-  setsid "$WS/start_ground.sh" --scenario "$scenario" --key-file "$key_file" > "$run_dir/logs/ground.log" 2>&1 &
+  setsid "$WS/start_ground.sh" --scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"} \
+    > "$run_dir/logs/ground.log" 2>&1 &
   pids+=("$!")
   station=" + ground node"
 fi
-echo "run_mission.sh: domain $ROS_DOMAIN_ID, world + $n UAV processes$station; logs in $out/logs" \
+echo "run_mission.sh: domain $ROS_DOMAIN_ID, team /$team, world + $n UAV processes$station; logs in $out/logs" \
   "(in $run_dir/logs while it runs)" >&2
 echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2
 

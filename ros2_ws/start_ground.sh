@@ -2,7 +2,8 @@
 # Start the ground station node (ground_planner) on the current ROS domain; usable alone,
 # e.g. on its own host. The scenario must be the world's and have a ground: section (the
 # radio repeater) or a transit: section (the Pareto reference paths), or both.
-#   ros2_ws/start_ground.sh [--scenario FILE|NAME] [--key-file F] [-- ROS_ARGS...]
+#   ros2_ws/start_ground.sh [--scenario FILE|NAME] [--key-file F] [--team NAME] [--sim-time]
+#                           [-- ROS_ARGS...]
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -14,7 +15,10 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
-    -h|--help) sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
+            params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too
+    --sim-time) params+=(-p "use_sim_time:=true"); shift ;;
     --) shift; break ;;
     *) echo "start_ground.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -2,7 +2,7 @@
 # Start one UAV node (uav_agent) on the current ROS domain; usable alone, e.g. on its own host.
 #   ros2_ws/start_uav.sh ID [--scenario FILE|NAME] [--planner NAME] [--option KEY=VALUE ...]
 #                           [--teammates naive|olfo] [--publish-every N] [--seed N] [--key-file F]
-#                           [-- ROS_ARGS...]
+#                           [--team NAME] [--sim-time] [-- ROS_ARGS...]
 # The scenario must be the world's (the UAV reads only its public part).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -28,6 +28,9 @@ while [ $# -gt 0 ]; do
                  params+=(-p "teammates:=$v"); shift 2 ;;
     --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
+    --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
+            params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too
+    --sim-time) params+=(-p "use_sim_time:=true"); shift ;;
     --) shift; break ;;
     *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -2,7 +2,8 @@
 # Start the world node (world_sim) on the current ROS domain; usable alone, e.g. on another
 # host of the same domain as the UAVs.
 #   ros2_ws/start_world.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--deadline S]
-#                          [--max-missed N] [--pace SECONDS] [--stay-up] [--key-file F] [-- ROS_ARGS...]
+#                          [--max-missed N] [--pace SECONDS] [--stay-up] [--key-file F]
+#                          [--team NAME] [--sim-time] [-- ROS_ARGS...]
 # --pace: at least this many wall seconds per step (watch it live); --stay-up: keep the
 # world and its latched topics up after the mission, until Ctrl-C.
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
@@ -24,7 +25,10 @@ while [ $# -gt 0 ]; do
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
     --pace) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0
             params+=(-p "pace_s:=$(as_double "$v")"); shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
+            params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too
+    --sim-time) params+=(-p "use_sim_time:=true"); shift ;;
     --) shift; break ;;
     *) echo "start_world.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -7,6 +7,8 @@
 #   need_one_of SCRIPT OPTION VALUE A B  one of the listed words
 #   as_double VALUE                      the value as a ROS double parameter literal (2 -> 2.0)
 #   need_key_file SCRIPT FILE            a mission key file that exists and only its owner can read
+#   need_domain SCRIPT OPTION VALUE      a ROS domain id, 0..232
+#   need_name SCRIPT OPTION VALUE        a ROS name token: a letter, then letters, digits, _
 #   absolute PATH                        PATH made absolute (nodes may run from another folder)
 
 value_of() {
@@ -61,4 +63,19 @@ need_key_file() {
 
 absolute() {
   printf '%s/%s' "$(cd "$(dirname "$1")" && pwd)" "$(basename "$1")"
+}
+
+need_domain() {
+  need_uint "$1" "$2" "$3"
+  if [ "$((10#$3))" -gt 232 ]; then echo "$1: $2 must be a ROS domain id, 0..232, got '$3'" >&2; exit 2; fi
+}
+
+need_name() {
+  case "$3" in
+    [A-Za-z]*) ;;
+    *) echo "$1: $2 must start with a letter (a ROS name), got '$3'" >&2; exit 2 ;;
+  esac
+  case "$3" in
+    *[!A-Za-z0-9_]*) echo "$1: $2 may hold only letters, digits and _ (a ROS name), got '$3'" >&2; exit 2 ;;
+  esac
 }

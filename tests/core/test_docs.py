@@ -128,7 +128,9 @@ def test_the_topic_table_in_docs_lists_every_topic_the_protocol_names():
     from uav_coop import protocol
 
     table = (REPO / "docs/ros.md").read_text()
-    names = [getattr(protocol, n) for n in dir(protocol) if n.endswith("_TOPIC")]
-    names += [getattr(protocol, n)(7).replace("uav7", "uavN") for n in dir(protocol) if n.endswith("_topic")]
+    # The protocol's names are relative; the table names the default team's (namespace /).
+    names = ["/" + getattr(protocol, n) for n in dir(protocol) if n.endswith("_TOPIC")]
+    names += ["/" + getattr(protocol, n)(7).replace("uav7", "uavN") for n in dir(protocol) if n.endswith("_topic")]
+    assert all(not n.startswith("//") for n in names), "protocol topic names are relative"
     missing = [name for name in names if f"| `{name}` |" not in table]
     assert not missing, f"docs/ros.md's topic table lacks {missing}"

@@ -123,7 +123,8 @@ def test_qos_profiles_follow_the_protocol():
     from rclpy.qos import DurabilityPolicy, LivelinessPolicy, ReliabilityPolicy
 
     lockstep = qos_profile(protocol.LOCKSTEP)
-    assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 100
+    assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 8
+    assert lockstep.durability == DurabilityPolicy.VOLATILE  # a late joiner sees the current step
     latched = qos_profile(protocol.LATCHED)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
     assert qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT

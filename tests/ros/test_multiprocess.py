@@ -88,6 +88,41 @@ def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scena
         assert doc["transit"]["popup"]["replanned_step"] == doc["transit"]["popup"]["detected_step"]
 
 
+def test_two_teams_on_one_domain_each_fly_their_solo_mission(tmp_path, domain):
+    """Two missions forced onto one domain (--domain), each in its team's namespace (--team):
+    each results.json equals its own in-process run, whole, so neither team heard the other
+    (and each ran under its own mission key)."""
+    runs = {}
+
+    def go(team, scenario, *args):
+        out = tmp_path / team
+        proc = run_mission_sh("--scenario", scenario, *args, "--domain", str(domain), "--team", team, "--out", str(out))
+        runs[team] = (proc, out, scenario, args)
+
+    threads = [
+        threading.Thread(target=go, args=("red", "default")),
+        threading.Thread(target=go, args=("blue", "relay", "--planner", "ppp")),
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for team, (proc, out, scenario, args) in runs.items():
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        assert f"run_mission.sh: domain {domain}," in proc.stderr and f"team /{team}" in proc.stderr
+        doc = json.loads((out / "results.json").read_text())
+        assert_same_mission(doc, in_process(tmp_path / team, scenario, *args))
+
+
+def test_every_node_runs_on_sim_time_and_the_mission_completes(tmp_path):
+    """--sim-time: use_sim_time:=true on every node (the world's deadlines and pacing stay on
+    the steady clock; it publishes the /clock every node then reads)."""
+    proc = run_mission_sh("--scenario", "relay", "--sim-time", "--out", str(tmp_path / "ros"))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
+    assert_same_mission(doc, in_process(tmp_path, "relay"))
+
+
 def test_a_ground_link_that_drops_the_first_replan_message(tmp_path):
     """Seed 2 of the ingress: the station's first packet with the replan (one step after it
     replanned: the links have no delay) is lost on its way to UAVs 0 and 1. The next packets

@@ -203,6 +203,8 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
     delivery_pub = driver.create_publisher(RadioDelivery, protocol.radio_in_topic(0), qos)
     commands: list[Command] = []
     driver.create_subscription(Command, protocol.command_topic(0), commands.append, qos)
+    # A world hears each writer of the UAV: only then does the UAV subscribe (VOLATILE topics).
+    driver.create_subscription(TeamMessage, protocol.radio_out_topic(0), lambda _m: None, qos)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(agent)
     executor.add_node(driver)

@@ -22,7 +22,7 @@ import sys
 import time
 
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -46,7 +46,10 @@ from uav_coop_msgs.msg import (
 )
 from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import (
+    JoinWhenHeard,
+    Param,
     PeerWatch,
+    declare,
     latched_reader,
     lockstep_publisher,
     lockstep_subscription,
@@ -56,35 +59,18 @@ from uav_coop_ros.node_tools import (
 )
 from uav_coop_ros.refusals import Refusals
 
+PARAMETERS = (
+    Param("scenario", "default", "scenario file (YAML) or built-in name; it must have a ground: or a transit: section"),
+    Param("step_period_s", 1.0, "simulated seconds per step (message stamps)", 1e-6, 3600.0),
+    Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
+    Param("pareto_sweep", 8, "λ vectors to solve for the Pareto set on ground/pareto_front (0: publish none)", 0, 1000),
+)
+
 
 class GroundNode(Node):
     def __init__(self, node_name: str = "ground", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
-        self.declare_parameter(
-            "scenario",
-            "default",
-            ParameterDescriptor(
-                description="scenario file (YAML) or built-in name; it must have a ground: or a transit: section"
-            ),
-        )
-        self.declare_parameter(
-            "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
-        )
-        self.declare_parameter(
-            "key_file",
-            "",
-            ParameterDescriptor(
-                description="the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"
-            ),
-        )
-        self.declare_parameter(
-            "pareto_sweep",
-            8,
-            ParameterDescriptor(
-                description="λ vectors to solve for the Pareto set on /ground/pareto_front (0: publish none)",
-                integer_range=[IntegerRange(from_value=0, to_value=1000, step=1)],
-            ),
-        )
+        declare(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._refuse_changes)
         scenario = load_scenario(self.get_parameter("scenario").value)
         if scenario.ground is None and scenario.transit is None:
@@ -112,7 +98,11 @@ class GroundNode(Node):
         if scenario.ground is not None:
             self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
             self.radio_pub = lockstep_publisher(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC)
-            lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery)
+            self.join = JoinWhenHeard(
+                self,
+                [self.radio_pub],
+                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery),
+            )
             cell = scenario.ground.cell
             self.get_logger().info(
                 f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "

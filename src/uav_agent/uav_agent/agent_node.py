@@ -15,7 +15,7 @@ from dataclasses import replace
 from typing import Any
 
 from nav_msgs.msg import OccupancyGrid, Path
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -43,7 +43,10 @@ from uav_coop_msgs.msg import (
 )
 from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
+    JoinWhenHeard,
+    Param,
     PeerWatch,
+    declare,
     latched_reader,
     lockstep_publisher,
     lockstep_subscription,
@@ -61,79 +64,41 @@ MAX_EARLY = 4
 TWIN_GRACE_S = 5.0
 
 
+PARAMETERS = (
+    Param("uav_id", 0, "this UAV's index in the scenario's vehicle list", 0, 65535),
+    Param("scenario", "default", "scenario file (YAML) or built-in name; the UAV reads only its public part"),
+    Param("planner", "", f"planner ({', '.join(available_planners())}); empty: the scenario's planner"),
+    Param("planner_options", "{}", 'planner options as a JSON object, e.g. {"assignment": "fixed"}'),
+    Param("step_period_s", 1.0, "simulated seconds per step (message stamps)", 1e-6, 3600.0),
+    Param("publish_every", 10, "publish the belief map and plan every N steps (0: never)", 0, 100000),
+    Param(
+        "teammates",
+        "",
+        "teammates between updates: naive (last received state) or olfo (predicted); empty: the scenario's",
+    ),
+    Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
+    Param(
+        "markov_order",
+        -1,
+        "order of the update-time Markov chain; -1: the scenario's (null there: chosen by BIC)",
+        -1,
+        8,
+    ),
+    Param(
+        "seed",
+        -1,
+        "seed of the UAV's own random draws (the foraging model's sensing errors); -1: the scenario's, as the "
+        "world's seed parameter",
+        -1,
+        2**31 - 1,
+    ),
+)
+
+
 class AgentNode(Node):
     def __init__(self, node_name: str = "uav_agent", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
-        self.declare_parameter(
-            "uav_id",
-            0,
-            ParameterDescriptor(
-                description="this UAV's index in the scenario's vehicle list",
-                integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)],
-            ),
-        )
-        self.declare_parameter(
-            "scenario",
-            "default",
-            ParameterDescriptor(
-                description="scenario file (YAML) or built-in name; the UAV reads only its public part"
-            ),
-        )
-        self.declare_parameter(
-            "planner",
-            "",
-            ParameterDescriptor(
-                description=f"planner ({', '.join(available_planners())}); empty: the scenario's planner"
-            ),
-        )
-        self.declare_parameter(
-            "planner_options",
-            "{}",
-            ParameterDescriptor(description='planner options as a JSON object, e.g. {"assignment": "fixed"}'),
-        )
-        self.declare_parameter(
-            "step_period_s", 1.0, ParameterDescriptor(description="simulated seconds per step (message stamps)")
-        )
-        self.declare_parameter(
-            "publish_every",
-            10,
-            ParameterDescriptor(
-                description="publish the belief map and plan every N steps (0: never)",
-                integer_range=[IntegerRange(from_value=0, to_value=100000, step=1)],
-            ),
-        )
-        self.declare_parameter(
-            "teammates",
-            "",
-            ParameterDescriptor(
-                description="teammates between updates: naive (last received state) or olfo (predicted); "
-                "empty: the scenario's"
-            ),
-        )
-        self.declare_parameter(
-            "key_file",
-            "",
-            ParameterDescriptor(
-                description="the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"
-            ),
-        )
-        self.declare_parameter(
-            "markov_order",
-            -1,
-            ParameterDescriptor(
-                description="order of the update-time Markov chain; -1: the scenario's (null there: chosen by BIC)",
-                integer_range=[IntegerRange(from_value=-1, to_value=8, step=1)],
-            ),
-        )
-        self.declare_parameter(
-            "seed",
-            -1,
-            ParameterDescriptor(
-                description="seed of the UAV's own random draws (the foraging model's sensing errors); -1: the "
-                "scenario's, as the world's seed parameter",
-                integer_range=[IntegerRange(from_value=-1, to_value=2**31 - 1, step=1)],
-            ),
-        )
+        declare(self, PARAMETERS)
         refuse_renamed(self, {"teammate_policy": "teammates"})
         self.add_on_set_parameters_callback(self._refuse_changes)
 
@@ -223,8 +188,13 @@ class AgentNode(Node):
         if self.scenario.transit is not None:
             self.transit_pub = lockstep_publisher(self, TransitReport, protocol.transit_out_topic(uav_id))
         self.command_pub = lockstep_publisher(self, Command, protocol.command_topic(uav_id))
-        lockstep_subscription(self, Observation, protocol.observation_topic(uav_id), self._on_observation)
-        lockstep_subscription(self, RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery)
+        writers = [self.radio_pub, self.command_pub] + ([self.transit_pub] if self.scenario.transit else [])
+
+        def subscribe() -> None:
+            lockstep_subscription(self, Observation, protocol.observation_topic(uav_id), self._on_observation)
+            lockstep_subscription(self, RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery)
+
+        self.join = JoinWhenHeard(self, writers, subscribe)
 
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:

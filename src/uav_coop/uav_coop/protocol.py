@@ -16,6 +16,11 @@ One step ``k``:
 
 That is four messages per UAV and step, whatever the team size.
 
+Every name here is relative, resolved in the node's namespace: the team's (``/`` by
+default, ``/NAME`` with ``--team NAME``), so ``uav0/observation`` is ``/uav0/observation``
+for the default team and ``/blue/uav0/observation`` for team ``blue``. Two teams share a
+domain without sharing a topic; ``-r __ns:=/NAME`` moves a node into another team.
+
 With a ground station (scenario ``ground:``) it is one more radio node, id ``N``: it gets
 its step-``k`` delivery on ``/ground/radio_in`` (the UAV reports its links let through)
 and answers at once on ``/ground/radio_out`` with its ``GroundReport`` for step ``k + 1``,
@@ -37,10 +42,17 @@ class QosSpec:
     liveliness_lease_s: float | None = None
 
 
-#: The lock-step exchange: reliable, and deep enough that DDS never drops, so that the
-#: channel model is the only source of loss. Transient-local so that a message published
-#: just before discovery completes still reaches its subscriber.
-LOCKSTEP = QosSpec(reliable=True, transient_local=True, depth=100)
+#: The lock-step exchange: reliable, so that the channel model is the only source of loss;
+#: VOLATILE, so a late joiner (``ros2.sh topic echo``) sees the current step, not history.
+#: The honest protocol needs depth 2: each writer has one message per step in flight and
+#: publishes the next only after its reader answered it (a late command and the next
+#: step's are the most there can be). Depth 8 adds the headroom that keeps a few forged
+#: messages per topic and step (refused and counted) from pushing an honest one out of a
+#: reader's queue before it is taken; the attack test's forger sends two. A flood beyond
+#: that is not protected against (docs/ros.md, Trust). A message published before its
+#: writer matched would be lost: nodes subscribe only once their writers are heard
+#: (``uav_coop_ros.node_tools.JoinWhenHeard``) and the world starts once it hears them.
+LOCKSTEP = QosSpec(reliable=True, transient_local=False, depth=8)
 #: Stands in for a latched topic (ROS 1): the last value, kept for late joiners
 #: (mission status, ground-truth markers, a UAV's belief map and plan).
 LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
@@ -54,6 +66,8 @@ LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
 WORLD_ALIVE = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
 #: Per-link statistics: every update matters to a recorder, none to a late joiner.
 STATS = QosSpec(reliable=True, transient_local=False, depth=100)
+#: A UAV's pose: the newest is what matters, to a viewer that may ask RELIABLE (RViz does).
+POSE = QosSpec(reliable=True, transient_local=False, depth=1)
 #: /clock, as ROS 2 publishes it: newest only, best effort.
 CLOCK = QosSpec(reliable=False, transient_local=False, depth=1)
 
@@ -64,16 +78,22 @@ def sim_time(step: int, step_period_s: float) -> tuple[int, int]:
     return nanoseconds // 1_000_000_000, nanoseconds % 1_000_000_000
 
 
-CLOCK_TOPIC = "/clock"
-MISSION_STATUS_TOPIC = "/mission_status"
+#: The world's simulated time: ``/clock`` for the default team (what ``use_sim_time`` reads);
+#: a team's nodes read their own (the start scripts remap ``/clock`` to ``/NAME/clock``).
+CLOCK_TOPIC = "clock"
+MISSION_STATUS_TOPIC = "mission_status"
 #: One MissionStatus when the world is up; its writer's liveliness is the world's heartbeat.
-WORLD_ALIVE_TOPIC = "/world/alive"
-LINK_STATS_TOPIC = "/link_stats"
-TRUTH_MARKERS_TOPIC = "/world/markers"
+WORLD_ALIVE_TOPIC = "world/alive"
+LINK_STATS_TOPIC = "link_stats"
+#: The mission's health (``diagnostic_msgs/DiagnosticArray``), about once a second:
+#: ``/diagnostics`` for the default team, where the ROS diagnostic tools look.
+DIAGNOSTICS_TOPIC = "diagnostics"
+TRUTH_MARKERS_TOPIC = "world/markers"
 
 
 def uav_ns(uav_id: int) -> str:
-    return f"/uav{uav_id}"
+    """UAV N's sub-namespace within its team (its topics' prefix; its node is named the same)."""
+    return f"uav{uav_id}"
 
 
 def observation_topic(uav_id: int) -> str:
@@ -214,6 +234,12 @@ def transit_report_size(with_threat: bool, frame_id: str = FRAME_ID) -> int:
     return 4 + cdr.offset
 
 
+def pose_topic(uav_id: int) -> str:
+    """Where UAV N is, each step (``geometry_msgs/PoseStamped``, frame ``map``; the world's
+    truth, published while someone listens)."""
+    return f"{uav_ns(uav_id)}/pose"
+
+
 def transit_out_topic(uav_id: int) -> str:
     """What UAV N radios in the transit phase (``TransitReport``)."""
     return f"{uav_ns(uav_id)}/transit_out"
@@ -228,7 +254,7 @@ def teammate_markers_topic(uav_id: int) -> str:
 
 
 #: The ground station's namespace; its id on the radio is the team size N (UAVs are 0..N-1).
-GROUND_NS = "/ground"
+GROUND_NS = "ground"
 GROUND_RADIO_OUT_TOPIC = f"{GROUND_NS}/radio_out"
 GROUND_RADIO_IN_TOPIC = f"{GROUND_NS}/radio_in"
 

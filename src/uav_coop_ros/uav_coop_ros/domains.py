@@ -1,28 +1,80 @@
-"""A ROS domain of one's own on this machine: the lock folder that run_mission.sh, the tests
-and the benches share (``$TMPDIR/uav_coop_domains``), one ``flock`` per domain 1..101."""
+"""A ROS domain of one's own on this machine, claimed as ROS 2's own tests claim one.
+
+``domain_coordinator`` (the package launch_testing and ament use) holds domain ``d`` by
+binding TCP port ``domain_coordinator.impl.PORT_BASE + d`` for as long as the claim lives;
+nothing is sent. This module makes the same claim, on the loopback address only (a port
+bound on any address conflicts with it both ways), so run_mission.sh, the tests, the benches
+and any launch_testing run on this machine never pick one another's domain.
+
+``python -m uav_coop_ros.domains`` claims one for a shell script: it prints the domain and
+holds it until its standard input closes (the script exits, however it exits).
+"""
 
 from __future__ import annotations
 
-import fcntl
+import argparse
 import os
 import random
-import tempfile
-from pathlib import Path
-from typing import IO
+import socket
+import sys
+import time
 
-LOCK_DIR = Path(os.environ.get("TMPDIR", tempfile.gettempdir())) / "uav_coop_domains"
+from domain_coordinator.impl import PORT_BASE
+
+#: domain_coordinator's range (its selector yields 1..100).
+DOMAINS = range(1, 101)
 
 
-def claim_domain() -> tuple[int, IO[str]]:
-    """A domain no other holder of the lock folder holds, and its lock (held until the file
-    is closed or the process ends)."""
-    LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    for d in random.Random(os.getpid()).sample(range(1, 102), 101):
-        fh = (LOCK_DIR / f"{d}.lock").open("w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.close()
-            continue
-        return d, fh
-    raise RuntimeError("no free ROS domain in 1..101")
+def _bind(domain: int) -> socket.socket | None:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        sock.bind(("127.0.0.1", PORT_BASE + domain))
+    except OSError:
+        sock.close()
+        return None
+    return sock
+
+
+def claim_domain() -> tuple[int, socket.socket]:
+    """A domain nobody else on this machine holds, and the socket that holds it (close it,
+    or end the process, to give it back). Tried in a random order: claims made at once by
+    many processes rarely meet."""
+    for domain in random.Random(os.getpid() ^ time.monotonic_ns()).sample(DOMAINS, len(DOMAINS)):
+        sock = _bind(domain)
+        if sock is not None:
+            return domain, sock
+    raise RuntimeError(f"no free ROS domain in {DOMAINS.start}..{DOMAINS.stop - 1} (all claimed on this machine)")
+
+
+def domain_is_claimed(domain: int) -> bool:
+    """Whether someone on this machine holds ``domain`` (a test's or a mission's)."""
+    sock = _bind(domain)
+    if sock is None:
+        return True
+    sock.close()
+    return False
+
+
+def main(argv: list[str] | None = None) -> int:
+    argparse.ArgumentParser(
+        prog="python -m uav_coop_ros.domains",
+        description="Claim a free ROS domain on this machine (domain_coordinator's claim, on loopback): "
+        "print it, then hold it until standard input closes.",
+    ).parse_args(argv)
+    try:
+        domain, sock = claim_domain()
+    except RuntimeError as exc:
+        print(f"uav_coop_ros.domains: {exc}", file=sys.stderr)
+        return 1
+    print(domain, flush=True)
+    try:
+        while sys.stdin.buffer.read(4096):
+            pass  # whatever comes; the end of input is the signal
+    except KeyboardInterrupt:
+        pass
+    sock.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

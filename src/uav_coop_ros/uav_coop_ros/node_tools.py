@@ -44,6 +44,30 @@ def lockstep_subscription(node: Node, msg_type: Any, topic: str, callback: Calla
     )
 
 
+class JoinWhenHeard:
+    """Subscribe to the lock-step inputs only once every lock-step writer of this node has
+    matched a reader. The topics are VOLATILE (protocol.LOCKSTEP): a message published
+    before its writer matched would be lost. The world starts a mission once it has
+    matched this node's readers, so a node whose readers exist has writers that are heard.
+    Polled on the steady clock: it never blocks a callback."""
+
+    def __init__(self, node: Node, writers: Sequence[Any], subscribe: Callable[[], None]) -> None:
+        from rclpy.clock import Clock, ClockType
+
+        self.node, self.writers, self.subscribe = node, list(writers), subscribe
+        self.joined = False
+        self.timer = node.create_timer(0.02, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.check()
+
+    def check(self) -> None:
+        if self.joined or not all(w.get_subscription_count() > 0 for w in self.writers):
+            return
+        self.joined = True
+        self.timer.cancel()
+        self.node.destroy_timer(self.timer)
+        self.subscribe()
+
+
 def qos_profile(spec: QosSpec) -> QoSProfile:
     """The rclpy profile of one of :mod:`uav_coop.protocol`'s named QoS specs."""
     profile = QoSProfile(

@@ -10,12 +10,13 @@ from collections.abc import Sequence
 from typing import Any
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PoseStamped
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from uav_agent.conversions import threat_to_msg  # one Threat conversion for every node
+from uav_agent.conversions import cell_pose, threat_to_msg  # one conversion each for every node
 from uav_coop import protocol
 from uav_coop.model import Scenario
 from uav_coop.search.kinematics import Cell
@@ -228,6 +229,94 @@ def mission_status_to_msg(mission: Mission[Any], stamp: Time) -> MissionStatus:
     msg.phase = Observation.PHASE_TRANSIT if mission.phase == TRANSIT else Observation.PHASE_SEARCH
     msg.targets_found = len(world.found_step)
     msg.credits = world.credits
+    return msg
+
+
+def pose_to_msg(obs: SearchObservation | TransitObservation, stamp: Time) -> PoseStamped:
+    """Where a UAV is at the start of a step, in frame ``map`` (REP 103: metres, 1 cell = 1 m
+    with cell (x, y) centred at (x, y); yaw in radians, counter-clockwise from +x)."""
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    if isinstance(obs, TransitObservation):
+        msg.pose.position.x, msg.pose.position.y = obs.pose.x + 1.0, obs.pose.y + 1.0
+        msg.pose.orientation.z = math.sin(obs.pose.theta / 2)
+        msg.pose.orientation.w = math.cos(obs.pose.theta / 2)
+    else:
+        msg.pose = cell_pose(obs.cell, obs.heading)
+    return msg
+
+
+#: A link delivering less than this share of what it carried is reported as degraded.
+DEGRADED_LINK = 0.5
+
+
+def _status(name: str, level: bytes, message: str, values: dict[str, Any]) -> DiagnosticStatus:
+    return DiagnosticStatus(
+        level=level,
+        name=name,
+        message=message,
+        hardware_id="uav_coop",
+        values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+    )
+
+
+def diagnostics_to_msg(mission: Mission[Any], node: str, stamp: Time) -> DiagnosticArray:
+    """The mission's health as ``/diagnostics`` carries it: the world (``node``), each UAV
+    (deadlines missed in a row: WARN; lost: ERROR), the ground station, and each directed
+    link that carried messages (delivery ratio below DEGRADED_LINK: WARN)."""
+    ok, warn, error = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    live, lost = mission.live, mission.lost
+    msg.status.append(
+        _status(
+            f"{node}: mission",
+            ok if not lost else warn,
+            f"{mission.phase} step {mission.step}, {len(live)} of {mission.n} UAVs live"
+            + (" (done)" if mission.done else ""),
+            {
+                "phase": mission.phase,
+                "step": mission.step,
+                "live_uavs": len(live),
+                "lost_uavs": sorted(lost),
+                "late_commands": mission.late_commands,
+                "late_radio": mission.late_radio,
+            },
+        )
+    )
+    for uav in range(mission.n):
+        missed = mission.missed_in_a_row(uav)
+        if uav in lost:
+            level, text = error, "lost: it missed its deadlines or never connected"
+        elif missed:
+            level, text = warn, f"missed {missed} deadline(s) in a row (lost at {mission.max_missed})"
+        else:
+            level, text = ok, "answering every step"
+        msg.status.append(_status(f"{node}: uav{uav}", level, text, {"missed_in_a_row": missed}))
+    if mission.ground_id is not None:
+        msg.status.append(
+            _status(
+                f"{node}: ground",
+                error if mission.station_lost else ok,
+                "lost" if mission.station_lost else "answering every step",
+                {"radio_id": mission.ground_id},
+            )
+        )
+    for (sender, receiver), counts in sorted(mission.link_counts().items()):
+        done = counts.delivered + sum(counts.dropped.values())
+        if counts.sent == 0:
+            continue
+        ratio = counts.delivered / done if done else 1.0
+        msg.status.append(
+            _status(
+                f"{node}: link {sender}->{receiver}",
+                warn if done and ratio < DEGRADED_LINK else ok,
+                f"delivered {ratio:.0%} of {done} settled messages",
+                {"delivery_ratio": round(ratio, 3), **counts.to_dict()},
+            )
+        )
     return msg
 
 

@@ -16,6 +16,10 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock as RclpyClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
@@ -130,6 +134,9 @@ class WorldNode(Node):
         # The heartbeat the UAVs and the station watch (liveliness, not data): one status now.
         self.alive_pub = pub(MissionStatus, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
+        self.pose_pubs = [pub(PoseStamped, protocol.pose_topic(i), qos_profile(protocol.POSE)) for i in range(n)]
+        # Default depth-1 reliable volatile, as diagnostic_updater publishes it.
+        self.diagnostics_pub = pub(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, qos_profile(protocol.POSE))
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
 
         self.wait = Wait.CONNECT
@@ -138,7 +145,11 @@ class WorldNode(Node):
         self.result: MissionResult | None = None
         self.done = False
         self.alive_pub.publish(self.keys.sign(conv.mission_status_to_msg(self.mission, self._stamp()), STATUS_ROLE))
-        self.timer = self.create_timer(0.01, self._tick)
+        # Deadlines, pacing and start-up are wall time: on the node's clock, with use_sim_time,
+        # the tick would wait for the /clock that only the next step publishes.
+        steady = RclpyClock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(0.01, self._tick, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
 
     # --- connections and deadlines -------------------------------------------------------------
@@ -198,6 +209,10 @@ class WorldNode(Node):
                 self.keys.sign(conv.observation_to_msg(obs, stamp), uav_role(obs.uav))
             )
         self.clock_pub.publish(Clock(clock=stamp))
+        for obs in start.observations:
+            pose_pub = self.pose_pubs[obs.uav]
+            if pose_pub.get_subscription_count() > 0:  # nobody listening: no cost on the step
+                pose_pub.publish(conv.pose_to_msg(obs, stamp))
         if phase_before != m.phase and m.transit_record is not None:
             for obs in start.farewells:
                 self.get_logger().warning(f"UAV {obs.uav} did not reach its ingress point: out of the mission")
@@ -317,10 +332,15 @@ class WorldNode(Node):
         else:
             self.marker_pub.publish(conv.truth_markers(m.search_scenario, m.world, stamp))
 
+    def _publish_diagnostics(self) -> None:
+        if self.wait is not Wait.CONNECT:
+            self.diagnostics_pub.publish(conv.diagnostics_to_msg(self.mission, self.get_name(), self._stamp()))
+
     def _finish(self) -> None:
         m = self.mission
         self.wait = Wait.DONE
         self._publish_stats(self._stamp())
+        self._publish_diagnostics()
         result = m.result()
         self.result = result
         if self.out_dir is not None:

@@ -11,7 +11,7 @@ from rclpy.experimental import EventsExecutor
 
 from uav_coop import protocol
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
-from uav_coop_ros.node_tools import qos_profile
+from uav_coop_ros.node_tools import JoinWhenHeard, qos_profile
 
 PLAN_CELLS = 20  # a typical announced plan: the radio message has its usual size
 
@@ -41,10 +41,15 @@ def main() -> None:
         command.header.stamp = delivery.header.stamp
         command_pub.publish(command)
 
-    node.create_subscription(
-        Observation, protocol.observation_topic(uav), on_observation, qos, event_callbacks=QUIET_SUB
-    )
-    node.create_subscription(RadioDelivery, protocol.radio_in_topic(uav), on_delivery, qos, event_callbacks=QUIET_SUB)
+    def subscribe() -> None:  # as a uav_agent does: once its writers are heard (VOLATILE topics)
+        node.create_subscription(
+            Observation, protocol.observation_topic(uav), on_observation, qos, event_callbacks=QUIET_SUB
+        )
+        node.create_subscription(
+            RadioDelivery, protocol.radio_in_topic(uav), on_delivery, qos, event_callbacks=QUIET_SUB
+        )
+
+    join = JoinWhenHeard(node, [radio_pub, command_pub], subscribe)  # noqa: F841 (its timer must live)
     executor = EventsExecutor()
     executor.add_node(node)
     try:

@@ -6,7 +6,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from uav_coop import protocol
 from uav_coop_msgs.msg import TeamMessage
-from uav_coop_ros.node_tools import qos_profile
+from uav_coop_ros.node_tools import JoinWhenHeard, qos_profile
 
 
 def main() -> None:
@@ -14,7 +14,8 @@ def main() -> None:
     node = rclpy.create_node("bench_echo")
     qos = qos_profile(protocol.LOCKSTEP)
     pub = node.create_publisher(TeamMessage, "/bench/pong", qos)
-    node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos)
+    # VOLATILE, as the lock-step: subscribe once the answer's writer is heard
+    join = JoinWhenHeard(node, [pub], lambda: node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos))  # noqa: F841
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

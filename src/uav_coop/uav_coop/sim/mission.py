@@ -266,6 +266,10 @@ class Mission(Generic[P]):
     def lost(self) -> set[int]:
         return set(self.world.lost)
 
+    def missed_in_a_row(self, uav: int) -> int:
+        """The deadlines UAV ``uav`` has missed in a row so far (``max_missed`` of them: lost)."""
+        return self._missed[uav]
+
     @property
     def late_radio(self) -> int:
         """Radio messages refused so far (any reason)."""
