@@ -155,6 +155,22 @@ def schema_text() -> str:
     return json.dumps(json_schema(), indent=2, ensure_ascii=False) + "\n"
 
 
+def _node_parameters(results: Path) -> str:
+    """The nodes' parameters, from the tuples each node declares (one source for both)."""
+    from ground_planner.ground_node import PARAMETERS as GROUND
+    from uav_agent.agent_node import PARAMETERS as UAV
+    from world_sim.world_node import PARAMETERS as WORLD
+
+    lines = ["| node | parameter | default | range | meaning |", "|---|---|---|---|---|"]
+    for node, params in (("world_sim", WORLD), ("uavN", UAV), ("ground", GROUND)):
+        for p in params:
+            default = json.dumps(p.default) if isinstance(p.default, str | bool) else repr(p.default)
+            whole = isinstance(p.default, int) and not isinstance(p.default, bool)
+            span = "" if p.low is None else (f"{p.low} … {p.high}" if whole else f"{p.low:g} … {p.high:g}")
+            lines.append(f"| `{node}` | `{p.name}` | `{default}` | {span} | {p.description.replace('|', '/')} |")
+    return "\n".join(lines) + "\n"
+
+
 def _mission(results: Path) -> str:
     from uav_coop.cli.report import mission_summary_lines
 
@@ -171,6 +187,7 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
     "comms-mppp": _comms_pivot("mppp"),
     "comms-ppp": _comms_pivot("ppp"),
     "mission-summary": _mission,
+    "ros-parameters": _node_parameters,
     "malformed-summary": lambda results: (
         "\n".join(_split_first_table(_body(render_bench("malformed", results)))[0]).strip("\n") + "\n"
     ),
