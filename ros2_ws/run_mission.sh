@@ -95,9 +95,9 @@ cleanup() {
     sleep 0.1
   done
   for pid in ${pids[@]+"${pids[@]}"}; do kill -KILL -- "-$pid" 2>/dev/null || true; done
+  [ -n "${DOMAIN_CLAIM_PID:-}" ] && { kill "$DOMAIN_CLAIM_PID" 2>/dev/null || true; }  # the domain is free again
   # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
   # owner is gone (never a live process's).
-  [ -n "${DOMAIN_CLAIM_PID:-}" ] && { kill "$DOMAIN_CLAIM_PID" 2>/dev/null || true; }  # the domain is free again
   fastdds shm clean >/dev/null 2>&1 || true
   # ...but not a port whose owner left cleanly while a peer of it was killed (uav_coop_ros/shm.py).
   python -m uav_coop_ros.shm --quiet 2>/dev/null || true
@@ -146,7 +146,7 @@ if [ "$ground" = yes ]; then
 fi
 echo "run_mission.sh: domain $ROS_DOMAIN_ID, team /$team, world + $n UAV processes$station; logs in $out/logs" \
   "(in $run_dir/logs while it runs)" >&2
-echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/topic.sh list" >&2
+echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/ros2.sh topic list" >&2
 
 rc=0
 if command -v timeout >/dev/null; then

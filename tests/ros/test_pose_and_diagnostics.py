@@ -20,7 +20,7 @@ def viewer(ctx):
     poses: dict[int, list[PoseStamped]] = {i: [] for i in range(4)}
     diagnostics: list[DiagnosticArray] = []
     for i in range(4):
-        node.create_subscription(PoseStamped, protocol.pose_topic(i), poses[i].append, qos_profile(protocol.POSE))
+        node.create_subscription(PoseStamped, protocol.pose_topic(i), poses[i].append, qos_profile(protocol.NEWEST))
     node.create_subscription(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, diagnostics.append, 10)
     return node, poses, diagnostics
 

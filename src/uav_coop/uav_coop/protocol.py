@@ -66,8 +66,9 @@ LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
 WORLD_ALIVE = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
 #: Per-link statistics: every update matters to a recorder, none to a late joiner.
 STATS = QosSpec(reliable=True, transient_local=False, depth=100)
-#: A UAV's pose: the newest is what matters, to a viewer that may ask RELIABLE (RViz does).
-POSE = QosSpec(reliable=True, transient_local=False, depth=1)
+#: The newest sample is what matters (a UAV's pose, the diagnostics), to a viewer that may
+#: ask RELIABLE (RViz does), as diagnostic_updater publishes.
+NEWEST = QosSpec(reliable=True, transient_local=False, depth=1)
 #: /clock, as ROS 2 publishes it: newest only, best effort.
 CLOCK = QosSpec(reliable=False, transient_local=False, depth=1)
 

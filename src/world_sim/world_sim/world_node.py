@@ -134,9 +134,8 @@ class WorldNode(Node):
         # The heartbeat the UAVs and the station watch (liveliness, not data): one status now.
         self.alive_pub = pub(MissionStatus, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
-        self.pose_pubs = [pub(PoseStamped, protocol.pose_topic(i), qos_profile(protocol.POSE)) for i in range(n)]
-        # Default depth-1 reliable volatile, as diagnostic_updater publishes it.
-        self.diagnostics_pub = pub(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, qos_profile(protocol.POSE))
+        self.pose_pubs = [pub(PoseStamped, protocol.pose_topic(i), qos_profile(protocol.NEWEST)) for i in range(n)]
+        self.diagnostics_pub = pub(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, qos_profile(protocol.NEWEST))
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
 
         self.wait = Wait.CONNECT
