@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import pytest
+import rclpy
 
 from uav_coop_ros.domains import claim_domain
 
@@ -19,3 +20,13 @@ def domain():
     d, fh = claim_domain()
     yield d
     fh.close()
+
+
+@pytest.fixture(scope="module")
+def fuzz_context():
+    """One private rclpy context for a module's fuzzed nodes (built once: the fuzzers send
+    thousands of messages into the same nodes)."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)

@@ -8,6 +8,7 @@ empty and long arrays, wrong lengths, other UAVs' ids, steps far ahead."""
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any
 
 from hypothesis import strategies as st
@@ -97,3 +98,14 @@ def mutate(msg: Any, data: st.DataObject, depth: int = 0) -> Any:
     else:
         setattr(msg, name, data.draw(scalar(kind), label=name))
     return msg
+
+
+def assert_refusal_changes_nothing(
+    refusals: Callable[[], int], state: Callable[[], Any], deliver: Callable[[], None]
+) -> None:
+    """Deliver one hostile message: it must not raise, and if the node refused it (its count
+    of refusals grew) the node's state must be exactly as before."""
+    refused, before = refusals(), state()
+    deliver()
+    if refusals() > refused:
+        assert state() == before

@@ -8,8 +8,7 @@ stay valid may change the state: they are what an honest peer could have sent.""
 from __future__ import annotations
 
 import pytest
-import rclpy
-from hostile import mutate
+from hostile import assert_refusal_changes_nothing, mutate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
@@ -28,11 +27,8 @@ FUZZ = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthC
 
 
 @pytest.fixture(scope="module")
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
+def context(fuzz_context):
+    return fuzz_context
 
 
 def team_msg(sender: int, step: int, seq: int | None = None):
@@ -87,10 +83,7 @@ def test_a_uav_survives_hostile_observations_and_deliveries_and_refusals_change_
         honest = world_conv.radio_delivery_to_msg(k, 1, [team_msg(0, k), team_msg(2, k)], sim_time(k, 1.0))
         callback = uav._on_delivery
     msg = mutate(honest, data)
-    refused, before = uav.refusals.total, uav_state(uav)
-    callback(msg)
-    if uav.refusals.total > refused:
-        assert uav_state(uav) == before
+    assert_refusal_changes_nothing(lambda: uav.refusals.total, lambda: uav_state(uav), lambda: callback(msg))
 
 
 # --- the ground station -------------------------------------------------------------------------
@@ -151,7 +144,6 @@ def test_the_world_survives_hostile_radio_and_commands_and_refusals_change_nothi
     else:
         msg = mutate(Command(step=m.step, uav_id=uav, wanted_heading_deg=90, phase=0), data)
         callback = world._on_command
-    refused, before = sum(m.refused.values()), world_state(world)
-    callback(uav, msg)
-    if sum(m.refused.values()) > refused:
-        assert world_state(world) == before
+    assert_refusal_changes_nothing(
+        lambda: sum(m.refused.values()), lambda: world_state(world), lambda: callback(uav, msg)
+    )

@@ -8,8 +8,7 @@ refuses (counted) leaves its state exactly as it was."""
 from __future__ import annotations
 
 import pytest
-import rclpy
-from hostile import mutate
+from hostile import assert_refusal_changes_nothing, mutate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
@@ -32,11 +31,8 @@ FUZZ = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthC
 
 
 @pytest.fixture(scope="module")
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
+def context(fuzz_context):
+    return fuzz_context
 
 
 @pytest.fixture(scope="module")
@@ -124,10 +120,7 @@ def test_a_transit_uav_survives_hostile_observations_and_deliveries(transit_uav,
         honest.ground_reports = [ground_conv.transit_ground_report_to_msg(4, k, k, (5, 5), news, sim_time(k, 1.0))]
         callback = node._on_delivery
     msg = mutate(honest, data)
-    refused, before = node.refusals.total, transit_uav_state(node)
-    callback(msg)
-    if node.refusals.total > refused:
-        assert transit_uav_state(node) == before
+    assert_refusal_changes_nothing(lambda: node.refusals.total, lambda: transit_uav_state(node), lambda: callback(msg))
 
 
 @pytest.fixture(scope="module")
@@ -248,7 +241,6 @@ def test_the_world_survives_hostile_transit_radio_commands_and_ground_reports(
             msg = mutate(Command(step=k, uav_id=uav, turn_rad=0.1, phase=Observation.PHASE_TRANSIT), data)
             call = lambda: world._on_command(uav, msg)  # noqa: E731
     m = world.mission
-    refused, before = sum(m.refused.values()) + world.refusals.total, world_state(world)
-    call()
-    if sum(m.refused.values()) + world.refusals.total > refused:
-        assert world_state(world) == before
+    assert_refusal_changes_nothing(
+        lambda: sum(m.refused.values()) + world.refusals.total, lambda: world_state(world), call
+    )
