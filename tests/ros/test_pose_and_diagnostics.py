@@ -4,10 +4,12 @@ in frame map, REP 103) and the mission's health on /diagnostics."""
 from __future__ import annotations
 
 import math
+import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from test_nodes_inprocess import fly, ros_context  # noqa: F401 (the fixture)
 
@@ -25,9 +27,31 @@ def viewer(ctx):
     return node, poses, diagnostics
 
 
+def done(array: DiagnosticArray) -> bool:
+    return any(s.name == "world_sim: mission" and "(done)" in s.message for s in array.status)
+
+
+def take_the_rest(ctx, node, diagnostics) -> None:
+    """The world's last diagnostics go out as it finishes: take what reached the viewer."""
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    end = time.monotonic() + 10.0
+    while not (diagnostics and done(diagnostics[-1])) and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    executor.remove_node(node)
+
+
 def test_each_uav_s_pose_is_its_trajectory_in_frame_map(ros_context):  # noqa: F811
     node, poses, diagnostics = viewer(ros_context)
-    result, _ = fly(ros_context, "default", 4, extra_nodes=[node])
+    try:
+        result, _ = fly(ros_context, "default", 4, extra_nodes=[node])
+        take_the_rest(ros_context, node, diagnostics)
+        check_poses_and_diagnostics(result, poses, diagnostics)
+    finally:
+        node.destroy_node()
+
+
+def check_poses_and_diagnostics(result, poses, diagnostics) -> None:
     for uav, trajectory in enumerate(result.trajectories):
         got = poses[uav]
         assert len(got) >= 0.8 * len(trajectory), f"UAV {uav}: {len(got)} poses for {len(trajectory)} steps"
@@ -44,15 +68,18 @@ def test_each_uav_s_pose_is_its_trajectory_in_frame_map(ros_context):  # noqa: F
     assert all(by_name[f"world_sim: uav{i}"].level == DiagnosticStatus.OK for i in range(4))
     links = [s for s in final.status if s.name.startswith("world_sim: link ")]
     assert links and all(dict((kv.key, kv.value) for kv in s.values)["delivery_ratio"] == "1.0" for s in links)
-    node.destroy_node()
 
 
 def test_a_lost_uav_is_an_error_on_diagnostics(ros_context):  # noqa: F811
     node, _, diagnostics = viewer(ros_context)
-    # UAV 3 never starts: lost once the start-up wait is over.
-    fly(ros_context, "default", 3, world_params=[Parameter("startup_timeout_s", value=2.0)], extra_nodes=[node])
-    by_name = {s.name: s for s in diagnostics[-1].status}
-    assert by_name["world_sim: uav3"].level == DiagnosticStatus.ERROR and "lost" in by_name["world_sim: uav3"].message
-    assert by_name["world_sim: mission"].level == DiagnosticStatus.WARN
-    assert all(by_name[f"world_sim: uav{i}"].level == DiagnosticStatus.OK for i in range(3))
-    node.destroy_node()
+    try:
+        # UAV 3 never starts: lost once the start-up wait is over.
+        fly(ros_context, "default", 3, world_params=[Parameter("startup_timeout_s", value=2.0)], extra_nodes=[node])
+        take_the_rest(ros_context, node, diagnostics)
+        by_name = {s.name: s for s in diagnostics[-1].status}
+        uav3 = by_name["world_sim: uav3"]
+        assert uav3.level == DiagnosticStatus.ERROR and "lost" in uav3.message
+        assert by_name["world_sim: mission"].level == DiagnosticStatus.WARN
+        assert all(by_name[f"world_sim: uav{i}"].level == DiagnosticStatus.OK for i in range(3))
+    finally:
+        node.destroy_node()
