@@ -8,6 +8,7 @@
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
+#                          [--record BAG]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -17,13 +18,16 @@
 # --domain N: use ROS domain N instead of claiming a free one (e.g. to share it with another
 # team); --team NAME: run every node in namespace /NAME (two teams can share a domain);
 # --sim-time: every node runs with use_sim_time:=true on the world's /clock.
+# --record BAG: a recorder node writes every topic of the mission into the rosbag2 folder
+# BAG (MCAP; it must not exist), the mission waiting for it so the bag misses nothing.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+record=""
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -36,6 +40,7 @@ while [ $# -gt 0 ]; do
     --domain) domain="$(value_of $me "$1" "$@")"; need_domain $me "$1" "$domain"; shift 2 ;;
     --team) team="$(value_of $me "$1" "$@")"; need_name $me "$1" "$team"; shift 2 ;;
     --sim-time) sim_time=yes; shift ;;
+    --record) record="$(value_of $me "$1" "$@")"; shift 2 ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
@@ -51,6 +56,10 @@ uavcoop check "$scenario" >/dev/null || exit 2
 if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
   echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
   exit 2
+fi
+if [ -n "$record" ]; then
+  uavcoop bag check-target "$record" || exit 2
+  record="$(absolute "$record")"
 fi
 n="$(uavcoop check "$scenario" --vehicles)"
 ground="$(uavcoop check "$scenario" --ground-node)"  # a station, or a transit's reference paths
@@ -117,6 +126,7 @@ trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 every=()
 [ -n "$team" ] && every+=(--team "$team")
 [ "$sim_time" = yes ] && every+=(--sim-time)
+[ -n "$record" ] && every+=(--recorded)  # every node waits until the recorder hears it
 world_args=(--scenario "$scenario" --out "$run_dir" --deadline "$deadline" --pace "$pace" --key-file "$key_file")
 world_args+=(${every[@]+"${every[@]}"})
 [ -n "$seed" ] && world_args+=(--seed "$seed")
@@ -130,6 +140,16 @@ uav_args=(--scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"
 [ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
 
 started=$(date +%s.%N)
+recorder_pid=""
+if [ -n "$record" ]; then
+  rec_args=(--bag "$record" --key-file "$key_file" --scenario "$scenario")
+  [ -n "$team" ] && rec_args+=(--team "$team")
+  [ -n "$seed" ] && rec_args+=(--seed "$seed")
+  [ -n "$planner" ] && rec_args+=(--planner "$planner")
+  setsid "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
+  recorder_pid=$!
+  pids+=("$recorder_pid")
+fi
 setsid "$WS/start_world.sh" "${world_args[@]}" > "$run_dir/logs/world.log" 2>&1 &
 world_pid=$!
 pids+=("$world_pid")
@@ -173,6 +193,12 @@ if command -v timeout >/dev/null; then
   done
 fi
 if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
+if [ -n "$recorder_pid" ]; then
+  # The recorder closes its bag shortly after the final status; give it that time.
+  for _ in $(seq 150); do kill -0 "$recorder_pid" 2>/dev/null || break; sleep 0.1; done
+  if [ -f "$record/metadata.yaml" ]; then echo "  bag: $record" >&2
+  else echo "run_mission.sh: the recorder did not close $record (see $run_dir/logs/recorder.log)" >&2; fi
+fi
 wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
 if [ "$rc" != 0 ] || [ ! -f "$run_dir/results.json" ]; then
   if ! kill -0 "$world_pid" 2>/dev/null; then

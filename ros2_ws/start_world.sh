@@ -29,6 +29,7 @@ while [ $# -gt 0 ]; do
     --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
             params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too
     --sim-time) params+=(-p "use_sim_time:=true"); shift ;;
+    --recorded) params+=(-p "recorded:=true"); shift ;;  # wait for the recorder (run_mission.sh --record)
     --) shift; break ;;
     *) echo "start_world.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac

@@ -13,8 +13,16 @@ setup(
     install_requires=["setuptools", "numpy"],
     extras_require={"test": ["pytest"]},
     zip_safe=True,
+    entry_points={
+        "console_scripts": [
+            "recorder = uav_coop_ros.recorder:main",
+            "replay = uav_coop_ros.replay:main",
+            "foxglove_bridge = uav_coop_ros.foxglove_bridge:main",
+        ]
+    },
     maintainer="uav_coop developers",
     maintainer_email="uav-coop@example.org",
-    description="What the uav_coop nodes share: QoS profiles, simulated time stamps, quiet endpoints, main().",
+    description="What the uav_coop nodes share (QoS profiles, simulated time stamps, quiet endpoints, main()) and the "
+    "tools around a mission: the recorder, the replay and the Foxglove live view.",
     license="Apache-2.0",
 )

@@ -26,10 +26,11 @@ LAYER = {
     "scenario_fields": 1,
     "sim": 2,
     "studies": 3,
+    "bag": 3,
     "cli": 4,
 }
 #: Parts that may import lazily inside functions (start-up time: matplotlib, the sim).
-LAZY_OK = {"studies", "cli"}
+LAZY_OK = {"studies", "cli", "bag"}
 
 
 def _modules() -> dict[str, Path]:

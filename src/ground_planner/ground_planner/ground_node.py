@@ -63,6 +63,7 @@ PARAMETERS = (
     Param("scenario", "default", "scenario file (YAML) or built-in name; it must have a ground: or a transit: section"),
     Param("step_period_s", 1.0, "simulated seconds per step (message stamps)", 1e-6, 3600.0),
     Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
+    Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
     Param("pareto_sweep", 8, "λ vectors to solve for the Pareto set on ground/pareto_front (0: publish none)", 0, 1000),
 )
 
@@ -98,11 +99,6 @@ class GroundNode(Node):
         if scenario.ground is not None:
             self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
             self.radio_pub = lockstep_publisher(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC)
-            self.join = JoinWhenHeard(
-                self,
-                [self.radio_pub],
-                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery),
-            )
             cell = scenario.ground.cell
             self.get_logger().info(
                 f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "
@@ -120,6 +116,15 @@ class GroundNode(Node):
                 self._publish_pareto_set(scenario, sweep)
             if scenario.ground is not None:
                 self.transit_station = TransitStation(scenario, ParetoConfig())
+        if self.station is not None:  # every writer exists now: a recorder must hear them all
+            others = [getattr(self, a) for a in ("plan_pub", "front_pub") if hasattr(self, a)]
+            self.join = JoinWhenHeard(
+                self,
+                [self.radio_pub],
+                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery),
+                recorded=bool(self.get_parameter("recorded").value),
+                others=[*others, *getattr(self, "path_pubs", [])],
+            )
 
     def _plan_offline(self, scenario) -> ParetoSolution:
         """Eq. 1 on what is known before take-off; published at once (revision 0)."""

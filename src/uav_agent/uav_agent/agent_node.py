@@ -77,6 +77,7 @@ PARAMETERS = (
         "teammates between updates: naive (last received state) or olfo (predicted); empty: the scenario's",
     ),
     Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
+    Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
     Param(
         "markov_order",
         -1,
@@ -194,7 +195,10 @@ class AgentNode(Node):
             lockstep_subscription(self, Observation, protocol.observation_topic(uav_id), self._on_observation)
             lockstep_subscription(self, RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery)
 
-        self.join = JoinWhenHeard(self, writers, subscribe)
+        others = [self.belief_pub, self.plan_pub, self.teammates_pub, self.teammate_markers_pub]
+        others += [self.curve_pub] if self.scenario.transit is not None else []
+        recorded = bool(self.get_parameter("recorded").value)
+        self.join = JoinWhenHeard(self, writers, subscribe, recorded=recorded, others=others)
 
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:

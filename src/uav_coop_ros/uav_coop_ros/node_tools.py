@@ -49,18 +49,31 @@ class JoinWhenHeard:
     matched a reader. The topics are VOLATILE (protocol.LOCKSTEP): a message published
     before its writer matched would be lost. The world starts a mission once it has
     matched this node's readers, so a node whose readers exist has writers that are heard.
-    Polled on the steady clock: it never blocks a callback."""
 
-    def __init__(self, node: Node, writers: Sequence[Any], subscribe: Callable[[], None]) -> None:
+    A recorded mission (``recorded``: ``run_mission.sh --record``) also waits for the
+    recorder: each lock-step writer needs one reader more, and each of ``others`` (the
+    node's other writers: maps, plans, markers) one, so the bag misses nothing from the
+    first step. Polled on the steady clock: it never blocks a callback."""
+
+    def __init__(
+        self,
+        node: Node,
+        writers: Sequence[Any],
+        subscribe: Callable[[], None],
+        recorded: bool = False,
+        others: Sequence[Any] = (),
+    ) -> None:
         from rclpy.clock import Clock, ClockType
 
-        self.node, self.writers, self.subscribe = node, list(writers), subscribe
+        self.node, self.subscribe = node, subscribe
+        extra = 1 if recorded else 0
+        self.needed = [(w, 1 + extra) for w in writers] + [(w, extra) for w in others if extra]
         self.joined = False
         self.timer = node.create_timer(0.02, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.check()
 
     def check(self) -> None:
-        if self.joined or not all(w.get_subscription_count() > 0 for w in self.writers):
+        if self.joined or not all(w.get_subscription_count() >= n for w, n in self.needed):
             return
         self.joined = True
         self.timer.cancel()

@@ -85,6 +85,7 @@ PARAMETERS = (
     ),
     Param("pace_s", 0.0, "least wall seconds per step, to watch a mission live; 0: as fast as it goes", 0.0, 3600.0),
     Param("key_file", "", "the mission's key file (64 hex digits, readable by its owner only); empty: no tags"),
+    Param("recorded", False, "the mission is recorded: start only once the recorder hears every writer too"),
     Param("stay_up", False, "keep the node (and its latched topics) up after the mission ends"),
 )
 
@@ -107,6 +108,7 @@ class WorldNode(Node):
         self.deadline_s, self.startup_timeout_s = v["step_deadline_s"], v["startup_timeout_s"]
         self.step_period, self.stats_every = v["step_period_s"], v["stats_every"]
         self.pace_s, self.stay_up = v["pace_s"], v["stay_up"]
+        self.recorded = v["recorded"]
         self.scenario = scenario
         self.n = n = self.mission.n
         self.grid = (scenario.public.width, scenario.public.height)
@@ -137,6 +139,7 @@ class WorldNode(Node):
         self.pose_pubs = [pub(PoseStamped, protocol.pose_topic(i), qos_profile(protocol.NEWEST)) for i in range(n)]
         self.diagnostics_pub = pub(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, qos_profile(protocol.NEWEST))
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
+        self.world_writers = [p for p in self.publishers if not p.topic_name.endswith("/parameter_events")]
 
         self.wait = Wait.CONNECT
         self.deadline = time.monotonic() + self.startup_timeout_s
@@ -152,10 +155,19 @@ class WorldNode(Node):
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
 
     # --- connections and deadlines -------------------------------------------------------------
+    def _recorder_hears_all(self) -> bool:
+        """A recorded mission starts only once the recorder hears each of the world's writers
+        (the lock-step ones have their node's reader too), so the bag has every message."""
+        lockstep = {id(p) for p in (*self.observation_pubs, *self.radio_in_pubs)}
+        if self.station:
+            lockstep.add(id(self.ground_in_pub))
+        return all(p.get_subscription_count() >= (2 if id(p) in lockstep else 1) for p in self.world_writers)
+
     def _connected(self, i: int) -> bool:
+        need = 2 if self.recorded else 1  # the UAV's reader, and the recorder's
         return (
-            self.observation_pubs[i].get_subscription_count() > 0
-            and self.radio_in_pubs[i].get_subscription_count() > 0
+            self.observation_pubs[i].get_subscription_count() >= need
+            and self.radio_in_pubs[i].get_subscription_count() >= need
             and self.count_publishers(protocol.command_topic(i)) > 0
             and self.count_publishers(protocol.radio_out_topic(i)) > 0
             and (self.mission.transit_world is None or self.count_publishers(protocol.transit_out_topic(i)) > 0)
@@ -163,7 +175,7 @@ class WorldNode(Node):
 
     def _station_connected(self) -> bool:
         return (
-            self.ground_in_pub.get_subscription_count() > 0
+            self.ground_in_pub.get_subscription_count() >= (2 if self.recorded else 1)
             and self.count_publishers(protocol.GROUND_RADIO_OUT_TOPIC) > 0
         )
 
@@ -172,6 +184,8 @@ class WorldNode(Node):
         if self.wait is Wait.CONNECT:
             ready = [i for i in range(self.n) if self._connected(i)]
             station_ready = not self.station or self._station_connected()
+            if self.recorded and not self._recorder_hears_all() and now <= self.deadline:
+                return
             if (len(ready) == self.n and station_ready) or now > self.deadline:
                 for i in sorted(set(range(self.n)) - set(ready)):
                     self.get_logger().warning(f"UAV {i} did not connect within {self.startup_timeout_s} s: lost")
@@ -224,6 +238,8 @@ class WorldNode(Node):
         self.deadline = time.monotonic() + self.deadline_s
         if m.step > 0 and m.step % self.stats_every == 0:
             self._publish_stats(stamp)
+        elif self.marker_pub.get_subscription_count() > 0:  # a viewer or a recorder: every step
+            self._publish_markers(stamp)
 
     def _authentic(self, msg: Any, role: str, what: str, topic: str) -> bool:
         """Whether ``msg`` carries its link's tag; if not, it is refused and counted."""
@@ -326,6 +342,10 @@ class WorldNode(Node):
         m = self.mission
         for (s, r), counts in sorted(m.link_counts().items()):
             self.link_pub.publish(conv.link_stats_to_msg(s, r, m.step, counts, stamp))
+        self._publish_markers(stamp)
+
+    def _publish_markers(self, stamp: Any) -> None:
+        m = self.mission
         if m.phase == TRANSIT and m.transit_world is not None:
             self.marker_pub.publish(conv.transit_markers(m.transit_world, stamp))
         else:

@@ -1,0 +1,152 @@
+"""The recorder node: every topic of its team's mission into a rosbag2 (MCAP) bag.
+
+Thin, as the other nodes: it watches the graph, subscribes to each topic of its namespace
+as it appears (raw: the serialized CDR, never a Python message), with a profile that
+matches all of that topic's publishers, and hands each message to the core's
+:class:`uav_coop.bag.rosbag2.BagWriter` with the **simulated** time it carries (its
+header's stamp; for a type without one, the newest stamp seen) as log time. The
+publishers' QoS goes into the bag, so a replay keeps latched topics latched.
+
+A mission started with ``recorded`` (``run_mission.sh --record``) waits for the recorder:
+every node joins only once each of its writers is heard by the recorder too, so the bag
+holds every message from the first. The recorder ends by itself ``drain_s`` after the
+mission's final status, or on SIGINT/SIGTERM; either way the bag is closed whole
+(``metadata.yaml`` written last).
+"""
+
+from __future__ import annotations
+
+import sys
+from functools import partial
+from typing import Any
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from uav_coop import protocol
+from uav_coop.bag.msgdefs import MsgDefError, stamp_layout, stamp_ns
+from uav_coop.bag.rosbag2 import BagError, BagWriter
+from uav_coop_msgs.msg import MissionStatus
+from uav_coop_ros.auth import STATUS_ROLE, Keyring
+from uav_coop_ros.conversions import message_class, qos_from_profile, reader_profile
+from uav_coop_ros.node_tools import Param, declare, run_node
+
+#: Not the mission's: ROS's own log and parameter-event topics (wall-clock stamped).
+NOT_RECORDED = ("rosout", "parameter_events")
+
+PARAMETERS = (
+    Param("bag", "", "the rosbag2 folder to write; it must not exist"),
+    Param("discovery_period_s", 0.05, "wall seconds between looks at the graph for new topics", 0.001, 10.0),
+    Param("drain_s", 1.0, "wall seconds to keep recording after the mission's final status", 0.0, 600.0),
+    Param("key_file", "", "the mission's key file: only its world's final status ends the recording"),
+    Param("scenario", "", "recorded in the bag's custom data (what the mission flew)"),
+    Param("seed", -1, "recorded in the bag's custom data; -1: not given", -1, 2**31 - 1),
+    Param("planner", "", "recorded in the bag's custom data"),
+)
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("recorder", **kwargs)
+        v = declare(self, PARAMETERS)
+        if not v["bag"]:
+            raise ValueError("parameter bag: the folder to record into is required")
+        custom = {"recorded_by": "uav_coop recorder", "namespace": self.get_namespace()}
+        custom.update({k: str(v[k]) for k in ("scenario", "planner") if v[k]})
+        if v["seed"] >= 0:
+            custom["seed"] = str(v["seed"])
+        self.writer = BagWriter(v["bag"], custom)
+        self.drain_s = v["drain_s"]
+        # Anyone on the domain can publish a status saying "done": only the world's counts.
+        self.keys = Keyring.from_parameter(v["key_file"])
+        self.prefix = self.get_namespace().rstrip("/") + "/"
+        self.status_topic = self.resolve_topic_name(protocol.MISSION_STATUS_TOPIC)
+        self.layouts: dict[str, str] = {}
+        self.subscriptions_by_topic: dict[str, Any] = {}
+        self.skipped: set[str] = set()
+        self.newest_ns = 0
+        self.finished_at: int | None = None
+        self.done = False
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(v["discovery_period_s"], self._discover, clock=self._steady)
+        self.create_timer(0.1, self._check_done, clock=self._steady)
+        self._discover()
+        self.get_logger().info(f"recording the topics of {self.prefix} into {self.writer.path}")
+
+    def _mine(self, topic: str) -> bool:
+        if not topic.startswith(self.prefix):
+            return False
+        return topic[len(self.prefix) :] not in NOT_RECORDED
+
+    def _discover(self) -> None:
+        if self.done:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or topic in self.skipped or not self._mine(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # a subscription only: nothing to record yet
+            if len(types) != 1:
+                self.skipped.add(topic)
+                self.get_logger().warning(f"{topic}: published with several types {types}; not recorded")
+                continue
+            try:
+                cls = message_class(types[0])
+                layout = stamp_layout(types[0])
+                offered = [qos_from_profile(p.qos_profile) for p in publishers]
+                self.writer.add_topic(topic, types[0], offered)
+            except (ValueError, MsgDefError) as exc:
+                self.skipped.add(topic)
+                self.get_logger().warning(f"{topic}: not recorded ({exc})")
+                continue
+            self.layouts[topic] = layout
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                cls, topic, partial(self._on_message, topic), reader_profile(offered), raw=True
+            )
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self.done:
+            return
+        stamp = stamp_ns(self.layouts[topic], data)
+        if stamp is None:
+            stamp = self.newest_ns
+        else:
+            self.newest_ns = max(self.newest_ns, stamp)
+        self.writer.write(topic, stamp, data)
+        if topic == self.status_topic and self.finished_at is None:
+            try:
+                status = deserialize_message(data, MissionStatus)
+            except Exception:
+                return
+            if status.state == MissionStatus.STATE_DONE and self.keys.verify(status, STATUS_ROLE):
+                self.finished_at = self._steady.now().nanoseconds
+
+    def _check_done(self) -> None:
+        if self.finished_at is not None and self._steady.now().nanoseconds - self.finished_at >= self.drain_s * 1e9:
+            self.close()
+
+    def close(self) -> None:
+        """Close the bag whole; the node is done."""
+        if self.done:
+            return
+        self.done = True
+        path = self.writer.close()
+        total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
+        self.get_logger().info(f"bag {path}: {total} messages on {len(self.subscriptions_by_topic)} topics")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(
+        "recorder",
+        lambda: RecorderNode(),
+        lambda node: node.done,
+        user_errors=(ValueError, BagError),
+        args=args if args is not None else sys.argv,
+        on_stop=lambda node: node.close(),
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())
