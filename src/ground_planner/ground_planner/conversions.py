@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Path
 
@@ -23,31 +22,24 @@ from uav_agent.conversions import (  # noqa: F401
 )
 from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoSolution
+from uav_coop.sim import wire
 from uav_coop.sim.radio import GroundReport as CoreGroundReport
 from uav_coop.sim.radio import PlanUpdate, Threat
 from uav_coop_msgs.msg import (
     GroundReport,
-    Observation,
     ParetoFront,
     PlanPacket,
     RadioDelivery,
     ReferencePlan,
     TeamMessage,
 )
+from uav_coop_ros.conversions import to_msg, wire_stamp
 
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
 
 def ground_report_to_msg(report: CoreGroundReport[TeamMessage], stamp: Time) -> GroundReport:
-    msg = GroundReport()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.sender = report.sender
-    msg.seq = report.seq
-    msg.step = report.step
-    msg.cell_x, msg.cell_y = report.cell[0] + 1, report.cell[1] + 1
-    msg.relayed = list(report.relayed)
-    return msg
+    return to_msg(GroundReport, wire.ground_report(report, wire_stamp(stamp)))
 
 
 def uplink_from_msg(msg: RadioDelivery, station_id: int, bounds: Bounds) -> tuple[list[TeamMessage], list[str]]:
@@ -70,9 +62,8 @@ def uplink_from_msg(msg: RadioDelivery, station_id: int, bounds: Bounds) -> tupl
 
 
 def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path:
-    """A reference path through cell centres: 1-based cell (x, y) at (x, y) metres, as the
-    UAVs' belief grids; each pose faces the next cell (the last keeps the previous yaw)."""
-    return curve_to_msg(np.asarray(cells, dtype=float).reshape(-1, 2), stamp)
+    """A reference path through cell centres (:func:`uav_coop.sim.wire.reference_path`)."""
+    return to_msg(Path, wire.reference_path(cells, wire_stamp(stamp)))
 
 
 def reference_plan_to_msg(
@@ -85,50 +76,21 @@ def reference_plan_to_msg(
     planning_ms: float = 0.0,
 ) -> ReferencePlan:
     """A plan of ``uav_ids`` (all UAVs, in order, if ``None``)."""
-    msg = ReferencePlan()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.revision = revision
-    msg.lambdas = [float(v) for v in solution.lambdas]
-    msg.objectives = [float(v) for v in solution.objectives]
-    msg.survival = [float(v) for v in solution.survival]
-    msg.potential = float(solution.potential)
-    msg.paths = [reference_path_to_msg(p, stamp) for p in solution.paths]
-    msg.threats = [threat_to_msg(t) for t in threats]
-    msg.planned_step = planned_step
-    msg.planning_ms = float(planning_ms)
-    msg.uav_ids = list(range(len(solution.paths)) if uav_ids is None else uav_ids)
-    return msg
+    plan = wire.reference_plan(solution, revision, wire_stamp(stamp), uav_ids, threats, planned_step, planning_ms)
+    return to_msg(ReferencePlan, plan)
 
 
 def plan_update_to_msg(update: PlanUpdate, stamp: Time, planning_ms: float) -> ReferencePlan:
     """The station's replan (it covers the UAVs still flying, in id order)."""
-    assert update.solution is not None
-    return reference_plan_to_msg(
-        update.solution, update.revision, stamp, sorted(update.paths), update.threats, update.planned_step, planning_ms
-    )
+    return to_msg(ReferencePlan, wire.plan_update(update, wire_stamp(stamp), planning_ms))
 
 
 def transit_ground_report_to_msg(
     sender: int, seq: int, step: int, cell: tuple[int, int], plan: PlanPacket | None, stamp: Time
 ) -> GroundReport:
     """The station's transit packet for ``step``: its current plan, if it has one."""
-    msg = GroundReport()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.phase = Observation.PHASE_TRANSIT
-    msg.sender = sender
-    msg.seq = seq
-    msg.step = step
-    msg.cell_x, msg.cell_y = cell[0] + 1, cell[1] + 1
-    msg.plan = [] if plan is None else [plan]
-    return msg
+    return to_msg(GroundReport, wire.transit_ground_report(sender, seq, step, cell, plan, wire_stamp(stamp)))
 
 
 def pareto_front_to_msg(front: Sequence[ParetoSolution], sweep_size: int, stamp: Time) -> ParetoFront:
-    msg = ParetoFront()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.sweep_size = sweep_size
-    msg.solutions = [reference_plan_to_msg(s, 0, stamp) for s in front]
-    return msg
+    return to_msg(ParetoFront, wire.pareto_front(front, sweep_size, wire_stamp(stamp)))

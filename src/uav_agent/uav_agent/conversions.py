@@ -10,16 +10,15 @@ the node lets it near its state.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose, PoseStamped
+from geometry_msgs.msg import Pose
 from nav_msgs.msg import OccupancyGrid, Path
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from uav_coop import protocol, scenario_fields
 from uav_coop.model import Scenario
@@ -27,6 +26,7 @@ from uav_coop.planning.dubins import Pose as DubinsPose
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
+from uav_coop.sim import wire
 from uav_coop.sim.agent import TeammateView
 from uav_coop.sim.radio import GroundReport as CoreGroundReport
 from uav_coop.sim.radio import PlanUpdate, TeamReport, Threat, TransitReport
@@ -41,6 +41,7 @@ from uav_coop_msgs.msg import (
 )
 from uav_coop_msgs.msg import Threat as ThreatMsg
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
+from uav_coop_ros.conversions import to_msg, wire_stamp
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
@@ -133,22 +134,7 @@ def observation_from_msg(msg: Observation, bounds: Bounds) -> ObservationData:
 
 
 def report_to_msg(report: TeamReport, stamp: Time) -> TeamMessage:
-    msg = TeamMessage()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.sender = report.sender
-    msg.seq = report.seq
-    msg.step = report.step
-    msg.cell_x, msg.cell_y = report.cell[0] + 1, report.cell[1] + 1
-    msg.heading_deg = report.heading * 45
-    msg.sensed_x = [c[0] + 1 for c, _ in report.sensed]
-    msg.sensed_y = [c[1] + 1 for c, _ in report.sensed]
-    msg.sensed_target = [Observation.NO_TARGET if f is None else f for _, f in report.sensed]
-    if report.goal is not None:
-        msg.goal_x, msg.goal_y = report.goal[0] + 1, report.goal[1] + 1
-    msg.plan_x = [c[0] + 1 for c in report.plan]
-    msg.plan_y = [c[1] + 1 for c in report.plan]
-    return msg
+    return to_msg(TeamMessage, wire.team_message(report, wire_stamp(stamp)))
 
 
 def cells_from_msg(xs: Sequence[int], ys: Sequence[int], field: str, bounds: Bounds) -> tuple[Cell, ...]:
@@ -218,128 +204,32 @@ def ground_report_from_msg(msg: GroundReport, bounds: Bounds) -> CoreGroundRepor
 
 
 def command_to_msg(plan: Plan, step: int, stamp: Time) -> Command:
-    msg = Command()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.step = step
-    msg.uav_id = plan.vehicle_id
-    msg.wanted_heading_deg = plan.wanted_heading * 45
-    msg.goal_x, msg.goal_y = plan.goal[0] + 1, plan.goal[1] + 1
-    msg.behaviour = plan.behaviour
-    return msg
+    return to_msg(Command, wire.command(plan, step, wire_stamp(stamp)))
 
 
 def belief_to_msg(belief: SearchBelief, stamp: Time) -> OccupancyGrid:
-    """The UAV's surrogate map ``Mp(k)`` as an occupancy grid: 0..100, scaled to the map's
-    maximum (100 = the most likely cell). One cell per metre; cell (x, y) (1-based) is
-    centred at (x, y) m, so the origin is (0.5, 0.5)."""
-    mp = belief.prior()
-    top = float(mp.max())
-    scaled = np.zeros_like(mp) if top <= 0 else np.rint(100.0 * mp / top)
-    msg = OccupancyGrid()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.info.map_load_time = stamp
-    msg.info.resolution = 1.0
-    msg.info.width = belief.width
-    msg.info.height = belief.height
-    msg.info.origin.position.x = 0.5
-    msg.info.origin.position.y = 0.5
-    msg.info.origin.orientation.w = 1.0
-    # OccupancyGrid is row-major with x fastest: data[y * width + x]; our arrays are [x, y].
-    msg.data = scaled.T.astype(np.int8).ravel().tolist()
-    return msg
+    """The UAV's surrogate map ``Mp(k)`` as an occupancy grid (:func:`uav_coop.sim.wire.belief`)."""
+    return to_msg(OccupancyGrid, wire.belief(belief, wire_stamp(stamp)))
 
 
 def cell_pose(cell: Cell, heading: int) -> Pose:
-    """A 0-based cell and heading (45° units) as a pose in metres: the cell's centre
-    (1-based coordinates) and the heading as a yaw quaternion."""
-    pose = Pose()
-    pose.position.x = float(cell[0] + 1)
-    pose.position.y = float(cell[1] + 1)
-    yaw = heading * math.pi / 4
-    pose.orientation.z = math.sin(yaw / 2)
-    pose.orientation.w = math.cos(yaw / 2)
-    return pose
+    """A 0-based cell and heading (45° units) as a pose in metres (:func:`uav_coop.sim.wire.cell_pose`)."""
+    return to_msg(Pose, wire.cell_pose(cell, heading))
 
 
 def plan_to_msg(plan: Plan, stamp: Time) -> Path:
     """The planned trajectory as a path of cell centres (metres = 1-based cells)."""
-    msg = Path()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    cells = (plan.start.cell, *plan.trajectory)
-    headings = [plan.start.heading]
-    for a, b in itertools.pairwise(cells):
-        headings.append(round(math.atan2(b[1] - a[1], b[0] - a[0]) / (math.pi / 4)) % 8)
-    for cell, heading in zip(cells, headings, strict=True):
-        pose = PoseStamped()
-        pose.header = msg.header
-        pose.pose = cell_pose(cell, heading)
-        msg.poses.append(pose)
-    return msg
+    return to_msg(Path, wire.plan_path(plan, wire_stamp(stamp)))
 
 
 def teammate_estimate_to_msg(view: TeammateView, observer: int, stamp: Time) -> TeammateEstimate:
-    msg = TeammateEstimate()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.observer = observer
-    msg.teammate = view.teammate
-    msg.policy = view.policy
-    msg.last_update_step = view.last_update_step
-    msg.last_report_step = view.last_report_step
-    msg.predicted_state = view.predicted_state
-    msg.predicted_interval = float(view.predicted_interval)
-    msg.markov_order = view.markov_order
-    msg.state_probabilities = list(view.state_probabilities)
-    msg.cell_x, msg.cell_y = view.planned.cell[0] + 1, view.planned.cell[1] + 1
-    msg.heading_deg = view.planned.heading * 45
-    r = view.reception
-    msg.received, msg.gaps, msg.duplicates, msg.reordered = r.received, r.gaps, r.duplicates, r.reordered
-    return msg
+    return to_msg(TeammateEstimate, wire.teammate_estimate(view, observer, wire_stamp(stamp)))
 
 
 def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, stamp: Time) -> MarkerArray:
-    """An arrow per teammate at the pose this UAV plans it at (cell centres in metres, as the
-    belief grid), and a label with how old its news is; namespace ``uav<observer>``. The
-    ground station's link (``policy == "ground"``) is a cube at the station."""
-    out = MarkerArray()
-    for view in views:
-        cell, heading = view.planned.cell, view.planned.heading
-        arrow = Marker()
-        arrow.header.stamp = stamp
-        arrow.header.frame_id = FRAME_ID
-        arrow.ns = f"uav{observer}/teammates"
-        arrow.id = 2 * view.teammate
-        ground = view.policy == "ground"
-        arrow.type = Marker.CUBE if ground else Marker.ARROW
-        arrow.action = Marker.ADD
-        arrow.pose = cell_pose(cell, heading)
-        arrow.scale.x, arrow.scale.y, arrow.scale.z = (1.5, 1.5, 1.5) if ground else (2.0, 0.4, 0.4)
-        stale = view.last_report_step < step
-        arrow.color.r, arrow.color.g, arrow.color.b, arrow.color.a = (
-            (1.0, 0.5, 0.0, 0.9) if stale else (0.0, 0.6, 1.0, 0.9)
-        )
-        label = Marker()
-        label.header = arrow.header
-        label.ns = arrow.ns
-        label.id = 2 * view.teammate + 1
-        label.type = Marker.TEXT_VIEW_FACING
-        label.action = Marker.ADD
-        label.pose.position.x, label.pose.position.y, label.pose.position.z = (
-            arrow.pose.position.x,
-            arrow.pose.position.y + 1.5,
-            1.0,
-        )
-        label.scale.z = 1.2
-        age = "never heard" if view.last_report_step < 0 else f"{step - view.last_report_step} steps old"
-        name = "ground" if ground else f"uav{view.teammate}"
-        label.text = f"{name}: {age}, next in <= {view.predicted_interval:g}"
-        label.color.r = label.color.g = label.color.b = label.color.a = 1.0
-        out.markers.append(arrow)
-        out.markers.append(label)
-    return out
+    """An arrow per teammate where this UAV plans it, and a label with how old its news is
+    (:func:`uav_coop.sim.wire.teammate_markers`)."""
+    return to_msg(MarkerArray, wire.teammate_markers(views, observer, step, wire_stamp(stamp)))
 
 
 # --- transit (ingress) phase ------------------------------------------------------------------
@@ -374,12 +264,7 @@ def threat_from_msg(msg: ThreatMsg, field: str, bounds: Bounds) -> Threat:
 
 
 def threat_to_msg(threat: Threat) -> ThreatMsg:
-    return ThreatMsg(
-        centre_x=float(threat.centre[0]) + 1.0,
-        centre_y=float(threat.centre[1]) + 1.0,
-        intensity=float(threat.intensity),
-        radius=float(threat.radius),
-    )
+    return to_msg(ThreatMsg, wire.threat(threat))
 
 
 def _pose_from_fields(x: float, y: float, theta: float, field: str, bounds: Bounds) -> DubinsPose:
@@ -399,16 +284,7 @@ def transit_observation_from_msg(msg: Observation, bounds: Bounds) -> TransitObs
 
 
 def transit_report_to_msg(report: TransitReport, stamp: Time) -> TransitReportMsg:
-    msg = TransitReportMsg()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.sender = report.sender
-    msg.seq = report.step
-    msg.step = report.step
-    msg.x, msg.y, msg.heading_rad = report.pose.x + 1.0, report.pose.y + 1.0, report.pose.theta
-    msg.arrived = report.arrived
-    msg.threat = [] if report.threat is None else [threat_to_msg(report.threat)]
-    return msg
+    return to_msg(TransitReportMsg, wire.transit_report(report, wire_stamp(stamp)))
 
 
 def transit_report_from_msg(msg: TransitReportMsg, bounds: Bounds) -> TransitReport:
@@ -456,21 +332,7 @@ def plan_update_from_msg(msg: ReferencePlan, bounds: Bounds) -> PlanUpdate:
 
 def plan_update_to_packet(update: PlanUpdate, planning_ms: float) -> PlanPacket:
     """The replan as the station radios it: cell lists in UAV order, 1-based."""
-    msg = PlanPacket()
-    msg.revision = update.revision
-    msg.planned_step = update.planned_step
-    msg.planning_ms = float(planning_ms)
-    ids = sorted(update.paths)
-    msg.uav_ids = ids
-    ends, xs, ys = [], [], []
-    for uav in ids:
-        for x, y in update.paths[uav]:
-            xs.append(x + 1)
-            ys.append(y + 1)
-        ends.append(len(xs))
-    msg.path_ends, msg.cells_x, msg.cells_y = ends, xs, ys
-    msg.threats = [threat_to_msg(t) for t in update.threats]
-    return msg
+    return to_msg(PlanPacket, wire.plan_packet(update, planning_ms))
 
 
 def plan_update_from_packet(msg: PlanPacket, bounds: Bounds, broadcast: bool = False) -> PlanUpdate:
@@ -497,30 +359,9 @@ def plan_update_from_packet(msg: PlanPacket, bounds: Bounds, broadcast: bool = F
 
 def curve_to_msg(points: np.ndarray, stamp: Time) -> Path:
     """The curve a UAV flies (points in 0-based cells, shape (n, 2)) as a path in the map
-    frame (1-based cells, 1 cell = 1 m), each pose facing the next point."""
-    msg = Path()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    yaw = 0.0
-    for k, (x, y) in enumerate(points):
-        if k + 1 < len(points) and (points[k + 1][0] != x or points[k + 1][1] != y):
-            yaw = math.atan2(points[k + 1][1] - y, points[k + 1][0] - x)
-        pose = PoseStamped()
-        pose.header = msg.header
-        pose.pose.position.x, pose.pose.position.y = float(x) + 1.0, float(y) + 1.0
-        pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        msg.poses.append(pose)
-    return msg
+    frame (:func:`uav_coop.sim.wire.curve`)."""
+    return to_msg(Path, wire.curve(points, wire_stamp(stamp)))
 
 
 def transit_command_to_msg(uav_id: int, step: int, turn: float, revision: int, stamp: Time) -> Command:
-    msg = Command()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.phase = Observation.PHASE_TRANSIT
-    msg.step = step
-    msg.uav_id = uav_id
-    msg.turn_rad = float(turn)
-    msg.plan_revision = revision
-    msg.behaviour = "foraging"
-    return msg
+    return to_msg(Command, wire.transit_command(uav_id, step, turn, revision, wire_stamp(stamp)))

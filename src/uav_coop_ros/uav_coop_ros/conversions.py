@@ -68,3 +68,46 @@ def message_class(type_name: str) -> Any:
         return getattr(importlib.import_module(f"{parts[0]}.msg"), parts[2])
     except (AttributeError, ImportError) as exc:
         raise ValueError(f"message type {type_name} is not installed here ({exc})") from None
+
+
+_ELEMENT_CLASSES: dict[tuple[type, str], Any] = {}
+
+
+def _element_class(cls: type, name: str) -> Any:
+    """The message class of the elements of ``cls``'s sequence (or array) field ``name``."""
+    key = (cls, name)
+    if key not in _ELEMENT_CLASSES:
+        from rosidl_parser.definition import AbstractNestedType, NamespacedType
+
+        slot = cls.SLOT_TYPES[cls.__slots__.index(f"_{name}")]  # type: ignore[attr-defined]
+        value = slot.value_type if isinstance(slot, AbstractNestedType) else slot
+        if not isinstance(value, NamespacedType):
+            raise TypeError(f"{cls.__name__}.{name} holds no messages")
+        _ELEMENT_CLASSES[key] = message_class("/".join((*value.namespaces, value.name)))
+    return _ELEMENT_CLASSES[key]
+
+
+def fill(msg: Any, values: dict[str, Any]) -> Any:
+    """Set ``msg``'s fields from a :mod:`uav_coop.sim.wire` dict (nested dicts for nested
+    messages, lists of dicts for sequences of them; anything else is set as it is, e.g.
+    messages relayed as received). Returns ``msg``."""
+    cls = type(msg)
+    for name, value in values.items():
+        if isinstance(value, dict):
+            fill(getattr(msg, name), value)
+        elif isinstance(value, list) and value and isinstance(value[0], dict):
+            element = _element_class(cls, name)
+            setattr(msg, name, [fill(element(), v) if isinstance(v, dict) else v for v in value])
+        else:
+            setattr(msg, name, value)
+    return msg
+
+
+def to_msg(cls: Any, values: dict[str, Any]) -> Any:
+    """A new ``cls`` message with the fields of a :mod:`uav_coop.sim.wire` dict."""
+    return fill(cls(), values)
+
+
+def wire_stamp(stamp: Any) -> dict[str, int]:
+    """A ``builtin_interfaces/Time`` message as the wire builders take it."""
+    return {"sec": int(stamp.sec), "nanosec": int(stamp.nanosec)}

@@ -17,6 +17,7 @@ mission's final status, or on SIGINT/SIGTERM; either way the bag is closed whole
 from __future__ import annotations
 
 import sys
+import time
 from functools import partial
 from typing import Any
 
@@ -66,6 +67,7 @@ class RecorderNode(Node):
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.skipped: set[str] = set()
         self.newest_ns = 0
+        self.cpu_at_first: float | None = None
         self.finished_at: int | None = None
         self.done = False
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -109,6 +111,8 @@ class RecorderNode(Node):
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.done:
             return
+        if self.cpu_at_first is None:
+            self.cpu_at_first = time.process_time()
         stamp = stamp_ns(self.layouts[topic], data)
         if stamp is None:
             stamp = self.newest_ns
@@ -134,7 +138,11 @@ class RecorderNode(Node):
         self.done = True
         path = self.writer.close()
         total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
-        self.get_logger().info(f"bag {path}: {total} messages on {len(self.subscriptions_by_topic)} topics")
+        cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(total, 1)
+        self.get_logger().info(
+            f"bag {path}: {total} messages on {len(self.subscriptions_by_topic)} topics"
+            f" ({cpu_us:.0f} µs CPU per message)"
+        )
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,6 +1,8 @@
 """Pure conversions between uav_coop's core types and ROS messages, for the world node.
 
-Cells in messages are the paper's 1-based coordinates; headings are degrees.
+Cells in messages are the paper's 1-based coordinates; headings are degrees. What the world
+publishes is built once, in the core (:mod:`uav_coop.sim.wire`, which the in-process
+recording encodes too); these fill the rclpy messages from it and read what comes in.
 """
 
 from __future__ import annotations
@@ -9,17 +11,16 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from builtin_interfaces.msg import Duration, Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import ColorRGBA
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
-from uav_agent.conversions import cell_pose, threat_to_msg  # one conversion each for every node
 from uav_coop import protocol
 from uav_coop.model import Scenario
 from uav_coop.search.kinematics import Cell
+from uav_coop.sim import wire
 from uav_coop.sim.mission import SEARCH, TRANSIT, Mission, SearchObservation, TransitObservation
 from uav_coop.sim.radio import GroundHeader, PlanRecord, ReportHeader, TransitHeader
 from uav_coop.sim.relay import LinkCounts
@@ -36,47 +37,22 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
-from uav_coop_ros.node_tools import sim_time
+from uav_coop_ros.conversions import to_msg, wire_stamp
 
 FRAME_ID = protocol.FRAME_ID
 
 
 def clock_to_msg(step: int, step_period_s: float) -> Clock:
-    return Clock(clock=sim_time(step, step_period_s))
+    return to_msg(Clock, wire.clock(wire.stamp(step, step_period_s)))
 
 
 def search_observation_to_msg(obs: SearchObservation, stamp: Time) -> Observation:
-    msg = Observation()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.phase = Observation.PHASE_SEARCH
-    msg.step = obs.step
-    msg.uav_id = obs.uav
-    msg.cell_x, msg.cell_y = obs.cell[0] + 1, obs.cell[1] + 1
-    msg.heading_deg = obs.heading * 45
-    msg.found_target = Observation.NO_TARGET if obs.found_peak is None else obs.found_peak
-    msg.mission_over = obs.over
-    return msg
+    return to_msg(Observation, wire.search_observation(obs, wire_stamp(stamp)))
 
 
 def transit_observation_to_msg(obs: TransitObservation, stamp: Time) -> Observation:
-    """A transit-phase observation: the continuous pose (1-based cells, radians), with the
-    nearest cell and 45° heading for display, and the threat sensor's reading."""
-    msg = Observation()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.phase = Observation.PHASE_TRANSIT
-    msg.step = obs.step
-    msg.uav_id = obs.uav
-    pose = obs.pose
-    msg.x, msg.y, msg.heading_rad = pose.x + 1.0, pose.y + 1.0, pose.theta
-    msg.cell_x, msg.cell_y = max(round(pose.x), 0) + 1, max(round(pose.y), 0) + 1
-    msg.heading_deg = (round(pose.theta / (math.pi / 4)) % 8) * 45
-    msg.found_target = Observation.NO_TARGET
-    msg.arrived = obs.arrived
-    msg.threat = [] if obs.threat is None else [threat_to_msg(obs.threat)]
-    msg.mission_over = obs.over
-    return msg
+    """A transit-phase observation (:func:`uav_coop.sim.wire.transit_observation`)."""
+    return to_msg(Observation, wire.transit_observation(obs, wire_stamp(stamp)))
 
 
 def observation_to_msg(obs: SearchObservation | TransitObservation, stamp: Time) -> Observation:
@@ -153,22 +129,13 @@ def radio_delivery_to_msg(
     news: PlanPacket | None = None,
 ) -> RadioDelivery:
     """What the relay delivered to ``receiver`` during ``step``: the senders' messages as they
-    were radioed (not copied field by field), UAV reports and ground-station reports apart,
-    each ordered by sent step, then sender (delayed messages from earlier steps first), and
-    the transit's broadcast news (no station)."""
-    msg = RadioDelivery()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.step = step
-    msg.receiver = receiver
-    msg.phase = phase
-    # the station's uplink is processed in the order heard (it replans on the first threat
-    # report), so transit reports keep the relay's order
-    msg.transit_reports = [m for m in messages if isinstance(m, TransitReport)]
-    msg.messages = sorted((m for m in messages if isinstance(m, TeamMessage)), key=lambda m: (m.step, m.sender))
-    msg.ground_reports = sorted((m for m in messages if isinstance(m, GroundReport)), key=lambda m: (m.step, m.seq))
-    msg.news = [] if news is None else [news]
-    return msg
+    were radioed (not copied field by field), in :func:`uav_coop.sim.wire.radio_delivery`'s
+    order."""
+    return to_msg(RadioDelivery, wire.radio_delivery(step, receiver, messages, _kind, wire_stamp(stamp), phase, news))
+
+
+def _kind(msg: TeamMessage | TransitReport | GroundReport) -> str:
+    return "transit" if isinstance(msg, TransitReport) else "ground" if isinstance(msg, GroundReport) else "team"
 
 
 def command_from_msg(msg: Command) -> tuple[int, int, float, int, str]:
@@ -197,197 +164,32 @@ def paths_from_packet(packet: PlanPacket) -> list[list[tuple[int, int]]]:
 
 
 def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts, stamp: Time) -> LinkStats:
-    msg = LinkStats()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.sender, msg.receiver, msg.step = sender, receiver, step
-    msg.sent, msg.delivered = counts.sent, counts.delivered
-    msg.dropped_range = counts.dropped["range"]
-    msg.dropped_loss = counts.dropped["loss"]
-    msg.dropped_bandwidth = counts.dropped["bandwidth"]
-    msg.dropped_receiver_lost = counts.dropped["receiver_lost"]
-    msg.in_flight = counts.in_flight
-    return msg
+    return to_msg(LinkStats, wire.link_stats(sender, receiver, step, counts, wire_stamp(stamp)))
 
 
 def mission_status_to_msg(mission: Mission[Any], stamp: Time) -> MissionStatus:
     """Mission progress: the phase's step, who is live or lost, targets and credits so far."""
-    scenario = mission.scenario
-    world = mission.world
-    msg = MissionStatus()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    msg.scenario = scenario.name
-    msg.step = mission.step
-    msg.k_max = scenario.public.k_max
-    msg.state = MissionStatus.STATE_DONE if mission.done else MissionStatus.STATE_RUNNING
-    msg.targets_total = len(scenario.truth.targets)
-    msg.max_credits = sum(t.priority for t in scenario.truth.targets)
-    msg.live_uavs = sorted(mission.live)
-    msg.lost_uavs = sorted(mission.lost)
-    msg.late_commands = mission.late_commands
-    msg.phase = Observation.PHASE_TRANSIT if mission.phase == TRANSIT else Observation.PHASE_SEARCH
-    msg.targets_found = len(world.found_step)
-    msg.credits = world.credits
-    return msg
+    return to_msg(MissionStatus, wire.mission_status(mission, wire_stamp(stamp)))
 
 
 def pose_to_msg(obs: SearchObservation | TransitObservation, stamp: Time) -> PoseStamped:
-    """Where a UAV is at the start of a step, in frame ``map`` (REP 103: metres, 1 cell = 1 m
-    with cell (x, y) centred at (x, y); yaw in radians, counter-clockwise from +x)."""
-    msg = PoseStamped()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    if isinstance(obs, TransitObservation):
-        msg.pose.position.x, msg.pose.position.y = obs.pose.x + 1.0, obs.pose.y + 1.0
-        msg.pose.orientation.z = math.sin(obs.pose.theta / 2)
-        msg.pose.orientation.w = math.cos(obs.pose.theta / 2)
-    else:
-        msg.pose = cell_pose(obs.cell, obs.heading)
-    return msg
-
-
-#: A link delivering less than this share of what it carried is reported as degraded.
-DEGRADED_LINK = 0.5
-
-
-def _status(name: str, level: bytes, message: str, values: dict[str, Any]) -> DiagnosticStatus:
-    return DiagnosticStatus(
-        level=level,
-        name=name,
-        message=message,
-        hardware_id="uav_coop",
-        values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
-    )
+    """Where a UAV is at the start of a step, in frame ``map`` (:func:`uav_coop.sim.wire.pose`)."""
+    return to_msg(PoseStamped, wire.pose(obs, wire_stamp(stamp)))
 
 
 def diagnostics_to_msg(mission: Mission[Any], node: str, stamp: Time) -> DiagnosticArray:
-    """The mission's health as ``/diagnostics`` carries it: the world (``node``), each UAV
-    (deadlines missed in a row: WARN; lost: ERROR), the ground station, and each directed
-    link that carried messages (delivery ratio below DEGRADED_LINK: WARN)."""
-    ok, warn, error = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-    msg = DiagnosticArray()
-    msg.header.stamp = stamp
-    msg.header.frame_id = FRAME_ID
-    live, lost = mission.live, mission.lost
-    msg.status.append(
-        _status(
-            f"{node}: mission",
-            ok if not lost else warn,
-            f"{mission.phase} step {mission.step}, {len(live)} of {mission.n} UAVs live"
-            + (" (done)" if mission.done else ""),
-            {
-                "phase": mission.phase,
-                "step": mission.step,
-                "live_uavs": len(live),
-                "lost_uavs": sorted(lost),
-                "late_commands": mission.late_commands,
-                "late_radio": mission.late_radio,
-            },
-        )
-    )
-    for uav in range(mission.n):
-        missed = mission.missed_in_a_row(uav)
-        if uav in lost:
-            level, text = error, "lost: it missed its deadlines or never connected"
-        elif missed:
-            level, text = warn, f"missed {missed} deadline(s) in a row (lost at {mission.max_missed})"
-        else:
-            level, text = ok, "answering every step"
-        msg.status.append(_status(f"{node}: uav{uav}", level, text, {"missed_in_a_row": missed}))
-    if mission.ground_id is not None:
-        msg.status.append(
-            _status(
-                f"{node}: ground",
-                error if mission.station_lost else ok,
-                "lost" if mission.station_lost else "answering every step",
-                {"radio_id": mission.ground_id},
-            )
-        )
-    for (sender, receiver), counts in sorted(mission.link_counts().items()):
-        done = counts.delivered + sum(counts.dropped.values())
-        if counts.sent == 0:
-            continue
-        ratio = counts.delivered / done if done else 1.0
-        msg.status.append(
-            _status(
-                f"{node}: link {sender}->{receiver}",
-                warn if done and ratio < DEGRADED_LINK else ok,
-                f"delivered {ratio:.0%} of {done} settled messages",
-                {"delivery_ratio": round(ratio, 3), **counts.to_dict()},
-            )
-        )
-    return msg
+    """The mission's health as ``/diagnostics`` carries it (:func:`uav_coop.sim.wire.diagnostics`)."""
+    msg = wire.diagnostics(mission, node, wire_stamp(stamp))
+    for status in msg["status"]:
+        status["level"] = bytes([status["level"]])  # rosidl's byte fields take bytes
+    return to_msg(DiagnosticArray, msg)
 
 
-def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
-    return ColorRGBA(r=r, g=g, b=b, a=a)
+def transit_markers(world: TransitWorld, stamp: Time, moving_only: bool = False) -> MarkerArray:
+    """Ground truth of the transit for a viewer (:func:`uav_coop.sim.wire.transit_markers`)."""
+    return to_msg(MarkerArray, wire.transit_markers(world, wire_stamp(stamp), moving_only))
 
 
-def _marker(stamp: Time, ns: str, ident: int, kind: int, x: float, y: float, scale: float, color: ColorRGBA) -> Marker:
-    m = Marker()
-    m.header.stamp = stamp
-    m.header.frame_id = FRAME_ID
-    m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
-    m.pose.position = Point(x=x, y=y, z=0.0)
-    m.pose.orientation.w = 1.0
-    m.scale.x = m.scale.y = m.scale.z = scale
-    m.color = color
-    m.lifetime = Duration(sec=0, nanosec=0)
-    return m
-
-
-def transit_markers(world: TransitWorld, stamp: Time) -> MarkerArray:
-    """Ground truth of the transit for a viewer: each UAV as an arrow along its heading
-    (grey once arrived), its ingress point, the known hostile areas (disks of their radius)
-    and the pop-up threat once it has appeared (red). Cells 1-based."""
-    out = MarkerArray()
-    for k, (c, _, r) in enumerate(world.spec.hostile):
-        out.markers.append(
-            _marker(stamp, "hostile", k, Marker.CYLINDER, c[0] + 1.0, c[1] + 1.0, 2 * r, _color(0.9, 0.4, 0.1, 0.3))
-        )
-    event = world.spec.popup
-    if event is not None and world.popup_active:
-        x, y = event.centre[0] + 1.0, event.centre[1] + 1.0
-        out.markers.append(
-            _marker(stamp, "popup", 0, Marker.CYLINDER, x, y, 2 * event.radius, _color(1.0, 0.0, 0.0, 0.5))
-        )
-    for k, goal in enumerate(world.goals):
-        color = _color(0.1, 0.8, 0.1) if world.arrived[k] else _color(0.2, 0.4, 0.9)
-        out.markers.append(_marker(stamp, "ingress_points", k, Marker.CUBE, goal[0] + 1.0, goal[1] + 1.0, 0.8, color))
-    for k, pose in enumerate(world.poses):
-        color = _color(0.5, 0.5, 0.5) if world.arrived[k] else _color(1.0, 0.6, 0.0)
-        m = _marker(stamp, "uavs", k, Marker.ARROW, pose.x + 1.0, pose.y + 1.0, 1.0, color)
-        m.pose.orientation.z, m.pose.orientation.w = math.sin(pose.theta / 2), math.cos(pose.theta / 2)
-        m.scale.y = m.scale.z = 0.3
-        out.markers.append(m)
-    return out
-
-
-def truth_markers(scenario: Scenario, world: World, stamp: Time) -> MarkerArray:
-    """Ground truth for a viewer: targets (green once found), prior peak centres, vehicles."""
-    out = MarkerArray()
-
-    def marker(ns: str, ident: int, kind: int, x: float, y: float, scale: float, color: ColorRGBA) -> Marker:
-        return _marker(stamp, ns, ident, kind, x, y, scale, color)
-
-    for t in scenario.truth.targets:
-        found = t.peak in world.found_step
-        color = _color(0.1, 0.8, 0.1) if found else _color(0.9, 0.1, 0.1)
-        out.markers.append(marker("targets", t.peak, Marker.SPHERE, t.cell[0] + 1.0, t.cell[1] + 1.0, 1.2, color))
-    for i, p in enumerate(scenario.public.peaks):
-        out.markers.append(
-            marker(
-                "prior_peaks",
-                i,
-                Marker.CYLINDER,
-                p.centre[0] + 1.0,
-                p.centre[1] + 1.0,
-                2 * p.width,
-                _color(0.2, 0.4, 0.9, 0.25),
-            )
-        )
-    for vid, state in world.states.items():
-        color = _color(0.5, 0.5, 0.5) if vid in world.lost else _color(1.0, 0.6, 0.0)
-        out.markers.append(marker("uavs", vid, Marker.CUBE, state.cell[0] + 1.0, state.cell[1] + 1.0, 0.9, color))
-    return out
+def truth_markers(scenario: Scenario, world: World, stamp: Time, moving_only: bool = False) -> MarkerArray:
+    """Ground truth for a viewer (:func:`uav_coop.sim.wire.truth_markers`)."""
+    return to_msg(MarkerArray, wire.truth_markers(scenario, world, wire_stamp(stamp), moving_only))

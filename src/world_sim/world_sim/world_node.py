@@ -238,8 +238,9 @@ class WorldNode(Node):
         self.deadline = time.monotonic() + self.deadline_s
         if m.step > 0 and m.step % self.stats_every == 0:
             self._publish_stats(stamp)
-        elif self.marker_pub.get_subscription_count() > 0:  # a viewer or a recorder: every step
-            self._publish_markers(stamp)
+        elif self.marker_pub.get_subscription_count() > 0:
+            # A viewer or a recorder: the moving UAVs every step (all markers every stats_every).
+            self._publish_markers(stamp, moving_only=True)
 
     def _authentic(self, msg: Any, role: str, what: str, topic: str) -> bool:
         """Whether ``msg`` carries its link's tag; if not, it is refused and counted."""
@@ -344,12 +345,12 @@ class WorldNode(Node):
             self.link_pub.publish(conv.link_stats_to_msg(s, r, m.step, counts, stamp))
         self._publish_markers(stamp)
 
-    def _publish_markers(self, stamp: Any) -> None:
+    def _publish_markers(self, stamp: Any, moving_only: bool = False) -> None:
         m = self.mission
         if m.phase == TRANSIT and m.transit_world is not None:
-            self.marker_pub.publish(conv.transit_markers(m.transit_world, stamp))
+            self.marker_pub.publish(conv.transit_markers(m.transit_world, stamp, moving_only))
         else:
-            self.marker_pub.publish(conv.truth_markers(m.search_scenario, m.world, stamp))
+            self.marker_pub.publish(conv.truth_markers(m.search_scenario, m.world, stamp, moving_only))
 
     def _publish_diagnostics(self) -> None:
         if self.wait is not Wait.CONNECT:

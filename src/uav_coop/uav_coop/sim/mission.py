@@ -34,7 +34,7 @@ import math
 import time
 from collections import Counter
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any, Generic, TypeVar
 
@@ -131,13 +131,16 @@ class StepStart:
 class Deliveries(Generic[P]):
     """What the relay delivered in one step: for every live UAV (an empty list too: it closes
     the step's radio), for the station (``None``: no station, or it is lost) in the order
-    heard, and the transit's broadcast news (a mission without a station)."""
+    heard, and the transit's broadcast news (a mission without a station). ``headers`` holds,
+    for each receiver (the station under its id), the radio headers of what it got, in the
+    same order (who sent each message, and its seq)."""
 
     phase: str
     step: int
     to_uav: dict[int, list[P]]
     to_station: list[P] | None
     news: PlanUpdate | None
+    headers: dict[int, list[ReportHeader | TransitHeader | GroundHeader]] = field(default_factory=dict)
 
 
 class Mission(Generic[P]):
@@ -432,15 +435,18 @@ class Mission(Generic[P]):
                     self.plan_record = gheader.plan
         delivered = relay.collect(k, lost)
         to_uav: dict[int, list[P]] = {}
+        headers: dict[int, list[Any]] = {}
         for uav in sorted(self.live):
             got = delivered.get(uav, [])
             to_uav[uav] = [p for p, _ in got]
+            headers[uav] = [h for _, h in got]
             if self._knowledge is not None:
                 self._learn(uav, [h for _, h in got])
         to_station: list[P] | None = None
         if self.ground_id is not None and not self.station_lost:
             heard = delivered.get(self.ground_id, [])
             to_station = [p for p, _ in heard]
+            headers[self.ground_id] = [h for _, h in heard]
             if self.phase == SEARCH:
                 for _, h in heard:
                     if isinstance(h, ReportHeader):
@@ -451,7 +457,7 @@ class Mission(Generic[P]):
         self._answered = set(self._radios)
         self._commands = {}
         self.stage = Stage.COMMAND
-        return Deliveries(self.phase, k, to_uav, to_station, news)
+        return Deliveries(self.phase, k, to_uav, to_station, news, headers)
 
     def command(self, uav: int, step: int, control: float, revision: int = 0, phase: str | None = None) -> str | None:
         """UAV ``uav``'s control for step ``step`` (this one): its wanted heading (45° units,

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -53,6 +53,26 @@ from uav_coop.sim.transit.world import TransitWorld
 Payload = TeamReport | GroundReport[TeamReport] | TransitReport | PlanUpdate | None
 
 
+class MissionTap(Protocol):
+    """What a :class:`LocalTeam` tells a watcher as it answers (the in-process recording,
+    :mod:`uav_coop.bag.record`, turns each into the message its ROS node publishes)."""
+
+    def radioed(self, uav: int, payload: Payload) -> None:
+        """UAV ``uav`` offered its report of this step to the radio."""
+
+    def delivered(self, got: Deliveries[Payload]) -> None:
+        """The relay delivered a step's radio traffic (before anyone read it)."""
+
+    def station_radioed(self, payload: Payload, header: GroundHeader) -> None:
+        """The station offered its report (search) or packet (transit) for the next step."""
+
+    def replanned(self, update: PlanUpdate, planning_ms: float) -> None:
+        """The station replanned the transit around a reported threat."""
+
+    def decided(self, uav: int, step: int, control: Plan | float) -> None:
+        """UAV ``uav`` decided step ``step``: its search plan, or its transit turn (rad)."""
+
+
 class LocalTeam:
     """The UAVs and the station of ``mission`` as core objects in this process.
 
@@ -64,7 +84,8 @@ class LocalTeam:
     in and before anyone decides (to inspect the team, e.g. ``team.agents``, mid-mission).
 
     ``plan_seconds`` holds each search step's planning time (the whole team's), and
-    ``decide_seconds`` each single UAV's decision (agents only).
+    ``decide_seconds`` each single UAV's decision (agents only). ``tap``, if given, hears
+    every report, delivery, station packet, replan and decision (:class:`MissionTap`).
     """
 
     def __init__(
@@ -76,6 +97,7 @@ class LocalTeam:
         smooth: bool = True,
         record_plans: list[list[Plan]] | None = None,
         observer: Callable[[StepStart, Deliveries[Payload]], None] | None = None,
+        tap: MissionTap | None = None,
     ) -> None:
         scenario = mission.scenario
         model = scenario.teammates if teammates is None else teammates
@@ -83,6 +105,7 @@ class LocalTeam:
         pub = mission.search_scenario.public
         self.record_plans = record_plans
         self.observer = observer
+        self.tap = tap
         self.plan_seconds: list[float] = []
         self.decide_seconds: list[float] = []
         self.agents: list[Agent] = []
@@ -130,7 +153,11 @@ class LocalTeam:
             assert isinstance(obs, TransitObservation)
             report = self.transit_agents[obs.uav].observe(obs.step, obs.pose, obs.arrived, obs.threat)
             mission.offer_radio(obs.uav, report, transit_header(report))
+            if self.tap is not None:
+                self.tap.radioed(obs.uav, report)
         got = mission.relay()
+        if self.tap is not None:
+            self.tap.delivered(got)
         for uav, messages in got.to_uav.items():
             agent = self.transit_agents[uav]
             for message in messages:
@@ -146,21 +173,32 @@ class LocalTeam:
         if station is not None and got.to_station is not None:
             for message in got.to_station:  # in the order heard: the first threat report replans
                 if isinstance(message, TransitReport):
-                    station.receive(message, got.step)
+                    update = station.receive(message, got.step)
+                    if update is not None and self.tap is not None:
+                        self.tap.replanned(update, station.replan_ms)
             plan = station.plan
             nxt = got.step + 1  # seq = step: one packet per step
             record = None if plan is None else plan_record(plan, station.replan_ms)
             mission.offer_ground(plan, GroundHeader(nxt, nxt, plan=record))
+            if self.tap is not None:
+                self.tap.station_radioed(plan, GroundHeader(nxt, nxt, plan=record))
         for uav in got.to_uav:
             agent = self.transit_agents[uav]
-            mission.command(uav, got.step, agent.decide(), agent.revision)
+            turn = agent.decide()
+            if self.tap is not None:
+                self.tap.decided(uav, got.step, turn)
+            mission.command(uav, got.step, turn, agent.revision)
 
     def _search_step(self, mission: Mission[Payload], start: StepStart) -> None:
         for obs in start.observations:
             assert isinstance(obs, SearchObservation)
             report = self.agents[obs.uav].observe(obs.step, obs.cell, obs.heading, obs.found_peak)
             mission.offer_radio(obs.uav, report, report_header(report))
+            if self.tap is not None:
+                self.tap.radioed(obs.uav, report)
         got = mission.relay()
+        if self.tap is not None:
+            self.tap.delivered(got)
         for uav, messages in got.to_uav.items():
             for message in messages:
                 if isinstance(message, GroundReport):
@@ -173,6 +211,8 @@ class LocalTeam:
                     self.station.receive(message)
             beacon = self.station.transmit(got.step + 1)
             mission.offer_ground(beacon, ground_header(beacon))
+            if self.tap is not None:
+                self.tap.station_radioed(beacon, ground_header(beacon))
         if self.observer is not None:
             self.observer(start, got)
         plans = []
@@ -180,6 +220,8 @@ class LocalTeam:
             t0 = time.perf_counter()
             plans.append(self.agents[uav].decide())
             self.decide_seconds.append(time.perf_counter() - t0)
+            if self.tap is not None:
+                self.tap.decided(uav, got.step, plans[-1])
         self.plan_seconds.append(sum(self.decide_seconds[-len(plans) :]) if plans else 0.0)
         self._command(mission, plans)
 
@@ -211,13 +253,17 @@ def fly(
     *,
     max_steps: int | None = None,
     until: Callable[[], bool] | None = None,
+    on_start: Callable[[StepStart], None] | None = None,
 ) -> Mission[Payload]:
     """Run ``mission`` with ``team`` answering every step: the one in-process loop. It ends
     with the mission, or (the mission left unfinished) after ``max_steps`` steps or once
-    ``until()`` is true (checked after each step)."""
+    ``until()`` is true (checked after each step). ``on_start(start)``, if given, hears each
+    step the engine begins (the last one too: the farewells of a mission that is over)."""
     steps = 0
     while not mission.done and (max_steps is None or steps < max_steps):
         start = mission.begin_step()
+        if on_start is not None:
+            on_start(start)
         if mission.done:
             break
         team.step(mission, start)
