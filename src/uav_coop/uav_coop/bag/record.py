@@ -104,6 +104,10 @@ def _signed(msg: wire.Msg) -> wire.Msg:
     return msg
 
 
+def _kind_of(kinds: dict[int, str]) -> Callable[[Any], str]:
+    return lambda msg: kinds[id(msg)]
+
+
 class MissionRecording:
     """Writes what each node of the ROS system would publish, hearing the engine
     (``on_start``) and the team (:class:`~uav_coop.sim.runner.MissionTap`)."""
@@ -227,10 +231,9 @@ class MissionRecording:
         for receiver, topic in receivers:
             sent = [self._as_sent(h) for h in got.headers.get(receiver, [])]
             kinds = {id(msg): kind for kind, msg in sent}
-            kind: Callable[[Any], str] = lambda msg, kinds=kinds: kinds[id(msg)]  # noqa: E731
             to_station = receiver == m.ground_id
             delivery = wire.radio_delivery(
-                got.step, receiver, [msg for _, msg in sent], kind, at, phase, None if to_station else news
+                got.step, receiver, [msg for _, msg in sent], _kind_of(kinds), at, phase, None if to_station else news
             )
             self.write(topic, at, _signed(delivery))
 
@@ -240,7 +243,8 @@ class MissionRecording:
         at = self.at(header.step)  # the station stamps its report with the step it is for
         if isinstance(payload, GroundReport):
             relayed = tuple(self.radioed_msgs[("team", r.sender, r.seq)] for r in payload.relayed)
-            msg = _signed(wire.ground_report(replace(payload, relayed=relayed), at))
+            as_sent: GroundReport[Any] = replace(payload, relayed=relayed)  # type: ignore[arg-type]
+            msg = _signed(wire.ground_report(as_sent, at))
         else:
             cell = self.scenario.ground.cell
             msg = _signed(wire.transit_ground_report(m.ground_id, header.seq, header.step, cell, self.plan_packet, at))

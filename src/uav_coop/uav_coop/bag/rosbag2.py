@@ -155,14 +155,19 @@ def check_bag_target(path: str | Path, option: str = "--record") -> Path:
         kind = "a folder" if target.is_dir() else "a file"
         raise BagError(f"{option} {target}: {kind} of that name exists; a bag is never written over, name a new one")
     parent = target.parent
+    if parent.exists() and not parent.is_dir():
+        raise BagError(f"{option} {target}: {parent} is not a folder")
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BagError(f"{option} {target}: cannot make {parent} ({exc.strerror or exc})") from None
-    if not parent.is_dir():
-        raise BagError(f"{option} {target}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise BagError(f"{option} {target}: cannot write in {parent} (permission denied)")
+    # Proven by doing it (permissions alone do not tell: root, read-only mounts, /proc).
+    probe = parent / f".{target.name}.probe-{os.getpid()}"
+    try:
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as exc:
+        raise BagError(f"{option} {target}: cannot write in {parent} ({exc.strerror or exc})") from None
     return target
 
 

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
-from uav_coop.cli.common import check_planner, parse_option, seed
+from uav_coop.cli.common import UsageError, check_planner, parse_option, seed
 from uav_coop.cli.report import mission_summary_lines, transit_plot
 from uav_coop.model import Scenario
 from uav_coop.outputs import out_lock, prepare_out
@@ -30,15 +31,22 @@ def prepare(args: argparse.Namespace) -> tuple[Scenario, str, dict[str, Any]]:
     return scenario, planner, options
 
 
-def fly(scenario: Scenario, planner: str, options: dict[str, Any]) -> tuple[MissionResult, Scenario]:
-    """The mission and the search scenario it ended in (for an ingress: from the ingress points)."""
+def fly(
+    scenario: Scenario, planner: str, options: dict[str, Any], record: Path | None = None
+) -> tuple[MissionResult, Scenario]:
+    """The mission and the search scenario it ended in (for an ingress: from the ingress
+    points); with ``record``, also its recording, the bag the ROS system records."""
+    from uav_coop.sim.mission import search_scenario
     from uav_coop.sim.runner import run_ingress, run_mission
 
-    if scenario.transit is not None:
-        from uav_coop.sim.mission import search_scenario
+    search = search_scenario(scenario) if scenario.transit is not None else scenario
+    if record is not None:
+        from uav_coop.bag.record import record_mission
 
-        return run_ingress(scenario, planner, options), search_scenario(scenario)
-    return run_mission(scenario, planner, options), scenario
+        return record_mission(scenario, record, planner, options), search
+    if scenario.transit is not None:
+        return run_ingress(scenario, planner, options), search
+    return run_mission(scenario, planner, options), search
 
 
 def command(args: argparse.Namespace) -> int:
@@ -46,8 +54,16 @@ def command(args: argparse.Namespace) -> int:
 
     scenario, planner, options = prepare(args)
     out = prepare_out(args.out)  # before the mission: a bad --out fails now, not after it
+    record = None
+    if args.record is not None:
+        from uav_coop.bag.rosbag2 import BagError, check_bag_target
+
+        try:
+            record = check_bag_target(args.record)
+        except BagError as exc:
+            raise UsageError(str(exc)) from None
     with out_lock(out):
-        result, search = fly(scenario, planner, options)
+        result, search = fly(scenario, planner, options, record)
         result.write(out / "results.json")
         written = [out / "results.json"]
         if not args.no_plot:
@@ -60,6 +76,8 @@ def command(args: argparse.Namespace) -> int:
         print(line)
     for path in written:
         print(f"  wrote {path}")
+    if record is not None:
+        print(f"  recorded {record} (uavcoop bag info {record})")
     return 0
 
 
@@ -92,4 +110,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     run.add_argument("--out", default="out/run", help="output folder (default: %(default)s)")
     run.add_argument("--no-plot", action="store_true", help="skip the trajectory plot")
+    run.add_argument(
+        "--record",
+        metavar="BAG",
+        help="also write the mission's recording, the rosbag2 (MCAP) folder BAG (it must not exist): every "
+        "message the ROS system's nodes would publish, as run_mission.sh --record writes it",
+    )
     run.set_defaults(func=command)
