@@ -1,0 +1,153 @@
+"""Recording a mission of the ROS system (run_mission.sh --record): the bag an independent
+reader reads, equal message for message to the in-process recording, and its replay."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rosbags.highlevel import AnyReader
+
+from uav_coop.bag.compare import differences
+from uav_coop.bag.mission import load_result, same_as_results
+from uav_coop.bag.record import record_mission
+from uav_coop.bag.rosbag2 import read_info
+from uav_coop.scenario import load_scenario
+from uav_coop_msgs.msg import MissionStatus
+from uav_coop_ros.node_tools import latched_reader
+
+REPO = Path(__file__).resolve().parents[2]
+WS = REPO / "ros2_ws"
+#: Each row of docs/ros.md's topic table: name and type.
+TOPIC_ROW = "| `/"
+
+
+def documented_topics() -> dict[str, str]:
+    out = {}
+    for line in (REPO / "docs" / "ros.md").read_text().splitlines():
+        if line.startswith(TOPIC_ROW):
+            cells = [c.strip().strip("`") for c in line.strip("|").split("|")]
+            out[cells[0]] = cells[1].replace("/", "/msg/", 1)
+    return out
+
+
+def run_mission_sh(*args, timeout=300):
+    return subprocess.run([str(WS / "run_mission.sh"), *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module", params=["default", "ingress"])
+def recorded(request, tmp_path_factory):
+    """A mission run as the ROS system with --record, and the same recorded in process."""
+    tmp = tmp_path_factory.mktemp(f"rec-{request.param}")
+    proc = run_mission_sh("--scenario", request.param, "--out", str(tmp / "out"), "--record", str(tmp / "ros"))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    record_mission(load_scenario(request.param), tmp / "inproc")
+    return request.param, tmp
+
+
+def test_an_independent_reader_reads_every_documented_topic_with_its_type(recorded):
+    scenario, tmp = recorded
+    n = len(load_scenario(scenario).public.vehicles)
+    documented = documented_topics()
+    with AnyReader([tmp / "ros"]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        decoded = sum(1 for c, _, raw in reader.messages() if reader.deserialize(raw, c.msgtype) is not None)
+    assert decoded == sum(counts.values()) == read_info(tmp / "ros").message_count
+    expected = set()
+    for name, type_name in documented.items():
+        names = [name.replace("uavN", f"uav{i}") for i in range(n)] if "uavN" in name else [name]
+        for topic in names:
+            if topic in types:
+                assert types[topic] == type_name, topic
+                expected.add(topic)
+    assert set(types) == expected, "a recorded topic the table does not document"
+    for must in ("/clock", "/mission_status", "/world/markers", "/uav0/observation", "/uav0/command", "/uav0/pose"):
+        assert counts[must] > 0
+    if scenario == "ingress":
+        for must in ("/ground/reference_plan", "/ground/pareto_front", "/uav0/transit_out", "/uav0/reference_curve"):
+            assert counts[must] > 0
+
+
+def test_the_ros_bag_equals_the_in_process_recording_message_for_message(recorded):
+    _, tmp = recorded
+    assert differences(tmp / "ros", tmp / "inproc", limit=50) == []
+
+
+def test_the_bag_gives_back_the_missions_results_json(recorded):
+    import json
+
+    _, tmp = recorded
+    results = json.loads((tmp / "out" / "results.json").read_text())
+    assert same_as_results(load_result(tmp / "ros"), results) == []
+
+
+def test_latched_topics_stay_latched_in_the_bag(recorded):
+    _, tmp = recorded
+    info = read_info(tmp / "ros")
+    assert all(q.transient_local for q in info.topic("/mission_status").qos)
+    assert not any(q.transient_local for q in info.topic("/uav0/observation").qos)
+    assert not any(q.reliable for q in info.topic("/clock").qos)
+
+
+@pytest.mark.parametrize("kind", ["file", "folder", "unwritable"])
+def test_a_bad_record_target_exits_2_before_any_node_starts(tmp_path, kind):
+    target = tmp_path / "bag"
+    if kind == "file":
+        target.write_text("keep")
+    elif kind == "folder":
+        target.mkdir()
+    else:
+        target = Path("/proc/1/bag")
+    t0 = time.monotonic()
+    proc = run_mission_sh("--record", str(target), "--out", str(tmp_path / "out"), timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "--record" in proc.stderr and "Traceback" not in proc.stderr
+    assert "world +" not in proc.stderr  # no node was started
+    assert not list((tmp_path / "out").glob(".run.*")) if (tmp_path / "out").exists() else True
+    assert time.monotonic() - t0 < 60
+    if kind == "file":
+        assert target.read_text() == "keep"
+
+
+def test_replay_publishes_the_recording_in_sim_time_with_latched_status(tmp_path, domain):
+    """uavcoop bag replay: the recorded status, latched, reaches a late subscriber, and the
+    /clock follows the recording."""
+    import os
+
+    bag = tmp_path / "bag"
+    record_mission(load_scenario("default"), bag)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uav_coop.cli", "bag", "replay", str(bag), "--rate", "50"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        node = rclpy.create_node("replay_listener", context=ctx)
+        statuses = []
+        node.create_subscription(MissionStatus, "/mission_status", statuses.append, latched_reader())
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (statuses and statuses[-1].state == MissionStatus.STATE_DONE):
+            executor.spin_once(timeout_sec=0.1)
+        assert statuses, "no status replayed"
+        assert statuses[-1].state == MissionStatus.STATE_DONE
+        steps = [s.step for s in statuses]
+        assert steps == sorted(steps)
+        assert statuses[-1].header.stamp.sec == statuses[-1].step  # sim time: 1 s a step
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
