@@ -8,7 +8,7 @@
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
-#                          [--record BAG]
+#                          [--record BAG] [--foxglove PORT]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -20,14 +20,16 @@
 # --sim-time: every node runs with use_sim_time:=true on the world's /clock.
 # --record BAG: a recorder node writes every topic of the mission into the rosbag2 folder
 # BAG (MCAP; it must not exist), the mission waiting for it so the bag misses nothing.
+# --foxglove PORT: serve the mission live over the Foxglove WebSocket protocol on
+# ws://localhost:PORT (with --pace to watch it; docs/ros.md, Record and watch).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record=""
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove=""
+usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -41,6 +43,7 @@ while [ $# -gt 0 ]; do
     --team) team="$(value_of $me "$1" "$@")"; need_name $me "$1" "$team"; shift 2 ;;
     --sim-time) sim_time=yes; shift ;;
     --record) record="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --foxglove) foxglove="$(value_of $me "$1" "$@")"; need_port $me "$1" "$foxglove"; shift 2 ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
@@ -149,6 +152,13 @@ if [ -n "$record" ]; then
   setsid "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
   recorder_pid=$!
   pids+=("$recorder_pid")
+fi
+if [ -n "$foxglove" ]; then
+  fox_args=(--port "$foxglove")
+  [ -n "$team" ] && fox_args+=(--team "$team")
+  setsid "$WS/start_foxglove.sh" "${fox_args[@]}" > "$run_dir/logs/foxglove.log" 2>&1 &
+  pids+=("$!")
+  echo "  live view: ws://localhost:$foxglove in Foxglove (layout docs/viewers/uav_coop.foxglove.json)" >&2
 fi
 setsid "$WS/start_world.sh" "${world_args[@]}" > "$run_dir/logs/world.log" 2>&1 &
 world_pid=$!

@@ -79,3 +79,8 @@ need_name() {
     *[!A-Za-z0-9_]*) echo "$1: $2 may hold only letters, digits and _ (a ROS name), got '$3'" >&2; exit 2 ;;
   esac
 }
+
+need_port() {
+  need_uint "$1" "$2" "$3"
+  if [ "$((10#$3))" -gt 65535 ]; then echo "$1: $2 must be a TCP port, 0..65535, got '$3'" >&2; exit 2; fi
+}

@@ -1,10 +1,9 @@
 """The recorder node: every topic of its team's mission into a rosbag2 (MCAP) bag.
 
-Thin, as the other nodes: it watches the graph, subscribes to each topic of its namespace
-as it appears (raw: the serialized CDR, never a Python message), with a profile that
-matches all of that topic's publishers, and hands each message to the core's
-:class:`uav_coop.bag.rosbag2.BagWriter` with the **simulated** time it carries (its
-header's stamp; for a type without one, the newest stamp seen) as log time. The
+Thin, as the other nodes: a :class:`~uav_coop_ros.topic_watch.TopicWatch` takes each topic
+of its namespace as it appears (raw: the serialized CDR, never a Python message), and the
+core's :class:`uav_coop.bag.rosbag2.BagWriter` writes each message with the **simulated**
+time it carries as log time. The
 publishers' QoS goes into the bag, so a replay keeps latched topics latched.
 
 A mission started with ``recorded`` (``run_mission.sh --record``) waits for the recorder:
@@ -18,7 +17,6 @@ from __future__ import annotations
 
 import sys
 import time
-from functools import partial
 from typing import Any
 
 from rclpy.clock import Clock, ClockType
@@ -26,15 +24,11 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from uav_coop import protocol
-from uav_coop.bag.msgdefs import MsgDefError, stamp_layout, stamp_ns
 from uav_coop.bag.rosbag2 import BagError, BagWriter
 from uav_coop_msgs.msg import MissionStatus
 from uav_coop_ros.auth import STATUS_ROLE, Keyring
-from uav_coop_ros.conversions import message_class, qos_from_profile, reader_profile
 from uav_coop_ros.node_tools import Param, declare, run_node
-
-#: Not the mission's: ROS's own log and parameter-event topics (wall-clock stamped).
-NOT_RECORDED = ("rosout", "parameter_events")
+from uav_coop_ros.topic_watch import TopicWatch
 
 PARAMETERS = (
     Param("bag", "", "the rosbag2 folder to write; it must not exist"),
@@ -57,67 +51,24 @@ class RecorderNode(Node):
         custom.update({k: str(v[k]) for k in ("scenario", "planner") if v[k]})
         if v["seed"] >= 0:
             custom["seed"] = str(v["seed"])
-        self.writer = BagWriter(v["bag"], custom)
-        self.drain_s = v["drain_s"]
         # Anyone on the domain can publish a status saying "done": only the world's counts.
         self.keys = Keyring.from_parameter(v["key_file"])
-        self.prefix = self.get_namespace().rstrip("/") + "/"
+        self.writer = BagWriter(v["bag"], custom)
+        self.drain_s = v["drain_s"]
         self.status_topic = self.resolve_topic_name(protocol.MISSION_STATUS_TOPIC)
-        self.layouts: dict[str, str] = {}
-        self.subscriptions_by_topic: dict[str, Any] = {}
-        self.skipped: set[str] = set()
-        self.newest_ns = 0
-        self.cpu_at_first: float | None = None
         self.finished_at: int | None = None
+        self.cpu_at_first: float | None = None
         self.done = False
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(v["discovery_period_s"], self._discover, clock=self._steady)
+        self.watch = TopicWatch(self, self.writer.add_topic, self._on_message, v["discovery_period_s"])
         self.create_timer(0.1, self._check_done, clock=self._steady)
-        self._discover()
-        self.get_logger().info(f"recording the topics of {self.prefix} into {self.writer.path}")
+        self.get_logger().info(f"recording the topics of {self.watch.prefix} into {self.writer.path}")
 
-    def _mine(self, topic: str) -> bool:
-        if not topic.startswith(self.prefix):
-            return False
-        return topic[len(self.prefix) :] not in NOT_RECORDED
-
-    def _discover(self) -> None:
-        if self.done:
-            return
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscriptions_by_topic or topic in self.skipped or not self._mine(topic):
-                continue
-            publishers = self.get_publishers_info_by_topic(topic)
-            if not publishers:
-                continue  # a subscription only: nothing to record yet
-            if len(types) != 1:
-                self.skipped.add(topic)
-                self.get_logger().warning(f"{topic}: published with several types {types}; not recorded")
-                continue
-            try:
-                cls = message_class(types[0])
-                layout = stamp_layout(types[0])
-                offered = [qos_from_profile(p.qos_profile) for p in publishers]
-                self.writer.add_topic(topic, types[0], offered)
-            except (ValueError, MsgDefError) as exc:
-                self.skipped.add(topic)
-                self.get_logger().warning(f"{topic}: not recorded ({exc})")
-                continue
-            self.layouts[topic] = layout
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, partial(self._on_message, topic), reader_profile(offered), raw=True
-            )
-
-    def _on_message(self, topic: str, data: bytes) -> None:
+    def _on_message(self, topic: str, data: bytes, stamp: int) -> None:
         if self.done:
             return
         if self.cpu_at_first is None:
             self.cpu_at_first = time.process_time()
-        stamp = stamp_ns(self.layouts[topic], data)
-        if stamp is None:
-            stamp = self.newest_ns
-        else:
-            self.newest_ns = max(self.newest_ns, stamp)
         self.writer.write(topic, stamp, data)
         if topic == self.status_topic and self.finished_at is None:
             try:
@@ -136,12 +87,12 @@ class RecorderNode(Node):
         if self.done:
             return
         self.done = True
+        self.watch.stop()
         path = self.writer.close()
         total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
         cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(total, 1)
         self.get_logger().info(
-            f"bag {path}: {total} messages on {len(self.subscriptions_by_topic)} topics"
-            f" ({cpu_us:.0f} µs CPU per message)"
+            f"bag {path}: {total} messages on {len(self.watch.subscriptions)} topics ({cpu_us:.0f} µs CPU per message)"
         )
 
 
