@@ -75,7 +75,8 @@ async def watch(port: int, wanted: set[str], deadline_s: float) -> dict:
 
 
 def decode(channel: dict, data: bytes):
-    schema = Schema(id=1, name=channel["schemaName"], encoding=channel["schemaEncoding"], data=channel["schema"].encode())
+    text = channel["schema"].encode()
+    schema = Schema(id=1, name=channel["schemaName"], encoding=channel["schemaEncoding"], data=text)
     decoder = DecoderFactory().decoder_for(channel["encoding"], schema)
     assert decoder is not None
     return decoder(data)
@@ -84,8 +85,17 @@ def decode(channel: dict, data: bytes):
 def test_a_websocket_client_sees_the_mission_live(tmp_path):
     port = free_port()
     mission = subprocess.Popen(
-        [str(WS / "run_mission.sh"), "--scenario", "default", "--pace", "0.1", "--foxglove", str(port)]
-        + ["--out", str(tmp_path / "out")],
+        [
+            str(WS / "run_mission.sh"),
+            "--scenario",
+            "default",
+            "--pace",
+            "0.1",
+            "--foxglove",
+            str(port),
+            "--out",
+            str(tmp_path / "out"),
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -94,7 +104,7 @@ def test_a_websocket_client_sees_the_mission_live(tmp_path):
         wanted = {"/mission_status", "/uav0/observation", "/uav1/pose", "/world/markers", "/uav0/belief"}
         seen = asyncio.run(watch(port, wanted, deadline_s=90))
     finally:
-        out, err = mission.communicate(timeout=300)
+        _, err = mission.communicate(timeout=300)
     assert mission.returncode == 0, err[-3000:]
     assert f"ws://localhost:{port}" in err
     assert seen["server_info"] is not None and "time" in seen["server_info"]["capabilities"]

@@ -149,5 +149,5 @@ def test_replay_publishes_the_recording_in_sim_time_with_latched_status(tmp_path
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)
-        out, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err

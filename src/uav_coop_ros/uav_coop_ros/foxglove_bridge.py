@@ -64,13 +64,14 @@ class FoxgloveBridge(Node):
                 server_listener=_Latched(self),
                 supported_encodings=["cdr"],
             )
-        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+        except Exception as exc:  # the SDK raises its own error types
             raise ValueError(f"cannot serve on {v['host']}:{v['port']} ({exc})") from None
         self.port = self.server.port
         self.clock_ns = -1
         self.done = False
         self.watch = TopicWatch(self, self._on_topic, self._on_message, v["discovery_period_s"])
-        self.get_logger().info(f"Foxglove WebSocket server on ws://{v['host']}:{self.port} (topics of {self.watch.prefix})")
+        where = f"ws://{v['host']}:{self.port}"
+        self.get_logger().info(f"Foxglove WebSocket server on {where} (the topics of {self.watch.prefix})")
 
     def _on_topic(self, topic: str, type_name: str, offered: list[Qos]) -> None:
         schema = self._foxglove.Schema(name=type_name, encoding="ros2msg", data=complete_definition(type_name).encode())
