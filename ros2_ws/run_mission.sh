@@ -149,7 +149,7 @@ if [ -n "$record" ]; then
   [ -n "$team" ] && rec_args+=(--team "$team")
   [ -n "$seed" ] && rec_args+=(--seed "$seed")
   [ -n "$planner" ] && rec_args+=(--planner "$planner")
-  setsid "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
+  setsid nice -n 10 "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
   recorder_pid=$!
   pids+=("$recorder_pid")
 fi

@@ -13,7 +13,7 @@ import os
 import sys
 
 from uav_coop import __version__
-from uav_coop.cli import bag, check, montecarlo, planners, report, run, transit
+from uav_coop.cli import animate, bag, check, montecarlo, planners, report, run, transit
 from uav_coop.cli.common import EXIT_USAGE, UsageError, load_plugins
 from uav_coop.outputs import OutputError
 from uav_coop.scenario import ScenarioError
@@ -21,7 +21,7 @@ from uav_coop.search.planners import PlannerOptionError
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
-SUBCOMMANDS = (run, montecarlo, transit, check, report, planners, bag)
+SUBCOMMANDS = (run, montecarlo, transit, check, report, planners, bag, animate)
 
 
 def build_parser() -> argparse.ArgumentParser:
