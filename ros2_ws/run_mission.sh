@@ -8,7 +8,7 @@
 #   ros2_ws/run_mission.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--planner NAME]
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
-#                          [--record BAG] [--foxglove PORT]
+#                          [--record BAG] [--record-dry-run] [--foxglove PORT]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -19,7 +19,8 @@
 # team); --team NAME: run every node in namespace /NAME (two teams can share a domain);
 # --sim-time: every node runs with use_sim_time:=true on the world's /clock.
 # --record BAG: a recorder node writes every topic of the mission into the rosbag2 folder
-# BAG (MCAP; it must not exist), the mission waiting for it so the bag misses nothing.
+# BAG (MCAP; it must not exist), the mission waiting for it so the bag misses nothing;
+# with --record-dry-run it takes every message but writes none (what taking them costs).
 # --foxglove PORT: serve the mission live over the Foxglove WebSocket protocol on
 # ws://localhost:PORT (with --pace to watch it; docs/ros.md, Record and watch).
 set -euo pipefail
@@ -28,8 +29,8 @@ WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record="" foxglove=""
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove="" record_dry=no
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -43,6 +44,7 @@ while [ $# -gt 0 ]; do
     --team) team="$(value_of $me "$1" "$@")"; need_name $me "$1" "$team"; shift 2 ;;
     --sim-time) sim_time=yes; shift ;;
     --record) record="$(value_of $me "$1" "$@")"; shift 2 ;;
+    --record-dry-run) record_dry=yes; shift ;;
     --foxglove) foxglove="$(value_of $me "$1" "$@")"; need_port $me "$1" "$foxglove"; shift 2 ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
     -h|--help) usage; exit 0 ;;
@@ -59,6 +61,9 @@ uavcoop check "$scenario" >/dev/null || exit 2
 if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
   echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
   exit 2
+fi
+if [ "$record_dry" = yes ] && [ -z "$record" ]; then
+  echo "run_mission.sh: --record-dry-run needs --record BAG" >&2; exit 2
 fi
 if [ -n "$record" ]; then
   uavcoop bag check-target "$record" || exit 2
@@ -149,6 +154,7 @@ if [ -n "$record" ]; then
   [ -n "$team" ] && rec_args+=(--team "$team")
   [ -n "$seed" ] && rec_args+=(--seed "$seed")
   [ -n "$planner" ] && rec_args+=(--planner "$planner")
+  [ "$record_dry" = yes ] && rec_args+=(--dry-run)
   setsid nice -n 10 "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
   recorder_pid=$!
   pids+=("$recorder_pid")

@@ -6,8 +6,10 @@
 # it, so the bag holds every message; started by hand beside a running mission, it records
 # from when it joins.
 #   ros2_ws/start_recorder.sh --bag DIR [--key-file F] [--team NAME] [--scenario NAME]
-#                             [--seed N] [--planner NAME] [--drain SECONDS] [-- ROS_ARGS...]
+#                             [--seed N] [--planner NAME] [--drain SECONDS] [--dry-run]
+#                             [-- ROS_ARGS...]
 # --key-file: the mission's key; only its world's final status ends the recording.
+# --dry-run: take every message but write none (what taking them costs; the bag is empty).
 # Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE as for any ROS 2 node.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -22,8 +24,9 @@ while [ $# -gt 0 ]; do
     --scenario) v="$(value_of $me "$1" "$@")"; params+=(-p "scenario:=$v"); shift 2 ;;
     --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --planner) v="$(value_of $me "$1" "$@")"; params+=(-p "planner:=$v"); shift 2 ;;
+    --dry-run) params+=(-p "dry_run:=true"); shift ;;
     --drain) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0; params+=(-p "drain_s:=$(as_double "$v")"); shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
             params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;
     --sim-time) shift ;;  # the recorder reads the time each message carries; accepted like the others'

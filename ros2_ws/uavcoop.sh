@@ -6,8 +6,9 @@
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 "$WS/setup.sh" --quiet
-# The message definitions a recording carries (uavcoop run --record) are read from the
-# interface packages: the workspace's and the venv's.
-export AMENT_PREFIX_PATH="$WS/install:$WS/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+# The workspace's environment: the message definitions a recording carries (uavcoop run
+# --record) come from its interface packages, and uavcoop bag replay starts a ROS node.
+# shellcheck disable=SC1091
+source "$WS/env.sh"
 # setup.cfg installs console scripts where ROS looks (lib/uav_coop), so call the module.
 exec "$WS/.venv/bin/python" -m uav_coop.cli "$@"

@@ -48,6 +48,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "malformed": ("core/bench_malformed.py", "render"),
     "lockstep": ("ros/bench_lockstep.py", "render"),
     "lockstep_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
+    "recording": ("ros/bench_recording.py", "render"),
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
     "mission": ("ros/bench_mission.py", "render"),
 }
@@ -159,10 +160,14 @@ def _node_parameters(results: Path) -> str:
     """The nodes' parameters, from the tuples each node declares (one source for both)."""
     from ground_planner.ground_node import PARAMETERS as GROUND
     from uav_agent.agent_node import PARAMETERS as UAV
+    from uav_coop_ros.foxglove_bridge import PARAMETERS as FOXGLOVE
+    from uav_coop_ros.recorder import PARAMETERS as RECORDER
+    from uav_coop_ros.replay import PARAMETERS as REPLAY
     from world_sim.world_node import PARAMETERS as WORLD
 
     lines = ["| node | parameter | default | range | meaning |", "|---|---|---|---|---|"]
-    for node, params in (("world_sim", WORLD), ("uavN", UAV), ("ground", GROUND)):
+    nodes = (("world_sim", WORLD), ("uavN", UAV), ("ground", GROUND), ("recorder", RECORDER))
+    for node, params in (*nodes, ("foxglove_bridge", FOXGLOVE), ("replay", REPLAY)):
         for p in params:
             default = json.dumps(p.default) if isinstance(p.default, str | bool) else repr(p.default)
             whole = isinstance(p.default, int) and not isinstance(p.default, bool)

@@ -59,7 +59,12 @@ def test_every_runnable_command_runs_as_written(doc, tmp_path):
     assert ran > 0
 
 
-ROS_BENCHES = ["ros/bench_lockstep.py", "ros/bench_transit_lockstep.py", "ros/bench_mission.py"]
+ROS_BENCHES = [
+    "ros/bench_lockstep.py",
+    "ros/bench_transit_lockstep.py",
+    "ros/bench_mission.py",
+    "ros/bench_recording.py",
+]
 
 
 def bench(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -87,6 +92,7 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
             "lockstep",
         ),
         ("ros/bench_mission.py", ["--scenario", "default"], "mission"),
+        ("ros/bench_recording.py", ["--uavs", "2", "--repeats", "1", "--k-max", "8"], "recording"),
     ],
 )
 def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, name, tmp_path):
@@ -97,4 +103,9 @@ def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, nam
     assert (out / f"{name}.md").read_text() == tables.render_bench(name, out)
     if name == "mission":
         assert doc["equals_core"] is True
+        assert doc["bag"]["equals_in_process_recording"] is True
         assert (out / "mission" / "results.json").exists()
+        assert (out / "mission" / "animation_frame.png").exists()
+    if name == "recording":
+        row = doc["missions"][0]
+        assert row["bag_messages"] > 0 and row["bag_topics"] > 0

@@ -35,6 +35,7 @@ PARAMETERS = (
     Param("discovery_period_s", 0.05, "wall seconds between looks at the graph for new topics", 0.001, 10.0),
     Param("drain_s", 1.0, "wall seconds to keep recording after the mission's final status", 0.0, 600.0),
     Param("key_file", "", "the mission's key file: only its world's final status ends the recording"),
+    Param("dry_run", False, "take every message but write none (what taking them costs: bench_recording.py's floor)"),
     Param("scenario", "", "recorded in the bag's custom data (what the mission flew)"),
     Param("seed", -1, "recorded in the bag's custom data; -1: not given", -1, 2**31 - 1),
     Param("planner", "", "recorded in the bag's custom data"),
@@ -54,10 +55,12 @@ class RecorderNode(Node):
         # Anyone on the domain can publish a status saying "done": only the world's counts.
         self.keys = Keyring.from_parameter(v["key_file"])
         self.writer = BagWriter(v["bag"], custom)
+        self.dry_run = v["dry_run"]
         self.drain_s = v["drain_s"]
         self.status_topic = self.resolve_topic_name(protocol.MISSION_STATUS_TOPIC)
         self.finished_at: int | None = None
         self.cpu_at_first: float | None = None
+        self.taken = 0
         self.done = False
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.watch = TopicWatch(self, self.writer.add_topic, self._on_message, v["discovery_period_s"])
@@ -69,7 +72,9 @@ class RecorderNode(Node):
             return
         if self.cpu_at_first is None:
             self.cpu_at_first = time.process_time()
-        self.writer.write(topic, stamp, data)
+        self.taken += 1
+        if not self.dry_run:
+            self.writer.write(topic, stamp, data)
         if topic == self.status_topic and self.finished_at is None:
             try:
                 status = deserialize_message(data, MissionStatus)
@@ -90,9 +95,11 @@ class RecorderNode(Node):
         self.watch.stop()
         path = self.writer.close()
         total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
-        cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(total, 1)
+        cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(self.taken, 1)
+        dry = f" (dry run: {self.taken} taken, none written)" if self.dry_run else ""
         self.get_logger().info(
-            f"bag {path}: {total} messages on {len(self.watch.subscriptions)} topics ({cpu_us:.0f} µs CPU per message)"
+            f"bag {path}: {total} messages on {len(self.watch.subscriptions)} topics{dry}"
+            f" ({cpu_us:.0f} µs CPU per message)"
         )
 
 

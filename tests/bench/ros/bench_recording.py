@@ -3,10 +3,13 @@
 
 The same search mission through ros2_ws/run_mission.sh, without and with ``--record BAG``
 (a recorder process subscribing to every topic, the world publishing poses and markers every
-step because it listens), run by run in turn with the order alternating, on one machine in
-one run. The rate is the world's own (steps over the wall time of the steps, start-up
-excluded), the same figure bench_lockstep.py reports. Each recorded bag's message count and
-size is reported beside it.
+step because it listens), and with ``--record BAG --record-dry-run``: the floor, a recorder
+that takes every message and writes none, so what is left between the floor and the plain
+run is the cost of taking the messages at all (rclpy's receive path, and the world's per-step
+poses and markers), not of writing them. Run by run in turn with the order rotating, on one
+machine in one run. The rate is the world's own (steps over the wall time of the steps,
+start-up excluded), the same figure bench_lockstep.py reports. Each recorded bag's message
+count and size, and the recorder's CPU per message (from its log), are reported beside it.
 
 With --out DIR it writes DIR/recording.json and recording.md (the committed ones are in
 tests/bench/results/). Run it as
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -41,10 +45,14 @@ TARGET_SLOWDOWN = 0.10  # at 4 UAVs
 REPEATS = 7
 
 
-def one_run(path: Path, out: Path, bag: Path | None) -> dict:
+RECORDER_CPU = re.compile(r"\(([0-9.]+) µs CPU per message\)")
+KINDS = ("plain", "recorded", "floor")
+
+
+def one_run(path: Path, out: Path, bag: Path | None, dry_run: bool = False) -> dict:
     cmd = [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out)]
     if bag is not None:
-        cmd += ["--record", str(bag)]
+        cmd += ["--record", str(bag)] + (["--record-dry-run"] if dry_run else [])
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     if proc.returncode != 0:
@@ -61,41 +69,51 @@ def one_run(path: Path, out: Path, bag: Path | None) -> dict:
         row["bag_messages"] = info.message_count
         row["bag_topics"] = len(info.topics)
         row["bag_kib"] = round(sum((bag / f).stat().st_size for f in info.files) / 1024, 1)
+        found = RECORDER_CPU.search((out / "logs" / "recorder.log").read_text())
+        row["recorder_cpu_us_per_message"] = float(found.group(1)) if found else None
     return row
 
 
 def compare(m: int, k_max: int, repeats: int) -> dict:
-    plain, recorded = [], []
+    runs: dict[str, list[dict]] = {k: [] for k in KINDS}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "s.yaml"
         path.write_text(yaml.safe_dump(scenario_to_dict(team_scenario(m, k_max))))
         for r in range(repeats):
-            order = [(plain, False), (recorded, True)]
-            for runs, record in order if r % 2 == 0 else order[::-1]:
-                tag = f"{r}-{'rec' if record else 'plain'}"
-                bag = Path(tmp) / f"bag{tag}" if record else None
-                runs.append(one_run(path, Path(tmp) / f"out{tag}", bag))
+            order = KINDS[r % 3 :] + KINDS[: r % 3]  # each kind first, second, third in turn
+            for kind in order:
+                tag = f"{r}-{kind}"
+                bag = Path(tmp) / f"bag{tag}" if kind != "plain" else None
+                runs[kind].append(one_run(path, Path(tmp) / f"out{tag}", bag, dry_run=kind == "floor"))
             print(
-                f"{m} UAVs, round {r + 1}: without {plain[-1]['steps_per_s']:.1f}, "
-                f"recorded {recorded[-1]['steps_per_s']:.1f} steps/s",
+                f"{m} UAVs, round {r + 1}: "
+                + ", ".join(f"{k} {runs[k][-1]['steps_per_s']:.1f}" for k in KINDS)
+                + " steps/s",
                 flush=True,
             )
     median = statistics.median
+    plain, recorded, floor = runs["plain"], runs["recorded"], runs["floor"]
     row = {
         "uavs": m,
         "steps": plain[0]["steps"],
         "steps_per_s_runs": [x["steps_per_s"] for x in plain],
         "recorded_steps_per_s_runs": [x["steps_per_s"] for x in recorded],
+        "floor_steps_per_s_runs": [x["steps_per_s"] for x in floor],
         "steps_per_s_median": median(x["steps_per_s"] for x in plain),
         "recorded_steps_per_s_median": median(x["steps_per_s"] for x in recorded),
+        "floor_steps_per_s_median": median(x["steps_per_s"] for x in floor),
         "world_cpu_ms_per_step_median": median(x["world_cpu_ms_per_step"] for x in plain),
         "recorded_world_cpu_ms_per_step_median": median(x["world_cpu_ms_per_step"] for x in recorded),
+        "recorder_cpu_us_per_message_median": median(x["recorder_cpu_us_per_message"] or 0.0 for x in recorded),
+        "floor_recorder_cpu_us_per_message_median": median(x["recorder_cpu_us_per_message"] or 0.0 for x in floor),
         "bag_messages": recorded[0]["bag_messages"],
         "bag_topics": recorded[0]["bag_topics"],
         "bag_kib": recorded[0]["bag_kib"],
     }
     row["ratio"] = round(row["recorded_steps_per_s_median"] / row["steps_per_s_median"], 3)
+    row["floor_ratio"] = round(row["floor_steps_per_s_median"] / row["steps_per_s_median"], 3)
     row["slowdown"] = round(1.0 - row["ratio"], 3)
+    row["floor_slowdown"] = round(1.0 - row["floor_ratio"], 3)
     row["target_slowdown"] = TARGET_SLOWDOWN if m == 4 else None
     row["meets_target"] = None if m != 4 else row["slowdown"] <= TARGET_SLOWDOWN
     return row
@@ -105,25 +123,29 @@ def render(doc: dict) -> str:
     lines = [
         "# Recording overhead",
         "",
-        f"{doc['machine']['cpus']} CPUs. The same search mission through run_mission.sh without and with "
-        f"`--record BAG`, {doc['repeats']} runs each, in turn with the order alternating; medians of the world's "
-        "own rate (start-up excluded). Target: recording slows the lock-step by at most "
-        f"{TARGET_SLOWDOWN:.0%} at 4 UAVs.",
+        f"{doc['machine']['cpus']} CPUs. The same search mission through run_mission.sh without `--record`, with "
+        "it, and with `--record --record-dry-run` (the floor: a recorder that takes every message and writes "
+        f"none), {doc['repeats']} runs each, in turn with the order rotating; medians of the world's own rate "
+        f"(start-up excluded). Target: recording slows the lock-step by at most {TARGET_SLOWDOWN:.0%} at 4 UAVs.",
         "",
-        "| UAVs | steps | steps/s without | runs | steps/s recorded | runs | ratio | slowdown | world CPU ms/step "
-        "| recorded | bag: messages | topics | KiB | met |",
-        "|---:|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| UAVs | steps | steps/s without | recorded | slowdown | floor (dry run) | floor slowdown "
+        "| world CPU ms/step | recorded | recorder µs CPU/message | floor | bag: messages | topics | KiB | met |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in doc["missions"]:
-        runs = ", ".join(f"{x:.0f}" for x in r["steps_per_s_runs"])
-        rec_runs = ", ".join(f"{x:.0f}" for x in r["recorded_steps_per_s_runs"])
-        met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "no")
+        met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         lines.append(
-            f"| {r['uavs']} | {r['steps']} | {r['steps_per_s_median']:.1f} | {runs} "
-            f"| {r['recorded_steps_per_s_median']:.1f} | {rec_runs} | {r['ratio']:.3f} | {r['slowdown']:.1%} "
+            f"| {r['uavs']} | {r['steps']} | {r['steps_per_s_median']:.1f} | {r['recorded_steps_per_s_median']:.1f} "
+            f"| {r['slowdown']:.1%} | {r['floor_steps_per_s_median']:.1f} | {r['floor_slowdown']:.1%} "
             f"| {r['world_cpu_ms_per_step_median']:.2f} | {r['recorded_world_cpu_ms_per_step_median']:.2f} "
+            f"| {r['recorder_cpu_us_per_message_median']:.0f} | {r['floor_recorder_cpu_us_per_message_median']:.0f} "
             f"| {r['bag_messages']} | {r['bag_topics']} | {r['bag_kib']:.0f} | {met} |"
         )
+    lines.append("")
+    for r in doc["missions"]:
+        kinds = (("without", "steps_per_s_runs"), ("recorded", "recorded_steps_per_s_runs"))
+        for kind, key in (*kinds, ("floor", "floor_steps_per_s_runs")):
+            lines.append(f"- {r['uavs']} UAVs, {kind}: " + ", ".join(f"{x:.0f}" for x in r[key]) + " steps/s")
     return "\n".join(lines) + "\n"
 
 

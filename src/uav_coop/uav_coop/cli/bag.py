@@ -55,8 +55,12 @@ def _replay(args: argparse.Namespace) -> int:
         read_info(args.bag)  # a bad bag is refused here, before ROS starts
     except BagError as exc:
         raise UsageError(str(exc)) from None
-    if args.rate <= 0:
-        raise UsageError(f"--rate: must be positive, got {args.rate}")
+    if not args.rate > 0 or args.rate == float("inf"):
+        raise UsageError(f"--rate: must be a positive number, got {args.rate}")
+    import importlib.util
+
+    if importlib.util.find_spec("uav_coop_ros") is None:  # found, not imported: the core imports no ROS
+        raise UsageError("the replay is a ROS node: run it with ros2_ws/uavcoop.sh, or after `source ros2_ws/env.sh`")
     # The replay is a ROS node (uav_coop_ros.replay); the core never imports rclpy.
     python = shutil.which("python3", path=os.path.dirname(sys.executable)) or sys.executable
     argv = [python, "-m", "uav_coop_ros.replay", str(Path(args.bag).resolve()), "--rate", str(args.rate)]
