@@ -12,7 +12,7 @@ setup(
         (f"share/{package_name}", ["package.xml"]),
     ],
     python_requires=">=3.11",
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "filterpy"],
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "filterpy", "mcap", "mcap-ros2-support"],
     extras_require={"test": ["pytest", "hypothesis", "mypy", "ruff"]},
     zip_safe=True,
     maintainer="uav_coop developers",

@@ -12,6 +12,10 @@
   <exec_depend>uav_coop</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>domain_coordinator</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>uav_coop_msgs</exec_depend>
+  <exec_depend>python3-foxglove-sdk</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -20,6 +20,9 @@ THIRD_PARTY = {
     "yaml": ("python3-yaml", "pyyaml"),
     "matplotlib": ("python3-matplotlib", "matplotlib"),
     "filterpy": ("python3-filterpy", "filterpy"),
+    "mcap": ("python3-mcap", "mcap"),
+    "mcap_ros2": ("python3-mcap-ros2-support", "mcap-ros2-support"),
+    "foxglove": ("python3-foxglove-sdk", "foxglove-sdk"),
 }
 NOT_DEPENDENCIES = {"setuptools"}  # setup.py's own import
 
