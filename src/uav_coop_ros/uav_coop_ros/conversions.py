@@ -6,10 +6,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from rclpy.duration import Duration
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_coop.bag.rosbag2 import Qos
+from uav_coop.protocol import QosSpec
+from uav_coop_ros.node_tools import qos_profile
 
 #: What a recorder's or a viewer's reader keeps queued: enough for a burst of lock-step
 #: messages (one per UAV and step) while the recorder writes.
@@ -44,17 +45,8 @@ def reader_profile(offered: Sequence[Qos]) -> QoSProfile:
 
 def publisher_profile(qos: Qos) -> QoSProfile:
     """What a replay publishes a recorded topic with: the recorded publishers' profile (a
-    latched topic stays latched)."""
-    profile = QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=qos.depth,
-        reliability=ReliabilityPolicy.RELIABLE if qos.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if qos.transient_local else DurabilityPolicy.VOLATILE,
-    )
-    if qos.liveliness_lease_s is not None:
-        profile.liveliness = LivelinessPolicy.AUTOMATIC
-        profile.liveliness_lease_duration = Duration(nanoseconds=round(qos.liveliness_lease_s * 1e9))
-    return profile
+    latched topic stays latched), built as the nodes build theirs."""
+    return qos_profile(QosSpec(qos.reliable, qos.transient_local, qos.depth, qos.liveliness_lease_s))
 
 
 def message_class(type_name: str) -> Any:
