@@ -40,7 +40,7 @@ def run_mission_sh(*args, timeout=300):
     return subprocess.run([str(WS / "run_mission.sh"), *args], capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.fixture(scope="module", params=["default", "ingress"])
+@pytest.fixture(scope="module", params=["default", "ingress", "transit"])
 def recorded(request, tmp_path_factory):
     """A mission run as the ROS system with --record, and the same recorded in process."""
     tmp = tmp_path_factory.mktemp(f"rec-{request.param}")

@@ -134,6 +134,7 @@ class MissionRecording:
         self.radioed_msgs: dict[tuple[str, int, int], wire.Msg] = {}
         self.revision: dict[int, int] = {}
         self.plan_packet: wire.Msg | None = None
+        self.news_step: int | None = None  # the step whose deliveries carried the broadcast news
 
     # --- writing ---------------------------------------------------------------------------------
     def write(self, relative: str, at: wire.Msg, msg: wire.Msg) -> None:
@@ -225,6 +226,7 @@ class MissionRecording:
         at = self.at(m.clock_step)
         phase = wire.PHASE_TRANSIT if got.phase == "transit" else wire.PHASE_SEARCH
         news = None if got.news is None else wire.plan_packet(got.news, 0.0)
+        self.news_step = got.step if got.news is not None else None
         receivers: list[tuple[int, str]] = [(uav, protocol.radio_in_topic(uav)) for uav in got.to_uav]
         if got.to_station is not None and m.ground_id is not None:
             receivers.append((m.ground_id, protocol.GROUND_RADIO_IN_TOPIC))
@@ -273,7 +275,9 @@ class MissionRecording:
                 self.write(protocol.teammate_markers_topic(uav), at, wire.teammate_markers(views, uav, step, at))
             return
         transit = self.team.transit_agents[uav]
-        if transit.revision != self.revision.get(uav):
+        # The UAV node republishes its curve with each broadcast it takes (a mission without a
+        # station), and with each station plan that changed its revision.
+        if self.news_step == step or transit.revision != self.revision.get(uav):
             self.revision[uav] = transit.revision
             self.write(protocol.reference_curve_topic(uav), at, wire.curve(transit.flyer.reference.points, at))
         command = wire.transit_command(uav, step, float(control), transit.revision, at)
