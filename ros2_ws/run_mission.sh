@@ -155,7 +155,7 @@ if [ -n "$record" ]; then
   [ -n "$seed" ] && rec_args+=(--seed "$seed")
   [ -n "$planner" ] && rec_args+=(--planner "$planner")
   [ "$record_dry" = yes ] && rec_args+=(--dry-run)
-  setsid nice -n 10 "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
+  setsid "$WS/start_recorder.sh" "${rec_args[@]}" > "$run_dir/logs/recorder.log" 2>&1 &
   recorder_pid=$!
   pids+=("$recorder_pid")
 fi

@@ -116,13 +116,14 @@ class GroundNode(Node):
                 self._publish_pareto_set(scenario, sweep)
             if scenario.ground is not None:
                 self.transit_station = TransitStation(scenario, ParetoConfig())
+        self.recorded = bool(self.get_parameter("recorded").value)
         if self.station is not None:  # every writer exists now: a recorder must hear them all
             others = [getattr(self, a) for a in ("plan_pub", "front_pub") if hasattr(self, a)]
             self.join = JoinWhenHeard(
                 self,
                 [self.radio_pub],
                 lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery),
-                recorded=bool(self.get_parameter("recorded").value),
+                recorded=self.recorded,
                 others=[*others, *getattr(self, "path_pubs", [])],
             )
 

@@ -197,8 +197,8 @@ class AgentNode(Node):
 
         others = [self.belief_pub, self.plan_pub, self.teammates_pub, self.teammate_markers_pub]
         others += [self.curve_pub] if self.scenario.transit is not None else []
-        recorded = bool(self.get_parameter("recorded").value)
-        self.join = JoinWhenHeard(self, writers, subscribe, recorded=recorded, others=others)
+        self.recorded = bool(self.get_parameter("recorded").value)
+        self.join = JoinWhenHeard(self, writers, subscribe, recorded=self.recorded, others=others)
 
     def _on_reference_plan(self, msg: ReferencePlan) -> None:
         if self.transit_agent is not None or msg.revision != 0:

@@ -178,6 +178,8 @@ def run_node(
             executor.spin_once(timeout_sec=spin_timeout_s)
         if not finished(node) and on_stop is not None:
             on_stop(node)  # rclpy's signal handler shut the context down between callbacks
+        elif getattr(node, "recorded", False):
+            wait_until_heard(node)
         return 0
     except ParameterException as exc:  # a parameter of the wrong type or out of its range
         print(f"{name}: bad parameter: {exc}", file=sys.stderr)
@@ -193,6 +195,21 @@ def run_node(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+#: Wall seconds a recorded node waits at its end for its last messages to be acknowledged.
+ACK_WAIT_S = 5.0
+
+
+def wait_until_heard(node: Node, timeout_s: float = ACK_WAIT_S) -> bool:
+    """At a recorded node's end (after its spin, never in a callback): wait until every
+    reliable reader, the recorder's too, has acknowledged each of its writers' messages. A
+    node that left at once could take its last messages with it: a reliable sample a reader
+    has not taken yet is resent only by a writer that still exists."""
+    from rclpy.duration import Duration
+
+    deadline = Duration(nanoseconds=round(timeout_s * 1e9))
+    return all(p.wait_for_all_acked(deadline) for p in node.publishers)
 
 
 class PeerWatch:
