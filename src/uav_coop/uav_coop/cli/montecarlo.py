@@ -147,7 +147,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default="0.5,1,1.5,2,2.5,3",
         help="uncertainty levels u, comma-separated multiples of the peak width v (default: %(default)s)",
     )
-    mcp.add_argument("--planners", default="es,ppp,mppp", help="planners to compare (default: %(default)s)")
+    mcp.add_argument(
+        "--planners",
+        "--algorithms",
+        dest="planners",
+        default="es,ppp,mppp",
+        help="planners to compare (default: %(default)s; `uavcoop planners` lists them)",
+    )
     mcp.add_argument("--algorithms", dest="renamed_algorithms", help=argparse.SUPPRESS)  # refused by name
     mcp.add_argument(
         "--option",

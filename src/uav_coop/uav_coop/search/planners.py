@@ -433,3 +433,8 @@ class ExhaustivePlanner(Planner):
         # Planned trajectory: the way to the next waypoint, then the next stretch of the sweep.
         then = tuple(route[ptr + 1 : ptr + 1 + self.PLAN_HORIZON])
         return plan_toward(vehicle, route[ptr], w, h, "ES", then=then)
+
+
+# Planners defined in their own modules register on import; importing them here makes every
+# built-in planner available wherever the registry is.
+from uav_coop.search import horizon as _horizon  # noqa: E402, F401

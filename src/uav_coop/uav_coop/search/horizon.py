@@ -1,0 +1,371 @@
+"""The ``horizon`` planner: receding-horizon detection search with task allocation.
+
+Not from the seeds: designed from the belief the UAVs already share (seed 001's surrogate
+map), to find every target quickly whatever the prior's quality. Three parts:
+
+1. **Posterior per target.** Peak ``i`` of the prior map is read as target ``i``'s density
+   (seed 001 eq. 2 normalised over the grid), mixed with a uniform density of weight
+   ``epsilon`` (the prior may be wrong) and conditioned on the perfect sensor's readings
+   (seed 001 eq. 5: a cell sensed empty holds no target)::
+
+       w_i(x) = [1 - cleared(x)] · ((1 - ε) g_i(x) / Σ_y g_i(y) + ε / (W H))
+       p_i(x) = w_i(x) / Σ_y w_i(y)
+
+   Each ``p_i`` sums to 1 over the cells not yet sensed, so a target whose core has been
+   searched keeps its whole weight on the cells left: the search widens around the peak
+   instead of giving up on it. Once the Gaussian's mass left is below ``ε`` the uniform
+   term dominates and the planner falls back to covering the nearest unsensed cells.
+2. **Task allocation.** Vehicle ``v``'s value of target ``i`` is the best discounted
+   probability it can reach, ``b_iv = max_x p_i(x) ρ^{d(v, x)}`` (``d``: Chebyshev steps),
+   at goal cell ``x*_iv``. Targets are allocated by the Hungarian method on slots: slot
+   ``(i, k)`` is the ``k``-th vehicle on target ``i`` with cost ``-log b_iv + k K``, so every
+   target gets a vehicle before any gets a second; with more vehicles than targets the
+   spare ones go where the discounted value left is highest.
+3. **Receding-horizon path.** Each vehicle, in allocation order, scores every admissible
+   ``H``-step path (turns within ±135°, on the grid) by the probability it senses,
+   ``Σ_t γ^t q_v(c_t)`` over new cells, where ``q_v = p_{a(v)} + η Σ_{j ≠ a(v)} p_j`` with the
+   cells planned by the vehicles before it removed, plus ``μ q_v(x*) ·`` its Euclidean progress
+   toward its goal ``x*``. It flies the first step and plans again at the next.
+
+The planner keeps no state between steps: every vehicle computing on the same belief
+computes the same team plan, and one vehicle's plan needs only the vehicles before it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse.csgraph import dijkstra
+
+from uav_coop.model import PublicInfo
+from uav_coop.search import bounds
+from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell, straight_path
+from uav_coop.search.maps import FloatGrid, SearchBelief
+from uav_coop.search.planners import Plan, Planner, PlannerOptionError, TeamView, VehicleState, register_planner
+
+
+@dataclass(frozen=True)
+class HorizonConfig:
+    """Parameters of the ``horizon`` planner (all dimensionless unless stated)."""
+
+    horizon: int = 4  # H, steps of each scored path (7^H paths per vehicle)
+    epsilon: float = 1e-5  # ε, weight of the uniform density: how far the prior may be wrong
+    goal_discount: float = 0.7  # ρ, per cell of travel in the goal value b_iv
+    step_discount: float = 0.9  # γ, per step within the scored path
+    others_weight: float = 0.1  # η, weight of the other targets' posteriors
+    progress_weight: float = 0.5  # μ, weight of progress toward the goal (per cell)
+    sharpness: float = 12.0  # κ, the path scores sense p^κ: higher cells first
+
+    def check(self) -> None:
+        problems = []
+        if not (isinstance(self.horizon, int) and 1 <= self.horizon <= 6):
+            problems.append(f"horizon must be an integer in 1..6, got {self.horizon!r}")
+        if not 0.0 < self.epsilon < 1.0:
+            problems.append(f"epsilon must be in (0, 1), got {self.epsilon!r}")
+        for name in ("goal_discount", "step_discount"):
+            value = getattr(self, name)
+            if not 0.0 < value <= 1.0:
+                problems.append(f"{name} must be in (0, 1], got {value!r}")
+        for name in ("others_weight", "progress_weight", "sharpness"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                problems.append(f"{name} must be a finite number >= 0, got {value!r}")
+        if problems:
+            raise PlannerOptionError("; ".join(problems))
+
+
+#: Cells from an edge within which the way to a goal may need room the grid lacks.
+_EDGE_MARGIN = 4
+#: Goals this many steps beyond the horizon still get the exact on-grid time (farther ones:
+#: the unbounded table, which the boundary no longer bends much at that range).
+_EXACT_REACH = 6
+#: On-grid cost-to-go arrays kept per planner (goals repeat from step to step).
+_EXACT_CACHE = 64
+
+#: Slot penalty of the allocation: larger than any difference of ``-log b`` (b >= 1e-300).
+_SLOT_COST = 1e4
+
+
+@lru_cache(maxsize=64)
+def _paths(heading: int, horizon: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+    """Every ``horizon``-step path from heading ``heading`` at offset (0, 0), ignoring the
+    grid: offsets ``(P, H, 2)``, headings ``(P, H)`` and ``new`` ``(P, H)`` (the step enters
+    a cell the path has not been on, start included). Paths in lexicographic order of their
+    turns, each step's turns ordered 0, +45°, -45°, ... so that ties go to the straighter path."""
+    turns = sorted(range(-MAX_TURN, MAX_TURN + 1), key=lambda t: (abs(t), -t))  # straight first
+    offsets, headings, new = [], [], []
+    for seq in itertools.product(turns, repeat=horizon):
+        x = y = 0
+        h = heading
+        seen = {(0, 0)}
+        cells, hs, fresh = [], [], []
+        for turn in seq:
+            h = (h + turn) % N_HEADINGS
+            dx, dy = HEADING_VECTORS[h]
+            x, y = x + dx, y + dy
+            cells.append((x, y))
+            hs.append(h)
+            fresh.append((x, y) not in seen)
+            seen.add((x, y))
+        offsets.append(cells)
+        headings.append(hs)
+        new.append(fresh)
+    return np.array(offsets, dtype=np.int64), np.array(headings, dtype=np.int64), np.array(new, dtype=bool)
+
+
+#: Offsets farther than this (cells, either axis) from the goal take the Chebyshev distance
+#: as their cost-to-go: the turn limit no longer matters there, and the table stays small.
+COST_TO_GO_RADIUS = 64
+
+
+@lru_cache(maxsize=8)
+def cost_to_go(radius: int) -> NDArray[np.int64]:
+    """``C[h, R + ox, R + oy]``: fewest steps from offset ``(ox, oy)`` to a goal at the
+    origin with heading ``h`` under the turn limit, off-grid moves allowed (|o| <= R).
+    Value iteration of ``C[h, o] = 1 + min_t C[h + t, o + e(h + t)]`` (seed 001 eq. 1)."""
+    size = 2 * radius + 1
+    big = 4 * size
+    cost = np.full((N_HEADINGS, size, size), big, dtype=np.int64)
+    cost[:, radius, radius] = 0
+    while True:
+        new = cost.copy()
+        for h in range(N_HEADINGS):
+            for turn in range(-MAX_TURN, MAX_TURN + 1):
+                nh = (h + turn) % N_HEADINGS
+                dx, dy = HEADING_VECTORS[nh]
+                # offset o moves to o + (dx, dy): its cost is 1 + cost[nh, o + (dx, dy)].
+                src = cost[nh, max(dx, 0) : size + min(dx, 0), max(dy, 0) : size + min(dy, 0)]
+                dst = new[h, max(-dx, 0) : size + min(-dx, 0), max(-dy, 0) : size + min(-dy, 0)]
+                np.minimum(dst, src + 1, out=dst)
+        new[:, radius, radius] = 0
+        if np.array_equal(new, cost):
+            cost.setflags(write=False)
+            return cost
+        cost = new
+
+
+class _DiscountTable:
+    """``ρ^{T(v, x)}`` for every goal cell ``x``: ``T`` the fewest steps from the vehicle's
+    state (cell and heading, :func:`cost_to_go`) when the whole grid fits in its radius, the
+    Chebyshev distance otherwise. One table per heading, so a vehicle's grid is a view.
+
+    Heading-aware travel times make the goal stick: flying toward the chosen goal lowers its
+    time by one per step and no other cell's by more, so the goal stays the best one."""
+
+    def __init__(self, width: int, height: int, rho: float) -> None:
+        self.width, self.height = width, height
+        radius = max(width, height) - 1
+        if radius <= COST_TO_GO_RADIUS:
+            cost = cost_to_go(radius)
+            # table[h, W-1+dx, H-1+dy] = ρ^C[h, R-dx, R-dy]: the vehicle is at offset -d from x.
+            steps = cost[:, radius - (width - 1) : radius + width, radius - (height - 1) : radius + height][
+                :, ::-1, ::-1
+            ]
+        else:
+            dx = np.abs(np.arange(-(width - 1), width))[:, None]
+            dy = np.abs(np.arange(-(height - 1), height))[None, :]
+            steps = np.broadcast_to(np.maximum(dx, dy), (N_HEADINGS, 2 * width - 1, 2 * height - 1))
+        self.table: NDArray[np.float64] = rho ** steps.astype(np.float64)
+
+    def from_state(self, cell: Cell, heading: int) -> FloatGrid:
+        x0, y0 = self.width - 1 - cell[0], self.height - 1 - cell[1]
+        return self.table[heading, x0 : x0 + self.width, y0 : y0 + self.height]
+
+
+def target_posteriors(belief: SearchBelief, epsilon: float) -> tuple[list[int], NDArray[np.float64]]:
+    """Step 1 of the module docstring: ``(peak indices, p)`` with ``p`` of shape
+    ``(n_remaining, W, H)``, each slice summing to 1 over the unsensed cells (all zeros if
+    every cell is sensed)."""
+    remaining = list(belief.remaining_peaks)
+    if not remaining:
+        return remaining, np.zeros((0, belief.width, belief.height))
+    g = belief.components[remaining]
+    totals = g.sum(axis=(1, 2), keepdims=True)
+    totals[totals <= 0.0] = 1.0
+    w = (1.0 - epsilon) * g / totals + epsilon / (belief.width * belief.height)
+    w[:, belief.cleared] = 0.0
+    z = w.sum(axis=(1, 2), keepdims=True)
+    z[z <= 0.0] = 1.0
+    return remaining, w / z
+
+
+@register_planner("horizon")
+class HorizonPlanner(Planner):
+    """Receding-horizon detection search: Hungarian task allocation on discounted target
+    posteriors, 7^H-path look-ahead under the turn limit, uniform fall-back to coverage."""
+
+    name = "horizon"
+
+    def __init__(
+        self,
+        public: PublicInfo,
+        horizon: int = HorizonConfig.horizon,
+        epsilon: float = HorizonConfig.epsilon,
+        goal_discount: float = HorizonConfig.goal_discount,
+        step_discount: float = HorizonConfig.step_discount,
+        others_weight: float = HorizonConfig.others_weight,
+        progress_weight: float = HorizonConfig.progress_weight,
+        sharpness: float = HorizonConfig.sharpness,
+    ) -> None:
+        super().__init__(public)
+        try:
+            self.config = HorizonConfig(
+                int(horizon) if float(horizon).is_integer() else horizon,
+                float(epsilon),
+                float(goal_discount),
+                float(step_discount),
+                float(others_weight),
+                float(progress_weight),
+                float(sharpness),
+            )
+        except (TypeError, ValueError) as exc:
+            raise PlannerOptionError(f"horizon planner options must be numbers: {exc}") from None
+        self.config.check()
+        self._discount = _DiscountTable(public.width, public.height, self.config.goal_discount)
+        self._exact: dict[tuple[Cell, int], NDArray[np.float64]] = {}
+        self._reverse: Any = None
+        self._radius = min(max(public.width, public.height) - 1, COST_TO_GO_RADIUS)
+        self._cost = cost_to_go(self._radius)
+        self._step_weights = self.config.step_discount ** np.arange(self.config.horizon, dtype=np.float64)
+
+    def plan(self, view: TeamView) -> list[Plan]:
+        return self._plans(view, None)
+
+    def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
+        return next(p for p in self._plans(view, vehicle_id) if p.vehicle_id == vehicle_id)
+
+    # --- the three steps ---------------------------------------------------------------
+    def _plans(self, view: TeamView, stop_after: int | None) -> list[Plan]:
+        cfg = self.config
+        width, height = self.public.width, self.public.height
+        vehicles = sorted(view.vehicles, key=lambda v: v.vehicle_id)
+        peaks, post = target_posteriors(view.belief, cfg.epsilon)
+        n = post.shape[0]
+        total = post.sum(axis=0) if n else np.zeros((width, height))
+        if n == 0 or not total.any():  # nothing left to find, or every cell sensed
+            return [_hold(v, width, height) for v in vehicles]
+        # b[v, i] (allocation) from the posteriors themselves.
+        best = np.empty((len(vehicles), n))
+        for a, vehicle in enumerate(vehicles):
+            disc = self._discount.from_state(vehicle.cell, vehicle.heading)
+            best[a] = (post * disc).reshape(n, -1).max(axis=1)
+        assigned = _allocate(best)
+        taken = np.zeros((width, height), dtype=bool)
+        plans = []
+        for a, vehicle in enumerate(vehicles):
+            i = assigned[a]
+            q = post[i] + cfg.others_weight * (total - post[i])
+            q[taken] = 0.0
+            flat = int(np.argmax(q * self._discount.from_state(vehicle.cell, vehicle.heading)))
+            goal = divmod(flat, height)
+            plan = self._look_ahead(vehicle, q, goal, peaks[i], width, height)
+            plans.append(plan)
+            for c in plan.trajectory[: cfg.horizon]:
+                taken[c] = True
+            if vehicle.vehicle_id == stop_after:
+                break
+        return plans
+
+    def _look_ahead(
+        self, vehicle: VehicleState, q: FloatGrid, goal: Cell, target: int, width: int, height: int
+    ) -> Plan:
+        cfg = self.config
+        offsets, headings, new = _paths(vehicle.heading, cfg.horizon)
+        xs = offsets[:, :, 0] + vehicle.cell[0]
+        ys = offsets[:, :, 1] + vehicle.cell[1]
+        valid = ((xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)).all(axis=1)
+        xs, ys, heads, fresh = xs[valid], ys[valid], headings[valid], new[valid]
+        # Sharpened relative to the goal's value: (q / q(x*))^κ, in logs (no underflow).
+        ref = float(q[goal])
+        with np.errstate(divide="ignore"):
+            rel = np.log(q[xs, ys]) - math.log(ref) if ref > 0.0 else np.full(xs.shape, -np.inf)
+        sensed = np.exp(np.minimum(cfg.sharpness * rel, 50.0))
+        gains = (sensed * fresh) @ self._step_weights
+        start_d = self._to_goal(
+            np.array([vehicle.cell[0]]), np.array([vehicle.cell[1]]), np.array([vehicle.heading]), goal
+        )
+        end_d = self._to_goal(xs[:, -1], ys[:, -1], heads[:, -1], goal)
+        # A path through the goal has made all the progress there is: without this, "the goal
+        # last" outscores "the goal now, then on", again at every step, and the goal waits.
+        end_d[((xs == goal[0]) & (ys == goal[1])).any(axis=1)] = 0.0
+        score = gains + cfg.progress_weight * (start_d[0] - end_d)
+        k = int(np.argmax(score))  # first on ties: the lexicographic turn order
+        path = [(int(x), int(y)) for x, y in zip(xs[k], ys[k], strict=True)]
+        end_heading = int(heads[k, -1])
+        onward = tuple(c for c, _ in straight_path(path[-1], end_heading, goal, width, height))
+        return Plan(
+            vehicle.vehicle_id,
+            "RH",
+            path[0],
+            int(heads[k, 0]),
+            vehicle,
+            (width, height),
+            claimed_peak=target,
+            then=tuple(path[1:]) + onward,
+        )
+
+    def _to_goal(
+        self, xs: NDArray[np.int64], ys: NDArray[np.int64], heads: NDArray[np.int64], goal: Cell
+    ) -> NDArray[np.float64]:
+        """Steps from states ``(x, y, heading)`` to ``goal``. Exact on the grid (a search over
+        the mission's state graph, seed 001 eq. 1 with the boundary) when the goal or a state is
+        near an edge, where the best way may need the room the grid does not have; otherwise
+        :func:`cost_to_go` within its radius and the Chebyshev distance beyond."""
+        width, height = self.public.width, self.public.height
+        reach = int(np.max(np.maximum(np.abs(xs - goal[0]), np.abs(ys - goal[1]))))
+        margin = _EDGE_MARGIN
+        near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or bool(
+            ((xs < margin) | (ys < margin) | (xs >= width - margin) | (ys >= height - margin)).any()
+        )
+        if near_edge and reach <= self.config.horizon + _EXACT_REACH:
+            limit = reach + 2 * MAX_TURN + 2
+            steps = self._exact_to_goal(goal, limit)
+            found = steps[(heads * width + xs) * height + ys]
+            return np.where(np.isfinite(found), found, float(limit + 1))
+        r = self._radius
+        ox, oy = xs - goal[0], ys - goal[1]
+        near = (np.abs(ox) <= r) & (np.abs(oy) <= r)
+        cheb = np.maximum(np.abs(ox), np.abs(oy)).astype(np.float64)
+        exact = self._cost[heads, np.clip(ox, -r, r) + r, np.clip(oy, -r, r) + r]
+        return np.where(near, exact, cheb)
+
+    def _exact_to_goal(self, goal: Cell, limit: int) -> NDArray[np.float64]:
+        """Steps from every state ``(h, x, y)`` (flat, as :func:`bounds.state_graph`) to
+        ``goal`` on the grid, up to ``limit`` (``inf`` beyond); cached per goal and limit."""
+        key = (goal, limit)
+        steps = self._exact.get(key)
+        if steps is None:
+            width, height = self.public.width, self.public.height
+            if self._reverse is None:
+                self._reverse = bounds.state_graph(width, height).T.tocsr()
+            sources = [(h * width + goal[0]) * height + goal[1] for h in range(N_HEADINGS)]
+            steps = np.asarray(dijkstra(self._reverse, unweighted=True, indices=sources, min_only=True, limit=limit))
+            if len(self._exact) >= _EXACT_CACHE:
+                self._exact.pop(next(iter(self._exact)))
+            self._exact[key] = steps
+        return steps
+
+
+def _allocate(best: NDArray[np.float64]) -> list[int]:
+    """Step 2: each vehicle's target index (columns of ``best``), Hungarian over slots."""
+    m, n = best.shape
+    with np.errstate(divide="ignore"):
+        cost = -np.log(np.maximum(best, 1e-300))
+    slots = -(-m // n)  # enough slots per target for every vehicle
+    big = np.concatenate([cost + k * _SLOT_COST for k in range(slots)], axis=1)
+    rows, cols = linear_sum_assignment(big)
+    out = [0] * m
+    for r, c in zip(rows, cols, strict=True):
+        out[int(r)] = int(c) % n
+    return out
+
+
+def _hold(vehicle: VehicleState, width: int, height: int) -> Plan:
+    return Plan(vehicle.vehicle_id, "RH", vehicle.cell, vehicle.heading, vehicle, (width, height))
