@@ -49,7 +49,7 @@ def test_run_default_writes_results_and_plot(tmp_path):
         (["run", "no/such/file.yaml"], "file not found"),
         (["montecarlo", "--levels", "1,x"], "--levels: expected comma-separated numbers"),
         (["montecarlo", "--planners", "es,zz"], "--planners: unknown zz"),
-        (["montecarlo", "--algorithms", "es,ppp"], "--algorithms: renamed --planners"),
+        (["montecarlo", "--algorithms", "es,zz"], "--planners: unknown zz"),  # the issue tracker's spelling
         (["montecarlo", "--configs", "0"], "--configs: must be at least 1"),
         (["--plugin", "no_such_module_xyz", "planners"], "--plugin no_such_module_xyz: cannot import it"),
     ],

@@ -154,7 +154,7 @@ def test_expanded_distance_follows_the_plans_it_is_given():
         np.testing.assert_array_equal(grid, expected)
 
 
-@pytest.mark.parametrize("name", ["es", "ppp", "mppp"])
+@pytest.mark.parametrize("name", ["es", "ppp", "mppp", "horizon"])
 def test_plan_for_one_vehicle_equals_its_part_of_the_team_plan(name):
     s = load_scenario("default")
     team_planner, own_planners = create_planner(name, s.public), [create_planner(name, s.public) for _ in range(4)]

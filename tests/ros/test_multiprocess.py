@@ -56,6 +56,7 @@ def assert_same_mission(ros_doc, core_doc):
     [
         ("default", ()),
         ("lossy", ()),
+        ("lossy", ("--planner", "horizon")),  # its own view under lossy links, OLFO teammates
         ("relay", ("--planner", "ppp")),
         ("ingress", ()),
         ("transit", ()),

@@ -144,16 +144,17 @@ def test_lossy_range_limited_mission_matches_the_core_link_for_link(ros_context,
     assert totals["dropped_range"] > 0 or totals["dropped_bandwidth"] > 0
 
 
-def test_planner_parameter_is_used(ros_context):
+@pytest.mark.parametrize("planner", ["ppp", "horizon"])
+def test_planner_parameter_is_used(ros_context, planner):
     result, _ = fly(
         ros_context,
         "default",
         4,
-        world_params=[Parameter("planner", value="ppp")],
-        agent_params=[Parameter("planner", value="ppp")],
+        world_params=[Parameter("planner", value=planner)],
+        agent_params=[Parameter("planner", value=planner)],
     )
-    assert result.planner == "ppp"
-    assert_same(result, run_mission(load_scenario("default"), "ppp"))
+    assert result.planner == planner
+    assert_same(result, run_mission(load_scenario("default"), planner))
 
 
 def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_path):

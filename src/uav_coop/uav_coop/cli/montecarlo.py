@@ -68,8 +68,6 @@ def comms_sweep(args: argparse.Namespace) -> int:
 
 
 def command(args: argparse.Namespace) -> int:
-    if args.renamed_algorithms is not None:
-        raise UsageError("--algorithms: renamed --planners (one name per concept)")
     from uav_coop.studies import montecarlo as mc
 
     if args.ranges or args.losses:
@@ -154,7 +152,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default="es,ppp,mppp",
         help="planners to compare (default: %(default)s; `uavcoop planners` lists them)",
     )
-    mcp.add_argument("--algorithms", dest="renamed_algorithms", help=argparse.SUPPRESS)  # refused by name
     mcp.add_argument(
         "--option",
         action="append",

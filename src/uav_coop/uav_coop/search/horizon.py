@@ -45,10 +45,10 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import dijkstra
 
 from uav_coop.model import PublicInfo
-from uav_coop.search import bounds
+from uav_coop.search.bounds import state_graph
 from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell, straight_path
 from uav_coop.search.maps import FloatGrid, SearchBelief
-from uav_coop.search.planners import Plan, Planner, PlannerOptionError, TeamView, VehicleState, register_planner
+from uav_coop.search.planner_api import Plan, Planner, PlannerOptionError, TeamView, VehicleState, register_planner
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,9 @@ _EDGE_MARGIN = 4
 #: Goals this many steps beyond the horizon still get the exact on-grid time (farther ones:
 #: the unbounded table, which the boundary no longer bends much at that range).
 _EXACT_REACH = 6
+#: Largest grid (cells) searched exactly: the state graph has 8 states per cell, and on larger
+#: grids the edges are a small share of the search.
+_EXACT_MAX_CELLS = 256 * 256
 #: On-grid cost-to-go arrays kept per planner (goals repeat from step to step).
 _EXACT_CACHE = 64
 
@@ -168,15 +171,15 @@ class _DiscountTable:
             steps = cost[:, radius - (width - 1) : radius + width, radius - (height - 1) : radius + height][
                 :, ::-1, ::-1
             ]
-        else:
+        else:  # one table for every heading (8 would be 8 (2W-1)(2H-1) floats)
             dx = np.abs(np.arange(-(width - 1), width))[:, None]
             dy = np.abs(np.arange(-(height - 1), height))[None, :]
-            steps = np.broadcast_to(np.maximum(dx, dy), (N_HEADINGS, 2 * width - 1, 2 * height - 1))
+            steps = np.maximum(dx, dy)[None, :, :]
         self.table: NDArray[np.float64] = rho ** steps.astype(np.float64)
 
     def from_state(self, cell: Cell, heading: int) -> FloatGrid:
         x0, y0 = self.width - 1 - cell[0], self.height - 1 - cell[1]
-        return self.table[heading, x0 : x0 + self.width, y0 : y0 + self.height]
+        return self.table[heading % len(self.table), x0 : x0 + self.width, y0 : y0 + self.height]
 
 
 def target_posteriors(belief: SearchBelief, epsilon: float) -> tuple[list[int], NDArray[np.float64]]:
@@ -316,15 +319,16 @@ class HorizonPlanner(Planner):
     ) -> NDArray[np.float64]:
         """Steps from states ``(x, y, heading)`` to ``goal``. Exact on the grid (a search over
         the mission's state graph, seed 001 eq. 1 with the boundary) when the goal or a state is
-        near an edge, where the best way may need the room the grid does not have; otherwise
-        :func:`cost_to_go` within its radius and the Chebyshev distance beyond."""
+        near an edge of a grid of at most ``_EXACT_MAX_CELLS``, where the best way may need room
+        the grid does not have; otherwise :func:`cost_to_go` within its radius and the Chebyshev
+        distance beyond."""
         width, height = self.public.width, self.public.height
         reach = int(np.max(np.maximum(np.abs(xs - goal[0]), np.abs(ys - goal[1]))))
         margin = _EDGE_MARGIN
         near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or bool(
             ((xs < margin) | (ys < margin) | (xs >= width - margin) | (ys >= height - margin)).any()
         )
-        if near_edge and reach <= self.config.horizon + _EXACT_REACH:
+        if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
             limit = reach + 2 * MAX_TURN + 2
             steps = self._exact_to_goal(goal, limit)
             found = steps[(heads * width + xs) * height + ys]
@@ -337,14 +341,14 @@ class HorizonPlanner(Planner):
         return np.where(near, exact, cheb)
 
     def _exact_to_goal(self, goal: Cell, limit: int) -> NDArray[np.float64]:
-        """Steps from every state ``(h, x, y)`` (flat, as :func:`bounds.state_graph`) to
+        """Steps from every state ``(h, x, y)`` (flat, as :func:`~uav_coop.search.bounds.state_graph`) to
         ``goal`` on the grid, up to ``limit`` (``inf`` beyond); cached per goal and limit."""
         key = (goal, limit)
         steps = self._exact.get(key)
         if steps is None:
             width, height = self.public.width, self.public.height
             if self._reverse is None:
-                self._reverse = bounds.state_graph(width, height).T.tocsr()
+                self._reverse = state_graph(width, height).T.tocsr()
             sources = [(h * width + goal[0]) * height + goal[1] for h in range(N_HEADINGS)]
             steps = np.asarray(dijkstra(self._reverse, unweighted=True, indices=sources, min_only=True, limit=limit))
             if len(self._exact) >= _EXACT_CACHE:

@@ -14,158 +14,53 @@ and the scenario's ``planner`` field then accept it.
 
 from __future__ import annotations
 
-import inspect
 import math
-from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from functools import cached_property
-from typing import Any
+from abc import abstractmethod
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+import uav_coop.search.horizon  # noqa: F401  (registers the horizon planner)
 from uav_coop.model import PublicInfo
-from uav_coop.search.kinematics import Cell, quantize_heading, straight_path
+from uav_coop.search.kinematics import Cell, quantize_heading
 from uav_coop.search.maps import FloatGrid, SearchBelief, maxima, nearest_of
+from uav_coop.search.planner_api import (
+    Plan,
+    Planner,
+    PlannerFactory,
+    PlannerOptionError,
+    TeamView,
+    VehicleState,
+    available_planners,
+    create_planner,
+    planner_description,
+    planner_options,
+    register_planner,
+)
 
-
-@dataclass(frozen=True)
-class VehicleState:
-    vehicle_id: int
-    cell: Cell  # 0-based
-    heading: int  # 0..7, 45° units
-
-
-@dataclass(frozen=True)
-class TeamView:
-    """What a planner may use at step ``k``: a belief and the team's states."""
-
-    step: int
-    belief: SearchBelief
-    vehicles: tuple[VehicleState, ...]
-
-
-@dataclass(frozen=True)
-class Plan:
-    """One vehicle's decision at one step.
-
-    ``wanted_heading`` is the control ``u^i(k)`` of seed 001 eq. 8 before saturation (the
-    world saturates it, eq. 1); ``trajectory`` is the planned cells after the current one
-    (the quantised straight path from ``start`` to ``goal``, computed when first asked for);
-    ``behaviour`` names the merit function used: ``C`` (converge on Mp), ``Cj`` (converge on
-    the expanded prior Mp^j), ``DS`` (D), ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep).
-    """
-
-    vehicle_id: int
-    behaviour: str
-    goal: Cell
-    wanted_heading: int
-    start: VehicleState
-    grid: tuple[int, int]  # (W, H)
-    claimed_peak: int | None = None
-    #: Cells planned after ``goal`` (ES: the rest of the sweep), appended to the trajectory.
-    then: tuple[Cell, ...] = ()
-
-    @cached_property
-    def trajectory(self) -> tuple[Cell, ...]:
-        if self.goal == self.start.cell:
-            return self.then
-        path = straight_path(self.start.cell, self.start.heading, self.goal, *self.grid)
-        return tuple(c for c, _ in path) + self.then
-
-
-class Planner(ABC):
-    """Interface of every search planner. Subclasses set ``name`` and implement ``plan``."""
-
-    name: str = ""
-
-    def __init__(self, public: PublicInfo) -> None:
-        self.public = public
-
-    @abstractmethod
-    def plan(self, view: TeamView) -> list[Plan]:
-        """Plans for every vehicle of ``view`` (any order; one per vehicle).
-
-        Called once per step, in step order: a planner may keep state between calls.
-        """
-
-    def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
-        """Only ``vehicle_id``'s plan, as :meth:`plan` would make it: what one UAV process
-        needs. Planners may override it to skip work; by default it filters :meth:`plan`."""
-        return next(p for p in self.plan(view) if p.vehicle_id == vehicle_id)
-
-
-PlannerFactory = Callable[..., Planner]
-_REGISTRY: dict[str, PlannerFactory] = {}
-
-
-class PlannerOptionError(ValueError):
-    """A planner option that the planner does not accept."""
-
-
-def register_planner(name: str) -> Callable[[PlannerFactory], PlannerFactory]:
-    """Decorator: make ``factory(public, **options)`` available as planner ``name``."""
-
-    def decorate(factory: PlannerFactory) -> PlannerFactory:
-        key = name.lower()
-        if key in _REGISTRY and _REGISTRY[key] is not factory:
-            raise ValueError(f"planner {name!r} is already registered")
-        _REGISTRY[key] = factory
-        return factory
-
-    return decorate
-
-
-def available_planners() -> list[str]:
-    return sorted(_REGISTRY)
-
-
-def planner_description(name: str) -> str:
-    """The first line of planner ``name``'s docstring ('' if it has none). Raises
-    ``KeyError`` for an unknown name."""
-    try:
-        factory = _REGISTRY[name.lower()]
-    except KeyError:
-        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
-    lines = (factory.__doc__ or "").strip().splitlines()
-    return lines[0] if lines else ""
-
-
-def create_planner(name: str, public: PublicInfo, **options: Any) -> Planner:
-    """Build planner ``name``. Raises ``KeyError`` for an unknown name and
-    :class:`PlannerOptionError` for an option the planner does not take."""
-    try:
-        factory = _REGISTRY[name.lower()]
-    except KeyError:
-        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
-    valid = planner_options(name)  # a planner's own checks name bad values; this names bad keys
-    if valid is not None:
-        unknown = sorted(set(options) - set(valid))
-        if unknown:
-            takes = ", ".join(valid) if valid else "none"
-            raise PlannerOptionError(
-                f"planner {name!r}: unknown option {', '.join(map(repr, unknown))} (valid: {takes})"
-            )
-    try:
-        return factory(public, **options)
-    except TypeError as exc:
-        raise PlannerOptionError(f"planner {name!r}: {exc}") from None
-
-
-def planner_options(name: str) -> tuple[str, ...] | None:
-    """The keyword options planner ``name`` takes (from its signature, after the public info);
-    ``None`` when it takes any (``**kwargs``). Raises ``KeyError`` for an unknown name."""
-    try:
-        factory = _REGISTRY[name.lower()]
-    except KeyError:
-        raise KeyError(f"unknown planner {name!r} (available: {', '.join(available_planners())})") from None
-    params = list(inspect.signature(factory).parameters.values())[1:]
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
-        return None
-    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
-    return tuple(p.name for p in params if p.kind in kinds)
+__all__ = [
+    "ExhaustivePlanner",
+    "MPPPPlanner",
+    "PPPPlanner",
+    "Plan",
+    "Planner",
+    "PlannerFactory",
+    "PlannerOptionError",
+    "SequentialMeritPlanner",
+    "TeamView",
+    "VehicleState",
+    "available_planners",
+    "create_planner",
+    "es_blocks",
+    "es_horizon",
+    "plan_toward",
+    "planner_description",
+    "planner_options",
+    "register_planner",
+    "serpentine",
+]
 
 
 # --- control law ---------------------------------------------------------------------------
@@ -433,8 +328,3 @@ class ExhaustivePlanner(Planner):
         # Planned trajectory: the way to the next waypoint, then the next stretch of the sweep.
         then = tuple(route[ptr + 1 : ptr + 1 + self.PLAN_HORIZON])
         return plan_toward(vehicle, route[ptr], w, h, "ES", then=then)
-
-
-# Planners defined in their own modules register on import; importing them here makes every
-# built-in planner available wherever the registry is.
-from uav_coop.search import horizon as _horizon  # noqa: E402, F401
