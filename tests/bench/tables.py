@@ -39,6 +39,7 @@ RESULTS = BENCH / "results"
 BENCHES: dict[str, tuple[str, str]] = {
     "figure5": ("core/bench_figure5.py", "render"),
     "planner": ("core/bench_planner.py", "render"),
+    "search": ("core/bench_search.py", "render"),
     "predictor": ("core/bench_predictor.py", "render"),
     "olfo": ("core/bench_olfo.py", "render"),
     "pareto": ("core/bench_pareto.py", "render"),
@@ -176,6 +177,49 @@ def _node_parameters(results: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _horizon_options(results: Path) -> str:
+    """The horizon planner's options, from its config dataclass (one source)."""
+    from dataclasses import fields
+
+    from uav_coop.search.horizon import HorizonConfig
+
+    lines = ["| option (`--option KEY=VALUE`) | default | meaning |", "|---|---:|---|"]
+    for f in fields(HorizonConfig):
+        lines.append(f"| `{f.name}` | {f.default:g} | {f.metadata['doc']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _p_value(p: float) -> str:
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
+def _search_brief(results: Path) -> str:
+    """The README's planner table: the candidate beside MPPP and ES at each level, from the
+    committed Monte Carlo study."""
+    doc = _json(results / "montecarlo" / "summary.json")
+    rows = {(r["planner"], r["level"]): r for r in doc["summary"]}
+    pairs = {(c["a"], c["b"], c["level"]): c for c in doc["meta"]["paired"]}
+    planners = doc["meta"]["planners"]
+    new = planners[-1]
+    lines = [
+        f"| u | {new.upper()} found all | {new.upper()} mean steps (95 %) | MPPP mean steps | ES mean steps "
+        f"| {new.upper()} ÷ oracle | Wilcoxon p vs MPPP / ES |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for level in doc["meta"]["levels"]:
+        r = rows[(new, level)]
+        low, high = r["mean_steps_ci95"]
+        p_mppp, p_es = (pairs[(other, new, level)]["wilcoxon_p"] for other in ("mppp", "es"))
+        lines.append(
+            f"| {level:g}v | {100 * r['detection_probability']:.0f} % | {r['mean_steps']:.1f} ({low:.1f}–{high:.1f}) "
+            f"| {rows[('mppp', level)]['mean_steps']:.1f} | {rows[('es', level)]['mean_steps']:.1f} "
+            f"| {r['steps_over_oracle']:.2f} | {_p_value(p_mppp)} / {_p_value(p_es)} |"
+        )
+    meta = doc["meta"]
+    lines += ["", f"{meta['n_configs']} configurations (seed {meta['seed']}), the same ones for every planner."]
+    return "\n".join(lines) + "\n"
+
+
 def _mission(results: Path) -> str:
     from uav_coop.cli.report import mission_summary_lines
 
@@ -192,6 +236,8 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
     "comms-mppp": _comms_pivot("mppp"),
     "comms-ppp": _comms_pivot("ppp"),
     "mission-summary": _mission,
+    "search-brief": _search_brief,
+    "horizon-options": _horizon_options,
     "ros-parameters": _node_parameters,
     "malformed-summary": lambda results: (
         "\n".join(_split_first_table(_body(render_bench("malformed", results)))[0]).strip("\n") + "\n"

@@ -21,6 +21,11 @@ import tables  # noqa: E402
 TINY = {
     "core/bench_figure5.py": ([], ["figure5"], []),
     "core/bench_planner.py": (["--grids", "20", "--teams", "2", "--skip-montecarlo"], ["planner"], []),
+    "core/bench_search.py": (
+        ["--configs", "1", "--levels", "0.5,1", "--workers", "1"],
+        ["search"],
+        ["montecarlo/summary.json", "montecarlo/kaplan_meier.png", "montecarlo/figure6.png"],
+    ),
     "core/bench_predictor.py": (["--seeds", "1", "--intervals", "40"], ["predictor"], ["predictor_accuracy.png"]),
     "core/bench_roadmap.py": (["--maps", "1", "--grids", "20", "--samples", "30"], ["roadmap"], []),
     "core/bench_malformed.py": (["--repeats", "1", "--corpus-only"], ["malformed"], []),

@@ -1,13 +1,15 @@
 """Benchmarks of the core (issue: core search library).
 
-1. Planner time per vehicle-step for PPP and MPPP on grids 50, 200, 1000 with teams of
-   4, 16, 64 vehicles (targets: <= 2 ms at 50x50 and <= 50 ms at 1000x1000 with 4).
+1. Planner time per vehicle-step for PPP, MPPP and horizon on grids 50, 200, 1000 with teams
+   of 4, 16, 64 vehicles (targets: <= 2 ms at 50x50 and <= 50 ms at 1000x1000 with 4; the
+   horizon planner runs on grids up to 200 and at 1000 with 4 vehicles only: its posterior
+   per target and vehicle makes 16 and 64 vehicles at 1000x1000 cost seconds per step).
    Each case warms a mission up for a few steps (so that visited sites and plans are
    realistic), then times the team plan over further steps and divides by the team size.
 2. Wall time of the default Monte Carlo study (900 missions, target <= 60 s on 2 cores).
 
-With --out DIR writes DIR/planner.json, DIR/planner.md and DIR/montecarlo/ (the study's own
-summary.json, summary.md and figures); committed: tests/bench/results.
+With --out DIR writes DIR/planner.json and DIR/planner.md; committed: tests/bench/results
+(the committed Monte Carlo study, DIR/montecarlo/, is bench_search.py's).
 Run: source ros2_ws/env.sh && python tests/bench/core/bench_planner.py [--out DIR]
 """
 
@@ -106,13 +108,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--grids", type=int_list, default=[50, 200, 1000], help="grid sizes (default 50,200,1000)")
     parser.add_argument("--teams", type=int_list, default=[4, 16, 64], help="team sizes (default 4,16,64)")
     parser.add_argument("--skip-montecarlo", action="store_true", help="do not time the default Monte Carlo study")
-    add_out_argument(parser, "planner.json, planner.md and montecarlo/")
+    add_out_argument(parser, "planner.json and planner.md")
     args = parser.parse_args(argv)
 
     rows = []
     for n in args.grids:
         for m in args.teams:
-            for name in ("ppp", "mppp"):
+            for name in ("ppp", "mppp", "horizon"):
+                if name == "horizon" and n > 200 and m > 4:
+                    continue
                 row = time_planner(name, n, m, warm=10, min_steps=3, min_seconds=1.0)
                 target = TARGETS_MS.get((n, m))
                 row["target_ms"] = target
@@ -127,11 +131,6 @@ def main(argv: list[str] | None = None) -> None:
         t0 = time.perf_counter()
         mc_rows = mc.run_montecarlo(base, config, workers=2, progress=True)
         wall = time.perf_counter() - t0
-        if args.out is not None:
-            summary = mc.summarise(mc_rows, seed=config.seed)
-            meta = mc.config_meta(base, config, 2, wall, len(mc_rows), mc_rows)
-            mc.write_outputs(args.out / "montecarlo", mc_rows, summary, meta)
-            (args.out / "montecarlo" / "runs.csv").unlink()  # 900 rows; regenerate with `uavcoop montecarlo`
         result["montecarlo"] = {
             "missions": len(mc_rows),
             "workers": 2,

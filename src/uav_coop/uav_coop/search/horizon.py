@@ -16,16 +16,25 @@ map), to find every target quickly whatever the prior's quality. Three parts:
    instead of giving up on it. Once the Gaussian's mass left is below ``ε`` the uniform
    term dominates and the planner falls back to covering the nearest unsensed cells.
 2. **Task allocation.** Vehicle ``v``'s value of target ``i`` is the best discounted
-   probability it can reach, ``b_iv = max_x p_i(x) ρ^{d(v, x)}`` (``d``: Chebyshev steps),
-   at goal cell ``x*_iv``. Targets are allocated by the Hungarian method on slots: slot
+   probability it can reach, ``b_iv = max_x p_i(x) ρ^{T(v, x)}``, with ``T`` the exact number
+   of steps from the vehicle's cell and heading to ``x`` under the turn limit (seed 001 eq. 1,
+   :func:`cost_to_go`). Targets are allocated by the Hungarian method on slots: slot
    ``(i, k)`` is the ``k``-th vehicle on target ``i`` with cost ``-log b_iv + k K``, so every
    target gets a vehicle before any gets a second; with more vehicles than targets the
    spare ones go where the discounted value left is highest.
-3. **Receding-horizon path.** Each vehicle, in allocation order, scores every admissible
-   ``H``-step path (turns within ±135°, on the grid) by the probability it senses,
-   ``Σ_t γ^t q_v(c_t)`` over new cells, where ``q_v = p_{a(v)} + η Σ_{j ≠ a(v)} p_j`` with the
-   cells planned by the vehicles before it removed, plus ``μ q_v(x*) ·`` its Euclidean progress
-   toward its goal ``x*``. It flies the first step and plans again at the next.
+3. **Receding-horizon path.** Each vehicle, in id order, takes its target's
+   ``q_v = p_{a(v)} + η Σ_{j ≠ a(v)} p_j`` with the cells planned by the vehicles before it
+   removed, and its goal ``x* = argmax_x q_v(x) ρ^{T(v, x)}``. It scores every admissible
+   ``H``-step path (turns within ±135°, on the grid; 7^H of them, straight first on ties) by
+   the sharpened probability it senses and its progress::
+
+       score = Σ_t γ^t (q_v(c_t) / q_v(x*))^κ [c_t new]  +  μ (T(v, x*) - T(c_H, x*))
+
+   ``κ`` makes the path take the cells nearest the goal's value first (a spiral outward from
+   a peak rather than a walk through its flanks); ``T`` is exact on the grid near its edges,
+   where the best way to a goal may need room the grid lacks, so that following the progress
+   term never circles; a path through ``x*`` has made all its progress. The vehicle flies
+   the first step and plans again at the next.
 
 The planner keeps no state between steps: every vehicle computing on the same belief
 computes the same team plan, and one vehicle's plan needs only the vehicles before it.
@@ -35,7 +44,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -55,13 +64,13 @@ from uav_coop.search.planner_api import Plan, Planner, PlannerOptionError, TeamV
 class HorizonConfig:
     """Parameters of the ``horizon`` planner (all dimensionless unless stated)."""
 
-    horizon: int = 4  # H, steps of each scored path (7^H paths per vehicle)
-    epsilon: float = 1e-5  # ε, weight of the uniform density: how far the prior may be wrong
-    goal_discount: float = 0.7  # ρ, per cell of travel in the goal value b_iv
-    step_discount: float = 0.9  # γ, per step within the scored path
-    others_weight: float = 0.1  # η, weight of the other targets' posteriors
-    progress_weight: float = 0.5  # μ, weight of progress toward the goal (per cell)
-    sharpness: float = 12.0  # κ, the path scores sense p^κ: higher cells first
+    horizon: int = field(default=4, metadata={"doc": "H, steps of each scored path (1–6; 7^H paths per vehicle)"})
+    epsilon: float = field(default=1e-5, metadata={"doc": "ε, weight of the uniform density: how wrong a prior may be"})
+    goal_discount: float = field(default=0.7, metadata={"doc": "ρ, per step of travel to a goal, in b_iv and x*"})
+    step_discount: float = field(default=0.9, metadata={"doc": "γ, per step within a scored path"})
+    others_weight: float = field(default=0.1, metadata={"doc": "η, weight of the other targets' posteriors in q"})
+    progress_weight: float = field(default=0.5, metadata={"doc": "μ, weight of progress toward the goal, per step"})
+    sharpness: float = field(default=12.0, metadata={"doc": "κ: the scores prefer cells near the goal's value"})
 
     def check(self) -> None:
         problems = []

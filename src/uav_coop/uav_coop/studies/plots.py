@@ -20,7 +20,30 @@ from uav_coop.search.maps import prior_map
 from uav_coop.sim.results import MissionResult
 from uav_coop.sim.transit.result import TransitResult
 
-_STYLE = {"es": ("tab:gray", "s"), "ppp": ("tab:blue", "o"), "mppp": ("tab:red", "^")}
+_STYLE = {
+    "es": ("tab:gray", "s"),
+    "ppp": ("tab:blue", "o"),
+    "mppp": ("tab:red", "^"),
+    "horizon": ("tab:green", "D"),
+}
+#: Colours and markers of other planners (yours), in the order the plot meets them: never
+#: one of the built-ins', so that no two lines of a plot look alike.
+_MORE_STYLES = [
+    ("tab:purple", "v"),
+    ("tab:orange", "P"),
+    ("tab:brown", "X"),
+    ("tab:pink", "h"),
+    ("tab:olive", "*"),
+    ("tab:cyan", "p"),
+]
+
+
+def _style(name: str, names: Sequence[str]) -> tuple[str, str]:
+    """``(colour, marker)`` of planner ``name`` among the ``names`` a plot draws."""
+    if name in _STYLE:
+        return _STYLE[name]
+    others = [n for n in dict.fromkeys(names) if n not in _STYLE]
+    return _MORE_STYLES[others.index(name) % len(_MORE_STYLES)] if name in others else _MORE_STYLES[0]
 
 
 def _save_grid_plot(fig: Any, ax: Any, width: int, height: int, path: Path) -> Path:
@@ -117,7 +140,7 @@ def _plot_lines(
     """One line per planner; with ``intervals`` (per planner, one (low, high) per point) the
     points carry 95 % error bars."""
     for name, (xs, ys) in series.items():
-        color, marker = _STYLE.get(name, (None, "d"))
+        color, marker = _style(name, list(series))
         if intervals and name in intervals:
             lo = [y - a for y, (a, _) in zip(ys, intervals[name], strict=True)]
             hi = [b - y for y, (_, b) in zip(ys, intervals[name], strict=True)]
@@ -152,7 +175,7 @@ def kaplan_meier_plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
         for name in planners:
             mine = [r for r in here if r["planner"] == name]
             xs, ys = kaplan_meier([r["steps"] for r in mine], [bool(r["all_found"]) for r in mine])
-            color, _ = _STYLE.get(name, (None, "d"))
+            color, _ = _style(name, planners)
             ax.step([0, *xs, horizon], [0, *ys, ys[-1] if ys else 0], where="post", color=color, label=name.upper())
         b = sorted(v for _, v in sorted({(r["config"], r["coverage_bound"]) for r in here}))  # one per configuration
         share = [(k + 1) / len(b) for k in range(len(b))]
