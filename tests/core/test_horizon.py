@@ -196,3 +196,19 @@ def test_plan_for_only_needs_the_vehicles_before_it():
             p.trajectory,
             p.claimed_peak,
         )
+
+
+@pytest.mark.parametrize("policy", ["naive", "olfo"])
+def test_horizon_plans_on_each_uavs_own_view_under_lossy_links(policy):
+    """One agent per UAV over the lossy scenario's bursty, range-limited links: each plans on
+    what reached it, with stale teammates as they were (naive) or predicted (OLFO)."""
+    from dataclasses import replace as dc_replace
+
+    from uav_coop.estimation.teammates import TeammateModel
+
+    s = load_scenario("lossy")
+    result = run_mission(s, "horizon", teammates=dc_replace(TeammateModel(), policy=policy))
+    assert result.teammates == policy and result.all_found
+    assert result.messages["totals"]["dropped_loss"] > 0  # the views did differ
+    mppp = run_mission(s, "mppp", teammates=dc_replace(TeammateModel(), policy=policy))
+    assert result.steps < mppp.steps

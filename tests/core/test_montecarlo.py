@@ -82,3 +82,15 @@ def test_the_high_uncertainty_panel_never_plots_low_levels(tmp_path):
     written = figure6(summary, tmp_path)
     assert {p.name for p in written} >= {"credits_low.png", "credits_high.png", "figure6.png"}
     assert all(p.stat().st_size > 0 for p in written)
+
+
+def test_every_planner_a_plot_draws_gets_its_own_colour_and_marker():
+    """The built-ins keep their styles; other planners (a user's) never take one of theirs
+    or each other's, so that no two lines of a Figure 6 panel look alike."""
+    from uav_coop.studies.plots import _style
+
+    names = ["es", "ppp", "mppp", "horizon", "greedy", "mine", "yours"]
+    styles = [_style(n, names) for n in names]
+    assert len(set(styles)) == len(names)
+    assert len({colour for colour, _ in styles}) == len(names)
+    assert _style("greedy", names) == _style("greedy", ["greedy", "mppp"])  # first of the others
