@@ -59,8 +59,10 @@ def assert_same_mission(ros_doc, core_doc):
         ("lossy", ("--planner", "horizon")),  # its own view under lossy links, OLFO teammates
         ("relay", ("--planner", "ppp")),
         ("ingress", ()),
+        ("ingress", ("--planner", "horizon")),  # the main job's mission with the new planner
         ("transit", ()),
     ],
+    ids=["default", "lossy", "lossy-horizon", "relay-ppp", "ingress", "ingress-horizon", "transit"],
 )
 def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scenario, args):
     """One mission, two transports: run_mission.sh (world, one process per UAV, the ground
