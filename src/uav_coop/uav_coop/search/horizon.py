@@ -6,9 +6,10 @@ map), to find every target quickly whatever the prior's quality. Three parts:
 1. **Posterior per target.** Peak ``i`` of the prior map is read as target ``i``'s density
    (seed 001 eq. 2 normalised over the grid), mixed with a uniform density of weight
    ``epsilon`` (the prior may be wrong) and conditioned on the perfect sensor's readings
-   (seed 001 eq. 5: a cell sensed empty holds no target)::
+   (seed 001 eq. 5: a cell sensed empty holds no target, nor does one where a target was
+   found: targets stand on distinct cells)::
 
-       w_i(x) = [1 - cleared(x)] · ((1 - ε) g_i(x) / Σ_y g_i(y) + ε / (W H))
+       w_i(x) = [x not sensed] · ((1 - ε) g_i(x) / Σ_y g_i(y) + ε / (W H))
        p_i(x) = w_i(x) / Σ_y w_i(y)
 
    Each ``p_i`` sums to 1 over the cells not yet sensed, so a target whose core has been
@@ -16,24 +17,29 @@ map), to find every target quickly whatever the prior's quality. Three parts:
    instead of giving up on it. Once the Gaussian's mass left is below ``ε`` the uniform
    term dominates and the planner falls back to covering the nearest unsensed cells.
 2. **Task allocation.** Vehicle ``v``'s value of target ``i`` is the best discounted
-   probability it can reach, ``b_iv = max_x p_i(x) ρ^{T(v, x)}``, with ``T`` the exact number
-   of steps from the vehicle's cell and heading to ``x`` under the turn limit (seed 001 eq. 1,
-   :func:`cost_to_go`). Targets are allocated by the Hungarian method on slots: slot
-   ``(i, k)`` is the ``k``-th vehicle on target ``i`` with cost ``-log b_iv + k K``, so every
-   target gets a vehicle before any gets a second; with more vehicles than targets the
-   spare ones go where the discounted value left is highest.
+   probability it can reach, ``b_iv = max_x p_i(x) (1 + T(v, x))^-β``, with ``T`` the exact
+   number of steps from the vehicle's cell and heading to ``x`` under the turn limit (seed 001
+   eq. 1, :func:`cost_to_go`). A power law, not ``ρ^T``: steep between neighbours, it does
+   not write a far peak off, where ``ρ^T`` lets the uniform part of a few cells nearby
+   outweigh a peak some 40 steps away (sooner on larger grids). Targets are allocated by the
+   Hungarian method on slots: slot ``(i, k)`` is the ``k``-th vehicle on target ``i`` with
+   cost ``-log b_iv + k K``, so every target gets a vehicle before any gets a second; with
+   more vehicles than targets the spare ones go where the discounted value left is highest.
 3. **Receding-horizon path.** Each vehicle, in id order, takes its target's
    ``q_v = p_{a(v)} + η Σ_{j ≠ a(v)} p_j`` with the cells planned by the vehicles before it
-   removed, and its goal ``x* = argmax_x q_v(x) ρ^{T(v, x)}``. It scores every admissible
+   removed, and its goal ``x* = argmax_x q_v(x) (1 + T(v, x))^-β``. It scores every admissible
    ``H``-step path (turns within ±135°, on the grid; 7^H of them, straight first on ties) by
    the sharpened probability it senses and its progress::
 
-       score = Σ_t γ^t (q_v(c_t) / q_v(x*))^κ [c_t new]  +  μ (T(v, x*) - T(c_H, x*))
+       score = Σ_t γ^t (q_v(c_t) / q_v(x*))^κ (1 + λ h(c_t)) [c_t new]  +  μ (T(v, x*) - T(c_H, x*))
 
    ``κ`` makes the path take the cells nearest the goal's value first (a spiral outward from
    a peak rather than a walk through its flanks); ``T`` is exact on the grid near its edges,
    where the best way to a goal may need room the grid lacks, so that following the progress
-   term never circles; a path through ``x*`` has made all its progress. The vehicle flies
+   term never circles; a path through ``x*`` has made all its progress. ``h(c)`` is the share
+   of ``c``'s 8 neighbours sensed or off the grid: a cell passed by now is a hole to come back
+   for later, so among equals the path takes it first (covering, it follows the edge of what
+   is sensed). The vehicle flies
    the first step and plans again at the next.
 
 The planner keeps no state between steps: every vehicle computing on the same belief
@@ -66,11 +72,12 @@ class HorizonConfig:
 
     horizon: int = field(default=4, metadata={"doc": "H, steps of each scored path (1–6; 7^H paths per vehicle)"})
     epsilon: float = field(default=1e-5, metadata={"doc": "ε, weight of the uniform density: how wrong a prior may be"})
-    goal_discount: float = field(default=0.7, metadata={"doc": "ρ, per step of travel to a goal, in b_iv and x*"})
+    travel_power: float = field(default=3.0, metadata={"doc": "β: a goal T steps away counts (1 + T)^-β (b_iv, x*)"})
     step_discount: float = field(default=0.9, metadata={"doc": "γ, per step within a scored path"})
     others_weight: float = field(default=0.1, metadata={"doc": "η, weight of the other targets' posteriors in q"})
     progress_weight: float = field(default=0.5, metadata={"doc": "μ, weight of progress toward the goal, per step"})
     sharpness: float = field(default=12.0, metadata={"doc": "κ: the scores prefer cells near the goal's value"})
+    edge_bonus: float = field(default=0.5, metadata={"doc": "λ: cells hemmed in by sensed ones and edges weigh more"})
 
     def check(self) -> None:
         problems = []
@@ -78,11 +85,11 @@ class HorizonConfig:
             problems.append(f"horizon must be an integer in 1..6, got {self.horizon!r}")
         if not 0.0 < self.epsilon < 1.0:
             problems.append(f"epsilon must be in (0, 1), got {self.epsilon!r}")
-        for name in ("goal_discount", "step_discount"):
-            value = getattr(self, name)
-            if not 0.0 < value <= 1.0:
-                problems.append(f"{name} must be in (0, 1], got {value!r}")
-        for name in ("others_weight", "progress_weight", "sharpness"):
+        if not 0.0 < self.step_discount <= 1.0:
+            problems.append(f"step_discount must be in (0, 1], got {self.step_discount!r}")
+        if not 0.0 < self.travel_power <= 20.0:
+            problems.append(f"travel_power must be in (0, 20], got {self.travel_power!r}")
+        for name in ("others_weight", "progress_weight", "sharpness", "edge_bonus"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 problems.append(f"{name} must be a finite number >= 0, got {value!r}")
@@ -164,19 +171,19 @@ def cost_to_go(radius: int) -> NDArray[np.int64]:
 
 
 class _DiscountTable:
-    """``ρ^{T(v, x)}`` for every goal cell ``x``: ``T`` the fewest steps from the vehicle's
+    """``(1 + T(v, x))^-β`` for every goal cell ``x``: ``T`` the fewest steps from the vehicle's
     state (cell and heading, :func:`cost_to_go`) when the whole grid fits in its radius, the
     Chebyshev distance otherwise. One table per heading, so a vehicle's grid is a view.
 
     Heading-aware travel times make the goal stick: flying toward the chosen goal lowers its
     time by one per step and no other cell's by more, so the goal stays the best one."""
 
-    def __init__(self, width: int, height: int, rho: float) -> None:
+    def __init__(self, width: int, height: int, power: float) -> None:
         self.width, self.height = width, height
         radius = max(width, height) - 1
         if radius <= COST_TO_GO_RADIUS:
             cost = cost_to_go(radius)
-            # table[h, W-1+dx, H-1+dy] = ρ^C[h, R-dx, R-dy]: the vehicle is at offset -d from x.
+            # steps[h, W-1+dx, H-1+dy] = C[h, R-dx, R-dy]: the vehicle is at offset -d from x.
             steps = cost[:, radius - (width - 1) : radius + width, radius - (height - 1) : radius + height][
                 :, ::-1, ::-1
             ]
@@ -184,7 +191,7 @@ class _DiscountTable:
             dx = np.abs(np.arange(-(width - 1), width))[:, None]
             dy = np.abs(np.arange(-(height - 1), height))[None, :]
             steps = np.maximum(dx, dy)[None, :, :]
-        self.table: NDArray[np.float64] = rho ** steps.astype(np.float64)
+        self.table: NDArray[np.float64] = (1.0 + steps.astype(np.float64)) ** -power
 
     def from_state(self, cell: Cell, heading: int) -> FloatGrid:
         x0, y0 = self.width - 1 - cell[0], self.height - 1 - cell[1]
@@ -202,7 +209,7 @@ def target_posteriors(belief: SearchBelief, epsilon: float) -> tuple[list[int], 
     totals = g.sum(axis=(1, 2), keepdims=True)
     totals[totals <= 0.0] = 1.0
     w = (1.0 - epsilon) * g / totals + epsilon / (belief.width * belief.height)
-    w[:, belief.cleared] = 0.0
+    w[:, belief.visited] = 0.0  # sensed: empty, or a target found there (its peak is gone)
     z = w.sum(axis=(1, 2), keepdims=True)
     z[z <= 0.0] = 1.0
     return remaining, w / z
@@ -220,27 +227,29 @@ class HorizonPlanner(Planner):
         public: PublicInfo,
         horizon: int = HorizonConfig.horizon,
         epsilon: float = HorizonConfig.epsilon,
-        goal_discount: float = HorizonConfig.goal_discount,
+        travel_power: float = HorizonConfig.travel_power,
         step_discount: float = HorizonConfig.step_discount,
         others_weight: float = HorizonConfig.others_weight,
         progress_weight: float = HorizonConfig.progress_weight,
         sharpness: float = HorizonConfig.sharpness,
+        edge_bonus: float = HorizonConfig.edge_bonus,
     ) -> None:
         super().__init__(public)
         try:
             self.config = HorizonConfig(
                 int(horizon) if float(horizon).is_integer() else horizon,
                 float(epsilon),
-                float(goal_discount),
+                float(travel_power),
                 float(step_discount),
                 float(others_weight),
                 float(progress_weight),
                 float(sharpness),
+                float(edge_bonus),
             )
         except (TypeError, ValueError) as exc:
             raise PlannerOptionError(f"horizon planner options must be numbers: {exc}") from None
         self.config.check()
-        self._discount = _DiscountTable(public.width, public.height, self.config.goal_discount)
+        self._discount = _DiscountTable(public.width, public.height, self.config.travel_power)
         self._exact: dict[tuple[Cell, int], NDArray[np.float64]] = {}
         self._reverse: Any = None
         self._radius = min(max(public.width, public.height) - 1, COST_TO_GO_RADIUS)
@@ -270,6 +279,7 @@ class HorizonPlanner(Planner):
             best[a] = (post * disc).reshape(n, -1).max(axis=1)
         assigned = _allocate(best)
         taken = np.zeros((width, height), dtype=bool)
+        hemmed = 1.0 + cfg.edge_bonus * _hemmed_in(view.belief.visited)
         plans = []
         for a, vehicle in enumerate(vehicles):
             i = assigned[a]
@@ -277,7 +287,7 @@ class HorizonPlanner(Planner):
             q[taken] = 0.0
             flat = int(np.argmax(q * self._discount.from_state(vehicle.cell, vehicle.heading)))
             goal = divmod(flat, height)
-            plan = self._look_ahead(vehicle, q, goal, peaks[i], width, height)
+            plan = self._look_ahead(vehicle, q, goal, peaks[i], width, height, hemmed)
             plans.append(plan)
             for c in plan.trajectory[: cfg.horizon]:
                 taken[c] = True
@@ -286,7 +296,7 @@ class HorizonPlanner(Planner):
         return plans
 
     def _look_ahead(
-        self, vehicle: VehicleState, q: FloatGrid, goal: Cell, target: int, width: int, height: int
+        self, vehicle: VehicleState, q: FloatGrid, goal: Cell, target: int, width: int, height: int, hemmed: FloatGrid
     ) -> Plan:
         cfg = self.config
         offsets, headings, new = _paths(vehicle.heading, cfg.horizon)
@@ -298,7 +308,7 @@ class HorizonPlanner(Planner):
         ref = float(q[goal])
         with np.errstate(divide="ignore"):
             rel = np.log(q[xs, ys]) - math.log(ref) if ref > 0.0 else np.full(xs.shape, -np.inf)
-        sensed = np.exp(np.minimum(cfg.sharpness * rel, 50.0))
+        sensed = np.exp(np.minimum(cfg.sharpness * rel, 50.0)) * hemmed[xs, ys]
         gains = (sensed * fresh) @ self._step_weights
         start_d = self._to_goal(
             np.array([vehicle.cell[0]]), np.array([vehicle.cell[1]]), np.array([vehicle.heading]), goal
@@ -364,6 +374,19 @@ class HorizonPlanner(Planner):
                 self._exact.pop(next(iter(self._exact)))
             self._exact[key] = steps
         return steps
+
+
+def _hemmed_in(visited: NDArray[np.bool_]) -> FloatGrid:
+    """Share of each cell's 8 neighbours that are sensed or off the grid, shape (W, H): a cell
+    passed by now is one to come back for later."""
+    padded = np.pad(visited, 1, constant_values=True)
+    width, height = visited.shape
+    count = np.zeros(visited.shape)
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            if dx or dy:
+                count += padded[1 + dx : 1 + dx + width, 1 + dy : 1 + dy + height]
+    return count / 8.0
 
 
 def _allocate(best: NDArray[np.float64]) -> list[int]:
