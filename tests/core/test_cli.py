@@ -51,6 +51,14 @@ def test_run_default_writes_results_and_plot(tmp_path):
         (["montecarlo", "--planners", "es,zz"], "--planners: unknown zz"),
         (["montecarlo", "--algorithms", "es,zz"], "--planners: unknown zz"),  # the issue tracker's spelling
         (["montecarlo", "--configs", "0"], "--configs: must be at least 1"),
+        (
+            ["montecarlo", "--planners", "ppp,horizon", "--option", "mppp.assignment=fixed"],
+            "--option mppp.assignment=fixed: 'mppp' is not one of this study's planners (ppp, horizon)",
+        ),
+        (
+            ["montecarlo", "--planners", "ppp,horizon", "--option", "assignment=fixed"],
+            "planner 'horizon': unknown option 'assignment' (valid: horizon, epsilon,",
+        ),
         (["--plugin", "no_such_module_xyz", "planners"], "--plugin no_such_module_xyz: cannot import it"),
     ],
 )
@@ -59,6 +67,15 @@ def test_user_mistakes_exit_2_with_a_message(args, message, capsys, tmp_path):
     err = capsys.readouterr().err
     assert message in err
     assert "Traceback" not in err
+
+
+def test_montecarlo_options_can_go_to_one_planner(tmp_path):
+    """PLANNER.KEY=VALUE reaches that planner only; KEY=VALUE every planner but ES."""
+    args = ["montecarlo", "--configs", "1", "--levels", "0.5", "--planners", "es,ppp,horizon", "--quiet"]
+    opts = ["--option", "ppp.assignment=fixed", "--option", "horizon.horizon=2", "--no-plots"]
+    assert main([*args, *opts, "--out", str(tmp_path)]) == 0
+    meta = json.loads((tmp_path / "summary.json").read_text())["meta"]
+    assert meta["planner_options"] == {"ppp": {"assignment": "fixed"}, "horizon": {"horizon": 2}}
 
 
 def test_help_explains_every_montecarlo_option():

@@ -214,3 +214,25 @@ def test_horizon_plans_on_each_uavs_own_view_under_lossy_links(policy):
     assert result.messages["totals"]["dropped_loss"] > 0  # the views did differ
     mppp = run_mission(s, "mppp", teammates=dc_replace(TeammateModel(), policy=policy))
     assert result.steps < mppp.steps
+
+
+def test_a_vehicle_leaves_the_cell_where_it_found_its_target():
+    """The found target's cell is sensed like any other: it used to keep a small posterior
+    (its uniform part) and hold the vehicle that found it there, circling, while the other
+    target waited 80 cells away."""
+    doc = {
+        "name": "strip",
+        "grid": {"width": 100, "height": 10},
+        "vehicles": [{"start": [1, 1], "heading": 0}, {"start": [100, 10], "heading": 180}],
+        "prior": {
+            "peaks": [{"centre": [50, 5], "height": 1, "width": 3}, {"centre": [90, 2], "height": 2, "width": 3}]
+        },
+        "targets": [{"cell": [60, 8], "priority": 1}, {"cell": [95, 9], "priority": 1}],
+    }
+    s = parse_scenario(doc, "<test>")
+    rec = []
+    result = run_mission(s, "horizon", with_bounds=False, mode="shared", record_plans=rec)
+    assert result.all_found and result.steps < s.public.k_max // 2
+    found_at = next(t["found_step"] for t in result.targets if t["found_step"] < result.steps)
+    later = [p.start.cell for plans in rec[found_at + 1 :] for p in plans if p.vehicle_id == 1]
+    assert len(set(later)) > 0.8 * len(later)  # it moved on: hardly a cell twice

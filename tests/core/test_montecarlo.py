@@ -94,3 +94,36 @@ def test_every_planner_a_plot_draws_gets_its_own_colour_and_marker():
     assert len(set(styles)) == len(names)
     assert len({colour for colour, _ in styles}) == len(names)
     assert _style("greedy", names) == _style("greedy", ["greedy", "mppp"])  # first of the others
+
+
+def test_the_committed_study_says_what_the_docs_say_it_says():
+    """Each comparative sentence of docs/seed001.md and the README's planner section, checked
+    on the committed 200-configuration study (tests/bench/results/montecarlo/summary.json)."""
+    import json
+    from pathlib import Path
+
+    doc = json.loads(
+        (Path(__file__).resolve().parents[1] / "bench" / "results" / "montecarlo" / "summary.json").read_text()
+    )
+    rows = {(r["planner"], r["level"]): r for r in doc["summary"]}
+    pair = {(c["a"], c["b"], c["level"]): c for c in doc["meta"]["paired"]}
+    levels = doc["meta"]["levels"]
+    assert doc["meta"]["n_configs"] == 200 and doc["meta"]["planners"] == ["es", "ppp", "mppp", "horizon"]
+
+    def faster(a, b, level, p=0.001):  # a needs fewer steps than b, significantly
+        c = pair.get((b, a, level))
+        diff = c["mean_step_difference"] if c else -pair[(a, b, level)]["mean_step_difference"]
+        chance = c["wilcoxon_p"] if c else pair[(a, b, level)]["wilcoxon_p"]
+        return diff > 0 and chance < p
+
+    for level in (0.5, 1.0):  # PPP and MPPP find every target and beat ES; MPPP beats PPP
+        assert rows[("ppp", level)]["detection_probability"] == rows[("mppp", level)]["detection_probability"] == 1
+        assert faster("ppp", "es", level) and faster("mppp", "es", level) and faster("mppp", "ppp", level)
+    for name in ("ppp", "mppp"):  # their detection falls as the error grows
+        detection = [rows[(name, u)]["detection_probability"] for u in levels]
+        assert detection == sorted(detection, reverse=True) and detection[-1] < 0.5
+    for level in (2.0, 2.5, 3.0):  # from 2v on, exhaustive search beats both
+        assert faster("es", "ppp", level) and faster("es", "mppp", level)
+    for level in levels:  # horizon finds every target and beats all three, everywhere
+        assert rows[("horizon", level)]["detection_probability"] == 1
+        assert all(faster("horizon", other, level) for other in ("es", "ppp", "mppp"))

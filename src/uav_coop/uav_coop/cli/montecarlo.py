@@ -67,6 +67,26 @@ def comms_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def planner_option_map(texts: list[str], planners: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    """``--option`` values per planner: ``KEY=VALUE`` goes to every planner of the study but
+    ES (which takes none), ``PLANNER.KEY=VALUE`` to that planner only."""
+    out: dict[str, dict[str, Any]] = {}
+    for text in texts:
+        key, value = parse_option(text)
+        prefix, dot, name = key.partition(".")
+        if dot:
+            if prefix.lower() not in planners:
+                raise UsageError(
+                    f"--option {text}: {prefix!r} is not one of this study's planners ({', '.join(planners)})"
+                )
+            out.setdefault(prefix.lower(), {})[name] = value
+        else:
+            for a in planners:
+                if a != "es":
+                    out.setdefault(a, {})[key] = value
+    return out
+
+
 def command(args: argparse.Namespace) -> int:
     from uav_coop.studies import montecarlo as mc
 
@@ -80,8 +100,7 @@ def command(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if args.configs < 1:
         raise UsageError(f"--configs: must be at least 1, got {args.configs}")
-    options: dict[str, Any] = dict(parse_option(o) for o in args.option)
-    per_planner = {a: options for a in planners if a != "es"} if options else {}
+    per_planner = planner_option_map(args.option, planners)
     for a in planners:
         create_planner(a, base.public, **per_planner.get(a, {}))
     config = mc.MonteCarloConfig(
@@ -157,7 +176,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="option for every non-ES planner, e.g. assignment=fixed; repeatable",
+        help="option for every non-ES planner, e.g. assignment=fixed, or for one planner, "
+        "e.g. horizon.sharpness=8; repeatable",
     )
     mcp.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default: %(default)s)")
     mcp.add_argument(
