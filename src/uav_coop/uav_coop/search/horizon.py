@@ -39,8 +39,7 @@ map), to find every target quickly whatever the prior's quality. Three parts:
    term never circles; a path through ``x*`` has made all its progress. ``h(c)`` is the share
    of ``c``'s 8 neighbours sensed or off the grid: a cell passed by now is a hole to come back
    for later, so among equals the path takes it first (covering, it follows the edge of what
-   is sensed). The vehicle flies
-   the first step and plans again at the next.
+   is sensed). The vehicle flies the first step and plans again at the next.
 
 The planner keeps no state between steps: every vehicle computing on the same belief
 computes the same team plan, and one vehicle's plan needs only the vehicles before it.
@@ -176,7 +175,8 @@ class _DiscountTable:
     Chebyshev distance otherwise. One table per heading, so a vehicle's grid is a view.
 
     Heading-aware travel times make the goal stick: flying toward the chosen goal lowers its
-    time by one per step and no other cell's by more, so the goal stays the best one."""
+    time by one per step and no other cell's by more, so no farther cell can overtake it
+    (``(1 + 1/T)^β`` falls with ``T``); a nearer one can, and the vehicle then takes that."""
 
     def __init__(self, width: int, height: int, power: float) -> None:
         self.width, self.height = width, height

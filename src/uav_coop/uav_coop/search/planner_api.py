@@ -43,7 +43,8 @@ class Plan:
     world saturates it, eq. 1); ``trajectory`` is the planned cells after the current one
     (the quantised straight path from ``start`` to ``goal``, computed when first asked for);
     ``behaviour`` names the merit function used: ``C`` (converge on Mp), ``Cj`` (converge on
-    the expanded prior Mp^j), ``DS`` (D), ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep).
+    the expanded prior Mp^j), ``DS`` (D), ``DSj`` (expanded D^j), ``ES`` (exhaustive sweep),
+    ``RH`` (the ``horizon`` planner's receding-horizon path).
     """
 
     vehicle_id: int
