@@ -236,3 +236,16 @@ def test_a_vehicle_leaves_the_cell_where_it_found_its_target():
     found_at = next(t["found_step"] for t in result.targets if t["found_step"] < result.steps)
     later = [p.start.cell for plans in rec[found_at + 1 :] for p in plans if p.vehicle_id == 1]
     assert len(set(later)) > 0.8 * len(later)  # it moved on: hardly a cell twice
+
+
+def test_cells_a_teammate_is_only_predicted_to_cover_keep_their_probability():
+    """OLFO's planning copy marks a stale teammate's predicted cells visited, not sensed: the
+    target may still be there, so the posterior keeps them; sensing them empties them."""
+    s = load_scenario("default")
+    belief = SearchBelief(s.public.peaks, 50, 50)
+    belief.assume_visited([(39, 39), (39, 40)])
+    _, post = target_posteriors(belief, 1e-5)
+    assert post[0][39, 39] > 0 and post[0][39, 40] > 0
+    belief.sense((39, 39), None)
+    _, post = target_posteriors(belief, 1e-5)
+    assert post[0][39, 39] == 0 and post[0][39, 40] > 0

@@ -209,7 +209,9 @@ def target_posteriors(belief: SearchBelief, epsilon: float) -> tuple[list[int], 
     totals = g.sum(axis=(1, 2), keepdims=True)
     totals[totals <= 0.0] = 1.0
     w = (1.0 - epsilon) * g / totals + epsilon / (belief.width * belief.height)
-    w[:, belief.visited] = 0.0  # sensed: empty, or a target found there (its peak is gone)
+    # Sensed: empty, or a target was found there (its peak is gone). Not ``visited``: an OLFO
+    # planning copy marks a stale teammate's predicted cells visited, unsensed.
+    w[:, belief.sensed] = 0.0
     z = w.sum(axis=(1, 2), keepdims=True)
     z[z <= 0.0] = 1.0
     return remaining, w / z
@@ -279,7 +281,7 @@ class HorizonPlanner(Planner):
             best[a] = (post * disc).reshape(n, -1).max(axis=1)
         assigned = _allocate(best)
         taken = np.zeros((width, height), dtype=bool)
-        hemmed = 1.0 + cfg.edge_bonus * _hemmed_in(view.belief.visited)
+        hemmed = 1.0 + cfg.edge_bonus * _hemmed_in(view.belief.sensed)
         plans = []
         for a, vehicle in enumerate(vehicles):
             i = assigned[a]
@@ -376,12 +378,12 @@ class HorizonPlanner(Planner):
         return steps
 
 
-def _hemmed_in(visited: NDArray[np.bool_]) -> FloatGrid:
+def _hemmed_in(sensed: NDArray[np.bool_]) -> FloatGrid:
     """Share of each cell's 8 neighbours that are sensed or off the grid, shape (W, H): a cell
     passed by now is one to come back for later."""
-    padded = np.pad(visited, 1, constant_values=True)
-    width, height = visited.shape
-    count = np.zeros(visited.shape)
+    padded = np.pad(sensed, 1, constant_values=True)
+    width, height = sensed.shape
+    count = np.zeros(sensed.shape)
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             if dx or dy:

@@ -115,6 +115,8 @@ class SearchBelief:
         )
         self.cleared: BoolGrid = np.zeros((width, height), dtype=bool)
         self.visited: BoolGrid = np.zeros((width, height), dtype=bool)
+        #: Cells actually sensed (``visited`` also holds the cells :meth:`assume_visited` adds).
+        self.sensed: BoolGrid = np.zeros((width, height), dtype=bool)
         self.found: NDArray[np.bool_] = np.zeros(len(self.peaks), dtype=bool)
         self._mp: FloatGrid | None = None
         self._distance: FloatGrid | None = None
@@ -128,6 +130,7 @@ class SearchBelief:
         other.components = self.components  # read-only after construction
         other.cleared = self.cleared.copy()
         other.visited = self.visited.copy()
+        other.sensed = self.sensed.copy()
         other.found = self.found.copy()
         other._mp = None if self._mp is None else self._mp.copy()
         other._distance = None if self._distance is None else self._distance.copy()
@@ -145,6 +148,7 @@ class SearchBelief:
         kept by eq. 5 and then the whole peak is removed).
         """
         x, y = cell
+        self.sensed[x, y] = True
         if not self.visited[x, y]:
             self.visited[x, y] = True
             self._pending_sites.append(cell)
