@@ -51,7 +51,7 @@ BAD_OPTIONS = [
     ["montecarlo", "--ranges", "nan"],
     ["montecarlo", "--losses", "1.5", "--ranges", "5"],
     ["montecarlo", "--burst", "inf", "--ranges", "5"],
-    ["montecarlo", "--algorithms", "ppp"],
+    ["montecarlo", "--algorithms", "ppp,nope"],  # the alias of --planners
     ["report", "/no/such/results.json"],
     ["--plugin", "no_such_module_anywhere", "planners"],
 ]
