@@ -9,6 +9,7 @@
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
 #                          [--record BAG] [--record-dry-run] [--foxglove PORT]
+#                          [--uavs-per-process K]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -23,14 +24,16 @@
 # with --record-dry-run it takes every message but writes none (what taking them costs).
 # --foxglove PORT: serve the mission live over the Foxglove WebSocket protocol on
 # ws://localhost:PORT (with --pace to watch it; docs/ros.md, Record and watch).
+# --uavs-per-process K: the UAV nodes K to a process, on one executor (start_uavs.sh); the
+# mission and its results.json are the same in every layout. Default 1: a process per UAV.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record="" foxglove="" record_dry=no
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove="" record_dry=no per_process=1
+usage() { sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -47,6 +50,7 @@ while [ $# -gt 0 ]; do
     --record-dry-run) record_dry=yes; shift ;;
     --foxglove) foxglove="$(value_of $me "$1" "$@")"; need_port $me "$1" "$foxglove"; shift 2 ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
+    --uavs-per-process) per_process="$(value_of $me "$1" "$@")"; need_count $me "$1" "$per_process"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
@@ -169,9 +173,16 @@ fi
 setsid "$WS/start_world.sh" "${world_args[@]}" > "$run_dir/logs/world.log" 2>&1 &
 world_pid=$!
 pids+=("$world_pid")
-for ((i = 0; i < n; i++)); do
-  setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$run_dir/logs/uav$i.log" 2>&1 &
+processes=0
+for ((i = 0; i < n; i += per_process)); do
+  last=$(( i + per_process - 1 < n - 1 ? i + per_process - 1 : n - 1 ))
+  if [ "$last" -eq "$i" ]; then
+    setsid "$WS/start_uav.sh" "$i" "${uav_args[@]}" > "$run_dir/logs/uav$i.log" 2>&1 &
+  else  # UAVs i..last in one process, one executor
+    setsid "$WS/start_uavs.sh" "$i-$last" "${uav_args[@]}" > "$run_dir/logs/uav$i-$last.log" 2>&1 &
+  fi
   pids+=("$!")
+  processes=$((processes + 1))
 done
 station=""
 if [ "$ground" = yes ]; then
@@ -180,7 +191,8 @@ if [ "$ground" = yes ]; then
   pids+=("$!")
   station=" + ground node"
 fi
-echo "run_mission.sh: domain $ROS_DOMAIN_ID, team /$team, world + $n UAV processes$station; logs in $out/logs" \
+plural=processes; [ "$processes" -eq 1 ] && plural=process
+echo "run_mission.sh: domain $ROS_DOMAIN_ID, team /$team, world + $n UAVs in $processes $plural$station; logs in $out/logs" \
   "(in $run_dir/logs while it runs)" >&2
 echo "  inspect: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE ros2_ws/ros2.sh topic list" >&2
 

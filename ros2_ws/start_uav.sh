@@ -6,58 +6,11 @@
 # The scenario must be the world's (the UAV reads only its public part).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-# shellcheck source=tools/args.sh
-source "$WS/tools/args.sh"
 me=start_uav.sh
 if [ $# -lt 1 ] || [ "$1" = -h ] || [ "$1" = --help ]; then
   sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; [ $# -ge 1 ] && exit 0 || exit 2
 fi
 id="$1"; shift
 case "$id" in ''|*[!0-9]*) echo "$me: ID must be a UAV index (0, 1, ...), got '$id'" >&2; exit 2 ;; esac
-scenario=default params=() options=()
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
-    --planner) v="$(value_of $me "$1" "$@")"; params+=(-p "planner:=$v"); shift 2 ;;
-    --option) v="$(value_of $me "$1" "$@")"
-              case "$v" in ?*=*) ;; *) echo "$me: --option expects KEY=VALUE, got '$v'" >&2; exit 2 ;; esac
-              options+=("$v"); shift 2 ;;
-    --publish-every) v="$(value_of $me "$1" "$@")"; need_count $me "$1" "$v"
-                     params+=(-p "publish_every:=$v"); shift 2 ;;
-    --teammates) v="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$v" naive olfo
-                 params+=(-p "teammates:=$v"); shift 2 ;;
-    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
-    --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
-    --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
-            params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too
-    --sim-time) params+=(-p "use_sim_time:=true"); shift ;;
-    --recorded) params+=(-p "recorded:=true"); shift ;;  # wait for the recorder (run_mission.sh --record)
-    --) shift; break ;;
-    *) echo "start_uav.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
-  esac
-done
-"$WS/setup.sh" --quiet
-# shellcheck disable=SC1091
-source "$WS/env.sh"
-uavcoop check "$scenario" >/dev/null || exit 2
-n="$(uavcoop check "$scenario" --vehicles)"
-if [ "$((10#$id))" -ge "$n" ]; then
-  echo "$me: ID $id is not a UAV of scenario $scenario (it has $n: 0..$((n - 1)))" >&2; exit 2
-fi
-if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi
-if [ ${#options[@]} -gt 0 ]; then
-  json="$(python -c 'import json, sys
-out = {}
-for kv in sys.argv[1:]:
-    k, sep, v = kv.partition("=")
-    if not sep or not k:
-        sys.exit(f"start_uav.sh: --option expects KEY=VALUE, got {kv!r}")
-    try:
-        out[k] = json.loads(v)
-    except ValueError:
-        out[k] = v
-print(json.dumps(out))' "${options[@]}")"
-  params+=(-p "planner_options:='$json'")  # a YAML string, not a YAML mapping
-fi
-exec "$WS/install/lib/uav_agent/agent_node" --ros-args -r "__node:=uav$id" -p "uav_id:=$id" \
-  -p "scenario:=$scenario" ${params[@]+"${params[@]}"} "$@"
+# The options and the start are start_uavs.sh's (one ID: one process, one node uav<ID>).
+START_UAVS_AS=$me exec "$WS/start_uavs.sh" "$id" "$@"

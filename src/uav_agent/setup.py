@@ -17,5 +17,10 @@ setup(
     maintainer_email="uav-coop@example.org",
     description="The uav_coop UAV node: one process per UAV, its own belief, planner and radio.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["agent_node = uav_agent.agent_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "agent_node = uav_agent.agent_node:main",
+            "agents_node = uav_agent.agent_node:main_many",  # several UAV nodes in one process
+        ]
+    },
 )

@@ -91,6 +91,30 @@ def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scena
         assert doc["transit"]["popup"]["replanned_step"] == doc["transit"]["popup"]["detected_step"]
 
 
+@pytest.mark.parametrize(
+    "scenario, per_process",
+    [("ingress", 2), ("lossy", 4), ("default", 3)],
+    ids=["ingress-2-per-process", "lossy-all-in-one", "default-3-and-1"],
+)
+def test_packed_uav_processes_write_the_same_results_json(tmp_path, scenario, per_process):
+    """--uavs-per-process K: K UAV nodes to a process on one executor (start_uavs.sh), the
+    last process taking what is left; the mission is the same as with a process per UAV."""
+    proc = run_mission_sh(
+        "--scenario", scenario, "--uavs-per-process", str(per_process), "--out", str(tmp_path / "ros")
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    n = 4
+    expected = [
+        f"uav{i}-{min(i + per_process, n) - 1}.log" if per_process > 1 and i + 1 < n else f"uav{i}.log"
+        for i in range(0, n, per_process)
+    ]
+    assert sorted(p.name for p in (tmp_path / "ros" / "logs").glob("uav*.log")) == sorted(expected)
+    processes = len(expected)
+    assert f"world + {n} UAVs in {processes} process" in proc.stderr
+    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
+    assert_same_mission(doc, in_process(tmp_path, scenario))
+
+
 def test_two_teams_on_one_domain_each_fly_their_solo_mission(tmp_path, domain):
     """Two missions forced onto one domain (--domain), each in its team's namespace (--team):
     each results.json equals its own in-process run, whole, so neither team heard the other

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -53,6 +54,7 @@ from uav_coop_ros.node_tools import (
     qos_profile,
     refuse_renamed,
     run_node,
+    run_nodes,
     sim_time,
 )
 from uav_coop_ros.refusals import Refusals
@@ -451,6 +453,49 @@ def main(args: list[str] | None = None) -> int:
     return run_node(
         "uav_agent",
         AgentNode,
+        lambda node: node.finished,
+        (ScenarioError, PlannerOptionError, ValueError, KeyError),
+        args,
+        0.5,
+    )
+
+
+def parse_uav_ids(text: str) -> list[int]:
+    """``0-7``, ``0,2,5`` or ``0-3,8``: UAV indices, ascending, each once. Raises
+    ``ValueError`` naming what is wrong."""
+    ids: set[int] = set()
+    for part in (p.strip() for p in text.split(",")):
+        low, dash, high = part.partition("-")
+        if not low.isdigit() or (dash and not high.isdigit()):
+            raise ValueError(f"UAV ids must look like 0, 0-7 or 0,2,5; got {text!r}")
+        first, last = int(low), int(high) if dash else int(low)
+        if last < first:
+            raise ValueError(f"UAV ids: the range {part!r} runs backwards")
+        ids.update(range(first, last + 1))
+    return sorted(ids)
+
+
+def main_many(args: list[str] | None = None) -> int:
+    """Several UAV nodes (``uav<ID>``) in one process, on one executor:
+    ``agents_node --uav-ids IDS --ros-args ...``; every other parameter is shared."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = remove_ros_args(args if args is not None else sys.argv)[1:]
+    if len(argv) != 2 or argv[0] != "--uav-ids":
+        print(f"agents_node: expected --uav-ids IDS before --ros-args, got {argv}", file=sys.stderr)
+        return 2
+    try:
+        ids = parse_uav_ids(argv[1])
+    except ValueError as exc:
+        print(f"agents_node: {exc}", file=sys.stderr)
+        return 2
+
+    def make(uav_id: int) -> Callable[[], AgentNode]:
+        return lambda: AgentNode(f"uav{uav_id}", parameter_overrides=[Parameter("uav_id", value=uav_id)])
+
+    return run_nodes(
+        "uav_agent",
+        [make(i) for i in ids],
         lambda node: node.finished,
         (ScenarioError, PlannerOptionError, ValueError, KeyError),
         args,

@@ -160,26 +160,43 @@ def run_node(
     spin_timeout_s: float = 0.1,
     on_stop: Callable[[N], None] | None = None,
 ) -> int:
-    """The Jazzy ``main()`` of a node: init, build it, spin it on rclpy's EventsExecutor (C++,
-    no wait-set rebuild per callback: it doubles the lock-step rate of the Python
-    SingleThreadedExecutor) until ``finished(node)``, then destroy it and shut down.
+    """The Jazzy ``main()`` of a node: :func:`run_nodes` with one."""
+    return run_nodes(name, [make], finished, user_errors, args, spin_timeout_s, on_stop)
+
+
+def run_nodes(
+    name: str,
+    makes: Sequence[Callable[[], N]],
+    finished: Callable[[N], bool],
+    user_errors: tuple[type[BaseException], ...] = (ValueError,),
+    args: list[str] | None = None,
+    spin_timeout_s: float = 0.1,
+    on_stop: Callable[[N], None] | None = None,
+) -> int:
+    """The Jazzy ``main()`` of one or several nodes in one process: init, build them, spin
+    them on one rclpy EventsExecutor (C++, no wait-set rebuild per callback: it doubles the
+    lock-step rate of the Python SingleThreadedExecutor) until ``finished`` holds for every
+    one, then destroy them and shut down.
 
     A user's mistake (a parameter of the wrong type or range, or one of ``user_errors``:
     a bad scenario, option or value) exits 2 with one line naming it, never a traceback.
-    ``on_stop(node)`` runs when the node is stopped (SIGINT, SIGTERM, a shutdown) before it
+    ``on_stop(node)`` runs for each node stopped (SIGINT, SIGTERM, a shutdown) before it
     has finished: what it must leave behind, it leaves then."""
     rclpy.init(args=args)
-    node: N | None = None
+    nodes: list[N] = []
     try:
-        node = make()
+        for make in makes:
+            nodes.append(make())
         executor = EventsExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not finished(node):
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and not all(finished(n) for n in nodes):
             executor.spin_once(timeout_sec=spin_timeout_s)
-        if not finished(node) and on_stop is not None:
-            on_stop(node)  # rclpy's signal handler shut the context down between callbacks
-        elif getattr(node, "recorded", False):
-            wait_until_heard(node)
+        for node in nodes:
+            if not finished(node) and on_stop is not None:
+                on_stop(node)  # rclpy's signal handler shut the context down between callbacks
+            elif getattr(node, "recorded", False):
+                wait_until_heard(node)
         return 0
     except ParameterException as exc:  # a parameter of the wrong type or out of its range
         print(f"{name}: bad parameter: {exc}", file=sys.stderr)
@@ -188,11 +205,12 @@ def run_node(
         print(f"{name}: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        if node is not None and on_stop is not None and not finished(node):
-            on_stop(node)
+        for node in nodes:
+            if on_stop is not None and not finished(node):
+                on_stop(node)
         return 0
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
 
