@@ -21,6 +21,7 @@ fi
 IFS=, read -r -a parts <<< "$spec"
 for part in "${parts[@]}"; do
   lo="${part%-*}"; hi="${part#*-}"
+  if [ "${#hi}" -gt 5 ]; then echo "$me: ID $hi is not a UAV index of any scenario" >&2; exit 2; fi
   if [ "$((10#$hi))" -lt "$((10#$lo))" ]; then echo "$me: the range '$part' runs backwards" >&2; exit 2; fi
   for ((i = 10#$lo; i <= 10#$hi; i++)); do ids+=("$i"); done
 done

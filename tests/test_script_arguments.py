@@ -34,6 +34,7 @@ CASES = [
     ("start_uav.sh", ["0", "--bogus"], "start_uav.sh: unknown option '--bogus'"),
     ("start_uavs.sh", ["0-x"], "start_uavs.sh: IDS must look like 0, 0-7 or 0,2,5, got '0-x'"),
     ("start_uavs.sh", ["3-1"], "the range '3-1' runs backwards"),
+    ("start_uavs.sh", ["0-99999999999"], "ID 99999999999 is not a UAV index of any scenario"),
     ("start_uavs.sh", ["0,2-5"], "ID 4 is not a UAV of scenario default (it has 4: 0..3)"),
     ("start_uavs.sh", ["0-3", "--teammates", "z"], "--teammates must be one of: naive olfo"),
     ("run_mission.sh", ["--uavs-per-process", "0"], "--uavs-per-process must be at least 1"),
