@@ -454,3 +454,19 @@ def test_the_flown_curve_is_published_one_based_facing_ahead():
     for pose, p in zip(msg.poses[:-1], curve[:-1], strict=True):
         yaw = 2 * math.atan2(pose.pose.orientation.z, pose.pose.orientation.w)
         assert math.cos(yaw - p.theta) > 0.9  # faces along the curve
+
+
+def test_uav_id_lists_expand_in_order_and_refuse_what_is_not_one():
+    """agents_node --uav-ids (start_uavs.sh IDS): ranges and lists, each id once."""
+    from uav_agent.agent_node import parse_uav_ids
+
+    assert parse_uav_ids("0-3,8,2") == [0, 1, 2, 3, 8]
+    assert parse_uav_ids("5") == [5]
+    for bad, message in [
+        ("0-x", "must look like"),
+        ("3-1", "runs backwards"),
+        ("", "must look like"),
+        ("0-999999", "not a UAV index"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            parse_uav_ids(bad)

@@ -471,6 +471,8 @@ def parse_uav_ids(text: str) -> list[int]:
         first, last = int(low), int(high) if dash else int(low)
         if last < first:
             raise ValueError(f"UAV ids: the range {part!r} runs backwards")
+        if last >= 100_000:
+            raise ValueError(f"UAV ids: {last} is not a UAV index of any scenario")
         ids.update(range(first, last + 1))
     return sorted(ids)
 
