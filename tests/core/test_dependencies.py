@@ -23,6 +23,8 @@ THIRD_PARTY = {
     "mcap": ("python3-mcap", "mcap"),
     "mcap_ros2": ("python3-mcap-ros2-support", "mcap-ros2-support"),
     "foxglove": ("python3-foxglove-sdk", "foxglove-sdk"),
+    "numba": ("python3-numba", "numba"),
+    "distributed": ("python3-distributed", "distributed"),
 }
 NOT_DEPENDENCIES = {"setuptools"}  # setup.py's own import
 

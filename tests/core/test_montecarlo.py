@@ -29,8 +29,8 @@ def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_pa
     config = mc.MonteCarloConfig(n_configs=2, levels=(0.5, 1.0), seed=11)
     one = mc.run_montecarlo(base, config, workers=1, progress=False)
     two = mc.run_montecarlo(base, config, workers=2, progress=False)
-    strip = [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in one]
-    assert strip == [{k: v for k, v in r.items() if k != "planner_ms_per_vehicle_step"} for r in two]
+    strip = [{k: v for k, v in r.items() if k not in mc.TIMING_COLUMNS} for r in one]
+    assert strip == [{k: v for k, v in r.items() if k not in mc.TIMING_COLUMNS} for r in two]
     assert len(one) == 2 * 2 * 3
     summary = mc.summarise(one, seed=config.seed)
     assert summary == mc.summarise(two, seed=config.seed)  # the bootstrap is seeded too

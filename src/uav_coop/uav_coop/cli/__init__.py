@@ -18,6 +18,7 @@ from uav_coop.cli.common import EXIT_USAGE, UsageError, load_plugins
 from uav_coop.outputs import OutputError
 from uav_coop.scenario import ScenarioError
 from uav_coop.search.planners import PlannerOptionError
+from uav_coop.studies.sweep import SweepError
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args))
     except ScenarioError as exc:
         print(f"uavcoop: {exc}", file=sys.stderr)
-    except (UsageError, PlannerOptionError, KeyError, OutputError) as exc:
+    except (UsageError, PlannerOptionError, KeyError, OutputError, SweepError) as exc:
         message = exc.args[0] if exc.args else str(exc)
         print(f"uavcoop: error: {message}", file=sys.stderr)
     except KeyboardInterrupt:

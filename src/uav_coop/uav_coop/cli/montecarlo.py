@@ -4,9 +4,11 @@ communication sweep."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import asdict
 from typing import Any
 
@@ -14,12 +16,37 @@ from uav_coop.cli.common import UsageError, parse_numbers, parse_option, seed, w
 from uav_coop.outputs import out_lock, prepare_out
 from uav_coop.scenario import load_scenario
 from uav_coop.search.planners import available_planners, create_planner
+from uav_coop.studies import sweep
+
+#: The journal of a sweep in progress in ``--out`` (removed once its outputs are written).
+JOURNAL_NAME = "runs.partial.jsonl"
+COMMS_JOURNAL_NAME = "comms_runs.partial.jsonl"
 
 
 def _workers(args: argparse.Namespace, missions: int) -> int:
     # More processes than cores or missions only costs forks; results never depend on it.
     cores = os.cpu_count() or 1
     return max(1, min(args.workers or cores, cores, missions))
+
+
+@contextlib.contextmanager
+def _executor(args: argparse.Namespace, missions: int) -> Iterator[tuple[int, Any, str]]:
+    """(worker count, Dask client or None, a phrase for the banner) for this sweep."""
+    if not args.scheduler:
+        pool = _workers(args, missions)
+        yield pool, None, f"{pool} local worker process(es)"
+        return
+    if args.workers:
+        raise UsageError("--workers: the cluster decides how many; give --workers or --scheduler, not both")
+    try:
+        client = sweep.connect(args.scheduler)
+    except sweep.SweepError as exc:
+        raise UsageError(str(exc)) from None
+    try:
+        pool = sweep.cluster_workers(client)
+        yield pool, client, f"the Dask cluster at {args.scheduler} ({pool} worker thread(s))"
+    finally:
+        client.close()
 
 
 def comms_sweep(args: argparse.Namespace) -> int:
@@ -43,24 +70,35 @@ def comms_sweep(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     n = config.n_configs * len(config.ranges) * len(config.losses) * len(config.planners) * len(config.policies)
-    pool = _workers(args, n)
     out = prepare_out(args.out)
-    print(
-        f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
-        f"{len(config.losses)} loss levels x {len(config.planners)} planners x {len(config.policies)} policies "
-        f"= {n} missions on {pool} worker(s)",
-        file=sys.stderr,
-    )
-    t0 = time.perf_counter()
-    with out_lock(out):
-        rows = cs.run_comms_study(base, config, workers=pool, progress=not args.quiet)
+    with out_lock(out), _executor(args, n) as (pool, client, where):
+        journal = sweep.Journal(
+            out / COMMS_JOURNAL_NAME, sweep.study_fingerprint(base, config, "comms"), "communication sweep"
+        )
+        journal.load()  # a journal of another study stops the run here, before any work
+        print(
+            f"Communication sweep: {config.n_configs} configurations x {len(config.ranges)} ranges x "
+            f"{len(config.losses)} loss levels x {len(config.planners)} planners x {len(config.policies)} "
+            f"policies = {n} missions on {where}",
+            file=sys.stderr,
+        )
+        t0 = time.perf_counter()
+        try:
+            rows = cs.run_comms_study(
+                base, config, workers=pool, progress=not args.quiet, journal=journal, client=client
+            )
+        except KeyboardInterrupt:
+            print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
+            raise
         meta = {
             "scenario": base.name,
             "workers": pool,
+            "scheduler": args.scheduler,
             "wall_seconds": round(time.perf_counter() - t0, 2),
             "missions": n,
         }
         written = cs.write_outputs(out, rows, config, meta, plots=not args.no_plots)
+        journal.remove()
     print(cs.summary_markdown(cs.summarise(rows), asdict(config)))
     for path in written:
         print(f"wrote {path}")
@@ -113,20 +151,29 @@ def command(args: argparse.Namespace) -> int:
     )
     mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
     missions = args.configs * len(levels) * len(planners)
-    pool = _workers(args, missions)
     out = prepare_out(args.out)
-    print(
-        f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
-        f"= {missions} missions on {pool} worker(s)",
-        file=sys.stderr,
-    )
-    t0 = time.perf_counter()
-    with out_lock(out):
-        rows = mc.run_montecarlo(base, config, workers=pool, progress=not args.quiet)
+    with out_lock(out), _executor(args, missions) as (pool, client, where):
+        journal = sweep.Journal(out / JOURNAL_NAME, sweep.study_fingerprint(base, config, "montecarlo"), "Monte Carlo")
+        journal.load()  # a journal of another study stops the run here, before any work
+        print(
+            f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
+            f"= {missions} missions on {where}",
+            file=sys.stderr,
+        )
+        t0 = time.perf_counter()
+        try:
+            rows = mc.run_montecarlo(
+                base, config, workers=pool, progress=not args.quiet, journal=journal, client=client
+            )
+        except KeyboardInterrupt:
+            print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
+            raise
         wall = time.perf_counter() - t0
         summary = mc.summarise(rows, seed=config.seed)
         meta = mc.config_meta(base, config, pool, wall, missions, rows)
+        meta["scheduler"] = args.scheduler
         written = mc.write_outputs(out, rows, summary, meta, plots=not args.no_plots)
+        journal.remove()
     print(mc.summary_markdown(summary, meta))
     for path in written:
         print(f"wrote {path}")
@@ -151,7 +198,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "processes (seed 001 §4.2). Each configuration draws peak centres at random (at least "
         "--min-separation apart) and one direction per target; at level u each true target is "
         "u peak widths from its centre. Writes runs.csv, summary.json, summary.md and "
-        "Figure-6-style PNGs to --out.",
+        "Figure-6-style PNGs to --out. Every finished mission is journalled in --out/runs.partial.jsonl: "
+        "run the same command again after an interruption and the sweep resumes where it stopped.",
     )
     mcp.add_argument(
         "--scenario",
@@ -191,6 +239,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         type=workers,
         default=None,
         help="worker processes (default: one per core, at most one per mission); results do not depend on it",
+    )
+    mcp.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the missions on the Dask cluster whose scheduler listens at ADDRESS (e.g. tcp://10.0.0.5:8786; "
+        "start one with `dask scheduler` and `dask worker ADDRESS` where uav_coop is installed); "
+        "the rows are the same as a local run's",
     )
     sweep = mcp.add_argument_group(
         "communication sweep",

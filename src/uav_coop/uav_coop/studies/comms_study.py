@@ -19,8 +19,8 @@ import io
 import json
 import math
 import os
+import sys
 from collections.abc import Mapping
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ from uav_coop.model import Scenario
 from uav_coop.outputs import save_figure, strict_json, write_text
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
+from uav_coop.studies.sweep import Journal, TaskKey, run_tasks
 
 DEFAULT_RANGES = (5.0, 10.0, 15.0, 25.0, 50.0, math.inf)
 DEFAULT_LOSSES = (0.0, 0.25, 0.5)
@@ -106,29 +107,36 @@ def run_cell(base: Scenario, config: CommsStudyConfig, index: int, radius: float
     return rows
 
 
-def _run_cell(args: tuple[Scenario, CommsStudyConfig, int, float, float]) -> list[dict[str, Any]]:
-    return run_cell(*args)
-
-
 def run_comms_study(
-    base: Scenario, config: CommsStudyConfig, workers: int | None = None, progress: bool = True
+    base: Scenario,
+    config: CommsStudyConfig,
+    workers: int | None = None,
+    progress: bool = True,
+    journal: Journal | None = None,
+    client: Any = None,
 ) -> list[dict[str, Any]]:
-    tasks = [
-        (base, config, i, r, loss) for loss in config.losses for r in config.ranges for i in range(config.n_configs)
-    ]
+    """Every (configuration, range, loss) cell, locally or on the Dask ``client``'s cluster;
+    ``journal`` as in :func:`uav_coop.studies.montecarlo.run_montecarlo`."""
+    keys = [(i, r, loss) for loss in config.losses for r in config.ranges for i in range(config.n_configs)]
+    done = journal.load() if journal is not None else {}
+    wanted = set(keys)
+    rows: list[dict[str, Any]] = [r for key, got in done.items() if key in wanted for r in got]
     per_task = len(config.planners) * len(config.policies)
-    bar = Progress(len(tasks) * per_task, "missions", progress)
-    rows: list[dict[str, Any]] = []
-    workers = workers or os.cpu_count() or 1
-    if workers == 1:
-        for t in tasks:
-            rows += _run_cell(t)
-            bar.advance(per_task)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for got in pool.map(_run_cell, tasks):
-                rows += got
-                bar.advance(per_task)
+    bar = Progress(len(keys) * per_task, "missions", progress)
+    if rows and progress:
+        print(f"resuming: {len(rows)} missions already in {journal.path if journal else ''}", file=sys.stderr)
+        bar.advance(len(rows))
+    if journal is not None:
+        journal.start()
+
+    def finished(key: TaskKey, got: list[dict[str, Any]]) -> None:
+        if journal is not None:
+            journal.append(key, got)
+        rows.extend(got)
+        bar.advance(len(got))
+
+    todo = [(key, key) for key in keys if key not in done]
+    run_tasks(run_cell, todo, finished, workers=workers or os.cpu_count() or 1, client=client, shared=(base, config))
     rows.sort(key=lambda r: (r["planner"], r["teammates"], r["loss"], r["range"], r["config"]))
     return rows
 

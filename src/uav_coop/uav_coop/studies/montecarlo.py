@@ -21,8 +21,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -36,6 +35,7 @@ from uav_coop.search import bounds
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies import stats
+from uav_coop.studies.sweep import Journal, TaskKey, run_tasks
 
 DEFAULT_LEVELS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 DEFAULT_PLANNERS = ("es", "ppp", "mppp")
@@ -99,6 +99,9 @@ def configuration_scenario(base: Scenario, config: MonteCarloConfig, index: int,
 
 #: ``runs.csv`` (one row per mission; the ``format`` column) and ``summary.json``.
 RUNS_FORMAT = "uav_coop.runs/1"
+#: The ``runs.csv`` columns that are measured times, not outcomes: they differ from run to run
+#: and are left out wherever two runs of a study are compared.
+TIMING_COLUMNS = ("planner_ms_per_vehicle_step",)
 SUMMARY_FORMAT = "uav_coop.montecarlo/2"
 
 
@@ -176,29 +179,35 @@ def run_montecarlo(
     config: MonteCarloConfig,
     workers: int | None = None,
     progress: bool = True,
-    on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+    journal: Journal | None = None,
+    client: Any = None,
 ) -> list[dict[str, Any]]:
-    """All missions of the study, in parallel worker processes. Rows sorted by
-    (config, level, planner order)."""
+    """All missions of the study, in parallel worker processes (or on the Dask ``client``'s
+    cluster). Rows sorted by (config, level, planner order), the same wherever they ran.
+
+    ``journal``: tasks it already holds are not flown again, and every finished task is
+    appended to it (see :mod:`uav_coop.studies.sweep`).
+    """
     # Longest first (high uncertainty runs to k_max), so that no worker idles at the end.
-    tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
-    workers = workers or os.cpu_count() or 1
-    bar = Progress(len(tasks) * len(config.planners), "missions", progress)
-    rows: list[dict[str, Any]] = []
-    if workers == 1:
-        for i, u in tasks:
-            got = run_task(base, config, i, u)
-            rows.extend(got)
-            bar.advance(len(got))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(run_task, base, config, i, u) for i, u in tasks]
-            for future in as_completed(futures):
-                got = future.result()
-                rows.extend(got)
-                bar.advance(len(got))
-                if on_rows is not None:
-                    on_rows(got)
+    order_of_tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
+    done = journal.load() if journal is not None else {}
+    wanted = {(i, u) for i, u in order_of_tasks}
+    rows: list[dict[str, Any]] = [r for key, got in done.items() if key in wanted for r in got]
+    todo = [((i, u), (i, u)) for i, u in order_of_tasks if (i, u) not in done]
+    bar = Progress(len(order_of_tasks) * len(config.planners), "missions", progress)
+    if rows and progress:
+        print(f"resuming: {len(rows)} missions already in {journal.path if journal else ''}", file=sys.stderr)
+        bar.advance(len(rows))
+    if journal is not None:
+        journal.start()
+
+    def finished(key: TaskKey, got: list[dict[str, Any]]) -> None:
+        if journal is not None:
+            journal.append(key, got)
+        rows.extend(got)
+        bar.advance(len(got))
+
+    run_tasks(run_task, todo, finished, workers=workers or os.cpu_count() or 1, client=client, shared=(base, config))
     order = {a: k for k, a in enumerate(config.planners)}
     rows.sort(key=lambda r: (r["config"], r["level"], order[r["planner"]]))
     return rows
