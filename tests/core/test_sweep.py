@@ -38,7 +38,19 @@ def test_a_sweep_on_a_dask_cluster_writes_the_rows_of_the_local_run(tmp_path):
     ) as cluster:
         address = cluster.scheduler_address
         assert main(["montecarlo", *SMALL, "--scheduler", address, "--out", str(tmp_path / "dask")]) == 0
-        sweep_args = ["--ranges", "8,inf", "--losses", "0,0.4", "--configs", "2", "--no-plots", "--quiet"]
+        sweep_args = [
+            "--ranges",
+            "8,inf",
+            "--losses",
+            "0,0.4",
+            "--configs",
+            "2",
+            "--planners",
+            "ppp",
+            "--teammates",
+            "olfo",
+        ]
+        sweep_args += ["--no-plots", "--quiet"]
         assert main(["montecarlo", *sweep_args, "--scheduler", address, "--out", str(tmp_path / "dask")]) == 0
     local = runs(tmp_path / "local")
     assert len(local) == 3 * 2 * 2
