@@ -39,6 +39,7 @@ RESULTS = BENCH / "results"
 BENCHES: dict[str, tuple[str, str]] = {
     "figure5": ("core/bench_figure5.py", "render"),
     "planner": ("core/bench_planner.py", "render"),
+    "compiled": ("core/bench_compiled.py", "render"),
     "search": ("core/bench_search.py", "render"),
     "predictor": ("core/bench_predictor.py", "render"),
     "olfo": ("core/bench_olfo.py", "render"),

@@ -21,6 +21,7 @@ import tables  # noqa: E402
 TINY = {
     "core/bench_figure5.py": ([], ["figure5"], []),
     "core/bench_planner.py": (["--grids", "20", "--teams", "2", "--skip-montecarlo"], ["planner"], []),
+    "core/bench_compiled.py": (["--rounds", "1", "--grids", "20", "--edt-grids", "20"], ["compiled"], []),
     "core/bench_search.py": (
         ["--configs", "1", "--levels", "0.5,1", "--workers", "1"],
         ["search"],

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from uav_coop.search import compiled
 from uav_coop.search.kinematics import Cell
 
 FloatGrid = NDArray[np.float64]
@@ -50,11 +51,15 @@ def prior_map(peaks: Sequence[Peak], width: int, height: int) -> FloatGrid:
 def distance_function(sites: BoolGrid) -> FloatGrid:
     """Seed 001 eq. 10: ``D(x) = min_s ||x - s||`` over the ``True`` cells of ``sites``.
 
-    An exact Euclidean distance transform (scipy), shape (W, H), in cells. ``sites`` must
-    hold at least one ``True`` cell.
+    An exact Euclidean distance transform, shape (W, H), in cells: compiled
+    (:func:`uav_coop.search.compiled.edt`) on grids of :data:`~uav_coop.search.compiled.MIN_CELLS`
+    and more, else SciPy's; the two give the same floats. ``sites`` must hold at least one
+    ``True`` cell.
     """
     if not sites.any():
         raise ValueError("distance function needs at least one visited site")
+    if compiled.ENABLED and sites.size >= compiled.MIN_CELLS:
+        return compiled.edt(sites)
     return np.asarray(ndimage.distance_transform_edt(~sites), dtype=np.float64)
 
 
@@ -123,6 +128,8 @@ class SearchBelief:
         self._table = DistanceTable(width, height)
         self._pending_sites: list[Cell] = []
         self._remaining = list(range(len(self.peaks)))
+        if compiled.ENABLED and width * height >= compiled.MIN_CELLS:
+            compiled.warm_up()  # now, not inside the first step's deadline
 
     def copy(self) -> SearchBelief:
         other = SearchBelief.__new__(SearchBelief)

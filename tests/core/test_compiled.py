@@ -1,0 +1,101 @@
+"""The compiled hot paths equal the NumPy/SciPy paths they replace: the same floats, so the
+same plans and the same missions."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy import ndimage
+
+from uav_coop.scenario import load_scenario
+from uav_coop.search import compiled, maps
+from uav_coop.sim.results import comparable
+from uav_coop.sim.runner import run_mission
+
+needs_numba = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
+
+
+@st.composite
+def site_grids(draw, max_side=40):
+    width = draw(st.integers(1, max_side))
+    height = draw(st.integers(1, max_side))
+    density = draw(st.sampled_from([0.0, 0.002, 0.02, 0.2, 0.7, 1.0]))
+    grid = draw(arrays(np.float64, (width, height), elements=st.floats(0, 1))) < density
+    cell = (draw(st.integers(0, width - 1)), draw(st.integers(0, height - 1)))
+    grid[cell] = True  # at least one site, as eq. 10 needs
+    return grid
+
+
+@given(site_grids())
+def test_the_compiled_edt_is_scipys_to_the_last_bit(sites):
+    expected = ndimage.distance_transform_edt(~sites)
+    assert np.array_equal(compiled.edt(sites), expected)
+    assert np.array_equal(compiled._edt_py(sites), expected)  # the same algorithm, uncompiled
+
+
+@given(site_grids(max_side=12))
+def test_the_edt_is_the_brute_force_minimum(sites):
+    xs, ys = np.nonzero(sites)
+    gx, gy = np.indices(sites.shape)
+    brute = np.sqrt(((gx[..., None] - xs) ** 2 + (gy[..., None] - ys) ** 2).min(axis=-1))
+    assert np.array_equal(compiled.edt(sites), brute)
+
+
+def test_a_transposed_or_strided_grid_gives_the_same_distances():
+    rng = np.random.default_rng(4)
+    sites = rng.random((70, 90)) < 0.01
+    assert np.array_equal(compiled.edt(sites.T), ndimage.distance_transform_edt(~sites.T))
+    assert np.array_equal(compiled.edt(sites[::2, 1::3]), ndimage.distance_transform_edt(~sites[::2, 1::3]))
+
+
+@needs_numba
+@pytest.mark.parametrize("planner", ["ppp", "mppp"])
+def test_missions_are_the_same_with_and_without_the_compiled_paths(monkeypatch, planner):
+    scenario = load_scenario("default")
+    calls = []
+    monkeypatch.setattr(compiled, "MIN_CELLS", 1)  # every EDT of the 50x50 mission, compiled
+    monkeypatch.setattr(compiled, "edt", lambda s, f=compiled.edt: calls.append(s.shape) or f(s))
+    with_compiled = run_mission(scenario, planner, with_bounds=False).to_dict()
+    assert calls, "the compiled EDT was not used"
+    monkeypatch.setattr(compiled, "ENABLED", False)
+    calls.clear()
+    without = run_mission(scenario, planner, with_bounds=False).to_dict()
+    assert not calls
+    assert comparable(with_compiled) == comparable(without)
+
+
+@needs_numba
+def test_a_big_grid_plans_the_same_with_and_without_the_compiled_paths(monkeypatch):
+    scenario = load_scenario("default")
+    public = scenario.public
+    big = replace(scenario, public=replace(public, width=130, height=130, k_max=40))
+    assert big.public.width * big.public.height >= compiled.MIN_CELLS
+    calls = []
+    monkeypatch.setattr(compiled, "edt", lambda s, f=compiled.edt: calls.append(s.shape) or f(s))
+    with_compiled = run_mission(big, "ppp", with_bounds=False).to_dict()
+    assert (130, 130) in calls
+    monkeypatch.setattr(compiled, "ENABLED", False)
+    assert comparable(with_compiled) == comparable(run_mission(big, "ppp", with_bounds=False).to_dict())
+
+
+def test_the_environment_switch_selects_the_scipy_path():
+    code = "from uav_coop.search import compiled; print(compiled.ENABLED)"
+    env = {**os.environ, "UAV_COOP_COMPILED": "0"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    code = "import sys; from uav_coop.search import maps; print('numba' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"  # a process on small grids never imports it
+
+
+def test_distance_function_still_refuses_an_empty_site_grid():
+    with pytest.raises(ValueError, match="at least one visited site"):
+        maps.distance_function(np.zeros((40, 40), dtype=bool))
