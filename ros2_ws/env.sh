@@ -10,6 +10,8 @@ if [ ! -x "$_uav_coop_ws/.venv/bin/python" ]; then
 else
   # shellcheck disable=SC1091
   . "$_uav_coop_ws/.venv/bin/activate"
+  # Where run_mission.sh and the start scripts are: `uavcoop montecarlo --transport ros` uses it.
+  export UAV_COOP_WS="$_uav_coop_ws"
   for _uav_coop_dir in "$_uav_coop_ws"/.venv/lib/*/; do
     case "$_uav_coop_dir" in */python3*/) continue ;; esac
     case ":$PATH:" in *":${_uav_coop_dir%/}:"*) ;; *) PATH="${_uav_coop_dir%/}:$PATH" ;; esac

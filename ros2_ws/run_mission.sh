@@ -9,7 +9,7 @@
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
 #                          [--record BAG] [--record-dry-run] [--foxglove PORT]
-#                          [--uavs-per-process K]
+#                          [--uavs-per-process K|auto]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -25,15 +25,16 @@
 # --foxglove PORT: serve the mission live over the Foxglove WebSocket protocol on
 # ws://localhost:PORT (with --pace to watch it; docs/ros.md, Record and watch).
 # --uavs-per-process K: the UAV nodes K to a process, on one executor (start_uavs.sh); the
-# mission and its results.json are the same in every layout. Default 1: a process per UAV.
+# mission and its results.json are the same in every layout. Default auto: the layout measured
+# fastest here (the UAVs over as many processes as cores); 1: a process per UAV.
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record="" foxglove="" record_dry=no per_process=1
-usage() { sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove="" record_dry=no per_process=auto
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -50,7 +51,11 @@ while [ $# -gt 0 ]; do
     --record-dry-run) record_dry=yes; shift ;;
     --foxglove) foxglove="$(value_of $me "$1" "$@")"; need_port $me "$1" "$foxglove"; shift 2 ;;
     --pace) pace="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$pace" 0; shift 2 ;;
-    --uavs-per-process) per_process="$(value_of $me "$1" "$@")"; need_count $me "$1" "$per_process"; shift 2 ;;
+    --uavs-per-process) per_process="$(value_of $me "$1" "$@")"
+                        if [ "$per_process" != auto ] && ! [[ "$per_process" =~ ^0*[1-9][0-9]{0,5}$ ]]; then
+                          echo "$me: $1 must be auto or a number of UAVs (at least 1), got '$per_process'" >&2; exit 2
+                        fi
+                        [ "$per_process" = auto ] || per_process=$((10#$per_process)); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
@@ -74,6 +79,9 @@ if [ -n "$record" ]; then
   record="$(absolute "$record")"
 fi
 n="$(uavcoop check "$scenario" --vehicles)"
+if [ "$per_process" = auto ]; then
+  per_process="$(auto_uavs_per_process "$n")"
+fi
 ground="$(uavcoop check "$scenario" --ground-node)"  # a station, or a transit's reference paths
 
 # A free domain, claimed as ROS 2's own tests claim one (domain_coordinator's port, on

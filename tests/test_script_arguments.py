@@ -37,7 +37,8 @@ CASES = [
     ("start_uavs.sh", ["0-99999999999"], "ID 99999999999 is not a UAV index of any scenario"),
     ("start_uavs.sh", ["0,2-5"], "ID 4 is not a UAV of scenario default (it has 4: 0..3)"),
     ("start_uavs.sh", ["0-3", "--teammates", "z"], "--teammates must be one of: naive olfo"),
-    ("run_mission.sh", ["--uavs-per-process", "0"], "--uavs-per-process must be at least 1"),
+    ("run_mission.sh", ["--uavs-per-process", "0"], "--uavs-per-process must be auto or a number of UAVs"),
+    ("run_mission.sh", ["--uavs-per-process", "most"], "--uavs-per-process must be auto or a number of UAVs"),
 ]
 
 

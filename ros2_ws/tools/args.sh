@@ -84,3 +84,14 @@ need_port() {
   need_uint "$1" "$2" "$3"
   if [ "$((10#$3))" -gt 65535 ]; then echo "$1: $2 must be a TCP port, 0..65535, got '$3'" >&2; exit 2; fi
 }
+
+# UAVs per process for `--uavs-per-process auto` with N UAVs: the layout that measured fastest
+# on this machine's kind (tests/bench/results/layouts.md): the UAVs spread over as many
+# processes as there are cores, beside the world's.
+auto_uavs_per_process() {
+  local n="$1" cores
+  cores="$(nproc 2>/dev/null || echo 1)"
+  [ "$cores" -ge 1 ] || cores=1
+  local processes=$(( n < cores ? n : cores ))
+  echo $(( (n + processes - 1) / processes ))
+}

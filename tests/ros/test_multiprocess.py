@@ -93,8 +93,8 @@ def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scena
 
 @pytest.mark.parametrize(
     "scenario, per_process",
-    [("ingress", 2), ("lossy", 4), ("default", 3)],
-    ids=["ingress-2-per-process", "lossy-all-in-one", "default-3-and-1"],
+    [("ingress", 2), ("lossy", 4), ("default", 3), ("relay", 1)],
+    ids=["ingress-2-per-process", "lossy-all-in-one", "default-3-and-1", "relay-process-per-uav"],
 )
 def test_packed_uav_processes_write_the_same_results_json(tmp_path, scenario, per_process):
     """--uavs-per-process K: K UAV nodes to a process on one executor (start_uavs.sh), the
@@ -162,7 +162,7 @@ def test_a_ground_link_that_drops_the_first_replan_message(tmp_path):
     assert popup["adopted_step"][0] > first_packet and popup["adopted_step"][1] > first_packet  # lost
     assert all(step is not None for step in popup["adopted_step"]) and popup["avoided"]
     assert_same_mission(doc, in_process(tmp_path, "ingress", "--seed", "2"))
-    log = (tmp_path / "ros" / "logs" / "uav0.log").read_text()
+    log = next((tmp_path / "ros" / "logs").glob("uav0*.log")).read_text()  # uav0.log, or uav0-1.log packed
     assert f"step {popup['adopted_step'][0]}: took the station's plan revision 1" in log
 
 
@@ -374,8 +374,9 @@ def processes_mentioning(text):
 
 def test_ctrl_c_stops_every_child(tmp_path):
     scenario = write(tmp_path, load_scenario("default"), "ctrl_c.yaml")  # a path only these nodes name
+    args = ["--scenario", scenario, "--out", str(tmp_path / "out"), "--pace", "0.05"]
     proc = subprocess.Popen(
-        [str(WS / "run_mission.sh"), "--scenario", scenario, "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        [str(WS / "run_mission.sh"), *args, "--uavs-per-process", "1"],  # a process per UAV, as asked
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -9,9 +9,10 @@ drift hits all modes alike; the table gives medians over rounds and the ratio to
 
 Cases: the EDT alone (a trajectory's worth of visited sites, 1 % of the cells) at 50, 200 and
 1000; the planner per vehicle-step (PPP and MPPP, 4 vehicles) at 50 x 50 and 1000 x 1000,
-timed as bench_planner.py times it. Targets (issue 17): <= 0.02 ms per vehicle-step at
-50 x 50 and <= 5 ms at 1000 x 1000 (PPP), each reported next to its floor: the EDT alone at
-that size, which a planner step must at least pay once per vehicle.
+timed as bench_planner.py times it, with every EDT call inside the timed steps timed too.
+Targets (issue 17): <= 0.02 ms per vehicle-step at 50 x 50 and <= 5 ms at 1000 x 1000 (PPP),
+each reported next to its floor: the planner's time less its EDT time in the same steps,
+what is left if the EDT cost nothing.
 
 --montecarlo also times the default Monte Carlo study (900 missions) on 2 workers (target
 <= 15 s), beside the floor of perfect parallelism: the missions' own time, summed, halved.
@@ -26,13 +27,15 @@ import argparse
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
 from uav_coop.scenario import load_scenario
-from uav_coop.search import compiled
+from uav_coop.search import compiled, maps
 from uav_coop.studies import montecarlo as mc
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -47,6 +50,31 @@ TARGETS_MS = {(50, "ppp"): 0.02, (50, "mppp"): 0.02, (1000, "ppp"): 5.0}
 def set_mode(mode: str, default_min_cells: int) -> None:
     compiled.ENABLED = mode != "scipy"
     compiled.MIN_CELLS = 1 if mode == "compiled-all" else default_min_cells
+
+
+class EdtProbe:
+    """Times every call of ``maps.distance_function`` (the EDT) from :meth:`start` on: the
+    part of a planner step that the compiled EDT speeds up."""
+
+    def __init__(self) -> None:
+        self.seconds, self.on = 0.0, False
+
+    def reset(self) -> None:
+        self.seconds, self.on = 0.0, False
+
+    def start(self) -> None:
+        self.on = True
+
+    def wrap(self, function: Callable[..., Any]) -> Callable[..., Any]:
+        def timed(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return function(*args)
+            finally:
+                if self.on:
+                    self.seconds += time.perf_counter() - t0
+
+        return timed
 
 
 def time_edt(n: int, mode: str, seconds: float = 0.3) -> float:
@@ -84,6 +112,8 @@ def main(argv: list[str] | None = None) -> None:
 
     default_min_cells = compiled.MIN_CELLS
     compiled.warm_up()
+    probe = EdtProbe()
+    maps.distance_function = probe.wrap(maps.distance_function)
     samples: dict[tuple[str, str, int, str], list[float]] = {}
     for r in range(args.rounds):
         for mode in MODES:
@@ -92,13 +122,18 @@ def main(argv: list[str] | None = None) -> None:
                 samples.setdefault(("edt", "-", n, mode), []).append(time_edt(n, mode))
             for n in args.grids:
                 for name in ("ppp", "mppp"):
-                    row = time_planner(name, n, 4, warm=10, min_steps=3, min_seconds=0.5)
+                    probe.reset()
+                    row = time_planner(name, n, 4, warm=10, min_steps=3, min_seconds=0.5, on_warm=probe.start)
                     samples.setdefault(("planner", name, n, mode), []).append(row["ms_per_vehicle_step_mean"])
+                    edt_ms = 1e3 * probe.seconds / (row["steps_timed"] * 4)
+                    samples.setdefault(("edt-share", name, n, mode), []).append(edt_ms)
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr, flush=True)
     set_mode("compiled", default_min_cells)
 
     rows = []
     for (kind, name, n, mode), values in samples.items():
+        if kind == "edt-share":
+            continue
         base = statistics.median(samples[(kind, name, n, "scipy")])
         median = statistics.median(values)
         target = TARGETS_MS.get((n, name)) if kind == "planner" and mode == "compiled" else None
@@ -114,8 +149,13 @@ def main(argv: list[str] | None = None) -> None:
                 "speedup_vs_scipy": round(base / median, 2),
                 "target_ms": target,
                 "meets_target": None if target is None else median <= target,
-                "floor_ms": round(statistics.median(samples[("edt", "-", n, mode)]), 4)
-                if kind == "planner" and ("edt", "-", n, mode) in samples
+                # What is left when the EDT costs nothing: the planner's time less its EDT time,
+                # measured in the same steps. No EDT speed-up can go below it.
+                "edt_ms_per_vehicle_step": round(statistics.median(samples[("edt-share", name, n, mode)]), 4)
+                if kind == "planner"
+                else None,
+                "floor_ms": round(median - statistics.median(samples[("edt-share", name, n, mode)]), 4)
+                if kind == "planner"
                 else None,
             }
         )
@@ -149,21 +189,24 @@ def render(result: dict) -> str:
         "",
         f"Machine: {result['machine']['cpus']} CPUs, Python {result['machine']['python']}; medians of "
         f"{result['rounds']} interleaved rounds. `compiled` is the default (the compiled EDT from "
-        f"{result['min_cells']} cells up); `compiled-all` uses it on every grid. The floor of a planner "
-        "case is one EDT of its grid in the same mode.",
+        f"{result['min_cells']} cells up); `compiled-all` uses it on every grid. A planner case's EDT "
+        "part is the time its EDT calls took in the timed steps, per vehicle-step; its floor is the "
+        "rest, what no EDT speed-up can remove.",
         "",
-        "| case | planner | grid | mode | ms (median) | × faster than scipy | floor (ms) | target | met |",
-        "|---|---|---:|---|---:|---:|---:|---:|---|",
+        "| case | planner | grid | mode | ms (median) | × faster than scipy | EDT part (ms) | floor (ms) "
+        "| target | met |",
+        "|---|---|---:|---|---:|---:|---:|---:|---:|---|",
     ]
     for r in result["cases"]:
         target = "" if r["target_ms"] is None else f"≤ {r['target_ms']:g} ms"
         met = "" if r["meets_target"] is None else ("yes" if r["meets_target"] else "**no**")
         floor = "" if r["floor_ms"] is None else f"{r['floor_ms']:.3f}"
+        edt_part = "" if r["edt_ms_per_vehicle_step"] is None else f"{r['edt_ms_per_vehicle_step']:.3f}"
         what = "EDT (1 % sites)" if r["case"] == "edt" else "per vehicle-step, 4 UAVs"
         planner = r["planner"].upper() if r["planner"] != "-" else ""
         lines.append(
             f"| {what} | {planner} | {r['grid']} | {r['mode']} | {r['ms_median']:.3f} | {r['speedup_vs_scipy']:.2f} "
-            f"| {floor} | {target} | {met} |"
+            f"| {edt_part} | {floor} | {target} | {met} |"
         )
     if "montecarlo" in result:
         m = result["montecarlo"]

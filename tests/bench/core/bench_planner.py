@@ -19,6 +19,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from uav_coop.scenario import border_team, load_scenario, parse_scenario
@@ -72,7 +73,10 @@ class WithPaths:
         return plans
 
 
-def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_seconds: float) -> dict:
+def time_planner(
+    name: str, n: int, m: int, warm: int, min_steps: int, min_seconds: float, on_warm: Callable[[], None] | None = None
+) -> dict:
+    """``on_warm`` is called once the warm-up steps are over, when the timed steps begin."""
     scenario = team_scenario(n, m)
     # One shared belief, no radio: the planner plans the whole team once per step
     # (:class:`uav_coop.sim.runner.LocalTeam`, shared mode); planned paths are part of the
@@ -83,6 +87,8 @@ def time_planner(name: str, n: int, m: int, warm: int, min_steps: int, min_secon
     team.shared = (team.shared[0], WithPaths(team.shared[1]))
 
     def enough() -> bool:
+        if on_warm is not None and len(team.plan_seconds) == warm:
+            on_warm()
         samples = team.plan_seconds[warm:]
         return len(samples) >= min_steps and (sum(samples) >= min_seconds or len(samples) >= 200)
 

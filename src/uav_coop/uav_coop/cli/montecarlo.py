@@ -129,6 +129,8 @@ def command(args: argparse.Namespace) -> int:
     from uav_coop.studies import montecarlo as mc
 
     if args.ranges or args.losses:
+        if args.transport == "ros":
+            raise UsageError("--transport ros flies the Figure 6 study; the communication sweep runs in process")
         return comms_sweep(args)
     base = load_scenario(args.scenario)
     try:
@@ -151,9 +153,25 @@ def command(args: argparse.Namespace) -> int:
     )
     mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
     missions = args.configs * len(levels) * len(planners)
+    task: Any = None  # the in-process run_task
+    task_args: tuple[str, ...] = ()
+    kind = "montecarlo"
+    if args.transport == "ros":
+        from uav_coop.studies import ros_transport
+
+        if args.scheduler:
+            raise UsageError("--transport ros runs its missions on this machine; it takes no --scheduler")
+        try:
+            script = ros_transport.find_run_mission()
+        except sweep.SweepError as exc:
+            raise UsageError(str(exc)) from None
+        task, task_args, kind = ros_transport.run_task_ros, (str(script),), "montecarlo-ros"
     out = prepare_out(args.out)
     with out_lock(out), _executor(args, missions) as (pool, client, where):
-        journal = sweep.Journal(out / JOURNAL_NAME, sweep.study_fingerprint(base, config, "montecarlo"), "Monte Carlo")
+        if args.transport == "ros":
+            where += ", each mission a multi-process ROS mission (run_mission.sh) on its own domain"
+        fingerprint = sweep.study_fingerprint(base, config, kind)
+        journal = sweep.Journal(out / JOURNAL_NAME, fingerprint, "Monte Carlo")
         journal.load()  # a journal of another study stops the run here, before any work
         print(
             f"Monte Carlo: {args.configs} configurations x {len(levels)} levels x {len(planners)} planners "
@@ -163,7 +181,14 @@ def command(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         try:
             rows = mc.run_montecarlo(
-                base, config, workers=pool, progress=not args.quiet, journal=journal, client=client
+                base,
+                config,
+                workers=pool,
+                progress=not args.quiet,
+                journal=journal,
+                client=client,
+                task=task,
+                task_args=task_args,
             )
         except KeyboardInterrupt:
             print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
@@ -172,6 +197,7 @@ def command(args: argparse.Namespace) -> int:
         summary = mc.summarise(rows, seed=config.seed)
         meta = mc.config_meta(base, config, pool, wall, missions, rows)
         meta["scheduler"] = args.scheduler
+        meta["transport"] = args.transport
         written = mc.write_outputs(out, rows, summary, meta, plots=not args.no_plots)
         journal.remove()
     print(mc.summary_markdown(summary, meta))
@@ -239,6 +265,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         type=workers,
         default=None,
         help="worker processes (default: one per core, at most one per mission); results do not depend on it",
+    )
+    mcp.add_argument(
+        "--transport",
+        choices=("inprocess", "ros"),
+        default="inprocess",
+        help="inprocess (default): each mission in a worker process, no ROS; ros: each mission a real "
+        "multi-process ROS mission (ros2_ws/run_mission.sh, a domain of its own, --workers at once); "
+        "the rows are the same but for the planner timing column",
     )
     mcp.add_argument(
         "--scheduler",

@@ -21,7 +21,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -105,11 +105,43 @@ TIMING_COLUMNS = ("planner_ms_per_vehicle_step",)
 SUMMARY_FORMAT = "uav_coop.montecarlo/2"
 
 
-def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
-    """One configuration at one level: every planner, plus the bounds (computed once)."""
+def task_scenario(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> tuple[Scenario, list[Any]]:
+    """Configuration ``index`` at level ``level`` and its targets' distributions (the rings
+    at ``level`` peak widths from each centre: what the coverage bound assumes)."""
     scenario = configuration_scenario(base, config, index, level)
     pub = scenario.public
     distributions = [bounds.ring_distribution(p.centre, level * p.width, pub.width, pub.height) for p in pub.peaks]
+    return scenario, distributions
+
+
+def mission_row(
+    index: int,
+    level: float,
+    planner: str,
+    outcome: dict[str, Any],
+    bound_values: dict[str, Any],
+    planner_ms: float,
+) -> dict[str, Any]:
+    """One ``runs.csv`` row from a mission's outcome (the ``results.json`` keys ``steps``,
+    ``all_found``, ``credits``, ``max_credits`` and ``targets``), whichever transport flew it."""
+    return {
+        "config": index,
+        "level": level,
+        "planner": planner,
+        "steps": outcome["steps"],
+        "all_found": outcome["all_found"],
+        "credits": outcome["credits"],
+        "max_credits": outcome["max_credits"],
+        "oracle_makespan": bound_values["oracle_makespan"],
+        "coverage_bound": bound_values["coverage_bound"],
+        "found_steps": ";".join("" if t["found_step"] is None else str(t["found_step"]) for t in outcome["targets"]),
+        "planner_ms_per_vehicle_step": planner_ms,
+    }
+
+
+def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
+    """One configuration at one level: every planner, plus the bounds (computed once)."""
+    scenario, distributions = task_scenario(base, config, index, level)
     rows = []
     bound_values: dict[str, Any] | None = None
     for planner in config.planners:
@@ -123,22 +155,9 @@ def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float)
         )
         if bound_values is None:
             bound_values = result.bounds
+        outcome = {k: getattr(result, k) for k in ("steps", "all_found", "credits", "max_credits", "targets")}
         rows.append(
-            {
-                "config": index,
-                "level": level,
-                "planner": planner,
-                "steps": result.steps,
-                "all_found": result.all_found,
-                "credits": result.credits,
-                "max_credits": result.max_credits,
-                "oracle_makespan": bound_values["oracle_makespan"],
-                "coverage_bound": bound_values["coverage_bound"],
-                "found_steps": ";".join(
-                    "" if t["found_step"] is None else str(t["found_step"]) for t in result.targets
-                ),
-                "planner_ms_per_vehicle_step": result.timing["planner_ms_per_vehicle_step_mean"],
-            }
+            mission_row(index, level, planner, outcome, bound_values, result.timing["planner_ms_per_vehicle_step_mean"])
         )
     return rows
 
@@ -181,12 +200,16 @@ def run_montecarlo(
     progress: bool = True,
     journal: Journal | None = None,
     client: Any = None,
+    task: Callable[..., list[dict[str, Any]]] | None = None,
+    task_args: tuple[Any, ...] = (),
 ) -> list[dict[str, Any]]:
     """All missions of the study, in parallel worker processes (or on the Dask ``client``'s
     cluster). Rows sorted by (config, level, planner order), the same wherever they ran.
 
     ``journal``: tasks it already holds are not flown again, and every finished task is
-    appended to it (see :mod:`uav_coop.studies.sweep`).
+    appended to it (see :mod:`uav_coop.studies.sweep`). ``task(base, config, *task_args,
+    index, level)`` flies one configuration at one level (default :func:`run_task`, in
+    process; :func:`uav_coop.studies.ros_transport.run_task_ros` on the ROS system).
     """
     # Longest first (high uncertainty runs to k_max), so that no worker idles at the end.
     order_of_tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
@@ -207,7 +230,14 @@ def run_montecarlo(
         rows.extend(got)
         bar.advance(len(got))
 
-    run_tasks(run_task, todo, finished, workers=workers or os.cpu_count() or 1, client=client, shared=(base, config))
+    run_tasks(
+        task or run_task,
+        todo,
+        finished,
+        workers=workers or os.cpu_count() or 1,
+        client=client,
+        shared=(base, config, *task_args),
+    )
     order = {a: k for k, a in enumerate(config.planners)}
     rows.sort(key=lambda r: (r["config"], r["level"], order[r["planner"]]))
     return rows
