@@ -9,7 +9,7 @@
 #                          [--teammates naive|olfo] [--deadline SECONDS] [--timeout SECONDS]
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
 #                          [--record BAG] [--record-dry-run] [--foxglove PORT]
-#                          [--uavs-per-process K|auto]
+#                          [--uavs-per-process K|auto] [--startup-timeout S]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -27,14 +27,16 @@
 # --uavs-per-process K: the UAV nodes K to a process, on one executor (start_uavs.sh); the
 # mission and its results.json are the same in every layout. Default auto: the layout measured
 # fastest here (the UAVs over as many processes as cores); 1: a process per UAV.
+# --startup-timeout S: how long the world waits for every UAV to connect before it starts
+# without the missing ones (default: 60 s, or 4 s per process started if that is longer).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record="" foxglove="" record_dry=no per_process=auto
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove="" record_dry=no per_process=auto startup_timeout=""
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -56,6 +58,7 @@ while [ $# -gt 0 ]; do
                           echo "$me: $1 must be auto or a number of UAVs (at least 1), got '$per_process'" >&2; exit 2
                         fi
                         [ "$per_process" = auto ] || per_process=$((10#$per_process)); shift 2 ;;
+    --startup-timeout) startup_timeout="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$startup_timeout" 0.1; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac
@@ -147,7 +150,12 @@ every=()
 [ -n "$team" ] && every+=(--team "$team")
 [ "$sim_time" = yes ] && every+=(--sim-time)
 [ -n "$record" ] && every+=(--recorded)  # every node waits until the recorder hears it
+if [ -z "$startup_timeout" ]; then  # every process imports rclpy and joins discovery: on few cores, slowly
+  uav_processes=$(( (n + per_process - 1) / per_process ))
+  startup_timeout=$(( 4 * (uav_processes + 2) > 60 ? 4 * (uav_processes + 2) : 60 ))
+fi
 world_args=(--scenario "$scenario" --out "$run_dir" --deadline "$deadline" --pace "$pace" --key-file "$key_file")
+world_args+=(--startup-timeout "$startup_timeout")
 world_args+=(${every[@]+"${every[@]}"})
 [ -n "$seed" ] && world_args+=(--seed "$seed")
 world_ros=()  # recorded in results.json

@@ -2,7 +2,7 @@
 # Start the world node (world_sim) on the current ROS domain; usable alone, e.g. on another
 # host of the same domain as the UAVs.
 #   ros2_ws/start_world.sh [--scenario FILE|NAME] [--out DIR] [--seed N] [--deadline S]
-#                          [--max-missed N] [--pace SECONDS] [--stay-up] [--key-file F]
+#                          [--max-missed N] [--startup-timeout S] [--pace SECONDS] [--stay-up] [--key-file F]
 #                          [--team NAME] [--sim-time] [-- ROS_ARGS...]
 # --pace: at least this many wall seconds per step (watch it live); --stay-up: keep the
 # world and its latched topics up after the mission, until Ctrl-C.
@@ -21,6 +21,8 @@ while [ $# -gt 0 ]; do
     --deadline) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0.001
                 params+=(-p "step_deadline_s:=$(as_double "$v")"); shift 2 ;;  # a double parameter
     --max-missed) v="$(value_of $me "$1" "$@")"; need_count $me "$1" "$v"; params+=(-p "max_missed:=$v"); shift 2 ;;
+    --startup-timeout) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0.1
+                       params+=(-p "startup_timeout_s:=$(as_double "$v")"); shift 2 ;;  # wait for every UAV this long
     --stay-up) params+=(-p "stay_up:=true"); shift ;;
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
     --pace) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0

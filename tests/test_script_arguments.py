@@ -39,6 +39,8 @@ CASES = [
     ("start_uavs.sh", ["0-3", "--teammates", "z"], "--teammates must be one of: naive olfo"),
     ("run_mission.sh", ["--uavs-per-process", "0"], "--uavs-per-process must be auto or a number of UAVs"),
     ("run_mission.sh", ["--uavs-per-process", "most"], "--uavs-per-process must be auto or a number of UAVs"),
+    ("run_mission.sh", ["--startup-timeout", "soon"], "--startup-timeout must be a number of seconds"),
+    ("start_world.sh", ["--startup-timeout", "-1"], "--startup-timeout must be a number of seconds"),
 ]
 
 

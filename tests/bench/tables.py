@@ -53,6 +53,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "recording": ("ros/bench_recording.py", "render"),
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
     "mission": ("ros/bench_mission.py", "render"),
+    "layouts": ("ros/bench_layouts.py", "render"),
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)

@@ -83,6 +83,8 @@ def one_run(path: Path, out: Path, per_process: int, timeout: float) -> dict:
         "steps_per_s": timing["steps_per_s"],
         "cpu_ms_per_step_total": round(world_cpu + sum(agent_cpu), 2),
         "outcome": {k: doc[k] for k in ("steps", "all_found", "credits")},
+        # A UAV that did not connect in time, or missed its deadlines, flew no part of it.
+        "all_uavs_flew": "lost UAVs none" in (out / "logs" / "world.log").read_text(),
     }
 
 
@@ -90,6 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--uavs", type=int_list, default=[4, 8, 16, 32, 64], help="team sizes (default 4,8,16,32,64)")
     parser.add_argument("--rounds", type=positive, default=5, help="interleaved rounds (default 5)")
+    parser.add_argument(
+        "--large-rounds",
+        type=positive,
+        default=3,
+        help="rounds for teams of more than 16 UAVs, whose missions take minutes (default 3)",
+    )
     parser.add_argument("--k-max", type=positive, default=120, help="mission length limit in steps (default 120)")
     parser.add_argument("--floor-steps", type=positive, default=200, help="steps of the protocol floor (default 200)")
     parser.add_argument("--pings", type=positive, default=300, help="round trips timed for the RTT (default 300)")
@@ -102,7 +110,15 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     rtt = rtt_floor(args.pings)
     print(json.dumps({"rtt": rtt}), flush=True)
-    floors = {m: protocol_floor(m, args.floor_steps) for m in args.uavs}
+    # Fast DDS's shared-memory files of an earlier, killed run would make its ports fail.
+    subprocess.run(["fastdds", "shm", "clean"], capture_output=True, check=False)
+    floors: dict[int, dict | None] = {}
+    for m in args.uavs:
+        try:
+            floors[m] = protocol_floor(m, args.floor_steps)
+        except RuntimeError as exc:  # e.g. 64 null UAV processes that did not all connect in time
+            print(f"protocol floor with {m} UAVs: {exc}; reported as not measured", file=sys.stderr)
+            floors[m] = None
     print(json.dumps({"floors": floors}), flush=True)
     runs: dict[tuple[int, str], list[dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -112,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
             paths[m].write_text(yaml.safe_dump(scenario_to_dict(team_scenario(m, args.k_max))))
         for r in range(args.rounds):
             for m in args.uavs:
+                if m > 16 and r >= args.large_rounds:
+                    continue
                 for name, k in layouts(m, cores).items():
                     t0 = time.perf_counter()
                     got = one_run(paths[m], Path(tmp) / f"out-{m}-{k}-{r}", k, args.timeout)
@@ -140,13 +158,14 @@ def main(argv: list[str] | None = None) -> int:
                     "processes": math.ceil(m / k),
                     "steps": got[0]["steps"],
                     "same_outcome_every_round": len(outcomes) == 1,
+                    "all_uavs_flew_every_round": all(x["all_uavs_flew"] for x in got),
                     "steps_per_s_median": medians[name],
                     "steps_per_s_rounds": [x["steps_per_s"] for x in got],
                     "over_process_per_uav": round(medians[name] / per_uav, 2),
                     "cpu_ms_per_step_median": statistics.median(x["cpu_ms_per_step_total"] for x in got),
                     "fastest": name == fastest,
                     "auto": k == auto[m],
-                    "protocol_floor_steps_per_s": floors[m]["steps_per_s"],
+                    "protocol_floor_steps_per_s": None if floors[m] is None else floors[m]["steps_per_s"],
                     "target_steps_per_s": target,
                     "meets_target": None if target is None else medians[fastest] >= target and name == fastest,
                 }
@@ -158,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "machine": machine(),
         "rounds": args.rounds,
+        "large_rounds": min(args.large_rounds, args.rounds),
         "k_max": args.k_max,
         "rtt_floor": rtt,
         "outcomes_agree_across_layouts": outcomes_agree,
@@ -171,24 +191,27 @@ def render(result: dict) -> str:
     lines = [
         "# Process layouts: UAV nodes per process",
         "",
-        f"{result['machine']['cpus']} CPUs; medians of {result['rounds']} interleaved rounds; the default "
+        f"{result['machine']['cpus']} CPUs; medians of {result['rounds']} interleaved rounds "
+        f"({result['large_rounds']} above 16 UAVs); the default "
         f"scenario with border starts, k_max {result['k_max']}. rclpy loopback RTT "
         f"{result['rtt_floor']['rtt_ms_median']:.3f} ms (median). Protocol floor: the lock-step exchange "
         "against null UAVs, a process each. Every layout flew the same mission (steps, detections, "
         f"credits) in every round: {'yes' if result['outcomes_agree_across_layouts'] else '**no**'}.",
         "",
         "| UAVs | layout | processes | steps/s (median) | rounds | × process per UAV | CPU ms/step, all "
-        "| protocol floor (steps/s) | fastest | auto | target | met |",
-        "|---:|---|---:|---:|---|---:|---:|---:|---|---|---:|---|",
+        "| protocol floor (steps/s) | every UAV flew | fastest | auto | target | met |",
+        "|---:|---|---:|---:|---|---:|---:|---:|---|---|---|---:|---|",
     ]
     for r in result["layouts"]:
         target = "" if r["target_steps_per_s"] is None else f"≥ {r['target_steps_per_s']:g}"
         met = "" if r["meets_target"] is None or not r["fastest"] else ("yes" if r["meets_target"] else "**no**")
         rounds = ", ".join(f"{v:.0f}" for v in r["steps_per_s_rounds"])
+        floor = "not measured" if r["protocol_floor_steps_per_s"] is None else f"{r['protocol_floor_steps_per_s']:.0f}"
         lines.append(
             f"| {r['uavs']} | {r['layout']} | {r['processes']} | {r['steps_per_s_median']:.1f} | {rounds} "
             f"| {r['over_process_per_uav']:.2f} | {r['cpu_ms_per_step_median']:.1f} "
-            f"| {r['protocol_floor_steps_per_s']:.0f} | {'yes' if r['fastest'] else ''} | {'yes' if r['auto'] else ''} "
+            f"| {floor} | {'yes' if r['all_uavs_flew_every_round'] else '**no**'} "
+            f"| {'yes' if r['fastest'] else ''} | {'yes' if r['auto'] else ''} "
             f"| {target} | {met} |"
         )
     return "\n".join(lines) + "\n"

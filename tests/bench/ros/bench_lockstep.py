@@ -145,7 +145,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        end = time.monotonic() + 120
+        end = time.monotonic() + max(120, 5 * m)  # 64 processes take minutes to start on 2 cores
         while any(p.get_subscription_count() == 0 for p in obs_pubs + delivery_pubs) or any(
             node.count_publishers(protocol.command_topic(i)) == 0 for i in range(m)
         ):
@@ -207,9 +207,13 @@ AGENT_CPU = re.compile(r"this UAV used ([0-9.]+) ms CPU per step")
 
 def one_run(m: int, path: Path, out: Path, ws: Path = WS) -> dict:
     """One mission through ``ws``'s run_mission.sh (this checkout's, or a baseline's)."""
+    script = ws / "run_mission.sh"
+    # A process per UAV, as this benchmark has always measured (run_mission.sh's default
+    # layout packs them now); a checkout older than the option has only that layout.
+    layout = ["--uavs-per-process", "1"] if "--uavs-per-process" in script.read_text() else []
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [str(ws / "run_mission.sh"), "--scenario", str(path), "--out", str(out)],
+        [str(script), "--scenario", str(path), "--out", str(out), *layout],
         capture_output=True,
         text=True,
         timeout=900,

@@ -88,8 +88,9 @@ class Journal:
         if head.get("study") != self.fingerprint:
             raise SweepError(
                 f"{self.path}: holds a partial {head.get('label', 'study')} of different settings "
-                f"(scenario, configurations, levels, planners, options or seed differ); to resume it, "
-                "run the same command again; to start this one, give another --out or delete the file"
+                f"(scenario, configurations, levels, planners, options, seed or transport differ); to resume "
+                "it, run the command that started it again; to start this one, give another --out or "
+                "delete the file"
             )
         done: dict[TaskKey, Rows] = {}
         for number, line in enumerate(complete[1:], start=2):
