@@ -1,11 +1,15 @@
 """Benchmarks of the compiled hot paths (issue: scale, item 3), measured side by side.
 
-In each of --rounds interleaved rounds, every case runs once in every mode, so the machine's
-drift hits all modes alike; the table gives medians over rounds and the ratio to SciPy:
+In each of --rounds interleaved rounds, every case runs once in every mode (the modes'
+order turning from round to round), so the machine's drift hits all modes alike; the table
+gives medians over rounds and the ratio to SciPy:
 
 - ``scipy``: the NumPy/SciPy path everywhere (``UAV_COOP_COMPILED=0``);
 - ``compiled``: the default: the compiled EDT on grids of ``compiled.MIN_CELLS`` and more;
 - ``compiled-all``: the compiled EDT on every grid, 50 x 50 included (what it would give there).
+
+Below ``compiled.MIN_CELLS`` the ``scipy`` and ``compiled`` modes run the same code: their
+ratio there is the benchmark's own noise.
 
 Cases: the EDT alone (a trajectory's worth of visited sites, 1 % of the cells) at 50, 200 and
 1000; the planner per vehicle-step (PPP and MPPP, 4 vehicles) at 50 x 50 and 1000 x 1000,
@@ -116,7 +120,9 @@ def main(argv: list[str] | None = None) -> None:
     maps.distance_function = probe.wrap(maps.distance_function)
     samples: dict[tuple[str, str, int, str], list[float]] = {}
     for r in range(args.rounds):
-        for mode in MODES:
+        # The order of the modes turns each round, so that none always runs first (cold
+        # caches after the 1000 x 1000 cases) or last.
+        for mode in MODES[r % len(MODES) :] + MODES[: r % len(MODES)]:
             set_mode(mode, default_min_cells)
             for n in args.edt_grids:
                 samples.setdefault(("edt", "-", n, mode), []).append(time_edt(n, mode))
