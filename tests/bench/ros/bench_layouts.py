@@ -95,11 +95,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--large-rounds",
         type=positive,
-        default=3,
-        help="rounds for teams of more than 16 UAVs, whose missions take minutes (default 3)",
+        default=1,
+        help="rounds for teams of more than 16 UAVs, whose missions take minutes (default 1)",
     )
     parser.add_argument("--k-max", type=positive, default=120, help="mission length limit in steps (default 120)")
     parser.add_argument("--floor-steps", type=positive, default=200, help="steps of the protocol floor (default 200)")
+    parser.add_argument(
+        "--floor-up-to",
+        type=positive,
+        default=32,
+        help="measure the protocol floor up to this team size (default 32: 64 null-UAV processes did not all "
+        "connect within 320 s on 2 cores)",
+    )
     parser.add_argument("--pings", type=positive, default=300, help="round trips timed for the RTT (default 300)")
     parser.add_argument("--timeout", type=positive, default=900, help="wall seconds per mission (default 900)")
     add_out_argument(parser, "layouts.json and layouts.md")
@@ -114,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     subprocess.run(["fastdds", "shm", "clean"], capture_output=True, check=False)
     floors: dict[int, dict | None] = {}
     for m in args.uavs:
+        if m > args.floor_up_to:
+            floors[m] = None
+            continue
         try:
             floors[m] = protocol_floor(m, args.floor_steps)
         except RuntimeError as exc:  # e.g. 64 null UAV processes that did not all connect in time
