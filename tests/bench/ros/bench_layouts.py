@@ -76,7 +76,13 @@ def one_run(path: Path, out: Path, per_process: int, timeout: float) -> dict:
         raise RuntimeError(f"run_mission.sh --uavs-per-process {per_process} failed:\n{proc.stderr[-2000:]}")
     doc = json.loads((out / "results.json").read_text())
     timing = doc["timing"]
-    agent_cpu = [float(v) for log in (out / "logs").glob("uav*.log") for v in AGENT_CPU.findall(log.read_text())]
+    # Each node reports its process's CPU (time.process_time): a packed process's nodes report
+    # the same process, so each log (one process) counts once, by its last, largest report.
+    agent_cpu = [
+        max(float(v) for v in found)
+        for log in (out / "logs").glob("uav*.log")
+        if (found := AGENT_CPU.findall(log.read_text()))
+    ]
     world_cpu = timing.get("cpu_ms_per_step", 0.0)
     return {
         "steps": timing["steps"],
@@ -190,6 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         "large_rounds": min(args.large_rounds, args.rounds),
         "k_max": args.k_max,
         "rtt_floor": rtt,
+        "cpu_counted_per_process": True,
         "outcomes_agree_across_layouts": outcomes_agree,
         "layouts": rows,
     }
@@ -206,7 +213,13 @@ def render(result: dict) -> str:
         f"scenario with border starts, k_max {result['k_max']}. rclpy loopback RTT "
         f"{result['rtt_floor']['rtt_ms_median']:.3f} ms (median). Protocol floor: the lock-step exchange "
         "against null UAVs, a process each. Every layout flew the same mission (steps, detections, "
-        f"credits) in every round: {'yes' if result['outcomes_agree_across_layouts'] else '**no**'}.",
+        f"credits) in every round: {'yes' if result['outcomes_agree_across_layouts'] else '**no**'} "
+        "(a layout whose UAVs did not all connect in time flew without them: *every UAV flew* says which)."
+        + (
+            ""
+            if result.get("cpu_counted_per_process", False)
+            else " CPU of packed layouts not shown: this run counted a packed process's CPU once per node."
+        ),
         "",
         "| UAVs | layout | processes | steps/s (median) | rounds | × process per UAV | CPU ms/step, all "
         "| protocol floor (steps/s) | every UAV flew | fastest | auto | target | met |",
@@ -217,9 +230,12 @@ def render(result: dict) -> str:
         met = "" if r["meets_target"] is None or not r["fastest"] else ("yes" if r["meets_target"] else "**no**")
         rounds = ", ".join(f"{v:.0f}" for v in r["steps_per_s_rounds"])
         floor = "not measured" if r["protocol_floor_steps_per_s"] is None else f"{r['protocol_floor_steps_per_s']:.0f}"
+        # Results written before the CPU was counted per process summed a packed process once per node.
+        cpu_ok = result.get("cpu_counted_per_process", False) or r["uavs_per_process"] == 1
+        cpu = f"{r['cpu_ms_per_step_median']:.1f}" if cpu_ok else "—"
         lines.append(
             f"| {r['uavs']} | {r['layout']} | {r['processes']} | {r['steps_per_s_median']:.1f} | {rounds} "
-            f"| {r['over_process_per_uav']:.2f} | {r['cpu_ms_per_step_median']:.1f} "
+            f"| {r['over_process_per_uav']:.2f} | {cpu} "
             f"| {floor} | {'yes' if r['all_uavs_flew_every_round'] else '**no**'} "
             f"| {'yes' if r['fastest'] else ''} | {'yes' if r['auto'] else ''} "
             f"| {target} | {met} |"
