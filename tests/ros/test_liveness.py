@@ -80,8 +80,18 @@ def test_a_uav_alone_waits_for_its_world(tmp_path, domain):
 
 @pytest.mark.slow
 def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
+    layout = ["--uavs-per-process", "1"]  # UAV 1 in a process of its own: the one killed
     proc = subprocess.Popen(
-        [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        [
+            str(WS / "run_mission.sh"),
+            "--scenario",
+            "default",
+            "--out",
+            str(tmp_path / "out"),
+            "--pace",
+            "0.05",
+            *layout,
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
