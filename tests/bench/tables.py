@@ -54,6 +54,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
     "mission": ("ros/bench_mission.py", "render"),
     "layouts": ("ros/bench_layouts.py", "render"),
+    "relay": ("ros/bench_relay.py", "render"),
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)

@@ -100,6 +100,19 @@ def mutate(msg: Any, data: st.DataObject, depth: int = 0) -> Any:
     return msg
 
 
+def damage(raw: bytes, data: st.DataObject) -> bytes:
+    """Serialized bytes no rclpy publisher would send (a node subscribed with ``raw=True``
+    gets them unchecked): ``raw`` cut short, extended, or with a run of bytes overwritten."""
+    at = data.draw(st.integers(0, len(raw)), label="at")
+    junk = data.draw(st.binary(min_size=1, max_size=12), label="junk")
+    how = data.draw(st.sampled_from(["cut", "append", "overwrite"]), label="how")
+    if how == "cut":
+        return raw[:at]
+    if how == "append":
+        return raw + junk
+    return raw[:at] + junk + raw[at + len(junk) :]
+
+
 def assert_refusal_changes_nothing(
     refusals: Callable[[], int], state: Callable[[], Any], deliver: Callable[[], None]
 ) -> None:

@@ -65,6 +65,7 @@ ROS_BENCHES = [
     "ros/bench_mission.py",
     "ros/bench_recording.py",
     "ros/bench_layouts.py",
+    "ros/bench_relay.py",
 ]
 
 
@@ -99,6 +100,7 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
             ["--uavs", "3", "--rounds", "1", "--k-max", "8", "--floor-steps", "20", "--pings", "20"],
             "layouts",
         ),
+        ("ros/bench_relay.py", ["--uavs", "2,3", "--rounds", "1", "--seconds", "0.01"], "relay"),
     ],
 )
 def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, name, tmp_path):

@@ -8,10 +8,11 @@ stay valid may change the state: they are what an honest peer could have sent.""
 from __future__ import annotations
 
 import pytest
-from hostile import assert_refusal_changes_nothing, mutate
+from hostile import assert_refusal_changes_nothing, damage, mutate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 
 from ground_planner.ground_node import GroundNode
 from uav_agent import conversions as agent_conv
@@ -72,17 +73,20 @@ def uav_state(node: AgentNode):
 
 
 @FUZZ
-@given(data=st.data(), kind=st.sampled_from(["observation", "delivery"]))
+@given(data=st.data(), kind=st.sampled_from(["observation", "delivery", "delivery bytes"]))
 def test_a_uav_survives_hostile_observations_and_deliveries_and_refusals_change_nothing(uav, data, kind):
     k = uav.current_step
     if kind == "observation":
         cell = uav.agent.team[1].cell
         honest = world_conv.observation_to_msg(SearchObservation(1, k + 1, cell, 3, None), sim_time(k + 1, 1.0))
-        callback = uav._on_observation
-    else:
+        msg, callback = mutate(honest, data), uav._on_observation
+    else:  # a UAV hears radio_in as bytes (raw=True): read from them, or by rclpy if odd
         honest = world_conv.radio_delivery_to_msg(k, 1, [team_msg(0, k), team_msg(2, k)], sim_time(k, 1.0))
-        callback = uav._on_delivery
-    msg = mutate(honest, data)
+        if kind == "delivery":
+            msg = serialize_message(mutate(honest, data))
+        else:
+            msg = damage(bytes(serialize_message(honest)), data)
+        callback = uav._on_raw_delivery
     assert_refusal_changes_nothing(lambda: uav.refusals.total, lambda: uav_state(uav), lambda: callback(msg))
 
 
@@ -135,11 +139,14 @@ def world_state(node: WorldNode):
 
 
 @FUZZ
-@given(data=st.data(), kind=st.sampled_from(["radio", "command"]), uav=st.integers(0, 3))
+@given(data=st.data(), kind=st.sampled_from(["radio", "radio bytes", "command"]), uav=st.integers(0, 3))
 def test_the_world_survives_hostile_radio_and_commands_and_refusals_change_nothing(world, data, kind, uav):
     m = world.mission
-    if kind == "radio":
-        msg = mutate(team_msg(uav, m.step, seq=0), data)
+    if kind == "radio":  # the world hears radio_out as serialized bytes (raw=True)
+        msg = serialize_message(mutate(team_msg(uav, m.step, seq=0), data))
+        callback = world._on_radio
+    elif kind == "radio bytes":
+        msg = damage(bytes(serialize_message(team_msg(uav, m.step, seq=0))), data)
         callback = world._on_radio
     else:
         msg = mutate(Command(step=m.step, uav_id=uav, wanted_heading_deg=90, phase=0), data)

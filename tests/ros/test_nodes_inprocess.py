@@ -8,6 +8,7 @@ import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 
 from ground_planner.ground_node import GroundNode
 from uav_agent import conversions as agent_conv
@@ -442,15 +443,17 @@ def test_the_world_binds_each_message_to_the_topic_it_came_on(ros_context):
         world._begin_step()
         stamp = sim_time(0, 1.0)
         forged = agent_conv.report_to_msg(TeamReport(0, 0, 0, (0, 0), 1, (((0, 0), None),)), stamp)
-        world._on_radio(3, forged)
+        world._on_radio(3, serialize_message(forged))  # the world hears radio_out as bytes
         assert world.mission.refused[("radio", "claims another UAV's id")] == 1
+        world._on_radio(3, serialize_message(forged)[:30])  # cut short: no TeamMessage at all
+        assert world.mission.refused[("radio", "malformed")] == 1
         own = agent_conv.report_to_msg(TeamReport(3, 0, 0, (49, 49), 5, (((49, 49), None),)), stamp)
-        world._on_radio(3, own)
-        assert world.mission.refused.total() == 1 and not world.mission.radio_complete
+        world._on_radio(3, serialize_message(own))
+        assert world.mission.refused.total() == 2 and not world.mission.radio_complete
         world.mission.relay()
         world._on_command(3, Command(step=0, uav_id=0, wanted_heading_deg=90))
         assert world.mission.refused[("command", "on another UAV's topic")] == 1
         world._on_command(3, Command(step=0, uav_id=3, wanted_heading_deg=90))
-        assert world.mission.late_commands == 1 and world.mission.late_radio == 1
+        assert world.mission.late_commands == 1 and world.mission.late_radio == 2
     finally:
         world.destroy_node()

@@ -42,6 +42,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros import raw_delivery, splice
 from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
     JoinWhenHeard,
@@ -170,7 +171,7 @@ class AgentNode(Node):
         self.cpu_at_step0 = time.process_time()
         # A delivery for a step whose observation has not been processed yet: topics are
         # not ordered against each other.
-        self.early: list[RadioDelivery] = []
+        self.early: list[RadioDelivery | raw_delivery.DeliveryView] = []
         self.finished = False
         # A UAV started by hand must not outlive its world: the world's status writer no longer
         # alive (stopped, killed, or gone with its host) ends it.
@@ -195,7 +196,9 @@ class AgentNode(Node):
 
         def subscribe() -> None:
             lockstep_subscription(self, Observation, protocol.observation_topic(uav_id), self._on_observation)
-            lockstep_subscription(self, RadioDelivery, protocol.radio_in_topic(uav_id), self._on_delivery)
+            # Raw: a delivery of reports is read from its bytes (uav_coop_ros.raw_delivery)
+            topic = protocol.radio_in_topic(uav_id)
+            lockstep_subscription(self, RadioDelivery, topic, self._on_raw_delivery, raw=True)
 
         others = [self.belief_pub, self.plan_pub, self.teammates_pub, self.teammate_markers_pub]
         others += [self.curve_pub] if self.scenario.transit is not None else []
@@ -307,7 +310,7 @@ class AgentNode(Node):
         for delivery in early:
             self._on_delivery(delivery, verified=True)
 
-    def _on_transit_delivery(self, msg: RadioDelivery) -> None:
+    def _on_transit_delivery(self, msg: RadioDelivery | raw_delivery.DeliveryView) -> None:
         agent = self.transit_agent
         assert agent is not None
         # The world relays only messages it has checked: a delivery with any malformed part is
@@ -345,8 +348,25 @@ class AgentNode(Node):
             command = conv.transit_command_to_msg(self.uav_id, self.current_step, turn, agent.revision, self._stamp())
             self.command_pub.publish(self.keys.sign(command, self.role))
 
-    def _on_delivery(self, msg: RadioDelivery, verified: bool = False) -> None:
-        if not verified and not self.keys.verify(msg, self.role):
+    def _on_raw_delivery(self, raw: bytes) -> None:
+        view = raw_delivery.decode(raw)
+        if view is not None:
+            self._on_delivery(view)
+            return
+        try:  # not one the reader decides (ground reports, transit, odd bytes): rclpy's
+            msg = splice.deserialize(raw, RadioDelivery)
+        except ValueError as exc:
+            self.refusals.refuse(self.radio_in_topic, exc)
+            return
+        self._on_delivery(msg)
+
+    def _authentic(self, msg: RadioDelivery | raw_delivery.DeliveryView) -> bool:
+        if isinstance(msg, raw_delivery.DeliveryView):
+            return self.keys.verify_canonical(msg.auth_tag, msg.canonical, self.role)
+        return self.keys.verify(msg, self.role)
+
+    def _on_delivery(self, msg: RadioDelivery | raw_delivery.DeliveryView, verified: bool = False) -> None:
+        if not verified and not self._authentic(msg):
             self.refusals.refuse(self.radio_in_topic, "auth_tag: not this mission's world")
             return
         if msg.receiver != self.uav_id:
@@ -432,7 +452,7 @@ class AgentNode(Node):
             self.get_logger().warning("the world is gone (no live world writes /world/alive): leaving")
             self._finish()
 
-    def _hold(self, msg: RadioDelivery) -> None:
+    def _hold(self, msg: RadioDelivery | raw_delivery.DeliveryView) -> None:
         if len(self.early) >= MAX_EARLY:
             self.refusals.refuse(self.radio_in_topic, "RadioDelivery: too many deliveries ahead of their steps")
             return

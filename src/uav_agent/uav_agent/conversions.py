@@ -42,6 +42,7 @@ from uav_coop_msgs.msg import (
 from uav_coop_msgs.msg import Threat as ThreatMsg
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 from uav_coop_ros.conversions import to_msg, wire_stamp
+from uav_coop_ros.raw_delivery import TeamMessageView
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
@@ -150,7 +151,9 @@ def cells_from_msg(xs: Sequence[int], ys: Sequence[int], field: str, bounds: Bou
     return tuple(zip([x - 1 for x in xs], [y - 1 for y in ys], strict=True))  # array.array items are ints
 
 
-def report_from_msg(msg: TeamMessage, bounds: Bounds) -> TeamReport:
+def report_from_msg(msg: TeamMessage | TeamMessageView, bounds: Bounds) -> TeamReport:
+    """A teammate's report (an rclpy message or one read from a delivery's bytes: the same
+    checks); ``ValueError`` naming the first bad field."""
     sender = bounds.uav(msg.sender, "TeamMessage.sender")
     if not len(msg.sensed_x) == len(msg.sensed_y) == len(msg.sensed_target):
         raise ValueError(

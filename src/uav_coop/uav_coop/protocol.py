@@ -218,6 +218,18 @@ def ground_report_size(relayed: list[tuple[int, int]], plan: PlanShape | None = 
     return 4 + cdr.offset
 
 
+def radio_delivery_messages_offset(frame_id: str = FRAME_ID) -> int:
+    """Byte offset, in a serialized ``uav_coop_msgs/RadioDelivery`` (its 4-byte encapsulation
+    header included), of the length of its ``messages`` sequence: where the world splices the
+    radioed TeamMessages in as bytes (``uav_coop_ros.splice``)."""
+    cdr = _CdrSize()
+    cdr.header(frame_id)
+    cdr.put(4)  # step
+    cdr.put(2)  # receiver
+    cdr.put(4)  # messages: length
+    return 4 + cdr.offset - 4
+
+
 def transit_report_size(with_threat: bool, frame_id: str = FRAME_ID) -> int:
     """Serialized size in bytes of a ``uav_coop_msgs/TransitReport`` (see
     :func:`team_message_size`)."""

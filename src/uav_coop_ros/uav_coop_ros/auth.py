@@ -206,6 +206,13 @@ class Keyring:
             return True
         return hmac.compare_digest(bytes(bytearray(msg.auth_tag)), self._tag(msg, role))
 
+    def verify_canonical(self, tag: bytes, encoded: bytes, role: str) -> bool:
+        """:meth:`verify` for a message read from its bytes: ``tag`` its auth_tag, ``encoded``
+        its :func:`canonical` encoding (``raw_delivery.DeliveryView``)."""
+        if self.secret is None:
+            return True
+        return hmac.compare_digest(tag, hmac.new(self.key(role), encoded, hashlib.sha256).digest()[:TAG_BYTES])
+
 
 def uav_role(uav_id: int) -> str:
     return f"uav/{uav_id}"

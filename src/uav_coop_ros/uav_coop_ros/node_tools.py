@@ -37,10 +37,13 @@ def lockstep_publisher(node: Node, msg_type: Any, topic: str) -> Any:
     return node.create_publisher(msg_type, topic, qos_profile(protocol.LOCKSTEP), event_callbacks=QUIET_PUB)
 
 
-def lockstep_subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None]) -> Any:
-    """A subscription of the lock-step exchange: its named profile, no QoS-event handlers."""
+def lockstep_subscription(
+    node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None], raw: bool = False
+) -> Any:
+    """A subscription of the lock-step exchange: its named profile, no QoS-event handlers;
+    ``raw``: the callback gets the serialized bytes, unchecked (``uav_coop_ros.splice``)."""
     return node.create_subscription(
-        msg_type, topic, callback, qos_profile(protocol.LOCKSTEP), event_callbacks=QUIET_SUB
+        msg_type, topic, callback, qos_profile(protocol.LOCKSTEP), event_callbacks=QUIET_SUB, raw=raw
     )
 
 

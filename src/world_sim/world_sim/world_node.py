@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from enum import Enum
 from functools import partial
 from pathlib import Path
@@ -41,6 +41,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros import splice
 from uav_coop_ros.auth import GROUND_ROLE, STATUS_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
     Param,
@@ -90,6 +91,29 @@ PARAMETERS = (
 )
 
 
+@dataclass(frozen=True)
+class Radioed:
+    """A UAV's TeamMessage as the engine relays it: the message (what tags and checks read)
+    and its serialized bytes (what the deliveries carry)."""
+
+    msg: TeamMessage
+    raw: bytes
+
+
+def delivery_out(
+    keys: Keyring, role: str, step: int, receiver: int, payloads: list[Any], stamp: Any, phase: int, news: Any
+) -> RadioDelivery | bytes:
+    """What the world publishes for one receiver: its RadioDelivery signed for ``role``'s
+    link, as bytes with the UAVs' TeamMessages spliced in as they came (``Radioed``), or the
+    message itself when it carries none (the transit, an empty step)."""
+    raw = {id(p.msg): p.raw for p in payloads if isinstance(p, Radioed)}
+    messages = [p.msg if isinstance(p, Radioed) else p for p in payloads]
+    delivery = keys.sign(conv.radio_delivery_to_msg(step, receiver, messages, stamp, phase, news), role)
+    if not raw:
+        return delivery
+    return splice.delivery_bytes(delivery, [raw[id(m)] for m in delivery.messages])
+
+
 class WorldNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("world_sim", **kwargs)
@@ -122,7 +146,8 @@ class WorldNode(Node):
         # Each UAV's topics speak for that UAV only: a message is bound to the topic it came on,
         # so one claiming another UAV's id is refused by the engine (its sender check).
         for i in range(n):
-            lockstep_subscription(self, TeamMessage, protocol.radio_out_topic(i), partial(self._on_radio, i))
+            # Raw: the world relays each report's bytes as they came (uav_coop_ros.splice)
+            lockstep_subscription(self, TeamMessage, protocol.radio_out_topic(i), partial(self._on_radio, i), raw=True)
             lockstep_subscription(self, Command, protocol.command_topic(i), partial(self._on_command, i))
             if self.mission.transit_world is not None:
                 topic = protocol.transit_out_topic(i)
@@ -250,7 +275,13 @@ class WorldNode(Node):
         self.refusals.refuse(topic, f"auth_tag: not this mission's {role}")
         return False
 
-    def _on_radio(self, uav: int, msg: TeamMessage) -> None:
+    def _on_radio(self, uav: int, raw: bytes) -> None:
+        try:
+            msg = splice.deserialize(raw, TeamMessage)
+        except ValueError as exc:
+            self.mission.refuse("radio", "malformed")
+            self.refusals.refuse(protocol.radio_out_topic(uav), exc)
+            return
         if not self._authentic(msg, uav_role(uav), "radio", protocol.radio_out_topic(uav)):
             return
         try:
@@ -261,7 +292,7 @@ class WorldNode(Node):
             self.mission.refuse("radio", "malformed")
             self.refusals.refuse(protocol.radio_out_topic(uav), exc)
             return
-        self.mission.offer_radio(uav, msg, header)
+        self.mission.offer_radio(uav, Radioed(msg, splice.team_message_payload(raw, msg)), header)
         self._relay_if_complete()
 
     def _on_transit_radio(self, uav: int, msg: TransitReport) -> None:
@@ -302,13 +333,17 @@ class WorldNode(Node):
         phase = PHASE_CODE[got.phase]
         news = None if got.news is None else plan_update_to_packet(got.news, 0.0)
         with self.keys.nested_once():  # each report goes into many deliveries: encode it once
-            for uav, messages in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
-                delivery = conv.radio_delivery_to_msg(got.step, uav, messages, stamp, phase, news)
-                self.radio_in_pubs[uav].publish(self.keys.sign(delivery, uav_role(uav)))
+            for uav, payloads in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
+                self._deliver(self.radio_in_pubs[uav], uav_role(uav), got.step, uav, payloads, stamp, phase, news)
             if got.to_station is not None and self.mission.ground_id is not None:
-                delivery = conv.radio_delivery_to_msg(got.step, self.mission.ground_id, got.to_station, stamp, phase)
-                self.ground_in_pub.publish(self.keys.sign(delivery, GROUND_ROLE))
+                station = self.mission.ground_id
+                self._deliver(self.ground_in_pub, GROUND_ROLE, got.step, station, got.to_station, stamp, phase, None)
         self.deadline = time.monotonic() + self.deadline_s
+
+    def _deliver(
+        self, pub: Any, role: str, step: int, receiver: int, payloads: list[Any], stamp: Any, phase: int, news: Any
+    ) -> None:
+        pub.publish(delivery_out(self.keys, role, step, receiver, payloads, stamp, phase, news))
 
     def _on_command(self, topic_uav: int, msg: Command) -> None:
         if not self._authentic(msg, uav_role(topic_uav), "command", protocol.command_topic(topic_uav)):
