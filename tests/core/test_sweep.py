@@ -122,6 +122,32 @@ def test_the_journal_drops_a_cut_last_line_and_names_a_damaged_one(tmp_path):
         journal.load()
 
 
+def _square_until_three(i: int, u: float) -> list[dict[str, float]]:
+    if i == 3:
+        raise KeyboardInterrupt  # Ctrl-C while the fourth task runs
+    return [{"config": i, "value": i * i * u}]
+
+
+def test_an_interrupted_sweep_keeps_what_finished_says_how_to_resume_and_resumes(tmp_path, capsys):
+    journal = sweep.Journal(tmp_path / "j.jsonl", "abc")
+    keys = [(i, 2.0) for i in range(6)]
+    common = {"shared": (), "journal": journal, "progress": True, "workers": 1}
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_journaled(_square_until_three, keys, 1, **common)
+    assert f"the finished missions are in {journal.path}; the same command resumes" in capsys.readouterr().err
+    assert sorted(journal.load()) == keys[:3]
+    ran: list[int] = []
+
+    def square(i: int, u: float) -> list[dict[str, float]]:
+        ran.append(i)
+        return [{"config": i, "value": i * i * u}]
+
+    rows = sweep.run_journaled(square, keys, 1, **common)
+    assert ran == [3, 4, 5]  # the finished tasks are not run again
+    assert "resuming: 3 missions already in" in capsys.readouterr().err
+    assert sorted(rows, key=lambda r: r["config"]) == [{"config": i, "value": i * i * 2.0} for i in range(6)]
+
+
 @pytest.mark.parametrize(
     ("address", "message"),
     [

@@ -83,13 +83,8 @@ def comms_sweep(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         t0 = time.perf_counter()
-        try:
-            rows = cs.run_comms_study(
-                base, config, workers=pool, progress=not args.quiet, journal=journal, client=client
-            )
-        except KeyboardInterrupt:
-            print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
-            raise
+        # Ctrl-C: run_journaled says where the finished missions are and how to resume
+        rows = cs.run_comms_study(base, config, workers=pool, progress=not args.quiet, journal=journal, client=client)
         meta = {
             "scenario": base.name,
             "workers": pool,
@@ -179,20 +174,16 @@ def command(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         t0 = time.perf_counter()
-        try:
-            rows = mc.run_montecarlo(
-                base,
-                config,
-                workers=pool,
-                progress=not args.quiet,
-                journal=journal,
-                client=client,
-                task=task,
-                task_args=task_args,
-            )
-        except KeyboardInterrupt:
-            print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
-            raise
+        rows = mc.run_montecarlo(  # Ctrl-C: run_journaled says how to resume
+            base,
+            config,
+            workers=pool,
+            progress=not args.quiet,
+            journal=journal,
+            client=client,
+            task=task,
+            task_args=task_args,
+        )
         wall = time.perf_counter() - t0
         summary = mc.summarise(rows, seed=config.seed)
         meta = mc.config_meta(base, config, pool, wall, missions, rows)

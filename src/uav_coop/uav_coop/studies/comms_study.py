@@ -19,7 +19,6 @@ import io
 import json
 import math
 import os
-import sys
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -32,8 +31,8 @@ from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.model import Scenario
 from uav_coop.outputs import save_figure, strict_json, write_text
 from uav_coop.sim.runner import run_mission
-from uav_coop.studies.montecarlo import MonteCarloConfig, Progress, configuration_scenario
-from uav_coop.studies.sweep import Journal, TaskKey, run_tasks
+from uav_coop.studies.montecarlo import MonteCarloConfig, configuration_scenario
+from uav_coop.studies.sweep import Journal, run_journaled
 
 DEFAULT_RANGES = (5.0, 10.0, 15.0, 25.0, 50.0, math.inf)
 DEFAULT_LOSSES = (0.0, 0.25, 0.5)
@@ -118,25 +117,16 @@ def run_comms_study(
     """Every (configuration, range, loss) cell, locally or on the Dask ``client``'s cluster;
     ``journal`` as in :func:`uav_coop.studies.montecarlo.run_montecarlo`."""
     keys = [(i, r, loss) for loss in config.losses for r in config.ranges for i in range(config.n_configs)]
-    done = journal.load() if journal is not None else {}
-    wanted = set(keys)
-    rows: list[dict[str, Any]] = [r for key, got in done.items() if key in wanted for r in got]
-    per_task = len(config.planners) * len(config.policies)
-    bar = Progress(len(keys) * per_task, "missions", progress)
-    if rows and progress:
-        print(f"resuming: {len(rows)} missions already in {journal.path if journal else ''}", file=sys.stderr)
-        bar.advance(len(rows))
-    if journal is not None:
-        journal.start()
-
-    def finished(key: TaskKey, got: list[dict[str, Any]]) -> None:
-        if journal is not None:
-            journal.append(key, got)
-        rows.extend(got)
-        bar.advance(len(got))
-
-    todo = [(key, key) for key in keys if key not in done]
-    run_tasks(run_cell, todo, finished, workers=workers or os.cpu_count() or 1, client=client, shared=(base, config))
+    rows = run_journaled(
+        run_cell,
+        keys,
+        len(config.planners) * len(config.policies),
+        shared=(base, config),
+        journal=journal,
+        progress=progress,
+        workers=workers or os.cpu_count() or 1,
+        client=client,
+    )
     rows.sort(key=lambda r: (r["planner"], r["teammates"], r["loss"], r["range"], r["config"]))
     return rows
 

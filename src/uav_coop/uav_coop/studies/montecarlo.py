@@ -19,8 +19,6 @@ import io
 import json
 import math
 import os
-import sys
-import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -35,7 +33,7 @@ from uav_coop.search import bounds
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies import stats
-from uav_coop.studies.sweep import Journal, TaskKey, run_tasks
+from uav_coop.studies.sweep import Journal, run_journaled
 
 DEFAULT_LEVELS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 DEFAULT_PLANNERS = ("es", "ppp", "mppp")
@@ -162,37 +160,6 @@ def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float)
     return rows
 
 
-class Progress:
-    """A progress line on stderr: redrawn in place on a terminal, every 10 % otherwise."""
-
-    def __init__(self, total: int, label: str, enabled: bool = True) -> None:
-        self.total, self.label, self.enabled = total, label, enabled
-        self.done = 0
-        self.start = time.perf_counter()
-        self.tty = sys.stderr.isatty()
-        self._last_decile = -1
-
-    def advance(self, n: int = 1) -> None:
-        self.done += n
-        if not self.enabled:
-            return
-        elapsed = time.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
-        width = 30
-        filled = round(width * self.done / self.total)
-        line = (
-            f"{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"{elapsed:5.1f}s elapsed, ~{eta:4.0f}s left"
-        )
-        if self.tty:
-            print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
-        else:
-            decile = 10 * self.done // self.total
-            if decile != self._last_decile:
-                self._last_decile = decile
-                print(line, file=sys.stderr, flush=True)
-
-
 def run_montecarlo(
     base: Scenario,
     config: MonteCarloConfig,
@@ -212,31 +179,16 @@ def run_montecarlo(
     process; :func:`uav_coop.studies.ros_transport.run_task_ros` on the ROS system).
     """
     # Longest first (high uncertainty runs to k_max), so that no worker idles at the end.
-    order_of_tasks = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
-    done = journal.load() if journal is not None else {}
-    wanted = {(i, u) for i, u in order_of_tasks}
-    rows: list[dict[str, Any]] = [r for key, got in done.items() if key in wanted for r in got]
-    todo = [((i, u), (i, u)) for i, u in order_of_tasks if (i, u) not in done]
-    bar = Progress(len(order_of_tasks) * len(config.planners), "missions", progress)
-    if rows and progress:
-        print(f"resuming: {len(rows)} missions already in {journal.path if journal else ''}", file=sys.stderr)
-        bar.advance(len(rows))
-    if journal is not None:
-        journal.start()
-
-    def finished(key: TaskKey, got: list[dict[str, Any]]) -> None:
-        if journal is not None:
-            journal.append(key, got)
-        rows.extend(got)
-        bar.advance(len(got))
-
-    run_tasks(
+    keys = [(i, u) for u in sorted(config.levels, reverse=True) for i in range(config.n_configs)]
+    rows = run_journaled(
         task or run_task,
-        todo,
-        finished,
+        keys,
+        len(config.planners),
+        shared=(base, config, *task_args),
+        journal=journal,
+        progress=progress,
         workers=workers or os.cpu_count() or 1,
         client=client,
-        shared=(base, config, *task_args),
     )
     order = {a: k for k, a in enumerate(config.planners)}
     rows.sort(key=lambda r: (r["config"], r["level"], order[r["planner"]]))

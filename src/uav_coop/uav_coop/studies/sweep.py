@@ -20,6 +20,8 @@ import json
 import os
 import pickle
 import socket
+import sys
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
@@ -201,6 +203,78 @@ def run_tasks(
         local = {pool.submit(function, *shared, *args): key for key, args in tasks}
         for done in as_completed(local):
             on_done(local[done], done.result())
+
+
+class Progress:
+    """A progress line on stderr: redrawn in place on a terminal, every 10 % otherwise."""
+
+    def __init__(self, total: int, label: str, enabled: bool = True) -> None:
+        self.total, self.label, self.enabled = total, label, enabled
+        self.done = 0
+        self.start = time.perf_counter()
+        self.tty = sys.stderr.isatty()
+        self._last_decile = -1
+
+    def advance(self, n: int = 1) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
+        width = 30
+        filled = round(width * self.done / self.total)
+        line = (
+            f"{self.label} [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+            f"{elapsed:5.1f}s elapsed, ~{eta:4.0f}s left"
+        )
+        if self.tty:
+            print("\r" + line, end="" if self.done < self.total else "\n", file=sys.stderr, flush=True)
+        else:
+            decile = 10 * self.done // self.total
+            if decile != self._last_decile:
+                self._last_decile = decile
+                print(line, file=sys.stderr, flush=True)
+
+
+def run_journaled(
+    function: Callable[..., Rows],
+    keys: Sequence[TaskKey],
+    missions_per_task: int,
+    *,
+    shared: tuple[Any, ...],
+    journal: Journal | None,
+    progress: bool,
+    workers: int,
+    client: Any = None,
+) -> Rows:
+    """``function(*shared, *key)`` for every key of a sweep (see :func:`run_tasks`), with a
+    progress line over its missions; ``journal``: the keys it holds already are not run
+    again (their rows are taken from it), and every finished task is appended to it. Rows
+    in completion order: callers sort them."""
+    done = journal.load() if journal is not None else {}
+    wanted = set(keys)
+    rows: Rows = [r for key, got in done.items() if key in wanted for r in got]
+    bar = Progress(len(keys) * missions_per_task, "missions", progress)
+    if rows and progress and journal is not None:
+        print(f"resuming: {len(rows)} missions already in {journal.path}", file=sys.stderr)
+        bar.advance(len(rows))
+    if journal is not None:
+        journal.start()
+
+    def finished(key: TaskKey, got: Rows) -> None:
+        if journal is not None:
+            journal.append(key, got)
+        rows.extend(got)
+        bar.advance(len(got))
+
+    todo = [(key, key) for key in keys if key not in done]
+    try:
+        run_tasks(function, todo, finished, workers=workers, client=client, shared=shared)
+    except KeyboardInterrupt:
+        if journal is not None:
+            print(f"\nthe finished missions are in {journal.path}; the same command resumes the sweep", file=sys.stderr)
+        raise
+    return rows
 
 
 def cluster_workers(client: Any) -> int:
