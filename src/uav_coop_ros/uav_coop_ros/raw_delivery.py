@@ -98,34 +98,42 @@ class _Reader:
         out += (self.raw[stamp : stamp + 8], _U32.pack(length - 1), text)
 
     def sequence(self, typecode: str, size: int, out: list[bytes]) -> array:  # type: ignore[type-arg]
-        (count,) = _U32.unpack_from(self.raw, self.take(4, 4))
-        at = self.take(count * size, size if count else 1)
+        """A sequence of ``size``-byte numbers; its count and data, contiguous in CDR (the
+        data of a non-empty one is aligned once the 4-byte count is), go to ``out`` whole."""
+        raw, pos = self.raw, self.pos + (-self.pos & 3)
+        (count,) = _U32.unpack_from(raw, pos)
+        end = pos + 4 + count * size
+        if end > len(raw):
+            raise _NotHere
         values = array(typecode)
-        values.frombytes(self.raw[at : at + count * size])
-        out += (_U32.pack(count), self.raw[at : at + count * size])
+        values.frombytes(raw[pos + 4 : end])
+        out.append(raw[pos:end])
+        self.pos = end
         return values
 
     def team_message(self, out: list[bytes]) -> TeamMessageView:
+        # The body starts at offset 4, so aligning the offset in the buffer aligns it in the
+        # body. Fixed fields are read in runs; a short buffer ends in struct.error (caught).
         self.header(out)
-        at = self.take(2, 2)
-        (sender,) = _U16.unpack_from(self.raw, at)
-        out.append(self.raw[at : at + 2])
-        at = self.take(16, 4)
-        seq, step, cell_x, cell_y = _SEQ_TO_CELL.unpack_from(self.raw, at)
-        out.append(self.raw[at : at + 16])
-        at = self.take(2, 2)
-        (heading,) = _I16.unpack_from(self.raw, at)
-        out.append(self.raw[at : at + 2])
+        raw, pos = self.raw, self.pos + (self.pos & 1)
+        (sender,) = _U16.unpack_from(raw, pos)
+        out.append(raw[pos : pos + 2])
+        pos += 2 + (-(pos + 2) & 3)
+        seq, step, cell_x, cell_y = _SEQ_TO_CELL.unpack_from(raw, pos)  # 4-aligned after sender
+        (heading,) = _I16.unpack_from(raw, pos + 16)
+        out.append(raw[pos : pos + 18])
+        self.pos = pos + 18
         sensed_x = self.sequence("i", 4, out)
         sensed_y = self.sequence("i", 4, out)
         targets = self.sequence("h", 2, out)
-        at = self.take(8, 4)
-        goal_x, goal_y = _GOAL.unpack_from(self.raw, at)
-        out.append(self.raw[at : at + 8])
+        pos = self.pos + (-self.pos & 3)
+        goal_x, goal_y = _GOAL.unpack_from(raw, pos)
+        out.append(raw[pos : pos + 8])
+        self.pos = pos + 8
         plan_x = self.sequence("i", 4, out)
         plan_y = self.sequence("i", 4, out)
         at = self.take(16)
-        out += (_U32.pack(16), self.raw[at : at + 16])  # a nested tag is covered, as any field
+        out += (_U32.pack(16), raw[at : at + 16])  # a nested tag is covered, as any field
         return TeamMessageView(
             sender, seq, step, cell_x, cell_y, heading, sensed_x, sensed_y, targets, goal_x, goal_y, plan_x, plan_y
         )
