@@ -99,3 +99,74 @@ def test_the_environment_switch_selects_the_scipy_path():
 def test_distance_function_still_refuses_an_empty_site_grid():
     with pytest.raises(ValueError, match="at least one visited site"):
         maps.distance_function(np.zeros((40, 40), dtype=bool))
+
+
+# --- the negotiation's choice: the nearest maximum and the vehicle that takes it ------------------
+
+
+@st.composite
+def merits_and_vehicles(draw):
+    width, height = draw(st.integers(1, 30)), draw(st.integers(1, 30))
+    levels = draw(st.sampled_from([1, 2, 4, 1000]))  # few levels: many tied maxima
+    merit = draw(arrays(np.int64, (width, height), elements=st.integers(0, levels - 1))).astype(np.float64)
+    if draw(st.booleans()):
+        merit = np.sqrt(merit)  # D's values: roots of integers
+    m = draw(st.integers(1, 6))
+    cells = [(draw(st.integers(0, width - 1)), draw(st.integers(0, height - 1))) for _ in range(m)]
+    return merit, cells
+
+
+def reference_choice(merit, cells):
+    """The NumPy path: ``maps.maxima``, then ``nearest_of`` (one vehicle) or
+    ``planners._nearest_vehicle``."""
+    from uav_coop.search.planners import VehicleState, _nearest_vehicle
+
+    candidates, shape = maps.maxima(merit), merit.shape
+    if len(cells) == 1:
+        return maps.nearest_of(candidates, shape, cells)[0], 0
+    vehicles = [VehicleState(k, c, 0) for k, c in enumerate(cells)]
+    goal, vehicle = _nearest_vehicle(candidates, shape, vehicles)
+    return goal, vehicle.vehicle_id
+
+
+@given(merits_and_vehicles())
+def test_the_compiled_choice_is_the_numpy_choice_ties_and_all(case):
+    merit, cells = case
+    px = np.array([c[0] for c in cells], dtype=np.int64)
+    py = np.array([c[1] for c in cells], dtype=np.int64)
+    x, y, k = compiled.nearest_maximum(merit, px, py)
+    assert ((x, y), k) == reference_choice(merit, cells)
+    assert compiled._nearest_maximum_py(merit, px, py) == (x, y, k)  # the Python fallback too
+
+
+@needs_numba
+@pytest.mark.parametrize("planner", ["ppp", "mppp"])
+def test_small_grid_missions_are_the_same_with_the_compiled_choice(monkeypatch, planner):
+    scenario = load_scenario("default")
+    calls = []
+    monkeypatch.setattr(compiled, "SMALL_GRIDS", True)
+    monkeypatch.setattr(compiled, "nearest_maximum", lambda *a, f=compiled.nearest_maximum: calls.append(1) or f(*a))
+    with_compiled = run_mission(scenario, planner, with_bounds=False).to_dict()
+    assert calls, "the compiled choice was not used"
+    monkeypatch.setattr(compiled, "SMALL_GRIDS", False)
+    calls.clear()
+    without = run_mission(scenario, planner, with_bounds=False).to_dict()
+    assert not calls  # a single small mission does not load numba for it
+    assert comparable(with_compiled) == comparable(without)
+
+
+@needs_numba
+def test_a_monte_carlo_task_turns_the_compiled_choice_on_and_its_rows_do_not_change(monkeypatch):
+    from uav_coop.studies import montecarlo as mc
+
+    base, config = load_scenario("default"), mc.MonteCarloConfig(n_configs=2, levels=(1.0,))
+    monkeypatch.setattr(compiled, "SMALL_GRIDS", False)  # whatever an earlier task in this process did
+    monkeypatch.setattr(compiled, "ENABLED", False)
+    plain = mc.run_task(base, config, 1, 1.0)
+    assert not compiled.SMALL_GRIDS  # switched off: the task cannot turn it on
+    monkeypatch.setattr(compiled, "ENABLED", True)
+    rows = mc.run_task(base, config, 1, 1.0)
+    assert compiled.SMALL_GRIDS
+    timing = [c for c in mc.TIMING_COLUMNS if c in rows[0]]
+    strip = [{k: v for k, v in r.items() if k not in timing} for r in rows]
+    assert strip == [{k: v for k, v in r.items() if k not in timing} for r in plain]

@@ -5,8 +5,11 @@ order turning from round to round), so the machine's drift hits all modes alike;
 gives medians over rounds and the ratio to SciPy:
 
 - ``scipy``: the NumPy/SciPy path everywhere (``UAV_COOP_COMPILED=0``);
-- ``compiled``: the default: the compiled EDT on grids of ``compiled.MIN_CELLS`` and more;
-- ``compiled-all``: the compiled EDT on every grid, 50 x 50 included (what it would give there).
+- ``compiled``: the default of a single mission: the compiled EDT and negotiation choice
+  (``compiled.nearest_maximum``) on grids of ``compiled.MIN_CELLS`` and more;
+- ``compiled-study``: the default in a Monte Carlo worker (``compiled.use_for_small_grids``):
+  the compiled negotiation choice on every grid too;
+- ``compiled-all``: that, and the compiled EDT on every grid, 50 x 50 included.
 
 Below ``compiled.MIN_CELLS`` the ``scipy`` and ``compiled`` modes run the same code: their
 ratio there is the benchmark's own noise.
@@ -14,7 +17,8 @@ ratio there is the benchmark's own noise.
 Cases: the EDT alone (a trajectory's worth of visited sites, 1 % of the cells) at 50, 200 and
 1000; the planner per vehicle-step (PPP and MPPP, 4 vehicles) at 50 x 50 and 1000 x 1000,
 timed as bench_planner.py times it, with every EDT call inside the timed steps timed too.
-Targets (issue 17): <= 0.02 ms per vehicle-step at 50 x 50 and <= 5 ms at 1000 x 1000 (PPP),
+Targets (issue 17): <= 0.02 ms per vehicle-step at 50 x 50 (judged on ``compiled-study``, the
+mode of the many-mission runs where 50 x 50 speed matters) and <= 5 ms at 1000 x 1000 (PPP),
 each reported next to its floor: the planner's time less its EDT time in the same steps,
 what is left if the EDT cost nothing.
 
@@ -47,13 +51,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_planner import time_planner
 from benchlib import add_out_argument, int_list, machine, publish
 
-MODES = ("scipy", "compiled", "compiled-all")
+MODES = ("scipy", "compiled", "compiled-study", "compiled-all")
 TARGETS_MS = {(50, "ppp"): 0.02, (50, "mppp"): 0.02, (1000, "ppp"): 5.0}
+TARGET_MODE = {50: "compiled-study", 1000: "compiled"}  # the mode each grid's target is judged in
 
 
 def set_mode(mode: str, default_min_cells: int) -> None:
     compiled.ENABLED = mode != "scipy"
     compiled.MIN_CELLS = 1 if mode == "compiled-all" else default_min_cells
+    compiled.SMALL_GRIDS = mode in ("compiled-study", "compiled-all")
 
 
 class EdtProbe:
@@ -116,6 +122,7 @@ def main(argv: list[str] | None = None) -> None:
 
     default_min_cells = compiled.MIN_CELLS
     compiled.warm_up()
+    compiled.use_for_small_grids()  # loads the negotiation's kernel; set_mode switches it
     probe = EdtProbe()
     maps.distance_function = probe.wrap(maps.distance_function)
     samples: dict[tuple[str, str, int, str], list[float]] = {}
@@ -142,7 +149,7 @@ def main(argv: list[str] | None = None) -> None:
             continue
         base = statistics.median(samples[(kind, name, n, "scipy")])
         median = statistics.median(values)
-        target = TARGETS_MS.get((n, name)) if kind == "planner" and mode == "compiled" else None
+        target = TARGETS_MS.get((n, name)) if kind == "planner" and mode == TARGET_MODE.get(n) else None
         rows.append(
             {
                 "case": kind,
@@ -194,8 +201,10 @@ def render(result: dict) -> str:
         "# Compiled hot paths",
         "",
         f"Machine: {result['machine']['cpus']} CPUs, Python {result['machine']['python']}; medians of "
-        f"{result['rounds']} interleaved rounds. `compiled` is the default (the compiled EDT from "
-        f"{result['min_cells']} cells up); `compiled-all` uses it on every grid. A planner case's EDT "
+        f"{result['rounds']} interleaved rounds. `compiled` is a single mission's default (the compiled EDT "
+        f"and negotiation choice from {result['min_cells']} cells up); `compiled-study` a Monte Carlo "
+        "worker's (the compiled choice on every grid); `compiled-all` also the compiled EDT on every grid. "
+        "Targets are judged on `compiled-study` at 50 × 50, on `compiled` at 1000 × 1000. A planner case's EDT "
         "part is the time its EDT calls took in the timed steps, per vehicle-step; its floor is the "
         "rest, what no EDT speed-up can remove.",
         "",

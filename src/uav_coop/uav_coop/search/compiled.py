@@ -9,6 +9,13 @@ nearest site in that column, then for every row the lower envelope of the parabo
 ``scipy.ndimage.distance_transform_edt`` takes the root of, so the two agree bit for bit
 (``tests/core/test_compiled.py``) and every plan is the same with either.
 
+:func:`nearest_maximum` is the negotiation's per-vehicle choice of PPP and MPPP (seed 001
+eq. 9 and the ``"nearest"`` assignment) in one pass over the merit grid: at 50 × 50 that
+choice was the largest part of a step after the EDT, a dozen small NumPy calls per vehicle.
+It is used on big grids (with the EDT) and, once a process asks for it
+(:func:`use_for_small_grids`: the Monte Carlo workers, which fly many missions), on small
+ones; a single small mission would not repay numba's import.
+
 ``UAV_COOP_COMPILED=0`` in the environment selects the SciPy path everywhere (as does a
 machine without numba); the choice is read once, at import.
 """
@@ -34,6 +41,11 @@ ENABLED: bool = AVAILABLE and os.environ.get("UAV_COOP_COMPILED", "1") != "0"
 #: compiled one's gain (about 3x, docs/benchmarks.md) would not repay its start-up in a
 #: mission. 128 × 128 and up, a PPP step is mostly EDT.
 MIN_CELLS = 128 * 128
+
+
+#: Whether :func:`nearest_maximum` runs compiled on grids below ``MIN_CELLS`` too (see
+#: :func:`use_for_small_grids`).
+SMALL_GRIDS: bool = False
 
 
 def _edt_py(sites: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -115,3 +127,71 @@ def edt(sites: NDArray[np.bool_]) -> NDArray[np.float64]:
     numba, the same algorithm runs in Python (slowly: for tests)."""
     kernel = _compiled() if AVAILABLE else _edt_py
     return kernel(np.ascontiguousarray(sites, dtype=np.bool_))
+
+
+def _nearest_maximum_py(
+    merit: NDArray[np.float64], px: NDArray[np.int64], py: NDArray[np.int64]
+) -> tuple[int, int, int]:
+    """``(x, y, k)``: among the cells where ``merit`` (shape (W, H)) is largest, each
+    vehicle's nearest (squared Euclidean; ties: the first in row-major order over ``[x,
+    y]``), then the vehicle ``k`` (of ``px``, ``py``: cells, 0-based) fewest Chebyshev steps
+    from its own (ties: the first). ``maps.maxima`` + ``planners._nearest_vehicle`` in one."""
+    width, height = merit.shape
+    top = merit[0, 0]
+    for x in range(width):
+        for y in range(height):
+            if merit[x, y] > top:
+                top = merit[x, y]
+    m = px.shape[0]
+    best = np.full(m, np.iinfo(np.int64).max, dtype=np.int64)
+    bx = np.zeros(m, dtype=np.int64)
+    by = np.zeros(m, dtype=np.int64)
+    for x in range(width):
+        for y in range(height):
+            if merit[x, y] == top:
+                for k in range(m):
+                    d = (x - px[k]) * (x - px[k]) + (y - py[k]) * (y - py[k])
+                    if d < best[k]:
+                        best[k] = d
+                        bx[k] = x
+                        by[k] = y
+    j = 0
+    steps = max(abs(bx[0] - px[0]), abs(by[0] - py[0]))
+    for k in range(1, m):
+        c = max(abs(bx[k] - px[k]), abs(by[k] - py[k]))
+        if c < steps:
+            j, steps = k, c
+    return int(bx[j]), int(by[j]), j
+
+
+_nearest_kernel: Callable[..., tuple[int, int, int]] | None = None
+
+
+def _compiled_nearest() -> Callable[..., tuple[int, int, int]]:
+    global _nearest_kernel
+    if _nearest_kernel is None:
+        import numba
+
+        _nearest_kernel = numba.njit(cache=True, nogil=True)(_nearest_maximum_py)
+    return _nearest_kernel
+
+
+def use_for_small_grids() -> None:
+    """Use :func:`nearest_maximum` compiled on every grid from now on, in this process (it
+    loads numba: about 0.7 s once, repaid over many missions); idempotent."""
+    global SMALL_GRIDS
+    if ENABLED and not SMALL_GRIDS:
+        one = np.zeros(1, dtype=np.int64)
+        _compiled_nearest()(np.zeros((1, 1)), one, one)
+        SMALL_GRIDS = True
+
+
+def nearest_maximum_wanted(cells: int) -> bool:
+    """Whether a merit grid of ``cells`` cells takes :func:`nearest_maximum`."""
+    return ENABLED and (SMALL_GRIDS or cells >= MIN_CELLS)
+
+
+def nearest_maximum(merit: NDArray[np.float64], px: NDArray[np.int64], py: NDArray[np.int64]) -> tuple[int, int, int]:
+    """:func:`_nearest_maximum_py`, compiled (in Python without numba: for tests)."""
+    kernel = _compiled_nearest() if AVAILABLE else _nearest_maximum_py
+    return kernel(np.ascontiguousarray(merit, dtype=np.float64), px, py)

@@ -24,6 +24,7 @@ from scipy.optimize import linear_sum_assignment
 
 import uav_coop.search.horizon  # noqa: F401  (registers the horizon planner)
 from uav_coop.model import PublicInfo
+from uav_coop.search import compiled
 from uav_coop.search.kinematics import Cell, quantize_heading
 from uav_coop.search.maps import FloatGrid, SearchBelief, maxima, nearest_of
 from uav_coop.search.planner_api import (
@@ -151,13 +152,17 @@ class SequentialMeritPlanner(Planner):
         plans: list[Plan] = []
         for index in range(len(view.vehicles)):
             behaviour, merit = self.merit(index, view.belief, plans)
-            candidates = maxima(merit)
-            shape = (merit.shape[0], merit.shape[1])
-            if self.assignment == "fixed" or len(unassigned) == 1:
-                vehicle = unassigned[0]
-                goal = nearest_of(candidates, shape, [vehicle.cell])[0]
+            pool = unassigned[:1] if self.assignment == "fixed" else unassigned
+            if compiled.nearest_maximum_wanted(merit.size):
+                px = np.array([v.cell[0] for v in pool], dtype=np.int64)
+                py = np.array([v.cell[1] for v in pool], dtype=np.int64)
+                gx, gy, k = compiled.nearest_maximum(merit, px, py)
+                goal, vehicle = (gx, gy), pool[k]
+            elif len(pool) == 1:
+                vehicle = pool[0]
+                goal = nearest_of(maxima(merit), (merit.shape[0], merit.shape[1]), [vehicle.cell])[0]
             else:
-                goal, vehicle = _nearest_vehicle(candidates, shape, unassigned)
+                goal, vehicle = _nearest_vehicle(maxima(merit), (merit.shape[0], merit.shape[1]), pool)
             unassigned.remove(vehicle)
             claimed = self.claim(behaviour, view.belief, goal, plans)
             plans.append(plan_toward(vehicle, goal, width, height, behaviour, claimed))

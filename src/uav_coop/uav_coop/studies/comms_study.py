@@ -30,6 +30,7 @@ from uav_coop.comms.channels import CommsSpec, GilbertElliottSpec
 from uav_coop.estimation.teammates import POLICIES, TeammateModel
 from uav_coop.model import Scenario
 from uav_coop.outputs import save_figure, strict_json, write_text
+from uav_coop.search import compiled
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies.montecarlo import MonteCarloConfig, configuration_scenario
 from uav_coop.studies.sweep import Journal, run_journaled
@@ -77,6 +78,7 @@ def link_spec(radius: float, loss: float, burst: float) -> CommsSpec:
 
 def run_cell(base: Scenario, config: CommsStudyConfig, index: int, radius: float, loss: float) -> list[dict[str, Any]]:
     """One configuration under one link: every planner and teammate policy."""
+    compiled.use_for_small_grids()  # a worker flies many missions: numba's import pays off
     mc = MonteCarloConfig(n_configs=config.n_configs, seed=config.seed)
     scenario = replace(
         configuration_scenario(base, mc, index, config.level), comms=link_spec(radius, loss, config.burst)

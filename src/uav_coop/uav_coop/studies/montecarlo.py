@@ -29,7 +29,7 @@ import numpy as np
 from uav_coop.model import PublicInfo, Scenario
 from uav_coop.outputs import write_text
 from uav_coop.scenario import ScenarioError
-from uav_coop.search import bounds
+from uav_coop.search import bounds, compiled
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.runner import run_mission
 from uav_coop.studies import stats
@@ -139,6 +139,7 @@ def mission_row(
 
 def run_task(base: Scenario, config: MonteCarloConfig, index: int, level: float) -> list[dict[str, Any]]:
     """One configuration at one level: every planner, plus the bounds (computed once)."""
+    compiled.use_for_small_grids()  # a worker flies many missions: numba's import pays off
     scenario, distributions = task_scenario(base, config, index, level)
     rows = []
     bound_values: dict[str, Any] | None = None
