@@ -50,6 +50,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "malformed": ("core/bench_malformed.py", "render"),
     "lockstep": ("ros/bench_lockstep.py", "render"),
     "lockstep_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
+    "raw_relay_vs_baseline": ("ros/bench_lockstep.py", "render_baseline"),
     "recording": ("ros/bench_recording.py", "render"),
     "transit_lockstep": ("ros/bench_transit_lockstep.py", "render"),
     "mission": ("ros/bench_mission.py", "render"),

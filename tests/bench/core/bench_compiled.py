@@ -5,10 +5,10 @@ order turning from round to round), so the machine's drift hits all modes alike;
 gives medians over rounds and the ratio to SciPy:
 
 - ``scipy``: the NumPy/SciPy path everywhere (``UAV_COOP_COMPILED=0``);
-- ``compiled``: the default of a single mission: the compiled EDT and negotiation choice
-  (``compiled.nearest_maximum``) on grids of ``compiled.MIN_CELLS`` and more;
+- ``compiled``: the default of a single mission: the compiled EDT on grids of
+  ``compiled.MIN_CELLS`` and more;
 - ``compiled-study``: the default in a Monte Carlo worker (``compiled.use_for_small_grids``):
-  the compiled negotiation choice on every grid too;
+  that, and the compiled negotiation choice (``compiled.nearest_maximum``) on smaller grids;
 - ``compiled-all``: that, and the compiled EDT on every grid, 50 x 50 included.
 
 Below ``compiled.MIN_CELLS`` the ``scipy`` and ``compiled`` modes run the same code: their
@@ -202,8 +202,8 @@ def render(result: dict) -> str:
         "",
         f"Machine: {result['machine']['cpus']} CPUs, Python {result['machine']['python']}; medians of "
         f"{result['rounds']} interleaved rounds. `compiled` is a single mission's default (the compiled EDT "
-        f"and negotiation choice from {result['min_cells']} cells up); `compiled-study` a Monte Carlo "
-        "worker's (the compiled choice on every grid); `compiled-all` also the compiled EDT on every grid. "
+        f"from {result['min_cells']} cells up); `compiled-study` a Monte Carlo worker's (also the compiled "
+        "negotiation choice below that); `compiled-all` also the compiled EDT on every grid. "
         "Targets are judged on `compiled-study` at 50 × 50, on `compiled` at 1000 × 1000. A planner case's EDT "
         "part is the time its EDT calls took in the timed steps, per vehicle-step; its floor is the "
         "rest, what no EDT speed-up can remove.",

@@ -304,7 +304,9 @@ def against_baseline(baseline: Path, teams: list[int], k_max: int, repeats: int)
     return rows
 
 
-def write_baseline(out: Path | None, baseline: Path, rows: list[dict], repeats: int) -> None:
+def write_baseline(
+    out: Path | None, baseline: Path, rows: list[dict], repeats: int, name: str = "lockstep_vs_baseline"
+) -> None:
     head = subprocess.run(["git", "-C", str(WS), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
     base = subprocess.run(["git", "-C", str(baseline), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
     doc = {
@@ -314,7 +316,7 @@ def write_baseline(out: Path | None, baseline: Path, rows: list[dict], repeats: 
         "repeats": repeats,
         "missions": rows,
     }
-    publish(doc, "lockstep_vs_baseline", render_baseline, out)
+    publish(doc, name, render_baseline, out)
 
 
 def render_baseline(doc: dict) -> str:
@@ -364,7 +366,15 @@ def main(argv: list[str] | None = None) -> int:
         help="another checkout (set up with its ros2_ws/setup.sh): compare its lock-step rate with this one's, "
         "run by run, instead of the full benchmark; writes lockstep_vs_baseline.{json,md} with --out",
     )
+    parser.add_argument(
+        "--name",
+        default="lockstep_vs_baseline",
+        help="with --baseline: the result's file name, NAME.json and NAME.md (default: lockstep_vs_baseline; "
+        "the committed raw_relay_vs_baseline compares the raw relay with the commit before it)",
+    )
     args = parser.parse_args(argv)
+    if not re.fullmatch(r"[\w.-]+", args.name):
+        parser.error(f"--name: {args.name!r} must be a file name (letters, digits, '_', '.', '-')")
     teams = args.uavs
     baseline = None
     if args.baseline is not None:
@@ -376,7 +386,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     if baseline is not None:
         rows = against_baseline(baseline, teams, args.k_max, args.repeats)
-        write_baseline(args.out, baseline, rows, args.repeats)
+        write_baseline(args.out, baseline, rows, args.repeats, args.name)
         return 0
     floor = rtt_floor(args.pings)
     print(json.dumps(floor), flush=True)

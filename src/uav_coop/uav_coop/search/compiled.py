@@ -12,9 +12,10 @@ nearest site in that column, then for every row the lower envelope of the parabo
 :func:`nearest_maximum` is the negotiation's per-vehicle choice of PPP and MPPP (seed 001
 eq. 9 and the ``"nearest"`` assignment) in one pass over the merit grid: at 50 × 50 that
 choice was the largest part of a step after the EDT, a dozen small NumPy calls per vehicle.
-It is used on big grids (with the EDT) and, once a process asks for it
-(:func:`use_for_small_grids`: the Monte Carlo workers, which fly many missions), on small
-ones; a single small mission would not repay numba's import.
+It is used on grids below ``CHOICE_MAX_CELLS`` once a process asks for it (:func:`use_for_small_grids`:
+the Monte Carlo workers, which fly many missions; a single small mission would not repay
+numba's import). On big grids NumPy's vectorised maximum and comparison beat its branchy
+loop (MPPP at 1000 × 1000 was 15 % slower with it), so they keep the NumPy path.
 
 ``UAV_COOP_COMPILED=0`` in the environment selects the SciPy path everywhere (as does a
 machine without numba); the choice is read once, at import.
@@ -43,9 +44,11 @@ ENABLED: bool = AVAILABLE and os.environ.get("UAV_COOP_COMPILED", "1") != "0"
 MIN_CELLS = 128 * 128
 
 
-#: Whether :func:`nearest_maximum` runs compiled on grids below ``MIN_CELLS`` too (see
+#: Whether :func:`nearest_maximum` runs compiled on grids below ``CHOICE_MAX_CELLS`` (see
 #: :func:`use_for_small_grids`).
 SMALL_GRIDS: bool = False
+#: Grids of this many cells and more keep NumPy's choice: its vectorised passes win there.
+CHOICE_MAX_CELLS = 128 * 128
 
 
 def _edt_py(sites: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -177,7 +180,7 @@ def _compiled_nearest() -> Callable[..., tuple[int, int, int]]:
 
 
 def use_for_small_grids() -> None:
-    """Use :func:`nearest_maximum` compiled on every grid from now on, in this process (it
+    """Use :func:`nearest_maximum` compiled on small grids from now on, in this process (it
     loads numba: about 0.7 s once, repaid over many missions); idempotent."""
     global SMALL_GRIDS
     if ENABLED and not SMALL_GRIDS:
@@ -188,7 +191,7 @@ def use_for_small_grids() -> None:
 
 def nearest_maximum_wanted(cells: int) -> bool:
     """Whether a merit grid of ``cells`` cells takes :func:`nearest_maximum`."""
-    return ENABLED and (SMALL_GRIDS or cells >= MIN_CELLS)
+    return ENABLED and SMALL_GRIDS and cells < CHOICE_MAX_CELLS
 
 
 def nearest_maximum(merit: NDArray[np.float64], px: NDArray[np.int64], py: NDArray[np.int64]) -> tuple[int, int, int]:
