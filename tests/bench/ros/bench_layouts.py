@@ -161,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
     for m in args.uavs:
         per_uav = statistics.median(r["steps_per_s"] for r in runs[(m, "process per UAV")])
         medians = {name: statistics.median(x["steps_per_s"] for x in runs[(m, name)]) for name in layouts(m, cores)}
-        fastest = max(medians, key=lambda n: medians[n])
+        # A layout whose UAVs did not all connect flew a smaller team: it is not a candidate.
+        complete = [n for n in medians if all(x["all_uavs_flew"] for x in runs[(m, n)])] or list(medians)
+        fastest = max(complete, key=lambda n: medians[n])
         for name, k in layouts(m, cores).items():
             got = runs[(m, name)]
             outcomes = {json.dumps(x["outcome"], sort_keys=True) for x in got}
