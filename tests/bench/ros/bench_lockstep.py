@@ -368,11 +368,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--name",
-        default="lockstep_vs_baseline",
         help="with --baseline: the result's file name, NAME.json and NAME.md (default: lockstep_vs_baseline; "
         "the committed raw_relay_vs_baseline compares the raw relay with the commit before it)",
     )
     args = parser.parse_args(argv)
+    if args.name is None:
+        args.name = "lockstep_vs_baseline"
+    elif args.baseline is None:
+        parser.error("--name: only with --baseline (it names the comparison's result files)")
     if not re.fullmatch(r"[\w.-]+", args.name):
         parser.error(f"--name: {args.name!r} must be a file name (letters, digits, '_', '.', '-')")
     teams = args.uavs

@@ -149,6 +149,8 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"--{name}: must be at least 0")
     if not args.seconds > 0:
         parser.error("--seconds: must be more than 0")
+    if min(args.uavs) < 2:
+        parser.error("--uavs: every team needs at least 2 UAVs (a delivery carries the teammates' reports)")
 
     cases = {n: step_cases(n, args.sensed, args.plan) for n in args.uavs}
     samples: dict[tuple[int, str], list[float]] = {}
