@@ -1,13 +1,48 @@
 #!/usr/bin/env bash
-# Run the whole test suite (the README's test command; .ci/run calls it). Bootstraps the
-# workspace first if needed. Extra arguments go to pytest, e.g. `ros2_ws/test.sh -k bounds`.
+# Run the test suite (the README's test command; .ci/run calls it). Bootstraps the workspace
+# first if needed.
+#
+#   ros2_ws/test.sh               all of it: the core, conversions, in-process and multi-process
+#                                 ROS tests (CI runs this)
+#   ros2_ws/test.sh --quick       the edit loop: every test that starts no second process
+#   ros2_ws/test.sh --workers N   N pytest workers side by side (default: twice the cores for
+#                                 the whole suite, whose tests mostly wait; the cores for
+#                                 --quick); 0 runs in this one process
+#   ros2_ws/test.sh -- ARGS       ARGS go to pytest as they are, e.g. -- -k bounds -x
+#
+# Other arguments go to pytest too (`ros2_ws/test.sh tests/core -k bounds`). Each worker
+# claims its own ROS domains and temporary folders (tests/ros/conftest.py, pytest's tmp_path).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(dirname "$WS")"
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
+quick=0 workers="" args=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1; shift ;;
+    --workers)
+      [ $# -ge 2 ] || { echo "test.sh: --workers needs a number (0: no workers)" >&2; exit 2; }
+      [[ "$2" =~ ^[0-9]{1,3}$ ]] || { echo "test.sh: --workers must be a number from 0 to 999, got '$2'" >&2; exit 2; }
+      workers=$((10#$2)); shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    --) shift; args+=("$@"); break ;;
+    *) args+=("$1"); shift ;;
+  esac
+done
 "$WS/setup.sh" --quiet
 # shellcheck disable=SC1091
 source "$WS/env.sh"
-# Tests talk over loopback only; tests/conftest.py gives this run its own ROS domain.
+# Tests talk over loopback only; tests/ros/conftest.py gives each worker its own ROS domain.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+cores="$(nproc 2>/dev/null || echo 2)"
+if [ -z "$workers" ]; then
+  if [ "$quick" = 1 ]; then workers="$cores"; else workers=$((2 * cores)); fi
+fi
+pytest_args=()
+[ "$quick" = 1 ] && pytest_args+=(-m "not processes")
+# A test at a time to each worker (--maxschedchunk 1): the long multi-process tests come first
+# (tests/conftest.py), and no worker is left holding a queue of them while others idle. A run
+# several tests assert on is made once whichever worker asks first (tests/shared_runs.py).
+[ "$workers" -gt 0 ] && pytest_args+=(-n "$workers" --dist load --maxschedchunk 1)
 cd "$REPO"
-exec python -m pytest "$@"
+exec python -m pytest ${pytest_args[@]+"${pytest_args[@]}"} ${args[@]+"${args[@]}"}

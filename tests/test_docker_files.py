@@ -6,6 +6,7 @@ import pathlib
 import re
 import subprocess
 
+import pytest
 import yaml
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -18,6 +19,7 @@ def repo_command(argv):
     return script
 
 
+@pytest.mark.processes
 def test_compose_services_run_repo_scripts_with_valid_options():
     compose = yaml.safe_load((REPO / "docker" / "compose.yaml").read_text())
     services = compose["services"]

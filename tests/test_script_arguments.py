@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 WS = Path(__file__).resolve().parents[1] / "ros2_ws"
 
 CASES = [

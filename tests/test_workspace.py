@@ -4,6 +4,10 @@ import os
 import pathlib
 import subprocess
 
+import pytest
+
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
 

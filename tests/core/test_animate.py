@@ -50,6 +50,7 @@ def test_frames_follow_the_mission(lossy):
     assert delivered <= result.messages["totals"]["delivered"]
 
 
+@pytest.mark.processes
 def test_a_gif_with_a_frame_per_step_and_a_png_of_one(lossy, tmp_path):
     tmp, result = lossy
     proc = run_cli("animate", str(tmp / "bag"), "--out", str(tmp_path / "m.gif"), "--every", "5")
@@ -62,6 +63,7 @@ def test_a_gif_with_a_frame_per_step_and_a_png_of_one(lossy, tmp_path):
         assert png.size[0] > 300
 
 
+@pytest.mark.processes
 @pytest.mark.parametrize(
     ("setup", "args", "message"),
     [

@@ -242,6 +242,7 @@ def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "uav_coop.cli", *args], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.processes
 def test_uavcoop_run_record_and_bag_info_report(tmp_path):
     bag = tmp_path / "bag"
     proc = run_cli("run", "default", "--out", str(tmp_path / "out"), "--no-plot", "--record", str(bag))
@@ -254,6 +255,7 @@ def test_uavcoop_run_record_and_bag_info_report(tmp_path):
     assert f"steps {results['steps']} of k_max {results['k_max']}" in report.stdout
 
 
+@pytest.mark.processes
 @pytest.mark.parametrize("make", ["file", "folder"])
 def test_uavcoop_run_refuses_a_bag_target_before_any_work(tmp_path, make):
     target = tmp_path / "bag"
@@ -267,6 +269,7 @@ def test_uavcoop_run_refuses_a_bag_target_before_any_work(tmp_path, make):
     assert not (tmp_path / "out" / "results.json").exists()
 
 
+@pytest.mark.processes
 @pytest.mark.parametrize("verb", ["info", "report", "replay"])
 def test_bag_verbs_name_a_missing_bag(tmp_path, verb):
     proc = run_cli("bag", verb, str(tmp_path / "nothing"))
@@ -274,11 +277,13 @@ def test_bag_verbs_name_a_missing_bag(tmp_path, verb):
     assert "not a bag folder" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.processes
 def test_replay_refuses_a_rate_that_is_not_positive(default_bag):
     proc = run_cli("bag", "replay", str(default_bag[0]), "--rate", "0")
     assert proc.returncode == 2 and "--rate" in proc.stderr
 
 
+@pytest.mark.processes
 def test_check_target_verb(tmp_path):
     assert run_cli("bag", "check-target", str(tmp_path / "new")).returncode == 0
     assert not (tmp_path / "new").exists()

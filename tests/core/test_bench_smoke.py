@@ -17,6 +17,8 @@ BENCH = REPO / "tests" / "bench"
 sys.path.insert(0, str(BENCH))
 import tables  # noqa: E402
 
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 #: script -> (tiny arguments, the result names it writes, other files it writes)
 TINY = {
     "core/bench_figure5.py": ([], ["figure5"], []),

@@ -13,6 +13,7 @@ def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "uav_coop.cli", *args], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.processes
 def test_malformed_scenario_exits_2_naming_the_field_without_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(
@@ -26,6 +27,7 @@ def test_malformed_scenario_exits_2_naming_the_field_without_traceback(tmp_path)
     assert not (tmp_path / "out").exists()  # nothing written
 
 
+@pytest.mark.processes
 def test_run_default_writes_results_and_plot(tmp_path):
     proc = run_cli("run", "default", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -69,6 +71,7 @@ def test_user_mistakes_exit_2_with_a_message(args, message, capsys, tmp_path):
     assert "Traceback" not in err
 
 
+@pytest.mark.processes
 def test_montecarlo_options_can_go_to_one_planner(tmp_path):
     """PLANNER.KEY=VALUE reaches that planner only; KEY=VALUE every planner but ES."""
     args = ["montecarlo", "--configs", "1", "--levels", "0.5", "--planners", "es,ppp,horizon", "--quiet"]
@@ -78,6 +81,7 @@ def test_montecarlo_options_can_go_to_one_planner(tmp_path):
     assert meta["planner_options"] == {"ppp": {"assignment": "fixed"}, "horizon": {"horizon": 2}}
 
 
+@pytest.mark.processes
 def test_help_explains_every_montecarlo_option():
     proc = run_cli("montecarlo", "--help")
     assert proc.returncode == 0
@@ -94,6 +98,7 @@ def test_check_describes_the_ground_station_and_answers_whether_there_is_one(cap
     assert main(["check", "default"]) == 0 and "ground station" not in capsys.readouterr().out
 
 
+@pytest.mark.processes
 def test_transit_command_writes_its_outputs_and_refuses_a_search_only_scenario(tmp_path):
     proc = run_cli("transit", "transit", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -106,6 +111,7 @@ def test_transit_command_writes_its_outputs_and_refuses_a_search_only_scenario(t
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.processes
 @pytest.mark.parametrize(
     "args",
     [

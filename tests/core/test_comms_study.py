@@ -21,6 +21,7 @@ def test_link_spec_reaches_the_requested_mean_loss_and_burst():
         cs.CommsStudyConfig(policies=("psychic",))
 
 
+@pytest.mark.processes
 def test_sweep_rows_reflect_their_links():
     config = cs.CommsStudyConfig(
         n_configs=2, ranges=(8.0, math.inf), losses=(0.0, 0.5), planners=("mppp",), policies=("naive",)
@@ -39,6 +40,7 @@ def test_sweep_rows_reflect_their_links():
     assert again == rows  # the same whatever the number of workers
 
 
+@pytest.mark.processes
 def test_cli_sweep_writes_its_outputs_and_refuses_bad_levels(tmp_path):
     proc = subprocess.run(
         [

@@ -86,6 +86,7 @@ def test_a_big_grid_plans_the_same_with_and_without_the_compiled_paths(monkeypat
     assert comparable(with_compiled) == comparable(run_mission(big, "ppp", with_bounds=False).to_dict())
 
 
+@pytest.mark.processes
 def test_the_environment_switch_selects_the_scipy_path():
     code = "from uav_coop.search import compiled; print(compiled.ENABLED)"
     env = {**os.environ, "UAV_COOP_COMPILED": "0"}

@@ -4,6 +4,8 @@ import csv
 import json
 import math
 
+import pytest
+
 from uav_coop.scenario import load_scenario
 from uav_coop.studies import montecarlo as mc
 
@@ -24,6 +26,7 @@ def test_targets_sit_u_widths_from_their_random_peak_centres():
                 assert 0 <= t.cell[0] < 50 and 0 <= t.cell[1] < 50
 
 
+@pytest.mark.processes
 def test_study_is_the_same_with_one_or_two_workers_and_writes_its_outputs(tmp_path):
     base = load_scenario("default")
     config = mc.MonteCarloConfig(n_configs=2, levels=(0.5, 1.0), seed=11)

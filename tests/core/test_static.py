@@ -5,16 +5,20 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 CORE = REPO / "src" / "uav_coop" / "uav_coop"
 LINTED = ["src", "tests", "ros2_ws/tools"]
 
 
+@pytest.mark.processes
 def test_mypy_strict_on_the_core():
     proc = subprocess.run([sys.executable, "-m", "mypy", str(CORE)], capture_output=True, text=True, cwd=REPO)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@pytest.mark.processes
 def test_ruff_lint_and_format():
     lint = subprocess.run([sys.executable, "-m", "ruff", "check", *LINTED], capture_output=True, text=True, cwd=REPO)
     assert lint.returncode == 0, lint.stdout

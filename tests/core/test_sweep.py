@@ -29,6 +29,7 @@ def runs(folder: Path, name: str = "runs.csv") -> list[dict[str, str]]:
         return [{k: v for k, v in r.items() if k not in mc.TIMING_COLUMNS} for r in csv.DictReader(fh)]
 
 
+@pytest.mark.processes
 def test_a_sweep_on_a_dask_cluster_writes_the_rows_of_the_local_run(tmp_path):
     distributed = pytest.importorskip("distributed")
     assert main(["montecarlo", *SMALL, "--workers", "1", "--out", str(tmp_path / "local")]) == 0
@@ -62,6 +63,7 @@ def test_a_sweep_on_a_dask_cluster_writes_the_rows_of_the_local_run(tmp_path):
     assert not (tmp_path / "dask" / "runs.partial.jsonl").exists()  # complete: the journal is gone
 
 
+@pytest.mark.processes
 def test_a_killed_sweep_resumes_where_it_stopped_and_writes_the_uninterrupted_rows(tmp_path):
     study = ["montecarlo", "--configs", "16", "--levels", "3", "--planners", "es", "--seed", "2", "--no-plots"]
     assert main([*study, "--quiet", "--workers", "1", "--out", str(tmp_path / "whole")]) == 0

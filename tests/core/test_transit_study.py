@@ -2,9 +2,12 @@
 
 import math
 
+import pytest
+
 from uav_coop.studies.transit_study import TransitStudyConfig, run_study, summarise, summary_markdown
 
 
+@pytest.mark.processes
 def test_the_study_flies_every_configuration_and_the_station_rows_report_the_adoption_delay():
     config = TransitStudyConfig(ranges=(math.inf,), losses=(0.0, 0.5), policies=("olfo",), seeds=2)
     rows = run_study(config, workers=1)

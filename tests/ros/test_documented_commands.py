@@ -37,6 +37,7 @@ def test_the_readme_marks_its_commands_runnable_but_not_the_suite_itself():
     assert len(blocks) >= 2
 
 
+@pytest.mark.processes
 @pytest.mark.slow
 @pytest.mark.parametrize("doc", ["README.md", "docs/planners.md"])
 def test_every_runnable_command_runs_as_written(doc, tmp_path):
@@ -75,6 +76,7 @@ def bench(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str
     )
 
 
+@pytest.mark.processes
 @pytest.mark.parametrize("script", ROS_BENCHES)
 def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
     before = {p: p.stat().st_mtime for p in tables.RESULTS.rglob("*")}
@@ -84,6 +86,7 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
     assert {p: p.stat().st_mtime for p in tables.RESULTS.rglob("*")} == before
 
 
+@pytest.mark.processes
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("script", "args", "name"),

@@ -12,9 +12,12 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 import websockets
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
+
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 SUBPROTOCOL = "foxglove.sdk.v1"

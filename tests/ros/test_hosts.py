@@ -24,6 +24,8 @@ from test_multiprocess import WS, assert_same_mission, in_process
 
 from uav_coop_ros.auth import new_key_file
 
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 
 def _ip(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
     return subprocess.run(["ip", *args], capture_output=True, text=True, check=check, timeout=30)

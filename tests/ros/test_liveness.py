@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 from faults import SHM, clean_and_list_leftovers, domain_ports
 
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
 

@@ -11,7 +11,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from uav_coop.studies import montecarlo as mc
+
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 STUDY = ["montecarlo", "--configs", "2", "--levels", "0.5,1", "--planners", "mppp,horizon", "--seed", "3", "--no-plots"]

@@ -18,6 +18,8 @@ from uav_agent.agent_node import AgentNode
 from uav_coop_msgs.msg import MissionStatus
 from world_sim.world_node import WorldNode
 
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
 REPO = Path(__file__).resolve().parents[2]
 WS = REPO / "ros2_ws"
 N_UAVS = 4

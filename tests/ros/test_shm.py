@@ -8,6 +8,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from uav_coop_ros.shm import main, mapped_paths, orphan_ports, remove_orphan_ports
 
 
@@ -38,6 +40,7 @@ def test_an_ownerless_port_goes_with_its_mutex_and_an_owned_one_stays(tmp_path):
     ]
 
 
+@pytest.mark.processes
 def test_a_port_a_live_process_holds_is_never_removed(tmp_path):
     ports(tmp_path, "fastrtps_port7421", "fastrtps_port7423")
     holder = subprocess.Popen(
