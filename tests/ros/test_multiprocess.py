@@ -2,17 +2,19 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import threading
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pytest
 import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
+from shared_runs import load_completed, once, save_completed
 
 from uav_coop import protocol
 from uav_coop.cli import main as cli_main
@@ -21,7 +23,10 @@ from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop.sim.results import comparable
 from uav_coop.sim.runner import run_mission
 from uav_coop_msgs.msg import MissionStatus
+from uav_coop_ros.domains import claim_domain
 from uav_coop_ros.node_tools import qos_profile
+
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
@@ -51,103 +56,160 @@ def assert_same_mission(ros_doc, core_doc):
     assert ros == core
 
 
-@pytest.mark.parametrize(
-    "scenario, args",
-    [
-        ("default", ()),
-        ("lossy", ()),
-        ("lossy", ("--planner", "horizon")),  # its own view under lossy links, OLFO teammates
-        ("relay", ("--planner", "ppp")),
-        ("ingress", ()),
-        ("ingress", ("--planner", "horizon")),  # the main job's mission with the new planner
-        ("transit", ()),
-    ],
-    ids=["default", "lossy", "lossy-horizon", "relay-ppp", "ingress", "ingress-horizon", "transit"],
-)
-def test_the_ros_system_writes_the_in_process_results_json_whole(tmp_path, scenario, args):
-    """One mission, two transports: run_mission.sh (world, one process per UAV, the ground
-    node where the scenario needs one) and `uavcoop run` write the same results.json, compared
-    whole but for TIMING_KEYS. `transit` has no ground station: its pop-up news is the
-    engine's broadcast replan, in both."""
-    proc = run_mission_sh("--scenario", scenario, *args, "--out", str(tmp_path / "ros"))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
-    assert_same_mission(doc, in_process(tmp_path, scenario, *args))
-    if scenario in ("ingress", "transit"):
+@dataclass(frozen=True)
+class Flight:
+    """One run_mission.sh of a parity case: its scenario, options and UAV layout."""
+
+    scenario: str
+    args: tuple[str, ...] = ()
+    per_process: str = "auto"  # --uavs-per-process
+    team: str | None = None
+    sim_time: bool = False
+
+    def command(self, out: Path, domain: int | None) -> list[str]:
+        cmd = ["--scenario", self.scenario, *self.args, "--uavs-per-process", self.per_process, "--out", str(out)]
+        if self.team is not None:
+            cmd += ["--team", self.team]
+        if domain is not None:
+            cmd += ["--domain", str(domain)]
+        return cmd + (["--sim-time"] if self.sim_time else [])
+
+
+#: The parity cases, each flown once (shared_runs.once) and asserted on by several tests
+#: below. Between them they cover every scenario with a ground station or without, both new
+#: and seed planners, every UAV layout (auto, a process per UAV, 2, 3 + 1, all in one), two
+#: teams sharing a domain and sim time: each mission must equal `uavcoop run` whatever the
+#: layout, namespace or clock, so one mission can stand for several of those settings.
+CASES: dict[str, tuple[Flight, ...]] = {
+    "ingress": (Flight("ingress"),),  # the main job as the README runs it
+    "ingress-horizon": (Flight("ingress", ("--planner", "horizon"), per_process="2"),),
+    "lossy-all-in-one": (Flight("lossy", per_process="4"),),
+    "lossy-horizon": (Flight("lossy", ("--planner", "horizon")),),  # its own view, OLFO teammates
+    "transit": (Flight("transit"),),
+    # Two missions forced onto one domain (--domain), each in its team's namespace (--team):
+    # each equals its own in-process run, so neither team heard the other (and each ran under
+    # its own mission key).
+    "two-teams": (
+        Flight("default", per_process="3", team="red"),
+        Flight("relay", ("--planner", "ppp"), per_process="1", team="blue", sim_time=True),
+    ),
+}
+
+
+@dataclass
+class Flown:
+    flight: Flight
+    proc: subprocess.CompletedProcess[str]
+    out: Path
+    doc: dict
+    core: dict  # `uavcoop run`'s results.json of the same mission
+
+
+@pytest.fixture(scope="module")
+def flown(request, tmp_path_factory):
+    """The case's missions (the test's parameter names the case), each as the ROS system
+    (run_mission.sh) and in process."""
+    flights = CASES[request.param]
+
+    def fly(folder: Path) -> None:
+        claim = claim_domain() if len(flights) > 1 else None  # the teams share one domain
+        try:
+            procs: dict[int, subprocess.CompletedProcess[str]] = {}
+
+            def go(i: int) -> None:
+                domain = None if claim is None else claim[0]
+                procs[i] = run_mission_sh(*flights[i].command(folder / f"ros{i}", domain))
+
+            threads = [threading.Thread(target=go, args=(i,)) for i in range(len(flights))]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+        finally:
+            if claim is not None:
+                claim[1].close()
+        for i, flight in enumerate(flights):
+            save_completed(folder, f"ros{i}", procs[i])
+            assert procs[i].returncode == 0, procs[i].stderr[-3000:]
+            in_process(folder / f"core{i}", flight.scenario, *flight.args)
+
+    folder = once(tmp_path_factory, f"parity-{request.param}", fly)
+    return [
+        Flown(
+            flight,
+            load_completed(folder, f"ros{i}"),
+            folder / f"ros{i}",
+            json.loads((folder / f"ros{i}" / "results.json").read_text()),
+            json.loads((folder / f"core{i}" / "in_process" / "results.json").read_text()),
+        )
+        for i, flight in enumerate(flights)
+    ]
+
+
+def cases(*names: str):
+    """Parametrise a test over the named parity cases (each flown once, shared)."""
+    return pytest.mark.parametrize("flown", names or sorted(CASES), indirect=True)
+
+
+@cases()
+def test_the_ros_system_writes_the_in_process_results_json_whole(flown):
+    """One mission, two transports: run_mission.sh (world, the UAV processes, the ground
+    node where the scenario needs one) and `uavcoop run` write the same results.json,
+    compared whole but for TIMING_KEYS."""
+    for run in flown:
+        assert_same_mission(run.doc, run.core)
+
+
+@cases()
+def test_each_uav_layout_starts_the_processes_it_names(flown):
+    """--uavs-per-process K: K UAV nodes to a process on one executor (start_uavs.sh), the
+    last process taking what is left; auto spreads them over as many processes as cores."""
+    for run in flown:
+        n = len(run.doc["vehicles"])
+        per = run.flight.per_process
+        k = int(per) if per != "auto" else -(-n // min(n, os.cpu_count() or 1))
+        expected = [f"uav{i}-{min(i + k, n) - 1}.log" if k > 1 and i + 1 < n else f"uav{i}.log" for i in range(0, n, k)]
+        assert sorted(p.name for p in (run.out / "logs").glob("uav*.log")) == sorted(expected)
+        assert f"world + {n} UAVs in {len(expected)} process" in run.proc.stderr
+
+
+@cases("two-teams")
+def test_two_teams_on_one_domain_each_in_its_namespace(flown):
+    teams = [run for run in flown if run.flight.team is not None]
+    assert len(teams) == 2
+    domains = {re.search(r"run_mission.sh: domain (\d+),", run.proc.stderr).group(1) for run in teams}
+    assert len(domains) == 1  # both on the one domain
+    for run in teams:
+        assert f"team /{run.flight.team}" in run.proc.stderr
+
+
+@cases("two-teams")
+def test_the_station_relays_and_logs_the_mission_end(flown):
+    relays = [run for run in flown if run.flight.scenario == "relay"]
+    assert relays
+    for run in relays:
+        assert run.doc["messages"]["ground"]["repeated"] > 0 and not run.doc["messages"]["ground"]["lost"]
+        assert "mission over" in (run.out / "logs" / "ground.log").read_text()
+
+
+@cases("ingress", "ingress-horizon", "transit")
+def test_a_transit_arrives_avoids_the_popup_and_finds_every_target(flown):
+    """`transit` has no ground station: its pop-up news is the engine's broadcast replan, in
+    both transports; `ingress` has one, which hears of the threat and replans."""
+    for run in flown:
+        doc = run.doc
         transit = doc["transit"]
         assert all(transit["arrived"]) and transit["turn_violations"] == 0 and transit["popup"]["avoided"]
         assert doc["all_found"] and doc["credits"] == doc["max_credits"]
-        assert (tmp_path / "ros" / "transit.png").exists() and "avoided: yes" in proc.stdout
-    if scenario == "relay":
-        assert doc["messages"]["ground"]["repeated"] > 0 and not doc["messages"]["ground"]["lost"]
-        assert "mission over" in (tmp_path / "ros" / "logs" / "ground.log").read_text()
-    if scenario == "ingress":
-        assert "pop-up threat reported" in (tmp_path / "ros" / "logs" / "ground.log").read_text()
-        # the search's station count starts afresh after the transit (once 240 against 122)
-        assert doc["messages"]["ground"]["transmissions"] == doc["steps"] - 1
-    if scenario == "transit":
-        assert "+ ground node" in proc.stderr  # it plans the reference paths; no station to wait for
-        assert "and the ground station" not in (tmp_path / "ros" / "logs" / "world.log").read_text()
-        assert doc["transit"]["popup"]["replanned_step"] == doc["transit"]["popup"]["detected_step"]
-
-
-@pytest.mark.parametrize(
-    "scenario, per_process",
-    [("ingress", 2), ("lossy", 4), ("default", 3), ("relay", 1)],
-    ids=["ingress-2-per-process", "lossy-all-in-one", "default-3-and-1", "relay-process-per-uav"],
-)
-def test_packed_uav_processes_write_the_same_results_json(tmp_path, scenario, per_process):
-    """--uavs-per-process K: K UAV nodes to a process on one executor (start_uavs.sh), the
-    last process taking what is left; the mission is the same as with a process per UAV."""
-    proc = run_mission_sh(
-        "--scenario", scenario, "--uavs-per-process", str(per_process), "--out", str(tmp_path / "ros")
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    n = 4
-    expected = [
-        f"uav{i}-{min(i + per_process, n) - 1}.log" if per_process > 1 and i + 1 < n else f"uav{i}.log"
-        for i in range(0, n, per_process)
-    ]
-    assert sorted(p.name for p in (tmp_path / "ros" / "logs").glob("uav*.log")) == sorted(expected)
-    processes = len(expected)
-    assert f"world + {n} UAVs in {processes} process" in proc.stderr
-    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
-    assert_same_mission(doc, in_process(tmp_path, scenario))
-
-
-def test_two_teams_on_one_domain_each_fly_their_solo_mission(tmp_path, domain):
-    """Two missions forced onto one domain (--domain), each in its team's namespace (--team):
-    each results.json equals its own in-process run, whole, so neither team heard the other
-    (and each ran under its own mission key)."""
-    runs = {}
-
-    def go(team, scenario, *args):
-        out = tmp_path / team
-        proc = run_mission_sh("--scenario", scenario, *args, "--domain", str(domain), "--team", team, "--out", str(out))
-        runs[team] = (proc, out, scenario, args)
-
-    threads = [
-        threading.Thread(target=go, args=("red", "default")),
-        threading.Thread(target=go, args=("blue", "relay", "--planner", "ppp")),
-    ]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    for team, (proc, out, scenario, args) in runs.items():
-        assert proc.returncode == 0, proc.stderr[-3000:]
-        assert f"run_mission.sh: domain {domain}," in proc.stderr and f"team /{team}" in proc.stderr
-        doc = json.loads((out / "results.json").read_text())
-        assert_same_mission(doc, in_process(tmp_path / team, scenario, *args))
-
-
-def test_every_node_runs_on_sim_time_and_the_mission_completes(tmp_path):
-    """--sim-time: use_sim_time:=true on every node (the world's deadlines and pacing stay on
-    the steady clock; it publishes the /clock every node then reads)."""
-    proc = run_mission_sh("--scenario", "relay", "--sim-time", "--out", str(tmp_path / "ros"))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    doc = json.loads((tmp_path / "ros" / "results.json").read_text())
-    assert_same_mission(doc, in_process(tmp_path, "relay"))
+        assert (run.out / "transit.png").exists() and "avoided: yes" in run.proc.stdout
+        if run.flight.scenario == "ingress":
+            assert "pop-up threat reported" in (run.out / "logs" / "ground.log").read_text()
+            # the search's station count starts afresh after the transit (once 240 against 122)
+            assert doc["messages"]["ground"]["transmissions"] == doc["steps"] - 1
+        else:
+            assert "+ ground node" in run.proc.stderr  # it plans the reference paths; no station to wait for
+            assert "and the ground station" not in (run.out / "logs" / "world.log").read_text()
+            assert transit["popup"]["replanned_step"] == transit["popup"]["detected_step"]
 
 
 def test_a_ground_link_that_drops_the_first_replan_message(tmp_path):

@@ -12,6 +12,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
+from shared_runs import once
 
 from uav_coop.bag.compare import differences
 from uav_coop.bag.mission import load_result, same_as_results
@@ -20,6 +21,8 @@ from uav_coop.bag.rosbag2 import read_info
 from uav_coop.scenario import load_scenario
 from uav_coop_msgs.msg import MissionStatus
 from uav_coop_ros.node_tools import latched_reader
+
+pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 REPO = Path(__file__).resolve().parents[2]
 WS = REPO / "ros2_ws"
@@ -42,12 +45,15 @@ def run_mission_sh(*args, timeout=300):
 
 @pytest.fixture(scope="module", params=["default", "ingress", "transit"])
 def recorded(request, tmp_path_factory):
-    """A mission run as the ROS system with --record, and the same recorded in process."""
-    tmp = tmp_path_factory.mktemp(f"rec-{request.param}")
-    proc = run_mission_sh("--scenario", request.param, "--out", str(tmp / "out"), "--record", str(tmp / "ros"))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    record_mission(load_scenario(request.param), tmp / "inproc")
-    return request.param, tmp
+    """A mission run as the ROS system with --record, and the same recorded in process
+    (once per test run: shared_runs.once)."""
+
+    def fly(tmp: Path) -> None:
+        proc = run_mission_sh("--scenario", request.param, "--out", str(tmp / "out"), "--record", str(tmp / "ros"))
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        record_mission(load_scenario(request.param), tmp / "inproc")
+
+    return request.param, once(tmp_path_factory, f"recorded-{request.param}", fly)
 
 
 def test_an_independent_reader_reads_every_documented_topic_with_its_type(recorded):
