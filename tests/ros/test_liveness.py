@@ -8,11 +8,15 @@ import os
 import re
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
-from faults import SHM, clean_and_list_leftovers, domain_ports
+from faults import clean_and_list_leftovers, domain_port_files
+from waiting import spin_until, stays_true, wait_for
+
+from uav_coop import protocol
+from uav_coop_msgs.msg import MissionStatus
+from uav_coop_ros.node_tools import PeerWatch, qos_profile
 
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
@@ -29,11 +33,39 @@ def start(script: str, *args: str, env: dict[str, str], log: Path) -> subprocess
     )
 
 
-def wait_for(condition, timeout_s: float, what: str) -> None:
-    end = time.monotonic() + timeout_s
-    while not condition():
-        assert time.monotonic() < end, what
-        time.sleep(0.2)
+def uav_log_ready(log: Path) -> bool:
+    return log.exists() and "ready" in log.read_text()
+
+
+class StatusWatch:
+    """The mission's /mission_status on ``domain``, read from this test process."""
+
+    def __init__(self, domain: int) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node("liveness_watch", context=self.context)
+        self.last: MissionStatus | None = None
+        self.node.create_subscription(
+            MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, qos_profile(protocol.LATCHED)
+        )
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def _on_status(self, msg: MissionStatus) -> None:
+        self.last = msg
+
+    def wait_for_step(self, step: int, timeout: float) -> None:
+        spin_until(self.executor, lambda: self.last is not None and self.last.step >= step, timeout, f"step {step}")
+
+    def close(self) -> None:
+        import rclpy
+
+        if self.context.ok():
+            self.node.destroy_node()
+            rclpy.try_shutdown(context=self.context)
 
 
 @pytest.mark.slow
@@ -41,27 +73,32 @@ def wait_for(condition, timeout_s: float, what: str) -> None:
 def test_uavs_and_the_station_leave_when_their_world_goes(tmp_path, domain, stop):
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     # A long, paced mission: it is still running when the world is stopped.
-    world = start("start_world.sh", "--scenario", "relay", "--pace", "1", env=env, log=tmp_path / "world.log")
+    world = start("start_world.sh", "--scenario", "relay", "--pace", "0.2", env=env, log=tmp_path / "world.log")
     uavs = [
         start("start_uav.sh", str(i), "--scenario", "relay", env=env, log=tmp_path / f"uav{i}.log") for i in range(4)
     ]
     ground = start("start_ground.sh", "--scenario", "relay", env=env, log=tmp_path / "ground.log")
     nodes = [*uavs, ground]
+    watch = StatusWatch(domain)
     try:
-        wait_for(lambda: "starting" in (tmp_path / "world.log").read_text(), 120, "the mission did not start")
-        time.sleep(2.0)
+        watch.wait_for_step(3, 120)  # the team flies: every node has answered three steps
         assert all(p.poll() is None for p in nodes), "a node left while its world ran"
+        assert watch.last.state == MissionStatus.STATE_RUNNING, "the mission ended before the world was stopped"
         os.killpg(world.pid, stop)
         world.wait(timeout=30)
-        # A killed world tells nobody: its status writer's liveliness lease (3 s) runs out,
-        # well before DDS's 20 s participant lease would.
-        wait_for(lambda: all(p.poll() is not None for p in nodes), 15, "a node outlived its world")
+        # A killed world tells nobody: its status writer's liveliness lease runs out, well
+        # before DDS's 20 s participant lease would.
+        lease = protocol.WORLD_ALIVE.liveliness_lease_s
+        wait_for(lambda: all(p.poll() is not None for p in nodes), 5 * lease, "every node to leave after its world")
         assert [p.returncode for p in nodes] == [0] * len(nodes)
         for name in [*(f"uav{i}" for i in range(4)), "ground"]:
             assert "the world is gone" in (tmp_path / f"{name}.log").read_text(), name
-        # What the killed world held, the clean-ups run_mission.sh runs remove, all of it.
+        # What the killed world held, the clean-ups run_mission.sh runs remove, all of it
+        # (once this test's own reader has left the domain too).
+        watch.close()
         assert clean_and_list_leftovers(domain) == []
     finally:
+        watch.close()
         for p in [world, *nodes]:
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
@@ -69,12 +106,14 @@ def test_uavs_and_the_station_leave_when_their_world_goes(tmp_path, domain, stop
 
 
 def test_a_uav_alone_waits_for_its_world(tmp_path, domain):
+    """A UAV that never saw a world waits for one, however long: with a short world grace
+    (the parameter a user sets), it is still up after the grace and two looks at the graph."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    uav = start("start_uav.sh", "0", env=env, log=tmp_path / "uav0.log")
+    grace = 0.2
+    uav = start("start_uav.sh", "0", "--", "-p", f"world_grace_s:={grace}", env=env, log=tmp_path / "uav0.log")
     try:
-        wait_for(lambda: "ready" in (tmp_path / "uav0.log").read_text(), 60, "the UAV did not start")
-        time.sleep(4.0)  # longer than the grace the watch gives a vanished world
-        assert uav.poll() is None
+        wait_for(lambda: uav_log_ready(tmp_path / "uav0.log") or uav.poll() is not None, 60, "UAV 0 to start")
+        stays_true(lambda: uav.poll() is None, grace + 2 * PeerWatch.CHECK_PERIOD_S, "the UAV waiting for its world")
     finally:
         os.killpg(uav.pid, signal.SIGTERM)
         uav.wait(timeout=30)
@@ -83,6 +122,8 @@ def test_a_uav_alone_waits_for_its_world(tmp_path, domain):
 @pytest.mark.slow
 def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
     layout = ["--uavs-per-process", "1"]  # UAV 1 in a process of its own: the one killed
+    # Paced, so that the kill lands mid-mission; a short deadline, so that the killed UAV is
+    # marked lost after a few missed steps rather than after the production deadlines.
     proc = subprocess.Popen(
         [
             str(WS / "run_mission.sh"),
@@ -92,6 +133,8 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
             str(tmp_path / "out"),
             "--pace",
             "0.05",
+            "--deadline",
+            "0.3",
             *layout,
         ],
         stdout=subprocess.PIPE,
@@ -102,7 +145,7 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
         wait_for(
             lambda: any("starting" in p.read_text() for p in (tmp_path / "out").glob(".run.*/logs/world.log")),
             120,
-            "the mission did not start",
+            "the mission to start",
         )
         out = subprocess.run(["pgrep", "-f", "agent_node.*__node:=uav1"], capture_output=True, text=True).stdout
         pids = [int(p) for p in out.split()]
@@ -115,24 +158,27 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert json.loads((tmp_path / "out" / "results.json").read_text())["messages"]["lost_uavs"] == [1]
-    # run_mission.sh cleaned what the killed process left: Fast DDS's own tool finds no zombie,
-    # and no file of the mission's domain is left.
-    clean = subprocess.run(["fastdds", "shm", "clean"], capture_output=True, text=True, timeout=60)
-    assert "0 zombie ports cleaned" in clean.stdout and "0 zombie segments cleaned" in clean.stdout
+    # run_mission.sh cleaned what the killed process left: no file of the mission's domain is
+    # left (its own clean-up ran `fastdds shm clean` and uav_coop_ros.shm).
     domain = int(re.search(r"run_mission.sh: domain (\d+)", stderr).group(1))
-    ports = domain_ports(domain)
-    left = [p.name for p in SHM.glob("*fastrtps_port*") if int(re.search(r"port(\d+)", p.name).group(1)) in ports]
-    assert left == []
+    assert domain_port_files(domain) == []
 
 
 def test_a_second_node_for_one_uav_id_is_refused_with_a_clear_line(tmp_path, domain):
+    """The newcomer, within its twin grace, leaves; the node already running stays. The
+    graces are set as a user would (parameter twin_grace_s): the first node's to 0, so that
+    it is past its grace without waiting out the default five seconds; the newcomer's to a
+    minute, so that a machine loaded by other tests cannot make it meet its twin too late."""
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    first = start("start_uav.sh", "1", env=env, log=tmp_path / "first.log")
+    first = start("start_uav.sh", "1", "--", "-p", "twin_grace_s:=0.0", env=env, log=tmp_path / "first.log")
     try:
-        wait_for(lambda: "ready" in (tmp_path / "first.log").read_text(), 60, "the first UAV did not start")
-        time.sleep(6.0)  # older than the grace: it is the one that stays
+        wait_for(lambda: uav_log_ready(tmp_path / "first.log") or first.poll() is not None, 60, "the first UAV")
         second = subprocess.run(
-            ["bash", str(WS / "start_uav.sh"), "1"], env=env, capture_output=True, text=True, timeout=60
+            ["bash", str(WS / "start_uav.sh"), "1", "--", "-p", "twin_grace_s:=60.0"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
         )
         assert "another node already runs UAV 1 on this domain" in second.stderr
         assert first.poll() is None  # the first one stays

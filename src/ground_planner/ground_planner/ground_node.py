@@ -64,6 +64,13 @@ PARAMETERS = (
     Param("step_period_s", 1.0, "simulated seconds per step (message stamps)", 1e-6, 3600.0),
     Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
     Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
+    Param(
+        "world_grace_s",
+        PeerWatch.GRACE_S,
+        "wall seconds a world once seen may have no /world/alive writer before this node leaves",
+        0.1,
+        3600.0,
+    ),
     Param("pareto_sweep", 8, "λ vectors to solve for the Pareto set on ground/pareto_front (0: publish none)", 0, 1000),
 )
 
@@ -92,7 +99,9 @@ class GroundNode(Node):
         self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
         self.finished = False
         # Started by hand or not, the station leaves when its world does.
-        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone)
+        self.world_watch = PeerWatch(
+            self, MissionStatus, self._world_gone, float(self.get_parameter("world_grace_s").value)
+        )
         latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched_reader())
         self.station: GroundStation[TeamMessage] | None = None

@@ -63,7 +63,8 @@ from uav_coop_ros.refusals import Refusals
 PHASES = (Observation.PHASE_SEARCH, Observation.PHASE_TRANSIT)
 #: Deliveries held for a step whose observation has not come yet: one is the protocol's most.
 MAX_EARLY = 4
-#: A UAV node younger than this (wall seconds) that meets another node of its id leaves.
+#: A UAV node younger than this (wall seconds) that meets another node of its id leaves
+#: (the default of parameter twin_grace_s).
 TWIN_GRACE_S = 5.0
 
 
@@ -81,6 +82,20 @@ PARAMETERS = (
     ),
     Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
     Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
+    Param(
+        "twin_grace_s",
+        TWIN_GRACE_S,
+        "wall seconds after its start in which this node leaves if another node runs its UAV id",
+        0.0,
+        3600.0,
+    ),
+    Param(
+        "world_grace_s",
+        PeerWatch.GRACE_S,
+        "wall seconds a world once seen may have no /world/alive writer before this node leaves",
+        0.1,
+        3600.0,
+    ),
     Param(
         "markov_order",
         -1,
@@ -175,11 +190,14 @@ class AgentNode(Node):
         self.finished = False
         # A UAV started by hand must not outlive its world: the world's status writer no longer
         # alive (stopped, killed, or gone with its host) ends it.
-        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone)
+        self.world_watch = PeerWatch(
+            self, MissionStatus, self._world_gone, float(self.get_parameter("world_grace_s").value)
+        )
         # Two nodes claiming one UAV id would both answer for it: the newcomer, meeting another
         # node of its name publishing its commands within its first seconds, leaves and says why.
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._born = self._steady.now().nanoseconds
+        self.twin_grace_s = float(self.get_parameter("twin_grace_s").value)
         self.create_timer(0.5, self._check_twin, clock=self._steady)
         self.duplicate = False
         self.get_logger().info(
@@ -434,7 +452,7 @@ class AgentNode(Node):
         twins = [i for i in self.get_publishers_info_by_topic(topic) if i.node_name == self.get_name()]
         if len(twins) <= 1:
             return
-        young = (self._steady.now().nanoseconds - self._born) * 1e-9 < TWIN_GRACE_S
+        young = (self._steady.now().nanoseconds - self._born) * 1e-9 < self.twin_grace_s
         if young and self.current_step < 0:
             self.get_logger().error(
                 f"another node already runs UAV {self.uav_id} on this domain (two publishers on {topic}): leaving"

@@ -244,7 +244,12 @@ class PeerWatch:
     start-up); it asks the world's lease, so a writer offering a longer one (or none) does
     not match it and cannot keep a dead world alive."""
 
-    def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = 3.0) -> None:
+    #: Wall seconds between two looks at the graph.
+    CHECK_PERIOD_S = 0.5
+    #: The default ``grace_s``: how long a seen world may have no writer on the topic.
+    GRACE_S = 3.0
+
+    def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = GRACE_S) -> None:
         from rclpy.clock import Clock, ClockType
 
         self.node, self.on_gone, self.grace_s = node, on_gone, grace_s
@@ -260,7 +265,7 @@ class PeerWatch:
             qos_profile(protocol.WORLD_ALIVE),
             event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness, use_default_callbacks=False),
         )
-        self.timer = node.create_timer(0.5, self.check, clock=self._clock)
+        self.timer = node.create_timer(self.CHECK_PERIOD_S, self.check, clock=self._clock)
 
     def _on_liveliness(self, event: Any) -> None:
         if event.alive_count > 0:
