@@ -68,12 +68,10 @@ done
 # shellcheck disable=SC1091
 source "$WS/env.sh"
 
-# Validate before any node starts: a bad scenario exits 2 with the problem named.
-uavcoop check "$scenario" >/dev/null || exit 2
-if [ -n "$planner" ] && ! uavcoop planners | awk '{print $1}' | grep -qx "$planner"; then
-  echo "run_mission.sh: --planner: unknown planner '$planner' (available: $(uavcoop planners | awk '{print $1}' | tr '\n' ' '))" >&2
-  exit 2
-fi
+# Validate before any node starts: a bad scenario or planner exits 2 with the problem named.
+# One call answers every question the script has of the scenario (each costs an interpreter).
+facts="$(uavcoop check "$scenario" --vehicles --ground-node ${planner:+--planner "$planner"})" || exit 2
+{ read -r n; read -r ground; } <<< "$facts"  # the UAVs; a station, or a transit's reference paths
 if [ "$record_dry" = yes ] && [ -z "$record" ]; then
   echo "run_mission.sh: --record-dry-run needs --record BAG" >&2; exit 2
 fi
@@ -81,11 +79,9 @@ if [ -n "$record" ]; then
   uavcoop bag check-target "$record" || exit 2
   record="$(absolute "$record")"
 fi
-n="$(uavcoop check "$scenario" --vehicles)"
 if [ "$per_process" = auto ]; then
   per_process="$(auto_uavs_per_process "$n")"
 fi
-ground="$(uavcoop check "$scenario" --ground-node)"  # a station, or a transit's reference paths
 
 # A free domain, claimed as ROS 2's own tests claim one (domain_coordinator's port, on
 # loopback: uav_coop_ros/domains.py). The claim lives in a helper that holds it until this

@@ -51,8 +51,7 @@ done
 "$WS/setup.sh" --quiet
 # shellcheck disable=SC1091
 source "$WS/env.sh"
-uavcoop check "$scenario" >/dev/null || exit 2
-n="$(uavcoop check "$scenario" --vehicles)"
+n="$(uavcoop check "$scenario" --vehicles)" || exit 2  # validates it, too
 for id in "${ids[@]}"; do
   if [ "$id" -ge "$n" ]; then
     echo "$me: ID $id is not a UAV of scenario $scenario (it has $n: 0..$((n - 1)))" >&2; exit 2

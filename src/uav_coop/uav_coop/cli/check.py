@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from uav_coop.cli.common import UsageError
 from uav_coop.model import Scenario
 from uav_coop.scenario import BUILTIN_SCENARIOS, load_scenario
+from uav_coop.search.planners import available_planners
 
 
 def describe(scenario: Scenario) -> str:
@@ -38,16 +40,21 @@ def _transit_summary(scenario: Scenario) -> str:
 
 
 def answer(scenario: Scenario, args: argparse.Namespace) -> str:
+    """The description, or the answers asked for, one a line in the order vehicles, ground,
+    ground node: a script asks every question of one scenario in one call."""
+    lines = []
     if args.vehicles:
-        return str(len(scenario.public.vehicles))
+        lines.append(str(len(scenario.public.vehicles)))
     if args.ground:
-        return "yes" if scenario.ground is not None else "no"
+        lines.append("yes" if scenario.ground is not None else "no")
     if args.ground_node:
-        return "yes" if scenario.ground is not None or scenario.transit is not None else "no"
-    return describe(scenario)
+        lines.append("yes" if scenario.ground is not None or scenario.transit is not None else "no")
+    return "\n".join(lines) if lines else describe(scenario)
 
 
 def command(args: argparse.Namespace) -> int:
+    if args.planner is not None and args.planner not in available_planners():
+        raise UsageError(f"--planner: unknown planner {args.planner!r} (available: {', '.join(available_planners())})")
     print(answer(load_scenario(args.scenario), args))
     return 0
 
@@ -55,12 +62,21 @@ def command(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     chk = sub.add_parser("check", help="validate a scenario file (exit 2 naming the problem)")
     chk.add_argument("scenario", help=f"scenario file (YAML) or built-in name ({', '.join(BUILTIN_SCENARIOS)})")
-    chk.add_argument("--vehicles", action="store_true", help="print only the number of vehicles")
+    chk.add_argument(
+        "--vehicles",
+        action="store_true",
+        help="print only the number of vehicles (with --ground and --ground-node: one answer a line, in that order)",
+    )
     chk.add_argument("--ground", action="store_true", help="print only whether it has a ground station (yes/no)")
     chk.add_argument(
         "--ground-node",
         action="store_true",
         help="print only whether the ROS system needs the ground node (yes/no): for a ground station, or to "
         "plan a transit's reference paths",
+    )
+    chk.add_argument(
+        "--planner",
+        metavar="NAME",
+        help="also check that NAME is a registered planner (exit 2 naming the available ones)",
     )
     chk.set_defaults(func=command)

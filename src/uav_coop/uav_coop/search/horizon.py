@@ -55,7 +55,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import dijkstra
 
 from uav_coop.model import PublicInfo
@@ -398,6 +397,8 @@ def _allocate(best: NDArray[np.float64]) -> list[int]:
         cost = -np.log(np.maximum(best, 1e-300))
     slots = -(-m // n)  # enough slots per target for every vehicle
     big = np.concatenate([cost + k * _SLOT_COST for k in range(slots)], axis=1)
+    from scipy.optimize import linear_sum_assignment  # imported here: 0.4 s that only assigning pays
+
     rows, cols = linear_sum_assignment(big)
     out = [0] * m
     for r, c in zip(rows, cols, strict=True):

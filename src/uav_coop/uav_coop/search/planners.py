@@ -20,7 +20,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 
 import uav_coop.search.horizon  # noqa: F401  (registers the horizon planner)
 from uav_coop.model import PublicInfo
@@ -306,6 +305,8 @@ class ExhaustivePlanner(Planner):
         blocks = es_blocks(w, h, m)
         corners = [[(x0, y0), (x1 - 1, y0), (x0, y1 - 1), (x1 - 1, y1 - 1)] for x0, x1, y0, y1 in blocks]
         cost = np.array([[min(_chebyshev(v.start, c) for c in cs) for cs in corners] for v in public.vehicles])
+        from scipy.optimize import linear_sum_assignment  # imported here: 0.4 s that only assigning pays
+
         vehicle_idx, block_idx = linear_sum_assignment(cost)
         self.routes: dict[int, list[Cell]] = {}
         for vi, bi in zip(vehicle_idx, block_idx, strict=True):
