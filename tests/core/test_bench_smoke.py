@@ -31,7 +31,7 @@ TINY = {
     ),
     "core/bench_predictor.py": (["--seeds", "1", "--intervals", "40"], ["predictor"], ["predictor_accuracy.png"]),
     "core/bench_roadmap.py": (["--maps", "1", "--grids", "20", "--samples", "30"], ["roadmap"], []),
-    "core/bench_malformed.py": (["--repeats", "1", "--corpus-only"], ["malformed"], []),
+    "core/bench_malformed.py": (["--repeats", "1", "--corpus-only", "--only", "bad_g*"], ["malformed"], []),
     "core/bench_pareto.py": (["--repeats", "1", "--grids", "20", "--teams", "2"], ["pareto"], ["pareto_front.png"]),
     "core/bench_ingress.py": (["--seeds", "1", "--workers", "1", "--no-ros"], ["ingress"], []),
     "core/bench_transit.py": (

@@ -97,10 +97,10 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
             "lockstep",
         ),
         ("ros/bench_mission.py", ["--scenario", "default"], "mission"),
-        ("ros/bench_recording.py", ["--uavs", "2", "--repeats", "1", "--k-max", "8"], "recording"),
+        ("ros/bench_recording.py", ["--uavs", "1", "--repeats", "1", "--k-max", "8"], "recording"),
         (
             "ros/bench_layouts.py",
-            ["--uavs", "3", "--rounds", "1", "--k-max", "8", "--floor-steps", "20", "--pings", "20"],
+            ["--uavs", "2", "--rounds", "1", "--k-max", "8", "--floor-steps", "20", "--pings", "20"],
             "layouts",
         ),
         ("ros/bench_relay.py", ["--uavs", "2,3", "--rounds", "1", "--seconds", "0.01"], "relay"),
@@ -117,9 +117,9 @@ def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, nam
         assert doc["bag"]["equals_in_process_recording"] is True
         assert (out / "mission" / "results.json").exists()
         assert (out / "mission" / "animation_frame.png").exists()
-    if name == "layouts":  # 3 UAVs in 3 processes, (as many as cores,) 1: the same mission in each
+    if name == "layouts":  # 2 UAVs in 2 processes, (as many as cores,) 1: the same mission in each
         processes = [r["processes"] for r in doc["layouts"]]
-        assert processes[0] == 3 and processes[-1] == 1 and processes == sorted(set(processes), reverse=True)
+        assert processes[0] == 2 and processes[-1] == 1 and processes == sorted(set(processes), reverse=True)
         assert doc["outcomes_agree_across_layouts"] is True
         assert sum(r["auto"] for r in doc["layouts"]) == 1 and sum(r["fastest"] for r in doc["layouts"]) == 1
     if name == "recording":

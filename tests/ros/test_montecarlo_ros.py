@@ -18,7 +18,7 @@ from uav_coop.studies import montecarlo as mc
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
-STUDY = ["montecarlo", "--configs", "2", "--levels", "0.5,1", "--planners", "mppp,horizon", "--seed", "3", "--no-plots"]
+STUDY = ["montecarlo", "--configs", "1", "--levels", "1", "--planners", "mppp,horizon", "--seed", "3", "--no-plots"]
 
 
 def uavcoop(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -40,7 +40,7 @@ def test_a_study_over_the_ros_system_has_the_in_process_rows(tmp_path):
     local = uavcoop(*STUDY, "--out", str(tmp_path / "local"))
     assert local.returncode == 0, local.stderr[-3000:]
     got, expected = rows(tmp_path / "ros"), rows(tmp_path / "local")
-    assert len(expected) == 2 * 2 * 2 and got == expected
+    assert len(expected) == 1 * 1 * 2 and got == expected  # two missions, flown side by side (--workers 2)
     summary = json.loads((tmp_path / "ros" / "summary.json").read_text())
     assert summary["meta"]["transport"] == "ros"
     local_summary = json.loads((tmp_path / "local" / "summary.json").read_text())

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import fnmatch
 import os
 import shutil
 import statistics
@@ -164,6 +165,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--corpus-only", action="store_true", help="only the committed corpus, not the files made at the limits"
     )
+    parser.add_argument(
+        "--only",
+        metavar="GLOB",
+        help="only the files whose names match GLOB (e.g. 'bad_*'; the floor is always run)",
+    )
     add_out_argument(parser, "malformed.json and malformed.md")
     args = parser.parse_args(argv)
     uavcoop = shutil.which("uavcoop")
@@ -173,6 +179,10 @@ def main(argv: list[str] | None = None) -> None:
         targets = {p.stem: str(p) for p in sorted(CORPUS.glob("*.yaml"))}
         if not args.corpus_only:
             targets.update({name: str(path) for name, path in worst_cases(Path(tmp)).items()})
+        if args.only is not None:
+            targets = {name: t for name, t in targets.items() if fnmatch.fnmatchcase(name, args.only)}
+            if not targets:
+                parser.error(f"--only {args.only!r} matches no file (names are the corpus's file stems)")
         floor = measure(uavcoop, "default", "default", args.repeats)
         rows = []
         for k, (name, target) in enumerate(targets.items(), 1):
