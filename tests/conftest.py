@@ -110,6 +110,18 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
         _started.clear()
 
 
+@pytest.fixture(autouse=True)
+def _environment_restored() -> Iterator[None]:
+    """Each test starts with the environment the one before it started with: a library may
+    change os.environ for good (Dask's nanny sets OMP_NUM_THREADS=1 before it spawns a worker,
+    which `nproc`, and so run_mission.sh's default layout, then reads in every later test)."""
+    saved = dict(os.environ)
+    yield
+    if os.environ != saved:
+        os.environ.clear()
+        os.environ.update(saved)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The tests that start processes first (a stable sort: each tier keeps its order)."""
     items.sort(key=lambda item: item.get_closest_marker("processes") is None)

@@ -10,10 +10,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from waiting import wait_for
 
 from uav_coop.cli import main
 from uav_coop.scenario import load_scenario
@@ -71,11 +71,13 @@ def test_a_killed_sweep_resumes_where_it_stopped_and_writes_the_uninterrupted_ro
     journal = out / "runs.partial.jsonl"
     command = [sys.executable, "-m", "uav_coop.cli", *study, "--workers", "1", "--out", str(out)]
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if journal.exists() and journal.read_text().count("\n") >= 3:  # the header and two missions
-            break
-        time.sleep(0.005)
+    # Polled often: the kill must land while the sweep runs, soon after its second mission.
+    wait_for(
+        lambda: proc.poll() is not None or (journal.exists() and journal.read_text().count("\n") >= 3),
+        120,
+        "the journal's header and two missions",
+        poll=0.005,
+    )
     assert proc.poll() is None, "the sweep finished before it could be killed: make the study longer"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)

@@ -16,15 +16,20 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 from test_multiprocess import WS, assert_same_mission, in_process
+from waiting import stays_true, wait_for
 
 from uav_coop_ros.auth import new_key_file
 
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
+
+
+#: Fast DDS's default period between a participant's discovery announcements (its
+#: ``leaseDuration_announcementperiod``); the wheels' Fast DDS 2.14 keeps the default.
+FASTDDS_ANNOUNCEMENT_PERIOD_S = 3.0
 
 
 def _ip(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
@@ -145,12 +150,14 @@ def test_without_a_route_between_the_hosts_the_world_waits_for_its_uavs(tmp_path
     )
     uavs = on_host(hosts.b, "start_uavs.sh", ["0-3", "--scenario", "default", "--key-file", str(key)], domain, None)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and "waiting for them" not in log.read_text():
-            time.sleep(0.2)
-        assert "waiting for them" in log.read_text()
-        time.sleep(10)  # a window in which a connected team would have started (it takes ~3 s)
-        assert world.poll() is None and "UAVs connected" not in log.read_text()
+        wait_for(lambda: "waiting for them" in log.read_text(), 60, "the world to wait for its UAVs")
+        # A connected team starts within about 3 s (the test above); the window is three of
+        # Fast DDS's participant announcement periods, each a chance for the hosts to meet.
+        stays_true(
+            lambda: world.poll() is None and "UAVs connected" not in log.read_text(),
+            3 * FASTDDS_ANNOUNCEMENT_PERIOD_S,
+            "the world waiting, with no UAV",
+        )
         assert not Path(tmp_path / "ros" / "results.json").exists()
     finally:
         for proc in (world, uavs):

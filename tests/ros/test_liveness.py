@@ -11,12 +11,15 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import yaml
 from faults import clean_and_list_leftovers, domain_port_files
-from waiting import spin_until, stays_true, wait_for
+from status_watch import StatusWatch
+from waiting import stays_true, wait_for
 
 from uav_coop import protocol
+from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop_msgs.msg import MissionStatus
-from uav_coop_ros.node_tools import PeerWatch, qos_profile
+from uav_coop_ros.node_tools import PeerWatch
 
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
@@ -35,37 +38,6 @@ def start(script: str, *args: str, env: dict[str, str], log: Path) -> subprocess
 
 def uav_log_ready(log: Path) -> bool:
     return log.exists() and "ready" in log.read_text()
-
-
-class StatusWatch:
-    """The mission's /mission_status on ``domain``, read from this test process."""
-
-    def __init__(self, domain: int) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain)
-        self.node = rclpy.create_node("liveness_watch", context=self.context)
-        self.last: MissionStatus | None = None
-        self.node.create_subscription(
-            MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, qos_profile(protocol.LATCHED)
-        )
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def _on_status(self, msg: MissionStatus) -> None:
-        self.last = msg
-
-    def wait_for_step(self, step: int, timeout: float) -> None:
-        spin_until(self.executor, lambda: self.last is not None and self.last.step >= step, timeout, f"step {step}")
-
-    def close(self) -> None:
-        import rclpy
-
-        if self.context.ok():
-            self.node.destroy_node()
-            rclpy.try_shutdown(context=self.context)
 
 
 @pytest.mark.slow
@@ -119,16 +91,34 @@ def test_a_uav_alone_waits_for_its_world(tmp_path, domain):
         uav.wait(timeout=30)
 
 
+def processes_of(marker: str, *words: str) -> list[int]:
+    """This machine's processes whose command line holds ``marker`` and every word: other
+    tests run nodes of the same names side by side (a scenario path only one test names
+    tells them apart)."""
+    out = subprocess.run(["pgrep", "-f", marker], capture_output=True, text=True).stdout
+    pids = []
+    for pid in (int(p) for p in out.split() if int(p) != os.getpid()):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue  # gone meanwhile
+        if all(word in cmdline for word in words):
+            pids.append(pid)
+    return pids
+
+
 @pytest.mark.slow
 def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
     layout = ["--uavs-per-process", "1"]  # UAV 1 in a process of its own: the one killed
+    scenario = tmp_path / "killed_uav.yaml"  # a path only this mission's nodes name
+    scenario.write_text(yaml.safe_dump(scenario_to_dict(load_scenario("default"))))
     # Paced, so that the kill lands mid-mission; a short deadline, so that the killed UAV is
     # marked lost after a few missed steps rather than after the production deadlines.
     proc = subprocess.Popen(
         [
             str(WS / "run_mission.sh"),
             "--scenario",
-            "default",
+            str(scenario),
             "--out",
             str(tmp_path / "out"),
             "--pace",
@@ -147,8 +137,7 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
             120,
             "the mission to start",
         )
-        out = subprocess.run(["pgrep", "-f", "agent_node.*__node:=uav1"], capture_output=True, text=True).stdout
-        pids = [int(p) for p in out.split()]
+        pids = processes_of("agent_node", "__node:=uav1 ", f"scenario:={scenario}")
         assert pids, "UAV 1's process was not found"
         for pid in pids:
             os.kill(pid, signal.SIGKILL)

@@ -6,17 +6,15 @@ import re
 import signal
 import subprocess
 import threading
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pytest
-import rclpy
 import yaml
-from rclpy.executors import SingleThreadedExecutor
 from shared_runs import load_completed, once, save_completed
+from status_watch import StatusWatch
+from waiting import wait_for
 
-from uav_coop import protocol
 from uav_coop.cli import main as cli_main
 from uav_coop.comms.channels import CommsSpec, DelaySpec, GilbertElliottSpec
 from uav_coop.scenario import load_scenario, scenario_to_dict
@@ -24,7 +22,6 @@ from uav_coop.sim.results import comparable
 from uav_coop.sim.runner import run_mission
 from uav_coop_msgs.msg import MissionStatus
 from uav_coop_ros.domains import claim_domain
-from uav_coop_ros.node_tools import qos_profile
 
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
@@ -345,25 +342,6 @@ def test_the_ground_process_publishes_the_transit_plan_for_late_joiners(domain):
     assert front.returncode == 0 and "sweep_size: 8" in front.stdout and "solutions:" in front.stdout, front.stderr
 
 
-def watch_status(domain, until, timeout):
-    """Subscribe to /mission_status on `domain` until `until(msg)` holds."""
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node("test_watcher", context=ctx)
-    seen = []
-    node.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, seen.append, qos_profile(protocol.LATCHED))
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(node)
-    end = time.monotonic() + timeout
-    try:
-        while time.monotonic() < end and not (seen and until(seen[-1])):
-            executor.spin_once(timeout_sec=0.05)
-        return seen[-1] if seen else None
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-
-
 def test_a_killed_uav_is_marked_lost_and_the_mission_still_ends(tmp_path, domain):
     env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     doc = scenario_to_dict(load_scenario("default"))
@@ -393,8 +371,8 @@ def test_a_killed_uav_is_marked_lost_and_the_mission_still_ends(tmp_path, domain
     )
     uavs = [start(WS / "start_uav.sh", i, "--scenario", scenario) for i in range(4)]
     try:
-        status = watch_status(domain, lambda m: m.step >= 10, timeout=60)
-        assert status is not None and status.step >= 10, "the mission did not get going"
+        with StatusWatch(domain) as watch:
+            status = watch.wait_for_step(10, timeout=60)
         assert status.state == MissionStatus.STATE_RUNNING, "the mission ended before the kill"
         os.killpg(uavs[2].pid, signal.SIGKILL)
         assert world.wait(timeout=120) == 0
@@ -450,15 +428,10 @@ def test_ctrl_c_stops_every_child(tmp_path):
     def started() -> bool:  # the mission runs in a fresh folder of its own inside --out
         return any("starting" in log.read_text() for log in (tmp_path / "out").glob(".run.*/logs/world.log"))
 
-    end = time.monotonic() + 60
-    while time.monotonic() < end and not started():
-        time.sleep(0.1)
+    wait_for(started, 60, "the mission to start")
     assert len(processes_mentioning(f"scenario:={scenario}")) == 5  # the world and 4 UAVs are up
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=30) == 130
-    end = time.monotonic() + 10
-    while time.monotonic() < end and processes_mentioning(f"scenario:={scenario}"):
-        time.sleep(0.1)
-    assert processes_mentioning(f"scenario:={scenario}") == []
+    wait_for(lambda: not processes_mentioning(f"scenario:={scenario}"), 10, "every node of the mission to stop")
     assert "interrupted" in proc.stderr.read()
     assert not (tmp_path / "out" / "results.json").exists()  # an interrupted mission is no result

@@ -1,6 +1,5 @@
 """The world and UAV nodes in one process: private context, one executor, poll to a deadline."""
 
-import time
 from dataclasses import replace
 
 import pytest
@@ -9,6 +8,7 @@ import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
+from waiting import spin_until
 
 from ground_planner.ground_node import GroundNode
 from uav_agent import conversions as agent_conv
@@ -75,13 +75,9 @@ def fly(
     executor = SingleThreadedExecutor(context=ctx)
     for node in (world, *agents, *extra_nodes):
         executor.add_node(node)
-    end = time.monotonic() + deadline_s
-    while not world.done and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.1)
-    assert world.done, f"mission did not end within {deadline_s} s (phase {world.phase})"
-    end = time.monotonic() + 10.0  # let the agents (and the station) take their last message
-    while not all(a.finished for a in agents) and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
+    spin_until(executor, lambda: world.done, deadline_s, "the mission's end")
+    # The agents (and the station) take their last message: each one sees the end.
+    spin_until(executor, lambda: all(a.finished for a in agents), 10.0, "every agent to see the mission's end")
     finished = [a.finished for a in agents]
     for node in extra_nodes:
         executor.remove_node(node)
@@ -211,26 +207,25 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
     executor.add_node(agent)
     executor.add_node(driver)
 
-    def spin_until(condition, what, timeout_s=20.0):
-        end = time.monotonic() + timeout_s
-        while not condition() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        assert condition(), what
-
     try:
-        spin_until(lambda: obs_pub.get_subscription_count() and delivery_pub.get_subscription_count(), "discovery")
+        spin_until(
+            executor,
+            lambda: obs_pub.get_subscription_count() and delivery_pub.get_subscription_count(),
+            20,
+            "discovery",
+        )
         stamp = sim_time(0, 1.0)
         teammate = TeamReport(sender=1, seq=0, step=0, cell=(20, 30), heading=2, sensed=(((20, 30), None),))
         good = agent_conv.report_to_msg(teammate, stamp)
         bad = TeamMessage(sender=2, step=0, cell_x=0, cell_y=4)  # cell (0, 4) is not 1-based
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good, bad], stamp))
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good], stamp))
-        spin_until(lambda: len(agent.early) == 2, "the early deliveries are kept")
+        spin_until(executor, lambda: len(agent.early) == 2, 20, "the early deliveries to be kept")
         assert commands == []  # nothing to answer before the observation
         spec = scenario.public.vehicles[0]
         me = VehicleState(0, spec.start, spec.heading)
         obs_pub.publish(world_conv.observation_to_msg(SearchObservation(0, 0, me.cell, me.heading, None), stamp))
-        spin_until(lambda: commands, "a command for step 0")
+        spin_until(executor, lambda: commands, 20, "a command for step 0")
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
         assert [c.step for c in commands] == [0]
@@ -304,13 +299,13 @@ def test_ground_node_publishes_the_transit_reference_plan_latched(ros_context):
     executor = SingleThreadedExecutor(context=ros_context)
     for node in (ground, viewer):
         executor.add_node(node)
-    end = time.monotonic() + 20
-    while len(got) < 3 and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-    for node in (ground, viewer):
-        executor.remove_node(node)
-        node.destroy_node()
-    assert set(got) == {"plan", "path", "front"}, "the latched plan did not reach a late subscriber"
+    try:
+        spin_until(executor, lambda: len(got) == 3, 20, "the latched plan, path and front at a late subscriber")
+    finally:
+        for node in (ground, viewer):
+            executor.remove_node(node)
+            node.destroy_node()
+    assert set(got) == {"plan", "path", "front"}
     from uav_coop.planning.pareto import dominates
     from uav_coop.sim.transit.planning import pareto_set
 
@@ -351,13 +346,7 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     for node in (ground, probe):
         executor.add_node(node)
 
-    def spin_until(condition, what):
-        end = time.monotonic() + 20
-        while not condition() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        assert condition(), what
-
-    spin_until(lambda: deliveries.get_subscription_count() > 0 and plans, "the ground node did not come up")
+    spin_until(executor, lambda: deliveries.get_subscription_count() > 0 and plans, 20, "the ground node to come up")
     reports = [
         TransitReport(0, 8, Pose(6.0, 8.0, 0.1), False, None),
         TransitReport(1, 8, Pose(9.5, 17.2, 0.3), False, threat),
@@ -373,8 +362,8 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
         )
         answered = len(packets)
         deliveries.publish(msg)
-        spin_until(lambda: len(packets) > answered, f"no packet answered the delivery of step {step}")  # noqa: B023
-    spin_until(lambda: len(plans) >= 2, "the replan was not republished")
+        spin_until(executor, lambda: len(packets) > answered, 20, f"a packet answering step {step}")  # noqa: B023
+    spin_until(executor, lambda: len(plans) >= 2, 20, "the replan to be republished")
     for node in (ground, probe):
         executor.remove_node(node)
         node.destroy_node()

@@ -4,7 +4,6 @@ in frame map, REP 103) and the mission's health on /diagnostics."""
 from __future__ import annotations
 
 import math
-import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -12,6 +11,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from test_nodes_inprocess import fly, ros_context  # noqa: F401 (the fixture)
+from waiting import spin_until
 
 from uav_coop import protocol
 from uav_coop_ros.node_tools import qos_profile
@@ -35,10 +35,10 @@ def take_the_rest(ctx, node, diagnostics) -> None:
     """The world's last diagnostics go out as it finishes: take what reached the viewer."""
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
-    end = time.monotonic() + 10.0
-    while not (diagnostics and done(diagnostics[-1])) and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-    executor.remove_node(node)
+    try:
+        spin_until(executor, lambda: diagnostics and done(diagnostics[-1]), 10.0, "the world's final diagnostics")
+    finally:
+        executor.remove_node(node)
 
 
 def test_each_uav_s_pose_is_its_trajectory_in_frame_map(ros_context):  # noqa: F811

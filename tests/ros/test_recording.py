@@ -13,6 +13,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
 from shared_runs import once
+from waiting import spin_until
 
 from uav_coop.bag.compare import differences
 from uav_coop.bag.mission import load_result, same_as_results
@@ -144,11 +145,12 @@ def test_replay_publishes_the_recording_in_sim_time_with_latched_status(tmp_path
         node.create_subscription(MissionStatus, "/mission_status", statuses.append, latched_reader())
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (statuses and statuses[-1].state == MissionStatus.STATE_DONE):
-            executor.spin_once(timeout_sec=0.1)
-        assert statuses, "no status replayed"
-        assert statuses[-1].state == MissionStatus.STATE_DONE
+        spin_until(
+            executor,
+            lambda: statuses and statuses[-1].state == MissionStatus.STATE_DONE,
+            60,
+            "the replayed final status (STATE_DONE)",
+        )
         steps = [s.step for s in statuses]
         assert steps == sorted(steps)
         assert statuses[-1].header.stamp.sec == statuses[-1].step  # sim time: 1 s a step

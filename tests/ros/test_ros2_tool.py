@@ -5,7 +5,6 @@ import os
 import re
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -13,6 +12,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from waiting import wait_for
 
 from uav_agent.agent_node import AgentNode
 from uav_coop_msgs.msg import MissionStatus
@@ -65,10 +65,7 @@ def live_mission():
 
     thread = threading.Thread(target=spin, daemon=True)
     thread.start()
-    end = time.monotonic() + 60
-    while world.result is None and time.monotonic() < end:
-        time.sleep(0.05)
-    assert world.result is not None
+    wait_for(lambda: world.result is not None, 60, "the live mission's end")
     yield world
     stop.set()
     thread.join()
@@ -171,10 +168,8 @@ def test_pub_reaches_a_subscriber(live_mission):
             "topic", "pub", "/pub_test", "uav_coop_msgs/msg/MissionStatus", "{scenario: hand, step: 7}", "-t", "3"
         )
         assert proc.returncode == 0, proc.stderr
-        end = time.monotonic() + 10
-        while not got and time.monotonic() < end:
-            time.sleep(0.05)
-        assert got and got[0].scenario == "hand" and got[0].step == 7
+        wait_for(lambda: got, 10, "the published message at the listener")
+        assert got[0].scenario == "hand" and got[0].step == 7
         bad = ros2("topic", "pub", "/pub_test", "uav_coop_msgs/msg/MissionStatus", "{colour: red}", "--once")
         assert bad.returncode == 1 and "colour: MissionStatus has no such field" in bad.stderr
     finally:

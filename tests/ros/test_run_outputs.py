@@ -4,11 +4,13 @@ previous results as they were, and a stopped mission leaves what it had, flagged
 from __future__ import annotations
 
 import json
+import re
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
+from status_watch import StatusWatch
+from waiting import wait_for
 
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
@@ -24,9 +26,7 @@ def test_a_second_mission_into_the_same_out_is_refused_and_the_first_completes(t
         stderr=subprocess.PIPE,
         text=True,
     )
-    end = time.monotonic() + 60
-    while time.monotonic() < end and not list(out.glob(".run.*")):
-        time.sleep(0.1)
+    wait_for(lambda: list(out.glob(".run.*")), 60, "the first mission's run folder")
     second = subprocess.run(
         [str(WS / "run_mission.sh"), "--scenario", "lossy", "--out", str(out)],
         capture_output=True,
@@ -80,14 +80,17 @@ def test_a_stopped_mission_leaves_what_it_had_flagged_partial_beside_the_previou
         stderr = stopped.stderr
     else:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        end = time.monotonic() + 120
-        while time.monotonic() < end and not any(
-            "starting" in p.read_text() for p in out.glob(".run.*/logs/world.log")
-        ):
-            time.sleep(0.2)
-        time.sleep(4.0)  # some steps flown
+        head = []
+        for line in proc.stderr:  # up to the line naming the mission's domain
+            head.append(line)
+            if line.startswith("run_mission.sh: domain "):
+                break
+        domain = int(re.search(r"run_mission.sh: domain (\d+),", head[-1]).group(1))
+        with StatusWatch(domain) as watch:
+            watch.wait_for_step(3, 120)  # some steps flown
         proc.terminate()
-        _, stderr = proc.communicate(timeout=120)
+        _, rest = proc.communicate(timeout=120)
+        stderr = "".join(head) + rest
         assert proc.returncode == 130
     assert "what it had is in" in stderr, stderr
     assert (out / "results.json").read_text() == previous  # never over a complete result
