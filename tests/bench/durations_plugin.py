@@ -13,6 +13,9 @@ run. For each test (setup, call and teardown together) it writes one JSON line t
 - ``children``: what those children were (a script or module name and how many times);
 - ``tier``: the tier the test belongs to (``quick`` unless marked ``processes``).
 
+It also writes a ``session`` line when pytest starts (the controller and each worker), so
+that the time before it, the workspace's set-up, can be told apart.
+
 From these the script says what each slow test waits on: its children, its sleeps, its own
 CPU, or something else in the process (discovery, leases, timers).
 """
@@ -125,6 +128,26 @@ def _outcome(outcomes: list[str]) -> str:
     return "passed"
 
 
+def _write(record: dict[str, Any]) -> None:
+    out = Path(os.environ[_OUT_ENV])
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / f"{record['worker']}.jsonl", "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(record) + "\n")
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """When pytest itself started (the controller's and each worker's): what came before it
+    in the command's time was set-up."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    _write({"kind": "session", "worker": worker, "started": round(time.monotonic(), 4)})
+
+
+def _tier(item: pytest.Item) -> str:
+    if not any(line.startswith("processes:") for line in item.config.getini("markers")):
+        return "(no tiers)"  # a suite from before the tiers existed
+    return "processes" if item.get_closest_marker("processes") else "quick"
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Any:
     global _sleep_total
@@ -138,7 +161,8 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> 
     record = {
         "nodeid": item.nodeid,
         "file": item.nodeid.split("::", 1)[0],
-        "tier": "processes" if item.get_closest_marker("processes") else "quick",
+        "kind": "test",
+        "tier": _tier(item),
         "outcome": _outcome(_outcomes),
         "wall_s": round(wall1 - wall0, 4),
         "cpu_s": round(time.process_time() - cpu0, 4),
@@ -149,7 +173,4 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> 
         "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
         "started": round(wall0, 4),
     }
-    out = Path(os.environ[_OUT_ENV])
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / f"{record['worker']}.jsonl", "a", encoding="utf-8") as fh:
-        fh.write(json.dumps(record) + "\n")
+    _write(record)

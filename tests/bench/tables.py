@@ -56,6 +56,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "mission": ("ros/bench_mission.py", "render"),
     "layouts": ("ros/bench_layouts.py", "render"),
     "relay": ("ros/bench_relay.py", "render"),
+    "test_durations": ("bench_durations.py", "render"),
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S)
@@ -247,6 +248,7 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
         "\n".join(_split_first_table(_body(render_bench("malformed", results)))[0]).strip("\n") + "\n"
     ),
     "scenario-fields": _scenario_fields,
+    "test-durations": lambda results: _first_table(render_bench("test_durations", results), then="Elapsed"),
 }
 
 

@@ -39,6 +39,11 @@ TINY = {
         ["transit_study"],
         ["transit_study.png"],
     ),
+    "bench_durations.py": (
+        ["--label", "tiny", "--workers", "0", "tests/core/test_stats.py"],
+        ["test_durations"],
+        [],
+    ),
     "core/bench_olfo.py": (
         ["--configs", "1", "--teams", "2", "--timing-steps", "3", "--planners", "mppp"],
         ["olfo"],

@@ -20,7 +20,7 @@ from uav_coop.scenario import load_scenario
 from uav_coop.studies import montecarlo as mc
 from uav_coop.studies import sweep
 
-SMALL = ["--configs", "3", "--levels", "0.5,3", "--planners", "es,horizon", "--seed", "5", "--no-plots", "--quiet"]
+SMALL = ["--configs", "3", "--levels", "0.5,3", "--planners", "es,mppp", "--seed", "5", "--no-plots", "--quiet"]
 
 
 def runs(folder: Path, name: str = "runs.csv") -> list[dict[str, str]]:
