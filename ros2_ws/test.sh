@@ -15,7 +15,7 @@
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(dirname "$WS")"
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }  # the header above
 quick=0 workers="" args=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -34,7 +34,8 @@ done
 source "$WS/env.sh"
 # Tests talk over loopback only; tests/ros/conftest.py gives each worker its own ROS domain.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-cores="$(nproc 2>/dev/null || echo 2)"
+# The machine's cores (nproc also reads OMP_NUM_THREADS, which says nothing of them).
+cores="$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc 2>/dev/null || echo 2)"
 if [ -z "$workers" ]; then
   if [ "$quick" = 1 ]; then workers="$cores"; else workers=$((2 * cores)); fi
 fi

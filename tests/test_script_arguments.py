@@ -3,6 +3,7 @@ names the script, the option and the value."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -53,3 +54,18 @@ def test_bad_arguments_exit_2_naming_the_problem(script, args, message):
     assert message in proc.stderr
     assert "Traceback" not in proc.stderr and "unbound variable" not in proc.stderr
     assert "starting" not in proc.stdout.lower()
+
+
+def test_the_default_layout_counts_cores_not_openmp_threads():
+    """`--uavs-per-process auto` spreads the UAVs over the cores; OMP_NUM_THREADS (which
+    `nproc` also reads, and which Dask sets for its workers) caps threads, not processes."""
+
+    def auto(**env: str) -> str:
+        command = f"source {WS / 'tools' / 'args.sh'}; auto_uavs_per_process 8"
+        proc = subprocess.run(["bash", "-c", command], capture_output=True, text=True, env={**os.environ, **env})
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout.strip()
+
+    cores = len(os.sched_getaffinity(0))
+    assert auto() == str(-(-8 // min(8, cores)))
+    assert auto(OMP_NUM_THREADS="1", OMP_THREAD_LIMIT="1") == auto()

@@ -90,7 +90,7 @@ need_port() {
 # processes as there are cores, beside the world's.
 auto_uavs_per_process() {
   local n="$1" cores
-  cores="$(nproc 2>/dev/null || echo 1)"
+  cores="$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc 2>/dev/null || echo 1)"  # not OpenMP's thread cap
   [ "$cores" -ge 1 ] || cores=1
   local processes=$(( n < cores ? n : cores ))
   echo $(( (n + processes - 1) / processes ))

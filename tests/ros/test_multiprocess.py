@@ -164,7 +164,7 @@ def test_each_uav_layout_starts_the_processes_it_names(flown):
     for run in flown:
         n = len(run.doc["vehicles"])
         per = run.flight.per_process
-        k = int(per) if per != "auto" else -(-n // min(n, os.cpu_count() or 1))
+        k = int(per) if per != "auto" else -(-n // min(n, len(os.sched_getaffinity(0))))  # as nproc counts
         expected = [f"uav{i}-{min(i + k, n) - 1}.log" if k > 1 and i + 1 < n else f"uav{i}.log" for i in range(0, n, k)]
         assert sorted(p.name for p in (run.out / "logs").glob("uav*.log")) == sorted(expected)
         assert f"world + {n} UAVs in {len(expected)} process" in run.proc.stderr
