@@ -73,7 +73,7 @@ def summarise(
 ) -> dict[str, Any]:
     """The run's document: totals per tier and per file, and the slowest tests."""
     tiers: dict[str, dict[str, float]] = defaultdict(lambda: {"tests": 0, "wall_s": 0.0, "cpu_s": 0.0})
-    files: dict[str, dict[str, Any]] = defaultdict(lambda: {"tests": 0, "wall_s": 0.0, "tier": set()})
+    files: dict[str, dict[str, Any]] = defaultdict(lambda: {"tests": 0, "wall_s": 0.0, "cpu_s": 0.0, "tier": set()})
     outcomes: dict[str, int] = defaultdict(int)
     for r in records:
         cpu = r["cpu_s"] + r["child_cpu_s"]
@@ -83,6 +83,7 @@ def summarise(
             table[key]["cpu_s"] += cpu
         files[r["file"]]["tests"] += 1
         files[r["file"]]["wall_s"] += r["wall_s"]
+        files[r["file"]]["cpu_s"] += cpu
         files[r["file"]]["tier"].add(r["tier"])
         outcomes[r["outcome"]] += 1
     slowest = sorted(records, key=lambda r: -r["wall_s"])[:SLOWEST]
@@ -101,7 +102,13 @@ def summarise(
             for k, v in sorted(tiers.items())
         },
         "files": [
-            {"file": f, "tests": v["tests"], "wall_s": round(v["wall_s"], 1), "tier": "+".join(sorted(v["tier"]))}
+            {
+                "file": f,
+                "tests": v["tests"],
+                "wall_s": round(v["wall_s"], 1),
+                "cpu_s": round(v["cpu_s"], 1),
+                "tier": "+".join(sorted(v["tier"])),
+            }
             for f, v in sorted(files.items(), key=lambda kv: -kv[1]["wall_s"])
         ],
         "slowest": [
@@ -151,9 +158,10 @@ def render(doc: dict[str, Any]) -> str:
             lines.append(f"| {tier} | {t['tests']} | {t['wall_s']:.0f} s | {t['cpu_s']:.0f} s |")
         outcomes = ", ".join(f"{n} {word}" for word, n in run["outcomes"].items())
         lines += ["", f"Outcomes: {outcomes}; exit code {run['exit_code']}.", ""]
-        lines += ["| file | tier | tests | Σ wall |", "|---|---|---:|---:|"]
+        lines += ["| file | tier | tests | Σ wall | Σ CPU |", "|---|---|---:|---:|---:|"]
         for f in run["files"]:
-            lines.append(f"| `{f['file']}` | {f['tier']} | {f['tests']} | {f['wall_s']:.1f} s |")
+            cpu = f"{f['cpu_s']:.1f} s" if "cpu_s" in f else "—"
+            lines.append(f"| `{f['file']}` | {f['tier']} | {f['tests']} | {f['wall_s']:.1f} s | {cpu} |")
         lines += ["", f"The {len(run['slowest'])} slowest tests:", ""]
         lines += ["| test | wall | CPU | sleep | a child alive | waits on |", "|---|---:|---:|---:|---:|---|"]
         for s in run["slowest"]:
