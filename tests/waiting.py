@@ -23,9 +23,7 @@ T = TypeVar("T")
 POLL_S = 0.05
 
 
-def wait_for(predicate: Callable[[], T], timeout: float, what: str, poll: float = POLL_S) -> T:
-    """``predicate()``'s first true value, polled every ``poll`` s; fails naming ``what`` after
-    ``timeout`` s. The predicate runs once more at the deadline, so a slow poll cannot miss it."""
+def _until(predicate: Callable[[], T], timeout: float, what: str, pause: Callable[[float], object], step: float) -> T:
     end = time.monotonic() + timeout
     while True:
         value = predicate()
@@ -33,20 +31,19 @@ def wait_for(predicate: Callable[[], T], timeout: float, what: str, poll: float 
             return value
         if time.monotonic() >= end:
             pytest.fail(f"timed out after {timeout:g} s waiting for {what}", pytrace=False)
-        time.sleep(min(poll, max(0.0, end - time.monotonic())))
+        pause(min(step, max(0.0, end - time.monotonic())))
+
+
+def wait_for(predicate: Callable[[], T], timeout: float, what: str, poll: float = POLL_S) -> T:
+    """``predicate()``'s first true value, polled every ``poll`` s; fails naming ``what`` after
+    ``timeout`` s. The predicate runs once more at the deadline, so a slow poll cannot miss it."""
+    return _until(predicate, timeout, what, time.sleep, poll)
 
 
 def spin_until(executor: Any, predicate: Callable[[], T], timeout: float, what: str, spin: float = POLL_S) -> T:
     """Spin ``executor`` (``spin_once(timeout_sec=spin)``) until ``predicate()`` holds; fails
     naming ``what`` after ``timeout`` s."""
-    end = time.monotonic() + timeout
-    while True:
-        value = predicate()
-        if value:
-            return value
-        if time.monotonic() >= end:
-            pytest.fail(f"timed out after {timeout:g} s waiting for {what}", pytrace=False)
-        executor.spin_once(timeout_sec=min(spin, max(0.0, end - time.monotonic())))
+    return _until(predicate, timeout, what, lambda s: executor.spin_once(timeout_sec=s), spin)
 
 
 def stays_true(predicate: Callable[[], Any], window: float, what: str, poll: float = POLL_S) -> None:

@@ -46,6 +46,7 @@ from uav_coop_msgs.msg import (
 )
 from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import (
+    WORLD_GRACE,
     JoinWhenHeard,
     Param,
     PeerWatch,
@@ -64,13 +65,7 @@ PARAMETERS = (
     Param("step_period_s", 1.0, "simulated seconds per step (message stamps)", 1e-6, 3600.0),
     Param("key_file", "", "the mission's key file (64 hex digits, owner-only); empty: messages carry no tags"),
     Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
-    Param(
-        "world_grace_s",
-        PeerWatch.GRACE_S,
-        "wall seconds a world once seen may have no /world/alive writer before this node leaves",
-        0.1,
-        3600.0,
-    ),
+    WORLD_GRACE,
     Param("pareto_sweep", 8, "λ vectors to solve for the Pareto set on ground/pareto_front (0: publish none)", 0, 1000),
 )
 

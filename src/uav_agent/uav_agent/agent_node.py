@@ -45,6 +45,7 @@ from uav_coop_msgs.msg import (
 from uav_coop_ros import raw_delivery, splice
 from uav_coop_ros.auth import PLAN_ROLE, Keyring, uav_role
 from uav_coop_ros.node_tools import (
+    WORLD_GRACE,
     JoinWhenHeard,
     Param,
     PeerWatch,
@@ -89,13 +90,7 @@ PARAMETERS = (
         0.0,
         3600.0,
     ),
-    Param(
-        "world_grace_s",
-        PeerWatch.GRACE_S,
-        "wall seconds a world once seen may have no /world/alive writer before this node leaves",
-        0.1,
-        3600.0,
-    ),
+    WORLD_GRACE,
     Param(
         "markov_order",
         -1,

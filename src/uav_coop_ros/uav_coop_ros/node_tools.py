@@ -291,3 +291,13 @@ class PeerWatch:
             self.silent_since = now
         elif now - self.silent_since >= self.grace_s:
             self._fire()
+
+
+#: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
+WORLD_GRACE = Param(
+    "world_grace_s",
+    PeerWatch.GRACE_S,
+    "wall seconds a world once seen may have no /world/alive writer before this node leaves",
+    0.1,
+    3600.0,
+)

@@ -20,11 +20,13 @@ import itertools
 import math
 from collections.abc import Sequence
 from functools import cache, lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_array
-from scipy.sparse.csgraph import dijkstra
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_array
 
 from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell
 from uav_coop.search.maps import FloatGrid
@@ -54,6 +56,8 @@ def state_graph(width: int, height: int) -> csr_array:
     r = np.concatenate(rows)
     c = np.concatenate(cols)
     n = N_HEADINGS * width * height
+    from scipy.sparse import csr_array  # scipy.sparse and csgraph are imported where a graph is built: 0.25 s
+
     return csr_array((np.ones(r.size), (r, c)), shape=(n, n))
 
 
@@ -63,6 +67,8 @@ def travel_times(
     """Exact step counts from each source state to every state: shape ``(len(sources), 8, W, H)``
     (``inf`` where unreachable, or farther than ``limit``)."""
     idx = [_state_index(c, h, width, height) for c, h in sources]
+    from scipy.sparse.csgraph import dijkstra
+
     dist = dijkstra(state_graph(width, height), unweighted=True, indices=idx, limit=limit)
     return np.asarray(dist).reshape(len(sources), N_HEADINGS, width, height)
 

@@ -55,7 +55,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import dijkstra
 
 from uav_coop.model import PublicInfo
 from uav_coop.search.bounds import state_graph
@@ -221,6 +220,8 @@ class HorizonPlanner(Planner):
     """Receding-horizon detection search: Hungarian task allocation on discounted target
     posteriors, 7^H-path look-ahead under the turn limit, uniform fall-back to coverage."""
 
+    USES = ("scipy.ndimage", "scipy.optimize", "scipy.sparse.csgraph")  # distances, allocation, exact steps
+
     name = "horizon"
 
     def __init__(
@@ -367,6 +368,8 @@ class HorizonPlanner(Planner):
         steps = self._exact.get(key)
         if steps is None:
             width, height = self.public.width, self.public.height
+            from scipy.sparse.csgraph import dijkstra  # imported here: 0.25 s that only exact searches pay
+
             if self._reverse is None:
                 self._reverse = state_graph(width, height).T.tocsr()
             sources = [(h * width + goal[0]) * height + goal[1] for h in range(N_HEADINGS)]

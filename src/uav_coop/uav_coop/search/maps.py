@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from uav_coop.search import compiled
 from uav_coop.search.kinematics import Cell
@@ -60,6 +59,8 @@ def distance_function(sites: BoolGrid) -> FloatGrid:
         raise ValueError("distance function needs at least one visited site")
     if compiled.ENABLED and sites.size >= compiled.MIN_CELLS:
         return compiled.edt(sites)
+    from scipy import ndimage  # imported here: 0.25 s that a process which never plans (check, world) saves
+
     return np.asarray(ndimage.distance_transform_edt(~sites), dtype=np.float64)
 
 

@@ -7,6 +7,7 @@ interface without importing the built-in planners, which import them to register
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -69,6 +70,10 @@ class Planner(ABC):
     """Interface of every search planner. Subclasses set ``name`` and implement ``plan``."""
 
     name: str = ""
+    #: Modules the planner imports only when it plans (SciPy's parts cost a process that never
+    #: plans, a world or a scenario check, up to a second to import). :func:`create_planner`
+    #: imports them as it builds the planner, so that a node's first step pays no import.
+    USES: tuple[str, ...] = ()
 
     def __init__(self, public: PublicInfo) -> None:
         self.public = public
@@ -137,6 +142,8 @@ def create_planner(name: str, public: PublicInfo, **options: Any) -> Planner:
             raise PlannerOptionError(
                 f"planner {name!r}: unknown option {', '.join(map(repr, unknown))} (valid: {takes})"
             )
+    for module in getattr(factory, "USES", ()):
+        importlib.import_module(module)
     try:
         return factory(public, **options)
     except TypeError as exc:

@@ -113,6 +113,8 @@ class SequentialMeritPlanner(Planner):
     sequential; both are offered so that users can measure that.
     """
 
+    USES = ("scipy.ndimage",)  # the distance functions (seed 001 eq. 10)
+
     def __init__(self, public: PublicInfo, assignment: str = "nearest") -> None:
         super().__init__(public)
         self._expansion: _ExpandedDistance | None = None
@@ -293,6 +295,8 @@ class ExhaustivePlanner(Planner):
     vehicle. Vehicles are matched to blocks by minimum total Chebyshev distance to the
     corner (Hungarian method); a vehicle not yet at its corner flies there by the control
     law first. Keeps a waypoint pointer per vehicle, so ``plan`` must see every step."""
+
+    USES = ("scipy.optimize",)  # the Hungarian assignment of vehicles to quadrants
 
     name = "es"
     #: Waypoints of the sweep reported in each plan's trajectory (the sweep is fixed, so a
