@@ -45,6 +45,8 @@ def waits_on(record: dict[str, Any]) -> str:
     if record["child_alive_s"] >= 0.5 * wall and children:
         names = ", ".join(f"{name} ×{n}" if n > 1 else name for name, n in list(children.items())[:3])
         return f"processes ({names})"
+    if record["child_cpu_s"] >= 0.3 * wall:  # children not started through subprocess
+        return "a pool of worker processes (multiprocessing, Dask)"
     if record["sleep_s"] >= 0.3 * wall:
         return f"sleep ({record['sleep_s']:.1f} s)"
     if record["cpu_s"] >= 0.6 * wall:

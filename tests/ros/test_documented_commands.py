@@ -71,9 +71,14 @@ ROS_BENCHES = [
 
 
 def bench(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(BENCH / script), *args], capture_output=True, text=True, cwd=cwd, timeout=900
-    )
+    # Within pytest's own timeout, so that a stuck run fails with what it printed so far.
+    try:
+        return subprocess.run(
+            [sys.executable, str(BENCH / script), *args], capture_output=True, text=True, cwd=cwd, timeout=420
+        )
+    except subprocess.TimeoutExpired as exc:
+        said = (exc.stderr or b"").decode() if isinstance(exc.stderr, bytes) else exc.stderr or ""
+        pytest.fail(f"{script} {' '.join(args)} did not end within 420 s; it said:\n{said[-3000:]}")
 
 
 @pytest.mark.processes

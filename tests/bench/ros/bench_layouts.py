@@ -121,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain, _lock = claim_domain()  # held until this process ends; run_mission.sh claims its own
     os.environ["ROS_DOMAIN_ID"] = str(domain)
+    print(f"the loopback round trip, {args.pings} pings", file=sys.stderr, flush=True)
     rtt = rtt_floor(args.pings)
     print(json.dumps({"rtt": rtt}), flush=True)
     # Fast DDS's shared-memory files of an earlier, killed run would make its ports fail.
@@ -130,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         if m > args.floor_up_to:
             floors[m] = None
             continue
+        print(f"the protocol floor with {m} null UAVs, {args.floor_steps} steps", file=sys.stderr, flush=True)
         try:
             floors[m] = protocol_floor(m, args.floor_steps)
         except RuntimeError as exc:  # e.g. 64 null UAV processes that did not all connect in time

@@ -105,6 +105,10 @@ def rtt_floor(n_pings: int = 400) -> dict:
         echo.wait()
 
 
+#: Wall seconds without a step's progress before the protocol floor sends its messages again.
+RESEND_AFTER_S = 2.0
+
+
 def protocol_floor(m: int, steps: int = 300) -> dict:
     """The lock-step protocol alone: this process plays the world (same topics, types, QoS
     and executor as world_sim, no simulation) against ``m`` null_uav.py processes (no
@@ -115,7 +119,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     qos = qos_profile(protocol.LOCKSTEP)
     obs_pubs = [node.create_publisher(Observation, protocol.observation_topic(i), qos) for i in range(m)]
     delivery_pubs = [node.create_publisher(RadioDelivery, protocol.radio_in_topic(i), qos) for i in range(m)]
-    state = {"step": -1, "radios": {}, "commands": set()}
+    state = {"step": -1, "radios": {}, "commands": set(), "resent": 0}
 
     def begin_step() -> None:
         state["step"] += 1
@@ -123,6 +127,22 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
         stamp = sim_time(state["step"], 1.0)
         for i, pub in enumerate(obs_pubs):
             pub.publish(Observation(header=Header(stamp=stamp), step=state["step"], uav_id=i, cell_x=1, cell_y=1))
+
+    def resend() -> None:
+        """The step's messages again to the UAVs that have not answered: a reliable VOLATILE
+        writer's first sample can miss a reader that has not matched it yet (seen once under
+        a loaded test run as a floor that never started), and the null UAVs answer each step's
+        messages however often they come."""
+        state["resent"] += 1
+        stamp = sim_time(state["step"], 1.0)
+        for i, pub in enumerate(obs_pubs):
+            if i not in state["radios"]:
+                pub.publish(Observation(header=Header(stamp=stamp), step=state["step"], uav_id=i, cell_x=1, cell_y=1))
+        if len(state["radios"]) == m:
+            for i, pub in enumerate(delivery_pubs):
+                if i not in state["commands"]:
+                    others = [r for s, r in state["radios"].items() if s != i]
+                    pub.publish(world_conv.radio_delivery_to_msg(state["step"], i, others, stamp))
 
     def on_radio(msg: TeamMessage) -> None:
         if msg.step == state["step"]:
@@ -155,9 +175,16 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
         t0, cpu0 = time.perf_counter(), time.process_time()
         begin_step()
         end = time.monotonic() + 300
+        seen, since = state["step"], time.monotonic()
         while state["step"] < steps or len(state["commands"]) < m:
-            executor.spin_once(timeout_sec=1.0)
-            if time.monotonic() > end:
+            executor.spin_once(timeout_sec=0.2)
+            now = time.monotonic()
+            if state["step"] != seen:
+                seen, since = state["step"], now
+            elif now - since > RESEND_AFTER_S:
+                resend()
+                since = now
+            if now > end:
                 raise RuntimeError(f"protocol floor with {m} null UAVs stalled at step {state['step']}")
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
         return {
@@ -165,6 +192,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
             "steps": steps,
             "steps_per_s": round(steps / wall, 1),
             "world_cpu_ms_per_step": round(1e3 * cpu / steps, 3),
+            "resent": state["resent"],  # steps whose messages went again (0 on a clean run)
         }
     finally:
         node.destroy_node()
