@@ -65,6 +65,19 @@ def _empty(text: str) -> list:  # type: ignore[type-arg]
     raise argparse.ArgumentTypeError(f"{text!r} names no value")
 
 
+def die_with_parent() -> Callable[[], None]:
+    """A ``Popen(preexec_fn=...)``: the child gets SIGTERM when this process ends, however it
+    ends, so that a killed benchmark leaves no helper node running on the ROS domain it
+    claimed (the claim ends with it, and the next mission there would hear the helper). The
+    C function is looked up here, in the parent: the child only calls it."""
+    import ctypes
+    import signal
+
+    prctl = ctypes.CDLL(None, use_errno=True).prctl
+    pr_set_pdeathsig = 1  # <linux/prctl.h>
+    return lambda: prctl(pr_set_pdeathsig, signal.SIGTERM)
+
+
 def machine() -> dict[str, Any]:
     return {"cpus": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import processes
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -52,9 +53,7 @@ def test_every_runnable_command_runs_as_written(doc, tmp_path):
             command = line.split("  #", 1)[0].strip()
             if not command:
                 continue
-            proc = subprocess.run(
-                ["bash", "-c", command], cwd=REPO, env=env, capture_output=True, text=True, timeout=600
-            )
+            proc = processes.run(["bash", "-c", command], cwd=REPO, env=env, timeout=500)
             assert proc.returncode == 0, f"{doc}: `{command}` exited {proc.returncode}:\n{proc.stderr[-3000:]}"
             ran += 1
     assert ran > 0
@@ -71,14 +70,9 @@ ROS_BENCHES = [
 
 
 def bench(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    # Within pytest's own timeout, so that a stuck run fails with what it printed so far.
-    try:
-        return subprocess.run(
-            [sys.executable, str(BENCH / script), *args], capture_output=True, text=True, cwd=cwd, timeout=420
-        )
-    except subprocess.TimeoutExpired as exc:
-        said = (exc.stderr or b"").decode() if isinstance(exc.stderr, bytes) else exc.stderr or ""
-        pytest.fail(f"{script} {' '.join(args)} did not end within 420 s; it said:\n{said[-3000:]}")
+    # Within pytest's own timeout, so that a stuck run is stopped whole and fails showing
+    # what it printed (processes.run).
+    return processes.run([sys.executable, BENCH / script, *args], cwd=cwd, timeout=420)
 
 
 @pytest.mark.processes
@@ -105,7 +99,20 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
         ("ros/bench_recording.py", ["--uavs", "1", "--repeats", "1", "--k-max", "8"], "recording"),
         (
             "ros/bench_layouts.py",
-            ["--uavs", "2", "--rounds", "1", "--k-max", "8", "--floor-steps", "20", "--pings", "20"],
+            [
+                "--uavs",
+                "2",
+                "--rounds",
+                "1",
+                "--k-max",
+                "8",
+                "--floor-steps",
+                "20",
+                "--pings",
+                "20",
+                "--timeout",
+                "120",
+            ],
             "layouts",
         ),
         ("ros/bench_relay.py", ["--uavs", "2,3", "--rounds", "1", "--seconds", "0.01"], "relay"),

@@ -10,6 +10,7 @@ import signal
 import subprocess
 from pathlib import Path
 
+import processes
 import pytest
 import yaml
 from faults import clean_and_list_leftovers, domain_port_files
@@ -144,8 +145,7 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
         _, stderr = proc.communicate(timeout=300)
         assert proc.returncode == 0, stderr  # the mission goes on without UAV 1, marked lost
     finally:
-        if proc.poll() is None:
-            proc.kill()
+        processes.stop(proc)  # a script stopped by SIGTERM stops its nodes
     assert json.loads((tmp_path / "out" / "results.json").read_text())["messages"]["lost_uavs"] == [1]
     # run_mission.sh cleaned what the killed process left: no file of the mission's domain is
     # left (its own clean-up ran `fastdds shm clean` and uav_coop_ros.shm).

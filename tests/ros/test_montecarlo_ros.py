@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import processes
 import pytest
 
 from uav_coop.studies import montecarlo as mc
@@ -22,9 +23,7 @@ STUDY = ["montecarlo", "--configs", "1", "--levels", "1", "--planners", "mppp,ho
 
 
 def uavcoop(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "uav_coop.cli", *args], capture_output=True, text=True, timeout=900, env=env
-    )
+    return processes.run([sys.executable, "-m", "uav_coop.cli", *args], timeout=500, env=env)
 
 
 def rows(folder: Path) -> list[dict[str, str]]:

@@ -9,6 +9,7 @@ import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import processes
 import pytest
 import yaml
 from shared_runs import load_completed, once, save_completed
@@ -29,7 +30,7 @@ WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
 
 def run_mission_sh(*args, timeout=300):
-    return subprocess.run([str(WS / "run_mission.sh"), *args], capture_output=True, text=True, timeout=timeout)
+    return processes.run([WS / "run_mission.sh", *args], timeout=timeout)
 
 
 def write(tmp_path, scenario, name="scenario.yaml"):
@@ -298,8 +299,7 @@ def test_topic_echo_shows_link_truth_and_predictor_state_during_a_lossy_mission(
         out = {name: e.communicate(timeout=120) for name, e in zip(topics, echoes, strict=True)}
         assert mission.wait(timeout=300) == 0
     finally:
-        if mission.poll() is None:
-            os.killpg(mission.pid, signal.SIGKILL)
+        processes.stop_session(mission)  # SIGTERM first: run_mission.sh stops its nodes
     for name, expected in (
         ("/link_stats", ("sender:", "receiver:", "delivered:", "dropped_range:", "dropped_loss:")),
         ("/uav0/teammates", ("observer: 0", "predicted_interval:", "markov_order:", "state_probabilities:")),

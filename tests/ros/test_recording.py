@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import processes
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -41,7 +42,7 @@ def documented_topics() -> dict[str, str]:
 
 
 def run_mission_sh(*args, timeout=300):
-    return subprocess.run([str(WS / "run_mission.sh"), *args], capture_output=True, text=True, timeout=timeout)
+    return processes.run([WS / "run_mission.sh", *args], timeout=timeout)
 
 
 @pytest.fixture(scope="module", params=["default", "ingress", "transit"])

@@ -8,6 +8,7 @@ import re
 import subprocess
 from pathlib import Path
 
+import processes
 import pytest
 from status_watch import StatusWatch
 from waiting import wait_for
@@ -27,10 +28,8 @@ def test_a_second_mission_into_the_same_out_is_refused_and_the_first_completes(t
         text=True,
     )
     wait_for(lambda: list(out.glob(".run.*")), 60, "the first mission's run folder")
-    second = subprocess.run(
+    second = processes.run(
         [str(WS / "run_mission.sh"), "--scenario", "lossy", "--out", str(out)],
-        capture_output=True,
-        text=True,
         timeout=60,
     )
     assert second.returncode == 2
@@ -44,20 +43,16 @@ def test_a_second_mission_into_the_same_out_is_refused_and_the_first_completes(t
 @pytest.mark.slow
 def test_a_failed_rerun_leaves_the_previous_results(tmp_path):
     out = tmp_path / "out"
-    ok = subprocess.run(
+    ok = processes.run(
         [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(out)],
-        capture_output=True,
-        text=True,
         timeout=300,
     )
     assert ok.returncode == 0, ok.stderr
     before = (out / "results.json").read_text()
     # The world cannot start this one: a deadline too short for any UAV to connect fails the
     # mission after the nodes started (the scripts' own checks run before any node).
-    failed = subprocess.run(
+    failed = processes.run(
         [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(out), "--timeout", "0.5"],
-        capture_output=True,
-        text=True,
         timeout=300,
     )
     assert failed.returncode != 0
@@ -75,7 +70,7 @@ def test_a_stopped_mission_leaves_what_it_had_flagged_partial_beside_the_previou
     # Paced: 95 steps of at least 0.4 s, still running when it is stopped.
     cmd = [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(out), "--pace", "0.4"]
     if how == "timeout":
-        stopped = subprocess.run([*cmd, "--timeout", "20"], capture_output=True, text=True, timeout=300)
+        stopped = processes.run([*cmd, "--timeout", "20"], timeout=300)
         assert stopped.returncode == 1
         stderr = stopped.stderr
     else:
@@ -103,10 +98,8 @@ def test_a_stopped_mission_leaves_what_it_had_flagged_partial_beside_the_previou
     assert all(len(v["trajectory"]) == partial["step"] + 1 for v in doc["vehicles"])
     assert (out / "partial" / "logs" / "world.log").is_file()
     assert not list(out.glob(".run.*"))
-    report = subprocess.run(
+    report = processes.run(
         [str(WS / "uavcoop.sh"), "report", str(out / "partial" / "results.json")],
-        capture_output=True,
-        text=True,
         timeout=120,
     )
     assert "PARTIAL: the mission was stopped" in report.stdout, report.stdout + report.stderr

@@ -45,7 +45,7 @@ from uav_coop_ros.node_tools import qos_profile, sim_time
 from world_sim import conversions as world_conv
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchlib import REPO, add_out_argument, int_list, machine, positive, publish
+from benchlib import REPO, add_out_argument, die_with_parent, int_list, machine, positive, publish
 
 HERE = Path(__file__).resolve().parent
 WS = REPO / "ros2_ws"
@@ -64,7 +64,7 @@ def team_scenario(m: int, k_max: int):
 
 
 def rtt_floor(n_pings: int = 400) -> dict:
-    echo = subprocess.Popen([sys.executable, str(HERE / "pingpong.py")])
+    echo = subprocess.Popen([sys.executable, str(HERE / "pingpong.py")], preexec_fn=die_with_parent())
     rclpy.init()
     node = rclpy.create_node("bench_ping")
     qos = qos_profile(protocol.LOCKSTEP)
@@ -113,7 +113,8 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     """The lock-step protocol alone: this process plays the world (same topics, types, QoS
     and executor as world_sim, no simulation) against ``m`` null_uav.py processes (no
     belief, no planner). Its rate bounds what any planner can reach on this machine."""
-    echoes = [subprocess.Popen([sys.executable, str(HERE / "null_uav.py"), str(i)]) for i in range(m)]
+    dies = die_with_parent()
+    echoes = [subprocess.Popen([sys.executable, str(HERE / "null_uav.py"), str(i)], preexec_fn=dies) for i in range(m)]
     rclpy.init()
     node = rclpy.create_node("bench_world")
     qos = qos_profile(protocol.LOCKSTEP)
