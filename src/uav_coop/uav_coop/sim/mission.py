@@ -386,8 +386,10 @@ class Mission(Generic[P]):
             return self._refuse_radio("wrong phase")
         if not self.step <= header.step <= self.step + 1:
             return self._refuse_radio("not this step")
-        if header.step == self.step and self.stage is not Stage.RADIO:
+        if header.step == self.step and self.stage is Stage.COMMAND:
             return self._refuse_radio("not this step")  # that step's radio phase is over
+        # Between steps (IDLE: a paced world waits) the step is the next one, not yet begun:
+        # the station's report for it is on time.
         if header.step in self._ground:
             return self._refuse_radio("a second message")
         self._ground[header.step] = (payload, header)

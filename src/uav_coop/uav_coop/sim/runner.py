@@ -20,6 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from uav_coop import protocol
 from uav_coop.comms.channels import CommsSpec
 from uav_coop.estimation.teammates import TeammateModel
 from uav_coop.model import Scenario
@@ -31,6 +32,10 @@ from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planne
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ground import GroundStation
 from uav_coop.sim.mission import Deliveries, Mission, SearchObservation, StepStart, TransitObservation
+from uav_coop.sim.nodes.effects import Effects, Send
+from uav_coop.sim.nodes.station import Replan, StationProtocol, TransitPacket, station_delivery_for
+from uav_coop.sim.nodes.uav import SearchCommand, TransitCommand, UavProtocol, delivery_for
+from uav_coop.sim.nodes.world import Relayed, WorldEffects, WorldProtocol, WorldTiming
 from uav_coop.sim.radio import (
     GroundHeader,
     GroundReport,
@@ -38,11 +43,11 @@ from uav_coop.sim.radio import (
     TeamReport,
     TransitReport,
     ground_header,
-    plan_record,
     report_header,
     transit_header,
 )
 from uav_coop.sim.results import MissionResult, planner_timing
+from uav_coop.sim.schedule import Chaos, Scheduler
 from uav_coop.sim.transit.agent import TransitAgent
 from uav_coop.sim.transit.planning import transit_smoothing
 from uav_coop.sim.transit.result import TransitResult
@@ -106,6 +111,10 @@ class LocalTeam:
         self.record_plans = record_plans
         self.observer = observer
         self.tap = tap
+        self.on_start: Callable[[StepStart], None] | None = None
+        self.world: WorldProtocol[Payload] | None = None  # the last flight's
+        self._began: StepStart | None = None
+        self._step_phase = "search"
         self.plan_seconds: list[float] = []
         self.decide_seconds: list[float] = []
         self.agents: list[Agent] = []
@@ -138,113 +147,177 @@ class LocalTeam:
             if ground is not None:
                 self.transit_station = TransitStation(scenario, mission.pareto)
 
-    def step(self, mission: Mission[Payload], start: StepStart) -> None:
-        """Answer one step the engine began."""
-        if start.phase == "transit":
-            self._transit_step(mission, start)
-        elif self.shared is not None:
-            self._shared_step(mission, start)
+        self.uavs: list[UavProtocol] = []
+        if mission.radio:
+            self.uavs = [
+                UavProtocol(i, agent, transit_agent=self.transit_agents[i] if self.transit_agents else None)
+                for i, agent in enumerate(self.agents)
+            ]
+        self.station_protocol: StationProtocol | None = None
+        if ground is not None and mission.ground_id is not None:
+            max_step = max(
+                mission.search_scenario.public.k_max, 0 if scenario.transit is None else scenario.transit.max_steps
+            )
+            self.station_protocol = StationProtocol(
+                mission.ground_id,
+                ground.cell,
+                self.station,
+                self.transit_station,
+                ingress=tw is not None,
+                max_step=max_step,
+            )
+        self._routes: dict[str, str] = {}
+        for i in range(mission.n):
+            for topic in (protocol.observation_topic(i), protocol.radio_in_topic(i)):
+                self._routes[topic] = "shared" if self.shared is not None else f"uav{i}"
+            for topic in (protocol.radio_out_topic(i), protocol.transit_out_topic(i), protocol.command_topic(i)):
+                self._routes[topic] = "world"
+        self._routes[protocol.GROUND_RADIO_IN_TOPIC] = "ground"
+        self._routes[protocol.GROUND_RADIO_OUT_TOPIC] = "world"
+        self._step_plans: list[Plan] = []
+        self._step_seconds = 0.0
+        self._shared_seen: list[SearchObservation] = []
+        self._observed: tuple[StepStart | None, Deliveries[Payload], set[str]] | None = None
+
+    # --- the scheduler's Team ---------------------------------------------------------------
+    def node_of(self, topic: str) -> str | None:
+        return self._routes.get(topic)
+
+    def step_of(self, topic: str, payload: Any) -> tuple[str, int] | None:
+        if isinstance(payload, SearchObservation):
+            return ("search", payload.step)
+        if isinstance(payload, TransitObservation):
+            return ("transit", payload.step)
+        if isinstance(payload, Relayed) and topic == protocol.GROUND_RADIO_IN_TOPIC:
+            return (payload.phase, payload.step)
+        return None
+
+    def watch(self, send: Send) -> None:
+        if self.tap is not None and isinstance(send.payload, Replan):
+            self.tap.replanned(send.payload.update, send.payload.planning_ms)
+
+    def handle(self, world: WorldProtocol[Payload], node: str, topic: str, payload: Any, now: float) -> Effects:
+        """Hand one message to the node that reads it; what it sends back (heard by the tap)."""
+        if node == "world":
+            return self._to_world(world, topic, payload, now)
+        if node == "ground":
+            assert self.station_protocol is not None and isinstance(payload, Relayed)
+            out = self.station_protocol.delivery(
+                station_delivery_for(payload.step, payload.phase, payload.receiver, payload.payloads)
+            )
+            for send in out.sends:
+                if send.topic == protocol.GROUND_RADIO_OUT_TOPIC and self.tap is not None:
+                    self.tap.station_radioed(*_station_radio(send.payload))
+            self._observed_by("ground")
+            return out
+        if node == "shared":
+            return self._shared(payload, world.mission)
+        uav = self.uavs[int(node[3:])]
+        t0 = time.perf_counter()  # the decision's time, when it decides (the planner's, mostly)
+        if isinstance(payload, Relayed):
+            out = uav.delivery(
+                delivery_for(payload.step, payload.phase, payload.receiver, payload.payloads, payload.news)
+            )
         else:
-            self._search_step(mission, start)
-        mission.advance()
+            out = uav.observation(payload)
+        seconds = time.perf_counter() - t0
+        for send in out.sends:
+            p = send.payload
+            if isinstance(p, SearchCommand):
+                self.decide_seconds.append(seconds)
+                self._step_seconds += seconds
+                self._step_plans.append(p.plan)
+                if self.tap is not None:
+                    self.tap.decided(p.uav, p.step, p.plan)
+            elif isinstance(p, TransitCommand):
+                if self.tap is not None:
+                    self.tap.decided(p.uav, p.step, p.turn)
+            elif isinstance(p, (TeamReport, TransitReport)) and self.tap is not None:
+                self.tap.radioed(uav.uav_id, p)
+        if isinstance(payload, Relayed):
+            self._observed_by(node)
+        return out
 
-    def _transit_step(self, mission: Mission[Payload], start: StepStart) -> None:
-        for obs in start.observations:
-            assert isinstance(obs, TransitObservation)
-            report = self.transit_agents[obs.uav].observe(obs.step, obs.pose, obs.arrived, obs.threat)
-            mission.offer_radio(obs.uav, report, transit_header(report))
+    def _to_world(self, world: WorldProtocol[Payload], topic: str, payload: Any, now: float) -> WorldEffects:
+        if isinstance(payload, TeamReport):
+            out = world.radio(now, payload.sender, payload, report_header(payload))
+        elif isinstance(payload, TransitReport):
+            out = world.radio(now, payload.sender, payload, transit_header(payload))
+        elif isinstance(payload, SearchCommand):
+            out = world.command(now, payload.uav, payload.step, payload.plan.wanted_heading, 0, "search")
+        elif isinstance(payload, TransitCommand):
+            out = world.command(now, payload.uav, payload.step, payload.turn, payload.revision, "transit")
+        else:
+            body, header = _station_radio(payload)
+            out = world.ground(now, body, header, "transit" if isinstance(payload, TransitPacket) else "search")
+        self.world_effects(out)
+        return out
+
+    def world_effects(self, out: WorldEffects) -> None:
+        """What the world did, as the team's watchers hear it: each step begun, each relay, each
+        step's end (the search's plans and planning time)."""
+        for got in out.relayed:
             if self.tap is not None:
-                self.tap.radioed(obs.uav, report)
-        got = mission.relay()
-        if self.tap is not None:
-            self.tap.delivered(got)
-        for uav, messages in got.to_uav.items():
-            agent = self.transit_agents[uav]
-            for message in messages:
-                if isinstance(message, PlanUpdate):
-                    agent.receive_plan(message, got.step)
-                elif isinstance(message, TransitReport):
-                    agent.receive(message)
-            if got.news is not None:
-                agent.receive_plan(got.news, got.step)
-        if self.observer is not None:
+                self.tap.delivered(got)
+            if self.observer is not None:
+                waiting = {f"uav{u}" for u in got.to_uav} | ({"ground"} if got.to_station is not None else set())
+                self._observed = (self._began, got, waiting)
+                self._observed_by(None)
+        for _ in range(out.advanced):
+            if self._step_phase == "search":
+                self.plan_seconds.append(self._step_seconds)
+                if self.record_plans is not None:
+                    self.record_plans.append(sorted(self._step_plans, key=lambda p: p.vehicle_id))
+            self._step_plans, self._step_seconds = [], 0.0
+        for start in out.began:
+            self._began = start
+            self._step_phase = start.phase
+            if self.on_start is not None:
+                self.on_start(start)
+
+    def _observed_by(self, node: str | None) -> None:
+        """``observer`` hears a step once every receiver has taken its delivery."""
+        if self._observed is None or self.observer is None:
+            return
+        start, got, waiting = self._observed
+        waiting.discard(node or "")
+        if not waiting:
+            self._observed = None
+            assert start is not None
             self.observer(start, got)
-        station = self.transit_station
-        if station is not None and got.to_station is not None:
-            for message in got.to_station:  # in the order heard: the first threat report replans
-                if isinstance(message, TransitReport):
-                    update = station.receive(message, got.step)
-                    if update is not None and self.tap is not None:
-                        self.tap.replanned(update, station.replan_ms)
-            plan = station.plan
-            nxt = got.step + 1  # seq = step: one packet per step
-            record = None if plan is None else plan_record(plan, station.replan_ms)
-            mission.offer_ground(plan, GroundHeader(nxt, nxt, plan=record))
-            if self.tap is not None:
-                self.tap.station_radioed(plan, GroundHeader(nxt, nxt, plan=record))
-        for uav in got.to_uav:
-            agent = self.transit_agents[uav]
-            turn = agent.decide()
-            if self.tap is not None:
-                self.tap.decided(uav, got.step, turn)
-            mission.command(uav, got.step, turn, agent.revision)
 
-    def _search_step(self, mission: Mission[Payload], start: StepStart) -> None:
-        for obs in start.observations:
-            assert isinstance(obs, SearchObservation)
-            report = self.agents[obs.uav].observe(obs.step, obs.cell, obs.heading, obs.found_peak)
-            mission.offer_radio(obs.uav, report, report_header(report))
-            if self.tap is not None:
-                self.tap.radioed(obs.uav, report)
-        got = mission.relay()
-        if self.tap is not None:
-            self.tap.delivered(got)
-        for uav, messages in got.to_uav.items():
-            for message in messages:
-                if isinstance(message, GroundReport):
-                    self.agents[uav].receive_ground(message)
-                elif isinstance(message, TeamReport):
-                    self.agents[uav].receive(message)
-        if self.station is not None and got.to_station is not None:
-            for message in got.to_station:
-                if isinstance(message, TeamReport):
-                    self.station.receive(message)
-            beacon = self.station.transmit(got.step + 1)
-            mission.offer_ground(beacon, ground_header(beacon))
-            if self.tap is not None:
-                self.tap.station_radioed(beacon, ground_header(beacon))
-        if self.observer is not None:
-            self.observer(start, got)
-        plans = []
-        for uav in got.to_uav:
-            t0 = time.perf_counter()
-            plans.append(self.agents[uav].decide())
-            self.decide_seconds.append(time.perf_counter() - t0)
-            if self.tap is not None:
-                self.tap.decided(uav, got.step, plans[-1])
-        self.plan_seconds.append(sum(self.decide_seconds[-len(plans) :]) if plans else 0.0)
-        self._command(mission, plans)
-
-    def _shared_step(self, mission: Mission[Payload], start: StepStart) -> None:
+    def _shared(self, obs: Any, mission: Mission[Payload]) -> Effects:
         """Perfect communication, no radio: every vehicle sees every reading at once, so all
-        beliefs are one and the planner plans the team once per step."""
+        beliefs are one and the planner plans the team once per step, when it has every live
+        UAV's observation."""
         assert self.shared is not None
+        out = Effects()
+        if obs.over:
+            return out
+        self._shared_seen.append(obs)
+        if len(self._shared_seen) < len(mission.live):
+            return out
+        seen, self._shared_seen = sorted(self._shared_seen, key=lambda o: o.uav), []
         belief, planner = self.shared
-        vehicles = []
-        for obs in start.observations:
-            assert isinstance(obs, SearchObservation)
-            belief.sense(obs.cell, obs.found_peak)
-            vehicles.append(VehicleState(obs.uav, obs.cell, obs.heading))
+        for o in seen:
+            belief.sense(o.cell, o.found_peak)
         t0 = time.perf_counter()
-        plans = planner.plan(TeamView(start.step, belief, tuple(vehicles)))
-        self.plan_seconds.append(time.perf_counter() - t0)
-        self._command(mission, plans)
-
-    def _command(self, mission: Mission[Payload], plans: list[Plan]) -> None:
-        if self.record_plans is not None:
-            self.record_plans.append(plans)
+        plans = planner.plan(
+            TeamView(seen[0].step, belief, tuple(VehicleState(o.uav, o.cell, o.heading) for o in seen))
+        )
+        self._step_seconds += time.perf_counter() - t0
         for plan in plans:
-            mission.command(plan.vehicle_id, mission.step, plan.wanted_heading)
+            self._step_plans.append(plan)
+            out.send(protocol.command_topic(plan.vehicle_id), SearchCommand(plan.vehicle_id, seen[0].step, plan))
+        return out
+
+
+def _station_radio(payload: Any) -> tuple[Payload, GroundHeader]:
+    """What the station radios, as the engine takes it: its report (search) or its plan
+    (transit, ``None`` before it replanned), and the header."""
+    if isinstance(payload, TransitPacket):
+        return payload.plan, payload.header
+    return payload, ground_header(payload)
 
 
 def fly(
@@ -254,22 +327,30 @@ def fly(
     max_steps: int | None = None,
     until: Callable[[], bool] | None = None,
     on_start: Callable[[StepStart], None] | None = None,
+    chaos: Chaos | None = None,
+    timing: WorldTiming | None = None,
 ) -> Mission[Payload]:
-    """Run ``mission`` with ``team`` answering every step: the one in-process loop. It ends
-    with the mission, or (the mission left unfinished) after ``max_steps`` steps or once
-    ``until()`` is true (checked after each step). ``on_start(start)``, if given, hears each
-    step the engine begins (the last one too: the farewells of a mission that is over)."""
+    """Run ``mission`` with ``team`` answering every step: the one in-process loop. The world,
+    the UAVs and the station are their protocol objects (:mod:`uav_coop.sim.nodes`), their
+    messages carried by the scheduler (:mod:`uav_coop.sim.schedule`): at once and in order
+    (the lock-step), or on the schedule ``chaos`` draws, on a virtual clock with the world's
+    ``timing``. It ends with the mission, or (the mission left unfinished) after
+    ``max_steps`` steps or once ``until()`` is true (checked after each step).
+    ``on_start(start)``, if given, hears each step the engine begins (the last one too: the
+    farewells of a mission that is over)."""
+    world: WorldProtocol[Payload] = WorldProtocol(mission, timing or WorldTiming(), 0.0, step_by_step=True)
+    team.on_start = on_start
     steps = 0
-    while not mission.done and (max_steps is None or steps < max_steps):
-        start = mission.begin_step()
-        if on_start is not None:
-            on_start(start)
-        if mission.done:
-            break
-        team.step(mission, start)
+
+    def between_steps() -> bool:
+        nonlocal steps
         steps += 1
-        if until is not None and until():
-            break
+        return (max_steps is not None and steps >= max_steps) or (until is not None and until())
+
+    first = world.connect(0.0, range(mission.n), True)
+    team.world_effects(first)
+    Scheduler(world, team, chaos).run(first, between_steps)
+    team.world = world
     return mission
 
 
