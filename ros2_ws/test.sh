@@ -40,7 +40,12 @@ if [ -z "$workers" ]; then
   if [ "$quick" = 1 ]; then workers="$cores"; else workers=$((2 * cores)); fi
 fi
 pytest_args=()
-[ "$quick" = 1 ] && pytest_args+=(-m "not processes")
+if [ "$quick" = 1 ]; then
+  pytest_args+=(-m "not processes")
+  # The schedules each deterministic-simulation family tries (tests/core/test_schedules.py):
+  # a tenth of the whole suite's 500 in the edit loop, unless set.
+  export UAV_COOP_DST_EXAMPLES="${UAV_COOP_DST_EXAMPLES:-50}"
+fi
 # A test at a time to each worker (--maxschedchunk 1): the long multi-process tests come first
 # (tests/conftest.py), and no worker is left holding a queue of them while others idle. A run
 # several tests assert on is made once whichever worker asks first (tests/shared_runs.py).
