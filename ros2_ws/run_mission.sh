@@ -10,6 +10,7 @@
 #                          [--pace SECONDS] [--domain N] [--team NAME] [--sim-time]
 #                          [--record BAG] [--record-dry-run] [--foxglove PORT]
 #                          [--uavs-per-process K|auto] [--startup-timeout S]
+#                          [--chaos MS] [--chaos-seed N]
 #
 # Defaults: --scenario ingress (ingress then search: transit along the ground station's
 # Pareto paths past a pop-up threat, then MPPP search), --out out/mission, the scenario's
@@ -29,14 +30,17 @@
 # fastest here (the UAVs over as many processes as cores); 1: a process per UAV.
 # --startup-timeout S: how long the world waits for every UAV to connect before it starts
 # without the missing ones (default: 60 s, or 4 s per process started if that is longer).
+# --chaos MS: every node delays each message's callback by a seeded random 0..MS ms (a test
+# of the protocol under odd timings: the mission and its results.json must not change);
+# --chaos-seed N seeds those delays (default 0).
 set -euo pipefail
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
 me=run_mission.sh
 scenario=ingress out=out/mission seed="" planner="" teammates="" deadline=2 timeout=600 pace=0 domain="" team="" sim_time=no
-record="" foxglove="" record_dry=no per_process=auto startup_timeout=""
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
+record="" foxglove="" record_dry=no per_process=auto startup_timeout="" chaos=0 chaos_seed=0
+usage() { sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
@@ -58,6 +62,11 @@ while [ $# -gt 0 ]; do
                           echo "$me: $1 must be auto or a number of UAVs (at least 1), got '$per_process'" >&2; exit 2
                         fi
                         [ "$per_process" = auto ] || per_process=$((10#$per_process)); shift 2 ;;
+    --chaos) chaos="$(value_of $me "$1" "$@")"
+             if ! [[ "$chaos" =~ ^[0-9]+([.][0-9]*)?$ ]] || ! awk -v v="$chaos" 'BEGIN { exit !(v <= 10000) }'; then
+               echo "$me: $1 must be a number of milliseconds from 0 to 10000, got '$chaos'" >&2; exit 2
+             fi; shift 2 ;;
+    --chaos-seed) chaos_seed="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$chaos_seed"; shift 2 ;;
     --startup-timeout) startup_timeout="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$startup_timeout" 0.1; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
@@ -154,14 +163,18 @@ world_args=(--scenario "$scenario" --out "$run_dir" --deadline "$deadline" --pac
 world_args+=(--startup-timeout "$startup_timeout")
 world_args+=(${every[@]+"${every[@]}"})
 [ -n "$seed" ] && world_args+=(--seed "$seed")
-world_ros=()  # recorded in results.json
-[ -n "$planner" ] && world_ros+=(-p "planner:=$planner")
+# Chaos (--chaos): ROS parameters every node takes after its script's own options.
+chaos_ros=()
+[ "$chaos" != 0 ] && chaos_ros+=(-p "chaos_ms:=$(as_double "$chaos")" -p "chaos_seed:=$chaos_seed")
+world_ros=(${chaos_ros[@]+"${chaos_ros[@]}"})
+[ -n "$planner" ] && world_ros+=(-p "planner:=$planner")  # recorded in results.json
 [ -n "$teammates" ] && world_ros+=(-p "teammates:=$teammates")
 [ ${#world_ros[@]} -gt 0 ] && world_args+=(-- "${world_ros[@]}")
 uav_args=(--scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"})
 [ -n "$planner" ] && uav_args+=(--planner "$planner")
 [ -n "$teammates" ] && uav_args+=(--teammates "$teammates")
 [ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
+[ ${#chaos_ros[@]} -gt 0 ] && uav_args+=(-- "${chaos_ros[@]}")
 
 started=$(date +%s.%N)
 recorder_pid=""
@@ -198,8 +211,9 @@ for ((i = 0; i < n; i += per_process)); do
 done
 station=""
 if [ "$ground" = yes ]; then
-  setsid "$WS/start_ground.sh" --scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"} \
-    > "$run_dir/logs/ground.log" 2>&1 &
+  ground_args=(--scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"})
+  [ ${#chaos_ros[@]} -gt 0 ] && ground_args+=(-- "${chaos_ros[@]}")
+  setsid "$WS/start_ground.sh" "${ground_args[@]}" > "$run_dir/logs/ground.log" 2>&1 &
   pids+=("$!")
   station=" + ground node"
 fi

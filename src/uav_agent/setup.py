@@ -20,7 +20,7 @@ setup(
     entry_points={
         "console_scripts": [
             "agent_node = uav_agent.agent_node:main",
-            "agents_node = uav_agent.agent_node:main_many",  # several UAV nodes in one process
+            "agents_node = uav_agent.agents_node:main_many",  # several UAV nodes in one process
         ]
     },
 )

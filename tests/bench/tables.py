@@ -165,11 +165,11 @@ def schema_text() -> str:
 def _node_parameters(results: Path) -> str:
     """The nodes' parameters, from the tuples each node declares (one source for both)."""
     from ground_planner.ground_node import PARAMETERS as GROUND
-    from uav_agent.agent_node import PARAMETERS as UAV
+    from uav_agent.parameters import PARAMETERS as UAV
     from uav_coop_ros.foxglove_bridge import PARAMETERS as FOXGLOVE
     from uav_coop_ros.recorder import PARAMETERS as RECORDER
     from uav_coop_ros.replay import PARAMETERS as REPLAY
-    from world_sim.world_node import PARAMETERS as WORLD
+    from world_sim.parameters import PARAMETERS as WORLD
 
     lines = ["| node | parameter | default | range | meaning |", "|---|---|---|---|---|"]
     nodes = (("world_sim", WORLD), ("uavN", UAV), ("ground", GROUND), ("recorder", RECORDER))

@@ -8,11 +8,12 @@ result without the timing keys, and the engine's state: the radio's totals, what
 who is lost, the transit's poses); a node that falls silent from a step on is lost at the
 same step whatever the schedule, with the same result.
 
-Each family is a built-in scenario, flown for its first steps (a search of ``SEARCH_STEPS``,
-a transit past its pop-up and the replan), so that hundreds of schedules cost seconds; the
-short ingress flies a whole ingress (its ingress points moved next to the take-off) into a
-short search, for the phase switch. ``UAV_COOP_DST_EXAMPLES`` sets the schedules per family
-(500; ``ros2_ws/test.sh --quick`` runs 50). A failing schedule prints as the ``Chaos(...)``
+Each family is a built-in scenario made short, so that hundreds of schedules cost seconds: a
+search of ``SEARCH_STEPS``; a transit (and an ingress: the transit with a station, then a
+search) whose ingress points and pop-up are moved next to the take-off, so that it flies the
+detection, the replan, its uptake, the arrivals and the phase switch in a few steps.
+``UAV_COOP_DST_EXAMPLES`` sets the schedules per family (500; ``ros2_ws/test.sh --quick``
+runs 50). A failing schedule prints as the ``Chaos(...)``
 that replays it: ``fly(mission, team, chaos=..., timing=...)``.
 """
 
@@ -51,13 +52,17 @@ def short_search(name: str, k_max: int = SEARCH_STEPS) -> Scenario:
     return replace(s, public=replace(s.public, k_max=k_max))
 
 
-def short_ingress() -> Scenario:
-    """The ingress with each ingress point a few cells east of its UAV's take-off: the whole
-    transit (the pop-up, the replan, the arrivals) and the switch to a short search."""
-    s = short_search("ingress", 6)
+def short_transit(name: str) -> Scenario:
+    """``name``'s transit made short: each ingress point nine cells east of its UAV's
+    take-off, the pop-up appearing at step 3 between the first two UAVs' paths (detected,
+    replanned around, taken), then a short search."""
+    s = short_search(name, 6)
     assert s.transit is not None
-    goals = tuple((v.start[0] + 9, v.start[1]) for v in s.public.vehicles)
-    return replace(s, transit=replace(s.transit, goals=goals))
+    vehicles = s.public.vehicles
+    goals = tuple((v.start[0] + 9, v.start[1]) for v in vehicles)
+    centre = (vehicles[0].start[0] + 5.0, (vehicles[0].start[1] + vehicles[1].start[1]) / 2)
+    popup = replace(s.transit.popup, centre=centre, step=3)
+    return replace(s, transit=replace(s.transit, goals=goals, popup=popup))
 
 
 #: family -> (scenario, steps to fly (None: to the end), outages every schedule has)
@@ -65,9 +70,8 @@ FAMILIES: dict[str, tuple[Any, int | None, tuple[Outage, ...]]] = {
     "default": (lambda: short_search("default"), None, ()),
     "lossy": (lambda: short_search("lossy"), None, ()),
     "relay": (lambda: short_search("relay"), None, ()),
-    "transit": (lambda: load_scenario("transit"), 43, ()),
-    "ingress": (lambda: load_scenario("ingress"), 31, ()),
-    "short-ingress": (short_ingress, None, ()),
+    "transit": (lambda: short_transit("transit"), None, ()),  # no station: the replan is broadcast
+    "ingress": (lambda: short_transit("ingress"), None, ()),  # the station replans, over lossy links
     "a-uav-lost": (lambda: short_search("lossy", 14), None, (Outage("uav1", "search", 3),)),
     "the-station-lost": (lambda: short_search("relay", 14), None, (Outage("ground", "search", 4),)),
 }
@@ -172,12 +176,9 @@ def test_a_paced_world_takes_the_station_report_that_comes_between_steps():
 
 
 @pytest.mark.parametrize("family", ["transit", "ingress"])
-def test_the_transit_families_fly_past_the_replan_and_its_adoption(family):
-    """Flown this far, every UAV has taken the replan (the broadcast, or the station's)."""
-    assert None not in lockstep(family)["adopted"]
-
-
-def test_the_short_ingress_switches_to_the_search():
-    done = lockstep("short-ingress")
-    assert done["phase"] == "search" and done["result"]["transit"]["arrived"] == [True] * 4
-    assert done["result"]["steps"] > 0
+def test_the_transit_families_fly_the_replan_its_uptake_and_the_switch_to_the_search(family):
+    done = lockstep(family)
+    transit = done["result"]["transit"]
+    assert transit["popup"]["detected_step"] is not None and None not in transit["popup"]["adopted_step"]
+    assert transit["arrived"] == [True] * 4 and transit["popup"]["avoided"]
+    assert done["phase"] == "search" and done["result"]["steps"] > 0

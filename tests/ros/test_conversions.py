@@ -66,7 +66,7 @@ def test_observation_and_command_round_trip_between_world_and_agent():
     state = VehicleState(1, (49, 0), 3)
     msg = world_conv.observation_to_msg(SearchObservation(1, 4, (49, 0), 3, 2), sim_time(4, 0.5))
     obs = agent_conv.observation_from_msg(msg, BOUNDS)
-    assert (obs.step, obs.uav_id, obs.cell, obs.heading, obs.found_peak, obs.mission_over) == (
+    assert (obs.step, obs.uav, obs.cell, obs.heading, obs.found_peak, obs.over) == (
         4,
         1,
         (49, 0),
@@ -458,7 +458,7 @@ def test_the_flown_curve_is_published_one_based_facing_ahead():
 
 def test_uav_id_lists_expand_in_order_and_refuse_what_is_not_one():
     """agents_node --uav-ids (start_uavs.sh IDS): ranges and lists, each id once."""
-    from uav_agent.agent_node import parse_uav_ids
+    from uav_agent.parameters import parse_uav_ids
 
     assert parse_uav_ids("0-3,8,2") == [0, 1, 2, 3, 8]
     assert parse_uav_ids("5") == [5]

@@ -51,19 +51,19 @@ def uav(context):
         parameter_overrides=[Parameter("uav_id", value=1), Parameter("scenario", value="default")],
     )
     node._on_observation(world_conv.observation_to_msg(SearchObservation(1, 0, (49, 0), 3, None), sim_time(0, 1.0)))
-    assert node.current_step == 0
+    assert node.proto.current_step == 0
     yield node
     node.destroy_node()
 
 
 def uav_state(node: AgentNode):
-    a = node.agent
+    a = node.proto.agent
     return (
-        node.phase,
+        node.proto.phase,
         repr(node.last_stamp),
-        node.current_step,
-        node.planned_step,
-        len(node.early),
+        node.proto.current_step,
+        node.proto.planned_step,
+        len(node.proto.early),
         node.finished,
         a.belief.visited.tobytes(),
         tuple(a.belief.remaining_peaks),
@@ -75,9 +75,9 @@ def uav_state(node: AgentNode):
 @FUZZ
 @given(data=st.data(), kind=st.sampled_from(["observation", "delivery", "delivery bytes"]))
 def test_a_uav_survives_hostile_observations_and_deliveries_and_refusals_change_nothing(uav, data, kind):
-    k = uav.current_step
+    k = uav.proto.current_step
     if kind == "observation":
-        cell = uav.agent.team[1].cell
+        cell = uav.proto.agent.team[1].cell
         honest = world_conv.observation_to_msg(SearchObservation(1, k + 1, cell, 3, None), sim_time(k + 1, 1.0))
         msg, callback = mutate(honest, data), uav._on_observation
     else:  # a UAV hears radio_in as bytes (raw=True): read from them, or by rclpy if odd
@@ -103,15 +103,14 @@ def station(context):
 
 
 def station_state(node: GroundNode):
-    s = node.station
-    assert s is not None
-    return (node.last_step, repr(s))  # the station is a dataclass: its repr is its whole state
+    assert node.proto is not None and node.proto.repeater is not None
+    return (node.proto.last_step, repr(node.proto.repeater))  # a dataclass: its repr is its whole state
 
 
 @FUZZ
 @given(data=st.data())
 def test_the_station_survives_hostile_uplinks_and_refusals_change_nothing(station, data):
-    k = station.last_step + 1
+    k = station.proto.last_step + 1
     honest = world_conv.radio_delivery_to_msg(k, 4, [team_msg(0, k), team_msg(3, k)], sim_time(k, 1.0))
     msg = mutate(honest, data)
     refused, before = station.refusals.total, station_state(station)

@@ -12,6 +12,7 @@ from hostile import assert_refusal_changes_nothing, mutate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 
 from ground_planner import conversions as ground_conv
 from ground_planner.ground_node import GroundNode
@@ -62,7 +63,7 @@ def new_transit_uav(context, plan_msg=None) -> AgentNode:
     )
     if plan_msg is not None:
         node._on_reference_plan(plan_msg)
-        assert node.transit_agent is not None
+        assert node.proto.transit_agent is not None
     return node
 
 
@@ -71,21 +72,21 @@ def transit_uav(context, ingress):
     _, offline, observations = ingress
     node = new_transit_uav(context, ground_conv.reference_plan_to_msg(offline, 0, sim_time(0, 1.0)))
     node._on_observation(world_conv.observation_to_msg(observations[1], sim_time(1, 1.0)))
-    assert node.current_step == 1
+    assert node.proto.current_step == 1
     yield node
     node.destroy_node()
 
 
 def transit_uav_state(node: AgentNode):
-    a = node.transit_agent
+    a = node.proto.transit_agent
     assert a is not None
     f = a.flyer
     return (
-        node.phase,
+        node.proto.phase,
         repr(node.last_stamp),
-        node.current_step,
-        node.planned_step,
-        len(node.early),
+        node.proto.current_step,
+        node.proto.planned_step,
+        len(node.proto.early),
         node.finished,
         repr((f.pose, f.arrived, f.reference.points.tobytes())),
         repr((a.heard, a.threat, a.revision, a.adopted, a.step, a.knows.tobytes())),
@@ -97,7 +98,7 @@ def transit_uav_state(node: AgentNode):
 def test_a_transit_uav_survives_hostile_observations_and_deliveries(transit_uav, ingress, data, kind):
     _, offline, observations = ingress
     node = transit_uav
-    k = node.current_step
+    k = node.proto.current_step
     if kind == "observation":
         honest_obs = observations[1]
         honest = world_conv.observation_to_msg(
@@ -118,7 +119,10 @@ def test_a_transit_uav_survives_hostile_observations_and_deliveries(transit_uav,
             k, 1, [transit_radio(0, k), transit_radio(2, k, threat=True)], sim_time(k, 1.0), Observation.PHASE_TRANSIT
         )
         honest.ground_reports = [ground_conv.transit_ground_report_to_msg(4, k, k, (5, 5), news, sim_time(k, 1.0))]
-        callback = node._on_delivery
+
+        def callback(delivery):  # a UAV hears radio_in as bytes
+            node._on_raw_delivery(serialize_message(delivery))
+
     msg = mutate(honest, data)
     assert_refusal_changes_nothing(lambda: node.refusals.total, lambda: transit_uav_state(node), lambda: callback(msg))
 
@@ -141,9 +145,9 @@ def test_a_uav_before_take_off_survives_hostile_reference_plans(unplanned_uav, c
     refused = node.refusals.total
     node._on_reference_plan(msg)
     if node.refusals.total > refused:
-        assert node.transit_agent is None and node.current_step == -1
-    elif node.transit_agent is not None:  # a plan as good as the station's: it flies it
-        assert node.transit_agent.flyer.reference.points.size > 0
+        assert node.proto.transit_agent is None and node.proto.current_step == -1
+    elif node.proto.transit_agent is not None:  # a plan as good as the station's: it flies it
+        assert node.proto.transit_agent.flyer.reference.points.size > 0
         node.destroy_node()
         unplanned_uav[0] = new_transit_uav(context)
 
@@ -156,22 +160,22 @@ def transit_station(context):
     node = GroundNode(
         node_name="fuzzed_transit_ground", context=context, parameter_overrides=[Parameter("scenario", value="ingress")]
     )
-    assert node.transit_station is not None
+    assert node.proto is not None and node.proto.planner is not None
     yield node
     node.destroy_node()
 
 
 def transit_station_state(node: GroundNode):
-    s = node.transit_station
-    assert s is not None
-    return (node.phase, node.last_step, node.finished, repr(sorted(s.heard.items())), repr(s.plan))
+    assert node.proto is not None and node.proto.planner is not None
+    s = node.proto.planner
+    return (node.proto.phase, node.proto.last_step, node.finished, repr(sorted(s.heard.items())), repr(s.plan))
 
 
 @FUZZ
 @given(data=st.data(), kind=st.sampled_from(["uplink", "uplink", "uplink", "status"]))
 def test_the_transit_station_survives_hostile_uplinks_and_statuses(transit_station, data, kind):
     node = transit_station
-    k = node.last_step + 1
+    k = node.proto.last_step + 1
     if kind == "uplink":
         honest = world_conv.radio_delivery_to_msg(
             k, 4, [transit_radio(0, k), transit_radio(3, k)], sim_time(k, 1.0), Observation.PHASE_TRANSIT

@@ -164,7 +164,8 @@ def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_pa
         ros_context,
         str(path),
         3,
-        world_params=[Parameter("startup_timeout_s", value=2.0), Parameter("step_deadline_s", value=0.2)],
+        # UAV 3 is lost at the start-up deadline; the live ones need no short step deadline.
+        world_params=[Parameter("startup_timeout_s", value=2.0)],
     )
     assert result.messages["lost_uavs"] == [3]
     assert result.steps <= 40
@@ -220,7 +221,9 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         bad = TeamMessage(sender=2, step=0, cell_x=0, cell_y=4)  # cell (0, 4) is not 1-based
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good, bad], stamp))
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [good], stamp))
-        spin_until(executor, lambda: len(agent.early) == 2, 20, "the early deliveries to be kept")
+        # The forged one is refused at once (any malformed part: not the world's), the other kept.
+        spin_until(executor, lambda: len(agent.proto.early) == 1, 20, "the early delivery to be kept")
+        assert agent.refusals.total == 1
         assert commands == []  # nothing to answer before the observation
         spec = scenario.public.vehicles[0]
         me = VehicleState(0, spec.start, spec.heading)
@@ -229,10 +232,10 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
         assert [c.step for c in commands] == [0]
-        assert agent.refusals.total == 1  # the forged delivery, once replayed after the observation
-        assert agent.agent.team[1].cell == (20, 30)  # the good message was applied
-        assert agent.agent.belief.visited[20, 30]
-        assert agent.agent.reception[2].received == 0  # nothing of the forged delivery was
+        assert agent.refusals.total == 1  # the forged delivery, once
+        assert agent.proto.agent.team[1].cell == (20, 30)  # the good message was applied
+        assert agent.proto.agent.belief.visited[20, 30]
+        assert agent.proto.agent.reception[2].received == 0  # nothing of the forged delivery was
         delivery_pub.publish(world_conv.radio_delivery_to_msg(0, 0, [], stamp))  # a repeat of step 0
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
@@ -429,7 +432,7 @@ def test_the_world_binds_each_message_to_the_topic_it_came_on(ros_context):
     counted, never taken as UAV 0's; UAV 3's own message on its topic is taken."""
     world = WorldNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="default")])
     try:
-        world._begin_step()
+        world._apply(world.proto.connect(0.0, range(world.n), True))  # step 0 begins
         stamp = sim_time(0, 1.0)
         forged = agent_conv.report_to_msg(TeamReport(0, 0, 0, (0, 0), 1, (((0, 0), None),)), stamp)
         world._on_radio(3, serialize_message(forged))  # the world hears radio_out as bytes

@@ -13,6 +13,7 @@ from nav_msgs.msg import Path
 
 # The UAVs' conversions: the ground node reads their reports as a UAV does.
 from uav_agent.conversions import (  # noqa: F401
+    PHASE_NAMES,
     Bounds,
     curve_to_msg,
     plan_update_to_packet,
@@ -23,10 +24,12 @@ from uav_agent.conversions import (  # noqa: F401
 from uav_coop import protocol
 from uav_coop.planning.pareto import ParetoSolution
 from uav_coop.sim import wire
+from uav_coop.sim.nodes.station import StationDelivery
 from uav_coop.sim.radio import GroundReport as CoreGroundReport
 from uav_coop.sim.radio import PlanUpdate, Threat
 from uav_coop_msgs.msg import (
     GroundReport,
+    Observation,
     ParetoFront,
     PlanPacket,
     RadioDelivery,
@@ -59,6 +62,25 @@ def uplink_from_msg(msg: RadioDelivery, station_id: int, bounds: Bounds) -> tupl
             continue
         good.append(team_msg)
     return good, refused
+
+
+def station_delivery_from_msg(msg: RadioDelivery, station_id: int, bounds: Bounds) -> tuple[StationDelivery, list[str]]:
+    """A delivery to the station as its protocol reads it, and why it refused some of the
+    reports in it (each is checked as a UAV checks it). The search's UAV reports are kept as
+    received (the station repeats them unchanged). ``ValueError`` if the delivery is not the
+    station's or not of this mission."""
+    if msg.phase == Observation.PHASE_TRANSIT:
+        reports, refused = [], []
+        for k, radio in enumerate(msg.transit_reports):  # in the order heard: the first threat report replans
+            try:
+                reports.append(transit_report_from_msg(radio, bounds))
+            except ValueError as exc:
+                refused.append(f"transit_reports[{k}]: {exc}")
+        phase = PHASE_NAMES[Observation.PHASE_TRANSIT]
+        return StationDelivery(int(msg.step), phase, int(msg.receiver), transit_reports=tuple(reports)), refused
+    good, refused = uplink_from_msg(msg, station_id, bounds)
+    phase = PHASE_NAMES.get(int(msg.phase), f"phase {msg.phase}")
+    return StationDelivery(int(msg.step), phase, int(msg.receiver), reports=tuple(good)), refused
 
 
 def reference_path_to_msg(cells: Sequence[tuple[int, int]], stamp: Time) -> Path:

@@ -1,19 +1,10 @@
-"""The ground station node, a thin adapter over the core: the team's radio repeater
-(:class:`uav_coop.sim.ground.GroundStation`) when the scenario has a ``ground:`` section,
-and the planner of the transit phase's Pareto reference paths
-(:func:`uav_coop.planning.pareto.pareto_paths`) when it has a ``transit:`` section.
+"""The ground station node: the I/O around :class:`uav_coop.sim.nodes.station.StationProtocol`
+(the repeater of a ``ground:`` section, the transit's replanner with a ``transit:`` one).
 
-Repeater: on the world's delivery for step k (``/ground/radio_in``: the UAV reports its
-uplinks let through) it answers at once with its ``GroundReport`` for step k + 1 on
-``/ground/radio_out``, which repeats them (:mod:`uav_coop.protocol`).
-
-Planner: at start-up it plans eq. 1 on what is known before take-off and publishes the plan
-(``/ground/reference_plan``) and each UAV's path (``/uavN/reference_path``), latched: the
-UAVs load their paths from there before take-off. In the transit phase it is the
-:class:`uav_coop.sim.transit.station.TransitStation`: on the first UAV report of a pop-up threat
-that its (lossy) uplinks let through it replans from the poses it has heard, republishes
-the plan (revision 1) and radios it to the UAVs in every packet after that; the replan
-latency is logged and carried in the plan (``planning_ms``).
+At start-up, with a ``transit:`` section, it plans eq. 1 on what is known before take-off
+and publishes the plan (``ground/reference_plan``) and each UAV's path, latched: the UAVs
+load their paths from there before take-off. Then it answers each delivery the protocol's
+way and publishes each replan (revision 1, with its ``planning_ms``).
 """
 
 from __future__ import annotations
@@ -28,16 +19,14 @@ from rclpy.parameter import Parameter
 
 from ground_planner import conversions as conv
 from uav_coop import protocol
-from uav_coop.planning.pareto import ParetoConfig, ParetoSolution
+from uav_coop.model import Scenario
 from uav_coop.scenario import ScenarioError, load_scenario
-from uav_coop.sim.ground import GroundStation
-from uav_coop.sim.radio import PlanUpdate
+from uav_coop.sim.nodes.station import Replan, TransitPacket, station_for
+from uav_coop.sim.radio import GroundReport as GroundReportCore
 from uav_coop.sim.transit.planning import offline_plan, pareto_set
-from uav_coop.sim.transit.station import TransitStation
 from uav_coop_msgs.msg import (
     GroundReport,
     MissionStatus,
-    Observation,
     ParetoFront,
     PlanPacket,
     RadioDelivery,
@@ -45,6 +34,7 @@ from uav_coop_msgs.msg import (
     TeamMessage,
 )
 from uav_coop_ros.auth import GROUND_ROLE, PLAN_ROLE, STATUS_ROLE, Keyring
+from uav_coop_ros.chaos import CHAOS_PARAMETERS, CallbackChaos
 from uav_coop_ros.node_tools import (
     WORLD_GRACE,
     JoinWhenHeard,
@@ -67,88 +57,76 @@ PARAMETERS = (
     Param("recorded", False, "the mission is recorded: join only once the recorder hears every writer too"),
     WORLD_GRACE,
     Param("pareto_sweep", 8, "λ vectors to solve for the Pareto set on ground/pareto_front (0: publish none)", 0, 1000),
+    *CHAOS_PARAMETERS,
 )
 
 
 class GroundNode(Node):
     def __init__(self, node_name: str = "ground", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
-        declare(self, PARAMETERS)
+        v = declare(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._refuse_changes)
-        scenario = load_scenario(self.get_parameter("scenario").value)
+        scenario = load_scenario(v["scenario"])
         if scenario.ground is None and scenario.transit is None:
             raise ValueError(
                 f"scenario {scenario.name} ({scenario.source}) has neither a ground: nor a transit: section"
             )
-        self.step_period = float(self.get_parameter("step_period_s").value)
-        if self.step_period <= 0:
-            raise ValueError("parameter step_period_s: must be positive")
+        self.step_period = v["step_period_s"]
         n = len(scenario.public.vehicles)
-        self.n_uavs = n
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
-        self.keys = Keyring.from_parameter(self.get_parameter("key_file").value)
-        self.last_step = -1
-        self.phase = Observation.PHASE_TRANSIT if scenario.transit is not None else Observation.PHASE_SEARCH
-        self.transit_station: TransitStation | None = None
-        self.plan_packet: PlanPacket | None = None  # the replan, as radioed in every transit packet
+        self.keys = Keyring.from_parameter(v["key_file"])
+        self.chaos = CallbackChaos(self)
         self.finished = False
         # Started by hand or not, the station leaves when its world does.
-        self.world_watch = PeerWatch(
-            self, MissionStatus, self._world_gone, float(self.get_parameter("world_grace_s").value)
-        )
+        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone, v["world_grace_s"])
         latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched_reader())
-        self.station: GroundStation[TeamMessage] | None = None
-        if scenario.ground is not None:
-            self.station = GroundStation(protocol.ground_id(n), scenario.ground.cell, n, scenario.ground.repeat)
-            self.radio_pub = lockstep_publisher(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC)
+        self.proto = station_for(scenario, self.bounds.max_step)
+        if scenario.ground is not None and self.proto is not None:
             cell = scenario.ground.cell
+            self.radio_pub = lockstep_publisher(self, GroundReport, protocol.GROUND_RADIO_OUT_TOPIC)
             self.get_logger().info(
-                f"ground station ready: scenario {scenario.name}, radio id {self.station.station_id}, "
+                f"ground station ready: scenario {scenario.name}, radio id {self.proto.station_id}, "
                 f"cell ({cell[0] + 1}, {cell[1] + 1}), links: {scenario.ground.comms.describe()}"
             )
+        self.packets: dict[int, PlanPacket] = {}  # the replan as radioed, by revision
         if scenario.transit is not None:
             # Latched (RELIABLE + TRANSIENT_LOCAL, depth 1): a UAV or viewer that joins late
             # still gets the current plan.
             self.plan_pub = self.create_publisher(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, latched)
             self.path_pubs = [self.create_publisher(Path, protocol.reference_path_topic(i), latched) for i in range(n)]
-            self.plan = self._plan_offline(scenario)
-            sweep = int(self.get_parameter("pareto_sweep").value)
-            if sweep > 0:
+            self._plan_offline(scenario)
+            if v["pareto_sweep"] > 0:
                 self.front_pub = self.create_publisher(ParetoFront, protocol.PARETO_FRONT_TOPIC, latched)
-                self._publish_pareto_set(scenario, sweep)
-            if scenario.ground is not None:
-                self.transit_station = TransitStation(scenario, ParetoConfig())
-        self.recorded = bool(self.get_parameter("recorded").value)
-        if self.station is not None:  # every writer exists now: a recorder must hear them all
+                self._publish_pareto_set(scenario, v["pareto_sweep"])
+        if self.proto is not None:  # every writer exists now: a recorder must hear them all
             others = [getattr(self, a) for a in ("plan_pub", "front_pub") if hasattr(self, a)]
+            delivered = self.chaos.later(self._on_delivery)
             self.join = JoinWhenHeard(
                 self,
                 [self.radio_pub],
-                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, self._on_delivery),
-                recorded=self.recorded,
+                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, delivered),
+                recorded=v["recorded"],
                 others=[*others, *getattr(self, "path_pubs", [])],
             )
 
-    def _plan_offline(self, scenario) -> ParetoSolution:
+    def _plan_offline(self, scenario: Scenario) -> None:
         """Eq. 1 on what is known before take-off; published at once (revision 0)."""
         t0 = time.perf_counter()
         solution = offline_plan(scenario)
         seconds = time.perf_counter() - t0
         stamp = sim_time(0, self.step_period)
-        self.plan_pub.publish(
-            self.keys.sign(conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds), PLAN_ROLE)
-        )
+        plan = conv.reference_plan_to_msg(solution, 0, stamp, planning_ms=1e3 * seconds)
+        self.plan_pub.publish(self.keys.sign(plan, PLAN_ROLE))
         for i, path in enumerate(solution.paths):
             self.path_pubs[i].publish(conv.reference_path_to_msg(path, stamp))
         survival = ", ".join(f"{s:.3f}" for s in solution.survival)
         self.get_logger().info(
             f"reference paths for {len(solution.paths)} UAVs planned in {seconds:.3f} s; planned survival {survival}"
         )
-        return solution
 
-    def _publish_pareto_set(self, scenario, sweep: int) -> None:
+    def _publish_pareto_set(self, scenario: Scenario, sweep: int) -> None:
         """The λ sweep's non-dominated plans, once, after the plan the UAVs wait for."""
         t0 = time.perf_counter()
         front, solved = pareto_set(scenario, sweep)
@@ -161,73 +139,40 @@ class GroundNode(Node):
         return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
     def _on_delivery(self, msg: RadioDelivery) -> None:
-        assert self.station is not None  # subscribed only with a station
+        assert self.proto is not None  # subscribed only with a station
+        topic = protocol.GROUND_RADIO_IN_TOPIC
         if not self.keys.verify(msg, GROUND_ROLE):
-            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, "auth_tag: not this mission's world")
+            self.refusals.refuse(topic, "auth_tag: not this mission's world")
             return
-        if msg.phase == Observation.PHASE_TRANSIT:
-            if self.phase == Observation.PHASE_TRANSIT and self.transit_station is not None:
-                self._on_transit_delivery(msg)
-            return
-        if self.phase != Observation.PHASE_SEARCH:  # the ingress is over: the repeater's turn
-            self.phase = Observation.PHASE_SEARCH
-            self.last_step = -1
         try:
-            reports, refused = conv.uplink_from_msg(msg, self.station.station_id, self.bounds)
+            delivery, refused = conv.station_delivery_from_msg(msg, self.proto.station_id, self.bounds)
         except ValueError as exc:
-            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, exc)
+            self.refusals.refuse(topic, exc)
             return
-        if msg.step <= self.last_step:
-            return  # a repeat
-        for why in refused:
-            self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, why)
-        self.last_step = int(msg.step)
-        for report in reports:
-            self.station.receive(report)
-        step = self.last_step + 1
-        report = conv.ground_report_to_msg(self.station.transmit(step), sim_time(step, self.step_period))
-        self.radio_pub.publish(self.keys.sign(report, GROUND_ROLE))
+        for why in refused:  # the reports it could not read; the others go on
+            self.refusals.refuse(topic, why)
+        out = self.proto.delivery(delivery)
+        self.refusals.take(out, self.get_logger())
+        for send in out.sends:
+            self._publish(send.payload)
 
-    def _on_transit_delivery(self, msg: RadioDelivery) -> None:
-        station = self.transit_station
-        assert station is not None
-        if msg.receiver != self.bounds.ground_id or not 0 <= msg.step <= self.bounds.max_step:
-            self.refusals.refuse(
-                protocol.GROUND_RADIO_IN_TOPIC, f"RadioDelivery: receiver {msg.receiver}, step {msg.step}"
-            )
+    def _publish(self, p: GroundReportCore[TeamMessage] | TransitPacket | Replan) -> None:
+        if isinstance(p, Replan):
+            stamp = sim_time(p.update.planned_step, self.step_period)
+            self.plan_pub.publish(self.keys.sign(conv.plan_update_to_msg(p.update, stamp, p.planning_ms), PLAN_ROLE))
+            for uav, path in p.update.paths.items():
+                self.path_pubs[uav].publish(conv.reference_path_to_msg(path, stamp))
             return
-        if msg.step <= self.last_step:
-            return  # a repeat
-        self.last_step = int(msg.step)
-        for k, radio in enumerate(msg.transit_reports):  # in the order heard: the first threat report replans
-            try:
-                report = conv.transit_report_from_msg(radio, self.bounds)
-            except ValueError as exc:
-                self.refusals.refuse(protocol.GROUND_RADIO_IN_TOPIC, f"transit_reports[{k}]: {exc}")
-                continue
-            update = station.receive(report, self.last_step)
-            if update is not None:
-                self._publish_replan(update, station.replan_ms)
-        step = self.last_step + 1
-        stamp = sim_time(step, self.step_period)
-        # seq = step: one packet per step, as the in-process runner numbers them
-        packet = conv.transit_ground_report_to_msg(
-            self.station.station_id, step, step, self.station.cell, self.plan_packet, stamp
-        )
-        self.radio_pub.publish(self.keys.sign(packet, GROUND_ROLE))
-
-    def _publish_replan(self, update: PlanUpdate, planning_ms: float) -> None:
-        stamp = sim_time(update.planned_step, self.step_period)
-        self.plan_packet = conv.plan_update_to_packet(update, planning_ms)
-        self.plan_pub.publish(self.keys.sign(conv.plan_update_to_msg(update, stamp, planning_ms), PLAN_ROLE))
-        for uav, path in update.paths.items():
-            self.path_pubs[uav].publish(conv.reference_path_to_msg(path, stamp))
-        threat = update.threats[0]
-        self.get_logger().info(
-            f"step {update.planned_step}: pop-up threat reported at ({threat.centre[0] + 1:g}, "
-            f"{threat.centre[1] + 1:g}); replanned {len(update.paths)} UAVs in {planning_ms:.1f} ms (revision "
-            f"{update.revision}), radioing it in every packet"
-        )
+        stamp = sim_time(p.step, self.step_period)
+        if isinstance(p, TransitPacket):
+            # Converted once per revision: every packet after the replan carries it.
+            if p.plan is not None and p.plan.revision not in self.packets:
+                self.packets[p.plan.revision] = conv.plan_update_to_packet(p.plan, p.planning_ms)
+            packet = None if p.plan is None else self.packets[p.plan.revision]
+            msg = conv.transit_ground_report_to_msg(p.sender, p.step, p.step, p.cell, packet, stamp)
+        else:
+            msg = conv.ground_report_to_msg(p, stamp)
+        self.radio_pub.publish(self.keys.sign(msg, GROUND_ROLE))
 
     def _world_gone(self) -> None:
         if not self.finished:
@@ -239,14 +184,7 @@ class GroundNode(Node):
             self.refusals.refuse(protocol.MISSION_STATUS_TOPIC, "auth_tag: not this mission's world")
             return
         if msg.state == MissionStatus.STATE_DONE and not self.finished:
-            heard = (
-                ""
-                if self.station is None
-                else (
-                    f": heard {sum(s.received for s in self.station.reception.values())} UAV reports, "
-                    f"repeated {self.station.repeated}"
-                )
-            )
+            heard = "" if self.proto is None else f": {self.proto.summary()}"
             self.get_logger().info(f"mission over at step {msg.step}{heard}")
             if self.refusals.counts:
                 self.get_logger().warning(self.refusals.summary())

@@ -28,6 +28,8 @@ from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim import wire
 from uav_coop.sim.agent import TeammateView
+from uav_coop.sim.mission import SEARCH, TRANSIT, SearchObservation, TransitObservation
+from uav_coop.sim.nodes.uav import UavDelivery
 from uav_coop.sim.radio import GroundReport as CoreGroundReport
 from uav_coop.sim.radio import PlanUpdate, TeamReport, Threat, TransitReport
 from uav_coop_msgs.msg import (
@@ -35,6 +37,7 @@ from uav_coop_msgs.msg import (
     GroundReport,
     Observation,
     PlanPacket,
+    RadioDelivery,
     ReferencePlan,
     TeammateEstimate,
     TeamMessage,
@@ -42,7 +45,7 @@ from uav_coop_msgs.msg import (
 from uav_coop_msgs.msg import Threat as ThreatMsg
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
 from uav_coop_ros.conversions import to_msg, wire_stamp
-from uav_coop_ros.raw_delivery import TeamMessageView
+from uav_coop_ros.raw_delivery import DeliveryView, TeamMessageView
 
 FRAME_ID = protocol.FRAME_ID  # team_message_size counts its bytes
 
@@ -113,24 +116,15 @@ def cell_from_msg(x: int, y: int, field: str, bounds: Bounds) -> Cell:
     return (x - 1, y - 1)
 
 
-@dataclass(frozen=True)
-class ObservationData:
-    step: int
-    uav_id: int
-    cell: Cell  # 0-based
-    heading: int  # 45° units
-    found_peak: int | None
-    mission_over: bool
-
-
-def observation_from_msg(msg: Observation, bounds: Bounds) -> ObservationData:
-    return ObservationData(
+def observation_from_msg(msg: Observation, bounds: Bounds) -> SearchObservation:
+    """A search-phase Observation; ``ValueError`` naming the first bad field."""
+    return SearchObservation(
+        uav=bounds.uav(msg.uav_id, "Observation.uav_id"),
         step=bounds.step(msg.step, "Observation.step"),
-        uav_id=bounds.uav(msg.uav_id, "Observation.uav_id"),
         cell=cell_from_msg(msg.cell_x, msg.cell_y, "Observation.cell", bounds),
         heading=heading_from_deg(int(msg.heading_deg), "Observation.heading_deg"),
         found_peak=bounds.target(msg.found_target, "Observation.found_target"),
-        mission_over=bool(msg.mission_over),
+        over=bool(msg.mission_over),
     )
 
 
@@ -238,16 +232,6 @@ def teammate_markers(views: Sequence[TeammateView], observer: int, step: int, st
 # --- transit (ingress) phase ------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class TransitObservationData:
-    step: int
-    uav_id: int
-    pose: DubinsPose  # cells, 0-based; radians
-    arrived: bool
-    threat: Threat | None
-    mission_over: bool
-
-
 def _finite(value: float, field: str) -> float:
     value = float(value)
     if not math.isfinite(value):
@@ -275,14 +259,15 @@ def _pose_from_fields(x: float, y: float, theta: float, field: str, bounds: Boun
     return DubinsPose(px - 1.0, py - 1.0, _finite(theta, f"{field}.heading_rad"))
 
 
-def transit_observation_from_msg(msg: Observation, bounds: Bounds) -> TransitObservationData:
-    return TransitObservationData(
+def transit_observation_from_msg(msg: Observation, bounds: Bounds) -> TransitObservation:
+    """A transit-phase Observation (the pose in 0-based cells and radians)."""
+    return TransitObservation(
+        uav=bounds.uav(msg.uav_id, "Observation.uav_id"),
         step=bounds.step(msg.step, "Observation.step"),
-        uav_id=bounds.uav(msg.uav_id, "Observation.uav_id"),
         pose=_pose_from_fields(msg.x, msg.y, msg.heading_rad, "Observation", bounds),
         arrived=bool(msg.arrived),
         threat=threat_from_msg(msg.threat[0], "Observation.threat[0]", bounds) if msg.threat else None,
-        mission_over=bool(msg.mission_over),
+        over=bool(msg.mission_over),
     )
 
 
@@ -368,3 +353,35 @@ def curve_to_msg(points: np.ndarray, stamp: Time) -> Path:
 
 def transit_command_to_msg(uav_id: int, step: int, turn: float, revision: int, stamp: Time) -> Command:
     return to_msg(Command, wire.transit_command(uav_id, step, turn, revision, wire_stamp(stamp)))
+
+
+PHASE_NAMES = {Observation.PHASE_SEARCH: SEARCH, Observation.PHASE_TRANSIT: TRANSIT}
+
+
+def delivery_from_msg(msg: RadioDelivery | DeliveryView, bounds: Bounds, revision: int = 0) -> UavDelivery:
+    """A RadioDelivery as the UAV protocol reads it, every part checked: the world relays only
+    messages it has checked, so one with any malformed part is not the world's and raises
+    ``ValueError`` (refused whole). The station's plans of a revision not above ``revision``
+    (the one the UAV flies) are no news and are left out unread."""
+    phase = PHASE_NAMES.get(int(msg.phase), f"phase {msg.phase}")
+    if phase == TRANSIT:
+        return UavDelivery(
+            int(msg.step),
+            phase,
+            int(msg.receiver),
+            transit_reports=tuple(transit_report_from_msg(r, bounds) for r in msg.transit_reports),
+            news=tuple(plan_update_from_packet(p, bounds, broadcast=True) for p in msg.news),
+            plans=tuple(
+                plan_update_from_packet(plan, bounds)
+                for beacon in msg.ground_reports
+                for plan in beacon.plan
+                if plan.revision > revision
+            ),
+        )
+    return UavDelivery(
+        int(msg.step),
+        phase,
+        int(msg.receiver),
+        reports=tuple(report_from_msg(m, bounds) for m in msg.messages),
+        grounds=tuple(ground_report_from_msg(g, bounds) for g in msg.ground_reports),
+    )

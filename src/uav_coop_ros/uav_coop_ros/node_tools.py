@@ -294,6 +294,31 @@ class PeerWatch:
 
 
 #: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
+class TwinWatch:
+    """Watches ``topic`` (a node's own lock-step output) for a second publisher of the node's
+    own name: the first time, ``on_twin(topic, young)`` hears it, ``young`` if this node is
+    not yet ``grace_s`` wall seconds old. Polled on the steady clock."""
+
+    def __init__(self, node: Node, topic: str, grace_s: float, on_twin: Callable[[str, bool], None]) -> None:
+        from rclpy.clock import Clock, ClockType
+
+        self.node, self.topic, self.grace_s, self.on_twin = node, topic, grace_s, on_twin
+        self.clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self.born = self.clock.now().nanoseconds
+        self.seen = False
+        self.stopped = False
+        node.create_timer(0.5, self.check, clock=self.clock)
+
+    def check(self) -> None:
+        if self.seen or self.stopped:
+            return
+        name = self.node.get_name()
+        if sum(1 for i in self.node.get_publishers_info_by_topic(self.topic) if i.node_name == name) <= 1:
+            return
+        self.seen = True
+        self.on_twin(self.topic, (self.clock.now().nanoseconds - self.born) * 1e-9 < self.grace_s)
+
+
 WORLD_GRACE = Param(
     "world_grace_s",
     PeerWatch.GRACE_S,

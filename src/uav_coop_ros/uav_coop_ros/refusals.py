@@ -38,6 +38,20 @@ class Refusals:
             again = "" if n == 1 else f" ({n} so far)"
             self.logger.warning(f"refused a message on {topic}{again}: {why}")
 
+    def take(self, effects: Any, logger: Any) -> None:
+        """What a protocol object said (:class:`uav_coop.sim.nodes.effects.Effects`): its
+        refusals counted here, its log lines said through ``logger`` at their level."""
+        for topic, why in effects.refused:
+            self.refuse(topic, why)
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        for level, text in effects.log:
+            if level == "error":
+                logger.error(text)
+            elif level == "warning":
+                logger.warning(text)
+            else:
+                logger.info(text)
+
     @property
     def total(self) -> int:
         return sum(self.counts.values())

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from builtin_interfaces.msg import Time
@@ -37,6 +38,8 @@ from uav_coop_msgs.msg import (
     TeamMessage,
     TransitReport,
 )
+from uav_coop_ros import splice
+from uav_coop_ros.auth import Keyring
 from uav_coop_ros.conversions import to_msg, wire_stamp
 
 FRAME_ID = protocol.FRAME_ID
@@ -193,3 +196,26 @@ def transit_markers(world: TransitWorld, stamp: Time, moving_only: bool = False)
 def truth_markers(scenario: Scenario, world: World, stamp: Time, moving_only: bool = False) -> MarkerArray:
     """Ground truth for a viewer (:func:`uav_coop.sim.wire.truth_markers`)."""
     return to_msg(MarkerArray, wire.truth_markers(scenario, world, wire_stamp(stamp), moving_only))
+
+
+@dataclass(frozen=True)
+class Radioed:
+    """A UAV's TeamMessage as the engine relays it: the message (what tags and checks read)
+    and its serialized bytes (what the deliveries carry)."""
+
+    msg: TeamMessage
+    raw: bytes
+
+
+def delivery_out(
+    keys: Keyring, role: str, step: int, receiver: int, payloads: list[Any], stamp: Any, phase: int, news: Any
+) -> RadioDelivery | bytes:
+    """What the world publishes for one receiver: its RadioDelivery signed for ``role``'s
+    link, as bytes with the UAVs' TeamMessages spliced in as they came (``Radioed``), or the
+    message itself when it carries none (the transit, an empty step)."""
+    raw = {id(p.msg): p.raw for p in payloads if isinstance(p, Radioed)}
+    messages = [p.msg if isinstance(p, Radioed) else p for p in payloads]
+    delivery = keys.sign(radio_delivery_to_msg(step, receiver, messages, stamp, phase, news), role)
+    if not raw:
+        return delivery
+    return splice.delivery_bytes(delivery, [raw[id(m)] for m in delivery.messages])

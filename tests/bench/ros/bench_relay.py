@@ -8,7 +8,7 @@ side by side, in one process, interleaved over rounds, with a mission key as
 - ``objects``: the delivery built from the TeamMessage objects and serialized by rclpy (what
   ``publish`` of a message does: every nested report converted back from Python objects,
   once per receiver);
-- ``spliced``: ``world_node.delivery_out``, what the world publishes now: the same delivery
+- ``spliced``: ``world_sim.conversions.delivery_out``, what the world publishes now: the same delivery
   built and signed, then serialized as a shell with the reports' received bytes spliced in;
 - ``build + sign``: only the building and signing both share, the floor of either;
 - ``UAV decode``: one receiver's work on one delivery with rclpy objects (deserialize,
@@ -46,7 +46,7 @@ from uav_coop_ros import raw_delivery, splice
 from uav_coop_ros.auth import Keyring, uav_role
 from uav_coop_ros.node_tools import sim_time
 from world_sim import conversions as world_conv
-from world_sim.world_node import Radioed, delivery_out
+from world_sim.conversions import Radioed, delivery_out
 
 MODES = ("objects", "spliced", "build + sign", "UAV decode", "UAV decode raw")
 

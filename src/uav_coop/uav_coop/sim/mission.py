@@ -76,6 +76,10 @@ TRANSIT = "transit"
 SEARCH = "search"
 
 
+#: The station's name in :attr:`Mission.lost_why`.
+STATION = "the ground station"
+
+
 class Stage(Enum):
     IDLE = "between steps"
     RADIO = "collecting radio"
@@ -223,6 +227,8 @@ class Mission(Generic[P]):
         self._news_ms = 0.0
 
         self.stage = Stage.IDLE
+        #: Why each lost node is lost ("UAV 2", "the ground station" -> why), in the order lost.
+        self.lost_why: dict[str, str] = {}
         self.refused: Counter[tuple[str, str]] = Counter()  # (radio | command, why) -> count
         self.station_lost = False
         self._missed = dict.fromkeys(range(self.n), 0)
@@ -312,11 +318,14 @@ class Mission(Generic[P]):
             positions[self.ground_id] = self.ground_cell
         return positions
 
-    def mark_lost(self, uav: int) -> None:
+    def mark_lost(self, uav: int, why: str = "taken out of the mission") -> None:
         """Take a UAV out of the mission (it never connected, or stopped answering): it
-        neither moves nor senses from now on, and gets one farewell observation."""
+        neither moves nor senses from now on, and gets one farewell observation. ``why`` is
+        kept in :attr:`lost_why`."""
         if not 0 <= uav < self.n:
             raise ValueError(f"no UAV {uav} in a team of {self.n}")
+        if uav not in self.world.lost:
+            self.lost_why.setdefault(f"UAV {uav}", why)
         self.world.mark_lost(uav)
         if self.phase == TRANSIT and self.transit_world is not None:
             self.transit_world.mark_lost(uav)
@@ -329,7 +338,9 @@ class Mission(Generic[P]):
         """The current phase's message totals so far (sent, delivered, dropped by reason)."""
         return self._relay.totals()
 
-    def mark_station_lost(self) -> None:
+    def mark_station_lost(self, why: str = "taken out of the mission") -> None:
+        if not self.station_lost:
+            self.lost_why.setdefault(STATION, why)
         self.station_lost = True
 
     # --- the step cycle -----------------------------------------------------------------------
@@ -407,7 +418,7 @@ class Mission(Generic[P]):
             else:
                 self._station_missed += 1
                 if self._station_missed >= self.max_missed:
-                    self.station_lost = True
+                    self.mark_station_lost(f"missed {self.max_missed} deadlines in a row at {self.phase} step {k}")
         gone = set(self.world.lost)
         if self.ground_id is not None and self.station_lost:
             gone.add(self.ground_id)
@@ -497,7 +508,7 @@ class Mission(Generic[P]):
                 continue
             self._missed[uav] += 1
             if self._missed[uav] >= self.max_missed:
-                self.mark_lost(uav)
+                self.mark_lost(uav, f"missed {self.max_missed} deadlines in a row at {self.phase} step {self.step}")
         if self.phase == TRANSIT and self.transit_world is not None:
             self.transit_world.advance({i: float(c) for i, c in self._commands.items()})
         else:
@@ -729,6 +740,7 @@ class Mission(Generic[P]):
         before = set(self.world.lost)
         _place(self.world, {k: tw.search_start(k) for k in range(tw.n)})
         for uav in sorted(self.world.lost - before):
+            self.lost_why.setdefault(f"UAV {uav}", f"did not reach its ingress point by transit step {tw.step}")
             self._told.add(uav)
             farewells.append(TransitObservation(uav, tw.step, wire_pose(tw.poses[uav]), False, None, over=True))
         self._told |= before

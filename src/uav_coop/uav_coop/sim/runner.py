@@ -193,8 +193,7 @@ class LocalTeam:
         return None
 
     def watch(self, send: Send) -> None:
-        if self.tap is not None and isinstance(send.payload, Replan):
-            self.tap.replanned(send.payload.update, send.payload.planning_ms)
+        """Display topics (curves, plans) have no reader here; the tap heard them as sent."""
 
     def handle(self, world: WorldProtocol[Payload], node: str, topic: str, payload: Any, now: float) -> Effects:
         """Hand one message to the node that reads it; what it sends back (heard by the tap)."""
@@ -205,8 +204,10 @@ class LocalTeam:
             out = self.station_protocol.delivery(
                 station_delivery_for(payload.step, payload.phase, payload.receiver, payload.payloads)
             )
-            for send in out.sends:
-                if send.topic == protocol.GROUND_RADIO_OUT_TOPIC and self.tap is not None:
+            for send in out.sends:  # the tap hears them in the order sent: a replan before its packet
+                if self.tap is not None and isinstance(send.payload, Replan):
+                    self.tap.replanned(send.payload.update, send.payload.planning_ms)
+                elif self.tap is not None and send.topic == protocol.GROUND_RADIO_OUT_TOPIC:
                     self.tap.station_radioed(*_station_radio(send.payload))
             self._observed_by("ground")
             return out

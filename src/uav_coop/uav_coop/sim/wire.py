@@ -29,7 +29,7 @@ from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import Plan
 from uav_coop.sim.agent import TeammateView
-from uav_coop.sim.mission import TRANSIT, Mission, SearchObservation, TransitObservation
+from uav_coop.sim.mission import STATION, TRANSIT, Mission, SearchObservation, TransitObservation
 from uav_coop.sim.radio import GroundReport, PlanUpdate, TeamReport, Threat, TransitReport
 from uav_coop.sim.relay import LinkCounts
 from uav_coop.sim.transit.world import TransitWorld
@@ -240,7 +240,7 @@ def diagnostics(mission: Mission[Any], node: str, at: Msg) -> Msg:
     for uav in range(mission.n):
         missed = mission.missed_in_a_row(uav)
         if uav in lost:
-            level, text = ERROR, "lost: it missed its deadlines or never connected"
+            level, text = ERROR, f"lost: {mission.lost_why.get(f'UAV {uav}', 'taken out of the mission')}"
         elif missed:
             level, text = WARN, f"missed {missed} deadline(s) in a row (lost at {mission.max_missed})"
         else:
@@ -251,7 +251,9 @@ def diagnostics(mission: Mission[Any], node: str, at: Msg) -> Msg:
             _status(
                 f"{node}: ground",
                 ERROR if mission.station_lost else OK,
-                "lost" if mission.station_lost else "answering every step",
+                f"lost: {mission.lost_why.get(STATION, 'taken out of the mission')}"
+                if mission.station_lost
+                else "answering every step",
                 {"radio_id": mission.ground_id},
             )
         )

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from uav_coop import protocol
+from uav_coop.model import Scenario
+from uav_coop.planning.pareto import ParetoConfig
 from uav_coop.search.kinematics import Cell
 from uav_coop.sim.ground import GroundStation
 from uav_coop.sim.mission import SEARCH, TRANSIT
@@ -93,7 +95,6 @@ class StationProtocol:
         self.last_step = -1
         self.plan: PlanUpdate | None = None
         self.planning_ms = 0.0
-        self.finished = False
 
     def delivery(self, d: StationDelivery) -> Effects:
         out = Effects()
@@ -117,8 +118,12 @@ class StationProtocol:
         out.send(protocol.GROUND_RADIO_OUT_TOPIC, self.repeater.transmit(d.step + 1))
         return out
 
-    def mission_over(self) -> None:
-        self.finished = True
+    def summary(self) -> str:
+        """What it did, for the log at the mission's end."""
+        if self.repeater is None:
+            return "no repeater"
+        heard = sum(s.received for s in self.repeater.reception.values())
+        return f"heard {heard} UAV reports, repeated {self.repeater.repeated}"
 
     def _transit_delivery(self, d: StationDelivery, out: Effects) -> None:
         planner = self.planner
@@ -142,3 +147,18 @@ class StationProtocol:
         out.send(
             protocol.GROUND_RADIO_OUT_TOPIC, TransitPacket(self.station_id, nxt, self.cell, self.plan, self.planning_ms)
         )
+
+
+def station_for(scenario: Scenario, max_step: int) -> StationProtocol | None:
+    """The station of ``scenario`` (``None``: it has no ``ground:``): its repeater, and its
+    transit replanner when the scenario has a ``transit:`` too."""
+    ground = scenario.ground
+    if ground is None:
+        return None
+    n = len(scenario.public.vehicles)
+    station_id = protocol.ground_id(n)
+    repeater: GroundStation[Any] = GroundStation(station_id, ground.cell, n, ground.repeat)
+    planner = None if scenario.transit is None else TransitStation(scenario, ParetoConfig())
+    return StationProtocol(
+        station_id, ground.cell, repeater, planner, ingress=scenario.transit is not None, max_step=max_step
+    )

@@ -83,9 +83,7 @@ class WorldProtocol(Generic[P]):
         self.wait = Wait.CONNECT
         self.deadline = now + timing.startup_timeout_s
         self.step_started = now
-        #: Why each lost node is lost ("UAV 2", "the ground station" -> why), in the order lost.
-        self.lost_why: dict[str, str] = {}
-        self._missed_station = False
+        self._said: set[str] = set()  # the lost nodes the log has named
 
     @property
     def wake_at(self) -> float | None:
@@ -114,13 +112,12 @@ class WorldProtocol(Generic[P]):
             return out
         if not ((len(ready) == m.n and station_ready) or now > self.deadline):
             return out
-        limit = self.timing.startup_timeout_s
+        never = f"did not connect within {self.timing.startup_timeout_s:g} s"
         for uav in sorted(set(range(m.n)) - ready):
-            self._lost(out, f"UAV {uav}", f"did not connect within {limit:g} s")
-            m.mark_lost(uav)
+            m.mark_lost(uav, never)
         if not station_ready:
-            self._lost(out, "the ground station", f"did not connect within {limit:g} s")
-            m.mark_station_lost()
+            m.mark_station_lost(never)
+        self._say_lost(out)
         said = "" if not station else f" and the ground station{'' if station_ready else ' not'}"
         out.say(INFO, f"{len(ready)} of {m.n} UAVs{said} connected; starting")
         self._begin_step(now, out)
@@ -167,9 +164,16 @@ class WorldProtocol(Generic[P]):
         return out
 
     # --- the step cycle ------------------------------------------------------------------------
-    def _lost(self, out: WorldEffects, who: str, why: str) -> None:
-        self.lost_why.setdefault(who, why)
-        out.say(WARNING, f"{who} {why}: lost")
+    @property
+    def lost_why(self) -> dict[str, str]:
+        """Why each lost node is lost, in the order lost (:attr:`Mission.lost_why`)."""
+        return self.mission.lost_why
+
+    def _say_lost(self, out: WorldEffects) -> None:
+        for who, why in self.mission.lost_why.items():
+            if who not in self._said:
+                self._said.add(who)
+                out.say(WARNING, f"{who} {why}: lost")
 
     def _begin_step(self, now: float, out: WorldEffects) -> None:
         m = self.mission
@@ -180,9 +184,7 @@ class WorldProtocol(Generic[P]):
             out.send(protocol.observation_topic(obs.uav), obs)
         out.began.append(start)
         if phase_before != m.phase and m.transit_record is not None:
-            for obs in start.farewells:
-                self.lost_why.setdefault(f"UAV {obs.uav}", "did not reach its ingress point")
-                out.say(WARNING, f"UAV {obs.uav} did not reach its ingress point: out of the mission")
+            self._say_lost(out)
             out.say(INFO, f"{m.transit_result().summary()}; search begins")
         if m.done:
             self.wait = Wait.DONE
@@ -198,12 +200,8 @@ class WorldProtocol(Generic[P]):
 
     def _relay(self, now: float, out: WorldEffects) -> None:
         m = self.mission
-        station_lost = m.station_lost
         got = m.relay()
-        if m.station_lost and not station_lost:
-            self._lost(
-                out, "the ground station", f"missed {m.max_missed} deadlines in a row at {got.phase} step {got.step}"
-            )
+        self._say_lost(out)
         out.relayed.append(got)
         for uav, payloads in got.to_uav.items():  # one per live UAV, even an empty one: it closes the step
             out.send(protocol.radio_in_topic(uav), Relayed(got.step, got.phase, uav, payloads, got.news))
@@ -213,11 +211,9 @@ class WorldProtocol(Generic[P]):
 
     def _advance(self, now: float, out: WorldEffects) -> None:
         m = self.mission
-        lost_before, phase, step = m.lost, m.phase, m.step
         m.advance()
         out.advanced += 1
-        for uav in sorted(m.lost - lost_before):
-            self._lost(out, f"UAV {uav}", f"missed {m.max_missed} deadlines in a row at {phase} step {step}")
+        self._say_lost(out)
         if self.timing.pace_s > 0 or self.step_by_step:  # the tick starts the next step when its time has come
             self.wait = Wait.PACE
             self.deadline = max(self.step_started + self.timing.pace_s, now)
