@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 from collections.abc import Sequence
 from typing import Any
@@ -66,3 +67,10 @@ def run(args: Sequence[str | os.PathLike[str]], *, timeout: float, **kwargs: Any
             pytrace=False,
         )
     return subprocess.CompletedProcess(argv, proc.returncode, out, err)
+
+
+def free_port() -> int:
+    """A TCP port on loopback that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])

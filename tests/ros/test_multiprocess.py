@@ -63,9 +63,12 @@ class Flight:
     per_process: str = "auto"  # --uavs-per-process
     team: str | None = None
     sim_time: bool = False
+    #: Options of the ROS run alone (--pace, --chaos): when things happen, never what.
+    timing: tuple[str, ...] = ()
 
     def command(self, out: Path, domain: int | None) -> list[str]:
-        cmd = ["--scenario", self.scenario, *self.args, "--uavs-per-process", self.per_process, "--out", str(out)]
+        cmd = ["--scenario", self.scenario, *self.args, *self.timing, "--uavs-per-process", self.per_process]
+        cmd += ["--out", str(out)]
         if self.team is not None:
             cmd += ["--team", self.team]
         if domain is not None:
@@ -80,15 +83,16 @@ class Flight:
 #: layout, namespace or clock, so one mission can stand for several of those settings.
 CASES: dict[str, tuple[Flight, ...]] = {
     "ingress": (Flight("ingress"),),  # the main job as the README runs it
-    "ingress-horizon": (Flight("ingress", ("--planner", "horizon"), per_process="2"),),
-    "lossy-all-in-one": (Flight("lossy", per_process="4"),),
+    # Paced (a step at least 0.05 s) and under callback chaos: the same mission.
+    "ingress-horizon": (Flight("ingress", ("--planner", "horizon"), "2", timing=("--pace", "0.05", "--chaos", "10")),),
+    "lossy-all-in-one": (Flight("lossy", per_process="4", timing=("--chaos", "20", "--chaos-seed", "3")),),
     "lossy-horizon": (Flight("lossy", ("--planner", "horizon")),),  # its own view, OLFO teammates
-    "transit": (Flight("transit"),),
+    "transit": (Flight("transit", timing=("--chaos", "20")),),
     # Two missions forced onto one domain (--domain), each in its team's namespace (--team):
     # each equals its own in-process run, so neither team heard the other (and each ran under
     # its own mission key).
     "two-teams": (
-        Flight("default", per_process="3", team="red"),
+        Flight("default", per_process="3", team="red", timing=("--pace", "1.0")),  # a step a second
         Flight("relay", ("--planner", "ppp"), per_process="1", team="blue", sim_time=True),
     ),
 }
@@ -116,7 +120,7 @@ def flown(request, tmp_path_factory):
 
             def go(i: int) -> None:
                 domain = None if claim is None else claim[0]
-                procs[i] = run_mission_sh(*flights[i].command(folder / f"ros{i}", domain))
+                procs[i] = run_mission_sh(*flights[i].command(folder / f"ros{i}", domain), timeout=500)
 
             threads = [threading.Thread(target=go, args=(i,)) for i in range(len(flights))]
             for t in threads:

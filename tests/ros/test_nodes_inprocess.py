@@ -196,7 +196,7 @@ def test_agent_holds_an_early_delivery_until_its_observation_and_answers_once(ro
     world's own delivery is still taken."""
     scenario = load_scenario("default")
     agent = AgentNode(node_name="uav0", context=ros_context, parameter_overrides=[Parameter("uav_id", value=0)])
-    driver = rclpy.create_node("test_world_side", context=ros_context)
+    driver = rclpy.create_node("world_sim", context=ros_context)  # the UAV waits for the world's readers
     qos = qos_profile(protocol.LOCKSTEP)
     obs_pub = driver.create_publisher(Observation, protocol.observation_topic(0), qos)
     delivery_pub = driver.create_publisher(RadioDelivery, protocol.radio_in_topic(0), qos)
@@ -338,7 +338,7 @@ def test_ground_node_replans_on_the_first_threat_report_and_radios_the_plan(ros_
     scenario = load_scenario("ingress")
     threat = popup_threat(scenario.transit)
     ground = GroundNode(context=ros_context, parameter_overrides=[Parameter("scenario", value="ingress")])
-    probe = rclpy.create_node("probe", context=ros_context)
+    probe = rclpy.create_node("world_sim", context=ros_context)  # the station waits for the world's readers
     lockstep = qos_profile(protocol.LOCKSTEP)
     deliveries = probe.create_publisher(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lockstep)
     packets: list[GroundReport] = []

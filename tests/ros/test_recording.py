@@ -21,6 +21,7 @@ from uav_coop.bag.mission import load_result, same_as_results
 from uav_coop.bag.record import record_mission
 from uav_coop.bag.rosbag2 import read_info
 from uav_coop.scenario import load_scenario
+from uav_coop.sim.results import comparable
 from uav_coop_msgs.msg import MissionStatus
 from uav_coop_ros.node_tools import latched_reader
 
@@ -45,17 +46,39 @@ def run_mission_sh(*args, timeout=300):
     return processes.run([WS / "run_mission.sh", *args], timeout=timeout)
 
 
+#: Each recorded mission under its own timing: paced and watched live (Foxglove), under
+#: callback chaos, or as fast as it goes. None of it may change the mission or its bag.
+TIMINGS = {
+    "default": ("--chaos", "15", "--chaos-seed", "7"),
+    "ingress": ("--pace", "0.3", "--foxglove", "PORT"),
+    "transit": (),
+}
+
+
 @pytest.fixture(scope="module", params=["default", "ingress", "transit"])
 def recorded(request, tmp_path_factory):
-    """A mission run as the ROS system with --record, and the same recorded in process
-    (once per test run: shared_runs.once)."""
+    """A mission run as the ROS system with --record (and its TIMINGS), and the same recorded
+    in process (once per test run: shared_runs.once)."""
 
     def fly(tmp: Path) -> None:
-        proc = run_mission_sh("--scenario", request.param, "--out", str(tmp / "out"), "--record", str(tmp / "ros"))
+        timing = [str(processes.free_port()) if a == "PORT" else a for a in TIMINGS[request.param]]
+        out, bag = str(tmp / "out"), str(tmp / "ros")
+        proc = run_mission_sh("--scenario", request.param, "--out", out, "--record", bag, *timing, timeout=500)
         assert proc.returncode == 0, proc.stderr[-3000:]
-        record_mission(load_scenario(request.param), tmp / "inproc")
+        result = record_mission(load_scenario(request.param), tmp / "inproc")
+        result.write(tmp / "inproc.json")
 
     return request.param, once(tmp_path_factory, f"recorded-{request.param}", fly)
+
+
+def test_paced_watched_or_chaotic_the_mission_is_the_in_process_one(recorded):
+    """--pace, --foxglove and --chaos change when things happen, never what: results.json
+    whole (but for the timing keys) equals the in-process mission's."""
+    import json
+
+    _, tmp = recorded
+    ros = comparable(json.loads((tmp / "out" / "results.json").read_text()))
+    assert ros == comparable(json.loads((tmp / "inproc.json").read_text()))
 
 
 def test_an_independent_reader_reads_every_documented_topic_with_its_type(recorded):

@@ -47,16 +47,30 @@ def lockstep_subscription(
     )
 
 
+#: The world's node name (start_world.sh, WorldNode): the reader every lock-step writer waits for.
+WORLD_NODE = "world_sim"
+#: The recorder's node name (start_recorder.sh): a recorded mission's writers wait for it too.
+RECORDER_NODE = "recorder"
+
+
+def reader_names(node: Node, topic: str) -> set[str]:
+    """The names of the nodes whose readers on ``topic`` this node has matched."""
+    return {info.node_name for info in node.get_subscriptions_info_by_topic(topic)}
+
+
 class JoinWhenHeard:
-    """Subscribe to the lock-step inputs only once every lock-step writer of this node has
-    matched a reader. The topics are VOLATILE (protocol.LOCKSTEP): a message published
-    before its writer matched would be lost. The world starts a mission once it has
-    matched this node's readers, so a node whose readers exist has writers that are heard.
+    """Subscribe to the lock-step inputs only once every lock-step writer of this node is
+    heard by the world's reader (node :data:`WORLD_NODE`). The topics are VOLATILE
+    (protocol.LOCKSTEP): a message published before its writer matched would be lost. The
+    world starts a mission once it has matched this node's readers, so a node whose readers
+    exist has writers the world hears. Readers are told apart by their node's name: a viewer
+    (Foxglove, ``ros2 topic echo``) reading the same topics is not the world.
 
     A recorded mission (``recorded``: ``run_mission.sh --record``) also waits for the
-    recorder: each lock-step writer needs one reader more, and each of ``others`` (the
-    node's other writers: maps, plans, markers) one, so the bag misses nothing from the
-    first step. Polled on the steady clock: it never blocks a callback."""
+    recorder (node :data:`RECORDER_NODE`) on each lock-step writer and on each of ``others``
+    (the node's other writers: maps, plans, markers), so the bag misses nothing from the
+    first step. ``reader``: the node to wait for instead of the world's (a benchmark's).
+    Polled on the steady clock: it never blocks a callback."""
 
     def __init__(
         self,
@@ -65,18 +79,19 @@ class JoinWhenHeard:
         subscribe: Callable[[], None],
         recorded: bool = False,
         others: Sequence[Any] = (),
+        reader: str = WORLD_NODE,
     ) -> None:
         from rclpy.clock import Clock, ClockType
 
         self.node, self.subscribe = node, subscribe
-        extra = 1 if recorded else 0
-        self.needed = [(w, 1 + extra) for w in writers] + [(w, extra) for w in others if extra]
+        recorder = {RECORDER_NODE} if recorded else set()
+        self.needed = [(w, {reader} | recorder) for w in writers] + [(w, recorder) for w in others if recorder]
         self.joined = False
         self.timer = node.create_timer(0.02, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.check()
 
     def check(self) -> None:
-        if self.joined or not all(w.get_subscription_count() >= n for w, n in self.needed):
+        if self.joined or not all(names <= reader_names(self.node, w.topic_name) for w, names in self.needed):
             return
         self.joined = True
         self.timer.cancel()

@@ -48,6 +48,7 @@ from uav_coop_ros.node_tools import (
 )
 from uav_coop_ros.refusals import Refusals
 from world_sim import conversions as conv
+from world_sim import graph
 from world_sim.conversions import Radioed, delivery_out
 from world_sim.display import WorldDisplay
 from world_sim.parameters import PARAMETERS
@@ -114,38 +115,14 @@ class WorldNode(Node):
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
 
     # --- connections and deadlines -------------------------------------------------------------
-    def _recorder_hears_all(self) -> bool:
-        """A recorded mission starts only once the recorder hears each of the world's writers
-        (the lock-step ones have their node's reader too), so the bag has every message."""
-        if not self.recorded:
-            return True
-        lockstep = {id(p) for p in (*self.observation_pubs, *self.radio_in_pubs)}
-        if self.station:
-            lockstep.add(id(self.ground_in_pub))
-        return all(p.get_subscription_count() >= (2 if id(p) in lockstep else 1) for p in self.world_writers)
-
-    def _connected(self, i: int) -> bool:
-        need = 2 if self.recorded else 1  # the UAV's reader, and the recorder's
-        return (
-            self.observation_pubs[i].get_subscription_count() >= need
-            and self.radio_in_pubs[i].get_subscription_count() >= need
-            and self.count_publishers(protocol.command_topic(i)) > 0
-            and self.count_publishers(protocol.radio_out_topic(i)) > 0
-            and (self.mission.transit_world is None or self.count_publishers(protocol.transit_out_topic(i)) > 0)
-        )
-
-    def _station_connected(self) -> bool:
-        return (
-            self.ground_in_pub.get_subscription_count() >= (2 if self.recorded else 1)
-            and self.count_publishers(protocol.GROUND_RADIO_OUT_TOPIC) > 0
-        )
-
     def _tick(self) -> None:
         now, proto = time.monotonic(), self.proto
         if proto.wait is Wait.CONNECT:
-            ready = [i for i in range(self.n) if self._connected(i)]
-            station_ready = self.station and self._station_connected()
-            self._apply(proto.connect(now, ready, station_ready, self._recorder_hears_all()))
+            transit, recorded = self.mission.transit_world is not None, self.recorded
+            ready = [i for i in range(self.n) if graph.uav_connected(self, i, transit, recorded)]
+            station_ready = self.station and graph.station_connected(self, recorded)
+            recorder = not recorded or graph.recorder_hears(self, self.world_writers)
+            self._apply(proto.connect(now, ready, station_ready, recorder))
         elif proto.wake_at is not None and now >= proto.wake_at:
             self._apply(proto.tick(now))
 

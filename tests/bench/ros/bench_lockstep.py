@@ -116,7 +116,7 @@ def protocol_floor(m: int, steps: int = 300) -> dict:
     dies = die_with_parent()
     echoes = [subprocess.Popen([sys.executable, str(HERE / "null_uav.py"), str(i)], preexec_fn=dies) for i in range(m)]
     rclpy.init()
-    node = rclpy.create_node("bench_world")
+    node = rclpy.create_node("world_sim")  # the null UAVs wait for the world's readers (JoinWhenHeard)
     qos = qos_profile(protocol.LOCKSTEP)
     obs_pubs = [node.create_publisher(Observation, protocol.observation_topic(i), qos) for i in range(m)]
     delivery_pubs = [node.create_publisher(RadioDelivery, protocol.radio_in_topic(i), qos) for i in range(m)]

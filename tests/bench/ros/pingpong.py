@@ -14,8 +14,12 @@ def main() -> None:
     node = rclpy.create_node("bench_echo")
     qos = qos_profile(protocol.LOCKSTEP)
     pub = node.create_publisher(TeamMessage, "/bench/pong", qos)
+
     # VOLATILE, as the lock-step: subscribe once the answer's writer is heard
-    join = JoinWhenHeard(node, [pub], lambda: node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos))  # noqa: F841
+    def subscribe() -> None:
+        node.create_subscription(TeamMessage, "/bench/ping", pub.publish, qos)
+
+    join = JoinWhenHeard(node, [pub], subscribe, reader="bench_ping")  # noqa: F841 (its timer must live)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
