@@ -182,3 +182,38 @@ def test_the_transit_families_fly_the_replan_its_uptake_and_the_switch_to_the_se
     assert transit["popup"]["detected_step"] is not None and None not in transit["popup"]["adopted_step"]
     assert transit["arrived"] == [True] * 4 and transit["popup"]["avoided"]
     assert done["phase"] == "search" and done["result"]["steps"] > 0
+
+
+class Listening(LocalTeam):
+    """The in-process team, keeping what the world says (its node logs it)."""
+
+    said: list[tuple[str, str]]
+
+    def world_effects(self, out: Any) -> None:
+        self.said.extend(out.log)
+        super().world_effects(out)
+
+
+def test_a_lost_node_is_said_aloud_with_why():
+    """The world's log names each lost node with why, once; its summary line names the lost
+    UAVs and the station; the diagnostics say why (uav_coop.sim.wire.diagnostics)."""
+    from uav_coop.sim import wire
+    from uav_coop.sim.nodes.world import WorldProtocol
+    from uav_coop.sim.schedule import Scheduler
+
+    mission: Mission[Any] = Mission(short_search("relay", 14), with_bounds=False)
+    team = Listening(mission)
+    team.said = []
+    world = WorldProtocol(mission, WorldTiming(step_deadline_s=DEADLINE_S), 0.0, step_by_step=True)
+    world.connect(0.0, [0, 1, 3], True)  # UAV 2 never joins: the start-up deadline passes
+    Scheduler(world, team, Chaos(outages=(Outage("ground", "search", 4),))).run(world.tick(61.0))
+    warnings = [text for level, text in team.said if level == "warning"]
+    assert warnings == [
+        "UAV 2 did not connect within 60 s: lost",
+        "the ground station missed 3 deadlines in a row at search step 7: lost",
+    ]
+    summary = team.said[-1][1]
+    assert summary.startswith("mission over at step 14") and "lost UAVs [2], ground station lost (UAV 2: did" in summary
+    status = {s["name"]: s for s in wire.diagnostics(mission, "world_sim", wire.stamp(0, 1.0))["status"]}
+    assert status["world_sim: uav2"]["message"] == "lost: did not connect within 60 s"
+    assert status["world_sim: ground"]["message"].startswith("lost: missed 3 deadlines in a row")

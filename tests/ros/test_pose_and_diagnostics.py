@@ -78,7 +78,7 @@ def test_a_lost_uav_is_an_error_on_diagnostics(ros_context):  # noqa: F811
         take_the_rest(ros_context, node, diagnostics)
         by_name = {s.name: s for s in diagnostics[-1].status}
         uav3 = by_name["world_sim: uav3"]
-        assert uav3.level == DiagnosticStatus.ERROR and "lost" in uav3.message
+        assert uav3.level == DiagnosticStatus.ERROR and uav3.message == "lost: did not connect within 2 s"
         assert by_name["world_sim: mission"].level == DiagnosticStatus.WARN
         assert all(by_name[f"world_sim: uav{i}"].level == DiagnosticStatus.OK for i in range(3))
     finally:

@@ -348,9 +348,7 @@ def fly(
         steps += 1
         return (max_steps is not None and steps >= max_steps) or (until is not None and until())
 
-    first = world.connect(0.0, range(mission.n), True)
-    team.world_effects(first)
-    Scheduler(world, team, chaos).run(first, between_steps)
+    Scheduler(world, team, chaos).run(world.connect(0.0, range(mission.n), True), between_steps)
     team.world = world
     return mission
 

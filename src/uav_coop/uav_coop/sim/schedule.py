@@ -141,6 +141,7 @@ class Scheduler:
 
     def run(self, effects: WorldEffects, between_steps: Callable[[], bool] | None = None) -> None:
         """Carry ``effects`` (the world's first) and all that follows, to the mission's end."""
+        self.team.world_effects(effects)
         self.post(effects)
         world = self.world
         while True:

@@ -84,6 +84,8 @@ class WorldProtocol(Generic[P]):
         self.deadline = now + timing.startup_timeout_s
         self.step_started = now
         self._said: set[str] = set()  # the lost nodes the log has named
+        self._ready: set[int] = set()
+        self._station_ready = False
 
     @property
     def wake_at(self) -> float | None:
@@ -105,7 +107,8 @@ class WorldProtocol(Generic[P]):
         if self.wait is not Wait.CONNECT:
             return out
         m = self.mission
-        ready = set(ready)
+        ready = self._ready = set(ready)
+        self._station_ready = station_ready
         station = m.ground_id is not None
         station_ready = station_ready or not station
         if not recorder_ready and now <= self.deadline:
@@ -128,8 +131,8 @@ class WorldProtocol(Generic[P]):
         relays what came, or ends the step without the late."""
         out: WorldEffects = WorldEffects()
         m = self.mission
-        if self.wait is Wait.CONNECT and now > self.deadline:
-            return self.connect(now, (), False)
+        if self.wait is Wait.CONNECT and now > self.deadline:  # as the team was last seen
+            return self.connect(now, self._ready, self._station_ready)
         if self.wait is Wait.PACE and now >= self.deadline:
             self._begin_step(now, out)
         elif self.wait is Wait.STEP and now > self.deadline:
