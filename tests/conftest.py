@@ -123,5 +123,7 @@ def _environment_restored() -> Iterator[None]:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """The tests that start processes first (a stable sort: each tier keeps its order)."""
-    items.sort(key=lambda item: item.get_closest_marker("processes") is None)
+    """The tests that start processes first, then the slow ones (long computations, such as
+    the deterministic simulation's families), so that no long test starts last and holds
+    the run's end (a stable sort: each group keeps its order)."""
+    items.sort(key=lambda item: (item.get_closest_marker("processes") is None, item.get_closest_marker("slow") is None))

@@ -38,8 +38,10 @@ NAME = "test_durations"
 SLOWEST = 30
 
 
-def waits_on(record: dict[str, Any]) -> str:
-    """What a test's wall time mostly went on, from the plugin's measurements."""
+def waits_on(record: dict[str, Any], cpu_share: float = 1.0) -> str:
+    """What a test's wall time mostly went on, from the plugin's measurements. ``cpu_share``:
+    the most of a core one worker gets (cores ÷ workers, at most 1): four workers on two
+    cores compute at half speed each, and a test computing all along shows half its wall."""
     wall = max(record["wall_s"], 1e-9)
     children = record.get("children") or {}
     if record["child_alive_s"] >= 0.5 * wall and children:
@@ -49,7 +51,7 @@ def waits_on(record: dict[str, Any]) -> str:
         return "a pool of worker processes (multiprocessing, Dask)"
     if record["sleep_s"] >= 0.3 * wall:
         return f"sleep ({record['sleep_s']:.1f} s)"
-    if record["cpu_s"] >= 0.6 * wall:
+    if record["cpu_s"] >= 0.6 * wall * cpu_share:
         return "CPU in the test process"
     return "waiting in the test process (ROS discovery, leases, timers)"
 
@@ -90,6 +92,7 @@ def summarise(
         outcomes[r["outcome"]] += 1
     slowest = sorted(records, key=lambda r: -r["wall_s"])[:SLOWEST]
     workers = sorted({r["worker"] for r in records})
+    cpu_share = min(1.0, (os.cpu_count() or 1) / max(len(workers), 1))
     return {
         "machine": machine(),
         "date": time.strftime("%Y-%m-%d"),
@@ -120,7 +123,7 @@ def summarise(
                 "cpu_s": round(r["cpu_s"] + r["child_cpu_s"], 1),
                 "sleep_s": round(r["sleep_s"], 1),
                 "child_alive_s": round(r["child_alive_s"], 1),
-                "waits_on": waits_on(r),
+                "waits_on": waits_on(r, cpu_share),
             }
             for r in slowest
         ],

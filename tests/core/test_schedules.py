@@ -37,7 +37,7 @@ from uav_coop.sim.runner import LocalTeam, fly
 from uav_coop.sim.schedule import Chaos, Outage, Pause
 
 EXAMPLES = int(os.environ.get("UAV_COOP_DST_EXAMPLES", "500"))
-SEARCH_STEPS = 10
+SEARCH_STEPS = 8
 #: The world's deadline (virtual seconds); a schedule's delays and pauses stay inside it.
 DEADLINE_S = 2.0
 #: Each message's delay at most, and a pause's longest: a phase of a step carries two
@@ -53,15 +53,15 @@ def short_search(name: str, k_max: int = SEARCH_STEPS) -> Scenario:
 
 
 def short_transit(name: str) -> Scenario:
-    """``name``'s transit made short: each ingress point nine cells east of its UAV's
-    take-off, the pop-up appearing at step 3 between the first two UAVs' paths (detected,
+    """``name``'s transit made short: each ingress point seven cells east of its UAV's
+    take-off, the pop-up appearing at step 2 between the first two UAVs' paths (detected,
     replanned around, taken), then a short search."""
-    s = short_search(name, 6)
+    s = short_search(name, 4)
     assert s.transit is not None
     vehicles = s.public.vehicles
-    goals = tuple((v.start[0] + 9, v.start[1]) for v in vehicles)
-    centre = (vehicles[0].start[0] + 5.0, (vehicles[0].start[1] + vehicles[1].start[1]) / 2)
-    popup = replace(s.transit.popup, centre=centre, step=3)
+    goals = tuple((v.start[0] + 7, v.start[1]) for v in vehicles)
+    centre = (vehicles[0].start[0] + 4.0, (vehicles[0].start[1] + vehicles[1].start[1]) / 2)
+    popup = replace(s.transit.popup, centre=centre, step=2)
     return replace(s, transit=replace(s.transit, goals=goals, popup=popup))
 
 
@@ -72,8 +72,8 @@ FAMILIES: dict[str, tuple[Any, int | None, tuple[Outage, ...]]] = {
     "relay": (lambda: short_search("relay"), None, ()),
     "transit": (lambda: short_transit("transit"), None, ()),  # no station: the replan is broadcast
     "ingress": (lambda: short_transit("ingress"), None, ()),  # the station replans, over lossy links
-    "a-uav-lost": (lambda: short_search("lossy", 14), None, (Outage("uav1", "search", 3),)),
-    "the-station-lost": (lambda: short_search("relay", 14), None, (Outage("ground", "search", 4),)),
+    "a-uav-lost": (lambda: short_search("lossy", 12), None, (Outage("uav1", "search", 3),)),
+    "the-station-lost": (lambda: short_search("relay", 12), None, (Outage("ground", "search", 4),)),
 }
 
 
@@ -132,6 +132,7 @@ def schedules(draw: st.DrawFn, family: str) -> tuple[Chaos, float]:
     return chaos, draw(st.sampled_from(PACES))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_every_schedule_within_the_deadline_flies_the_lockstep_mission(family):
     expected = lockstep(family)
@@ -201,7 +202,7 @@ def test_a_lost_node_is_said_aloud_with_why():
     from uav_coop.sim.nodes.world import WorldProtocol
     from uav_coop.sim.schedule import Scheduler
 
-    mission: Mission[Any] = Mission(short_search("relay", 14), with_bounds=False)
+    mission: Mission[Any] = Mission(short_search("relay", 12), with_bounds=False)
     team = Listening(mission)
     team.said = []
     world = WorldProtocol(mission, WorldTiming(step_deadline_s=DEADLINE_S), 0.0, step_by_step=True)
@@ -213,7 +214,7 @@ def test_a_lost_node_is_said_aloud_with_why():
         "the ground station missed 3 deadlines in a row at search step 7: lost",
     ]
     summary = team.said[-1][1]
-    assert summary.startswith("mission over at step 14") and "lost UAVs [2], ground station lost (UAV 2: did" in summary
+    assert summary.startswith("mission over at step 12") and "lost UAVs [2], ground station lost (UAV 2: did" in summary
     status = {s["name"]: s for s in wire.diagnostics(mission, "world_sim", wire.stamp(0, 1.0))["status"]}
     assert status["world_sim: uav2"]["message"] == "lost: did not connect within 60 s"
     assert status["world_sim: ground"]["message"].startswith("lost: missed 3 deadlines in a row")
