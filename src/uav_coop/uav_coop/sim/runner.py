@@ -1,14 +1,14 @@
 """The in-process drivers of the mission engine (:mod:`uav_coop.sim.mission`).
 
 :class:`LocalTeam` is the team as core objects in this process: one
-:class:`~uav_coop.sim.agent.Agent` per UAV for the search (or one shared planner when the team
-exchanges nothing), one :class:`~uav_coop.sim.transit.agent.TransitAgent` per UAV for the transit,
-and the ground station (:class:`~uav_coop.sim.ground.GroundStation`,
-:class:`~uav_coop.sim.transit.station.TransitStation`). It answers the engine exactly as the UAV and
-ground processes answer the world node, in the same order: the station answers a step's
-delivery at once with its report for the next step. :func:`fly` is the one loop over the
-engine; :func:`run_mission`, :func:`run_transit` and :func:`run_ingress` (and the benches and
-tests) use it.
+:class:`~uav_coop.sim.nodes.uav.UavProtocol` per UAV around its
+:class:`~uav_coop.sim.agent.Agent` and :class:`~uav_coop.sim.transit.agent.TransitAgent` (or
+one shared planner when the team exchanges nothing), and the station's
+:class:`~uav_coop.sim.nodes.station.StationProtocol`: the very protocol objects the ROS nodes
+drive. :func:`fly` is the one loop: a :class:`~uav_coop.sim.schedule.Scheduler` carries their
+messages and the :class:`~uav_coop.sim.nodes.world.WorldProtocol`'s, in the lock-step or on a
+seeded schedule; :func:`run_mission`, :func:`run_transit` and :func:`run_ingress` (and the
+benches and tests) use it.
 """
 
 from __future__ import annotations
