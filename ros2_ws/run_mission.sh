@@ -105,7 +105,8 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST
 
 # One mission per output folder: a second one into the same --out would mix their files.
 mkdir -p "$out"
-exec {outfd}>"$out/.lock"
+# The lock is on the folder itself (as uavcoop run's): no lock file, so no planted link to follow.
+exec {outfd}<"$out"
 if ! flock -n "$outfd"; then
   echo "run_mission.sh: another mission is writing into $out; give this one another --out" >&2
   exit 2

@@ -86,3 +86,39 @@ def test_a_rerun_of_another_scenario_leaves_no_stale_plot(tmp_path):
     assert main(["run", "default", "--out", str(out)]) == 0
     assert not (out / "transit.png").exists()
     assert (out / "trajectories.png").read_bytes().startswith(b"\x89PNG")
+
+
+#: Every name an earlier version wrote in an --out folder (probe, lock, temporaries) and the
+#: final names: a link planted at any of them must not be written through.
+PLANTED = [".lock", ".write-test-{pid}", ".results.json.{pid}.tmp", "results.json", "trajectories.png"]
+
+
+def test_links_planted_in_out_are_never_written_through(tmp_path):
+    victim = tmp_path / "victim"
+    victim.write_text("keep me\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in PLANTED:
+        (out / name.format(pid=os.getpid())).symlink_to(victim)
+    assert main(["run", "default", "--out", str(out)]) == 0
+    assert victim.read_text() == "keep me\n"
+    assert not (out / "results.json").is_symlink() and json.loads((out / "results.json").read_text())["seed"] == 0
+    assert (out / "trajectories.png").read_bytes().startswith(b"\x89PNG")
+    planted = {name.format(pid=os.getpid()) for name in PLANTED}
+    assert not [p for p in out.iterdir() if p.name not in planted and p.name.startswith(".")]  # no temporary left
+
+
+def test_a_rerun_keeps_the_umask_s_file_mode(tmp_path):
+    outputs.write_text(tmp_path / "a.json", "{}\n")
+    assert (tmp_path / "a.json").stat().st_mode & 0o777 == outputs.FILE_MODE
+
+
+def test_a_new_bag_is_written_beside_no_planted_link(tmp_path):
+    from uav_coop.bag.rosbag2 import BagError, BagWriter
+
+    victim = tmp_path / "victim"
+    victim.write_text("keep me\n")
+    (tmp_path / "bag").symlink_to(tmp_path / "elsewhere")  # a link at the bag's own name
+    with pytest.raises(BagError):
+        BagWriter(tmp_path / "bag")
+    assert victim.read_text() == "keep me\n" and not (tmp_path / "elsewhere").exists()

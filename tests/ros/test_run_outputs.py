@@ -18,9 +18,20 @@ pytestmark = pytest.mark.processes  # every test here starts processes (tests/co
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
 
 
+#: Names run_mission.sh writes (or wrote) in --out: a link planted at any of them must not
+#: be written through (the victim keeps its bytes).
+PLANTED = [".lock", "results.json", "trajectories.png", "transit.png", "logs", "partial"]
+
+
 @pytest.mark.slow
 def test_a_second_mission_into_the_same_out_is_refused_and_the_first_completes(tmp_path):
     out = tmp_path / "out"
+    out.mkdir()
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "keep").write_text("keep me\n")
+    for name in PLANTED:  # an outsider's links, planted before the mission
+        (out / name).symlink_to(victim if name in ("logs", "partial") else victim / "keep")
     first = subprocess.Popen(
         [str(WS / "run_mission.sh"), "--scenario", "default", "--out", str(out), "--pace", "0.05"],
         stdout=subprocess.PIPE,
@@ -38,6 +49,8 @@ def test_a_second_mission_into_the_same_out_is_refused_and_the_first_completes(t
     doc = json.loads((out / "results.json").read_text())
     assert doc["scenario"] == "default" and doc["all_found"]
     assert not list(out.glob(".run.*"))  # the run folder was emptied into out
+    assert sorted(p.name for p in victim.iterdir()) == ["keep"] and (victim / "keep").read_text() == "keep me\n"
+    assert not (out / "results.json").is_symlink() and (out / "logs" / "world.log").is_file()
 
 
 @pytest.mark.slow

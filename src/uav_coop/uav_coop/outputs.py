@@ -4,11 +4,16 @@ file complete or not at all.
 - :func:`prepare_out` makes the output folder and proves it writable before a mission or a
   study starts, so a bad ``--out`` (a file, ``/proc``, no permission) fails in a second
   with a message, not after the work with a traceback.
-- :func:`out_lock` holds a lock file in the folder: a second run into the same folder is
-  refused instead of mixing its files with the first's.
+- :func:`out_lock` locks the folder itself (``flock`` on the folder, as ``run_mission.sh``
+  does): a second run into the same folder is refused instead of mixing its files with the
+  first's. No lock file: nothing to plant a link at.
 - :func:`write_bytes` / :func:`write_text` write a temporary file beside the target, fsync
   it and rename it over the target: a reader sees the old file or the new one, never half
   of one, and a full disk leaves the old file and no temporary behind.
+
+No file is written through a link someone planted in the folder: probes and temporaries
+are created new (``mkstemp``: ``O_CREAT | O_EXCL``, a random name), and the rename replaces
+whatever has the final name, a link included, without following it.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import fcntl
 import io
 import math
 import os
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -36,6 +42,16 @@ def strict_json(value: Any) -> Any:
     return value
 
 
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current
+
+
+#: What a new output file's mode is (as ``open`` would make it under the process's umask).
+FILE_MODE = 0o666 & ~_umask()
+
+
 class OutputError(OSError):
     """An output that cannot be written: a user's problem (the folder, the disk), named."""
 
@@ -51,9 +67,9 @@ def prepare_out(folder: str | Path) -> Path:
         raise OutputError(f"--out {path}: is a file, not a folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / f".write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
+        fd, probe = tempfile.mkstemp(prefix=".write-test-", dir=path)  # new, never a planted link
+        os.close(fd)
+        os.unlink(probe)
     except OSError as exc:
         raise OutputError(f"--out {path}: cannot write there ({_why(exc)})") from None
     return path
@@ -61,33 +77,37 @@ def prepare_out(folder: str | Path) -> Path:
 
 @contextlib.contextmanager
 def out_lock(folder: Path) -> Iterator[None]:
-    """Hold ``folder/.lock`` for the block; :class:`OutputError` if another run holds it."""
+    """Hold a lock on ``folder`` itself for the block (the one ``run_mission.sh`` takes);
+    :class:`OutputError` if another run holds it."""
     try:
-        fh = (folder / ".lock").open("a")
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     except OSError as exc:
         raise OutputError(f"--out {folder}: cannot lock it ({_why(exc)})") from None
     try:
         try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise OutputError(f"--out {folder}: another run is writing into it; give this one another --out") from None
         yield
     finally:
-        fh.close()
+        os.close(fd)
 
 
 def write_bytes(path: Path, data: bytes) -> Path:
     """``data`` into ``path`` atomically (temporary file, fsync, rename)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp: str | None = None
     try:
-        with tmp.open("wb") as fh:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        tmp.replace(path)
+        os.chmod(tmp, FILE_MODE)  # mkstemp makes it owner-only; as open() would under the umask
+        os.replace(tmp, path)  # replaces the name, a planted link too, without following it
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
         raise OutputError(f"{path}: cannot write it ({_why(exc)}); nothing was changed there") from None
     return path
 

@@ -24,7 +24,7 @@ import yaml
 
 from uav_coop import safe_yaml
 from uav_coop.bag.msgdefs import MsgDefError, complete_definition, normalize_type, type_hash
-from uav_coop.outputs import OutputError, write_text
+from uav_coop.outputs import FILE_MODE, OutputError, write_text
 
 __all__ = [
     "BagError",
@@ -184,7 +184,9 @@ class BagWriter:
         except OSError as exc:
             raise BagError(f"{self.path}: cannot make the bag folder ({exc.strerror or exc})") from None
         self.file_name = f"{self.path.name}_0.mcap"
-        self._fh = (self.path / self.file_name).open("wb")
+        # In the folder it has just made, and created new: never through a planted link.
+        flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW
+        self._fh = os.fdopen(os.open(self.path / self.file_name, flags, FILE_MODE), "wb")
         self._mcap = Writer(self._fh, compression=CompressionType.ZSTD)
         self._mcap.start(profile="ros2", library="uav_coop")
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
