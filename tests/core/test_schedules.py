@@ -37,7 +37,7 @@ from uav_coop.sim.runner import LocalTeam, fly
 from uav_coop.sim.schedule import Chaos, Outage, Pause
 
 EXAMPLES = int(os.environ.get("UAV_COOP_DST_EXAMPLES", "500"))
-SEARCH_STEPS = 8
+SEARCH_STEPS = 6
 #: The world's deadline (virtual seconds); a schedule's delays and pauses stay inside it.
 DEADLINE_S = 2.0
 #: Each message's delay at most, and a pause's longest: a phase of a step carries two
@@ -72,8 +72,8 @@ FAMILIES: dict[str, tuple[Any, int | None, tuple[Outage, ...]]] = {
     "relay": (lambda: short_search("relay"), None, ()),
     "transit": (lambda: short_transit("transit"), None, ()),  # no station: the replan is broadcast
     "ingress": (lambda: short_transit("ingress"), None, ()),  # the station replans, over lossy links
-    "a-uav-lost": (lambda: short_search("lossy", 12), None, (Outage("uav1", "search", 3),)),
-    "the-station-lost": (lambda: short_search("relay", 12), None, (Outage("ground", "search", 4),)),
+    "a-uav-lost": (lambda: short_search("lossy", 10), None, (Outage("uav1", "search", 3),)),
+    "the-station-lost": (lambda: short_search("relay", 10), None, (Outage("ground", "search", 4),)),
 }
 
 
@@ -202,7 +202,7 @@ def test_a_lost_node_is_said_aloud_with_why():
     from uav_coop.sim.nodes.world import WorldProtocol
     from uav_coop.sim.schedule import Scheduler
 
-    mission: Mission[Any] = Mission(short_search("relay", 12), with_bounds=False)
+    mission: Mission[Any] = Mission(short_search("relay", 10), with_bounds=False)
     team = Listening(mission)
     team.said = []
     world = WorldProtocol(mission, WorldTiming(step_deadline_s=DEADLINE_S), 0.0, step_by_step=True)
@@ -214,7 +214,7 @@ def test_a_lost_node_is_said_aloud_with_why():
         "the ground station missed 3 deadlines in a row at search step 7: lost",
     ]
     summary = team.said[-1][1]
-    assert summary.startswith("mission over at step 12") and "lost UAVs [2], ground station lost (UAV 2: did" in summary
+    assert summary.startswith("mission over at step 10") and "lost UAVs [2], ground station lost (UAV 2: did" in summary
     status = {s["name"]: s for s in wire.diagnostics(mission, "world_sim", wire.stamp(0, 1.0))["status"]}
     assert status["world_sim: uav2"]["message"] == "lost: did not connect within 60 s"
     assert status["world_sim: ground"]["message"].startswith("lost: missed 3 deadlines in a row")

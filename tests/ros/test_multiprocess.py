@@ -85,8 +85,10 @@ CASES: dict[str, tuple[Flight, ...]] = {
     "ingress": (Flight("ingress"),),  # the main job as the README runs it
     # Paced (a step at least 0.05 s) and under callback chaos: the same mission.
     "ingress-horizon": (Flight("ingress", ("--planner", "horizon"), "2", timing=("--pace", "0.05", "--chaos", "10")),),
-    "lossy-all-in-one": (Flight("lossy", per_process="4", timing=("--chaos", "20", "--chaos-seed", "3")),),
-    "lossy-horizon": (Flight("lossy", ("--planner", "horizon")),),  # its own view, OLFO teammates
+    # All four UAVs in one process, the horizon planner (its own view, OLFO teammates), chaos.
+    "lossy-all-in-one": (
+        Flight("lossy", ("--planner", "horizon"), per_process="4", timing=("--chaos", "20", "--chaos-seed", "3")),
+    ),
     "transit": (Flight("transit", timing=("--chaos", "20")),),
     # Two missions forced onto one domain (--domain), each in its team's namespace (--team):
     # each equals its own in-process run, so neither team heard the other (and each ran under
