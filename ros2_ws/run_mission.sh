@@ -45,7 +45,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
     --out) out="$(value_of $me "$1" "$@")"; shift 2 ;;
-    --seed) seed="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$seed"; shift 2 ;;
+    --seed) seed="$(value_of $me "$1" "$@")"; need_seed $me "$1" "$seed"; shift 2 ;;
     --planner) planner="$(value_of $me "$1" "$@")"; shift 2 ;;
     --teammates) teammates="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$teammates" naive olfo; shift 2 ;;
     --deadline) deadline="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$deadline" 0.001; shift 2 ;;
@@ -66,7 +66,7 @@ while [ $# -gt 0 ]; do
              if ! [[ "$chaos" =~ ^[0-9]+([.][0-9]*)?$ ]] || ! awk -v v="$chaos" 'BEGIN { exit !(v <= 10000) }'; then
                echo "$me: $1 must be a number of milliseconds from 0 to 10000, got '$chaos'" >&2; exit 2
              fi; shift 2 ;;
-    --chaos-seed) chaos_seed="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$chaos_seed"; shift 2 ;;
+    --chaos-seed) chaos_seed="$(value_of $me "$1" "$@")"; need_seed $me "$1" "$chaos_seed"; shift 2 ;;
     --startup-timeout) startup_timeout="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$startup_timeout" 0.1; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_mission.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
@@ -104,7 +104,10 @@ export ROS_DOMAIN_ID="$domain"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 
 # One mission per output folder: a second one into the same --out would mix their files.
-mkdir -p "$out"
+if [ -e "$out" ] && [ ! -d "$out" ]; then
+  echo "run_mission.sh: --out $out: is a file, not a folder" >&2; exit 2
+fi
+mkdir -p "$out" 2>/dev/null || { echo "run_mission.sh: --out $out: cannot make that folder" >&2; exit 2; }
 # The lock is on the folder itself (as uavcoop run's): no lock file, so no planted link to follow.
 exec {outfd}<"$out"
 if ! flock -n "$outfd"; then

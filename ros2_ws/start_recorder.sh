@@ -22,7 +22,7 @@ while [ $# -gt 0 ]; do
     --bag) bag="$(value_of $me "$1" "$@")"; shift 2 ;;
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
     --scenario) v="$(value_of $me "$1" "$@")"; params+=(-p "scenario:=$v"); shift 2 ;;
-    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
+    --seed) v="$(value_of $me "$1" "$@")"; need_seed $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --planner) v="$(value_of $me "$1" "$@")"; params+=(-p "planner:=$v"); shift 2 ;;
     --dry-run) params+=(-p "dry_run:=true"); shift ;;
     --drain) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0; params+=(-p "drain_s:=$(as_double "$v")"); shift 2 ;;

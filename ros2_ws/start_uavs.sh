@@ -38,7 +38,7 @@ while [ $# -gt 0 ]; do
                      params+=(-p "publish_every:=$v"); shift 2 ;;
     --teammates) v="$(value_of $me "$1" "$@")"; need_one_of $me "$1" "$v" naive olfo
                  params+=(-p "teammates:=$v"); shift 2 ;;
-    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
+    --seed) v="$(value_of $me "$1" "$@")"; need_seed $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --key-file) v="$(value_of $me "$1" "$@")"; need_key_file $me "$v"; params+=(-p "key_file:=$(absolute "$v")"); shift 2 ;;
     --team) v="$(value_of $me "$1" "$@")"; need_name $me "$1" "$v"
             params+=(-r "__ns:=/$v" -r "/clock:=/$v/clock"); shift 2 ;;  # the team's own clock too

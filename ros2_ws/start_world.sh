@@ -17,7 +17,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$(value_of $me "$1" "$@")"; shift 2 ;;
     --out) out="$(value_of $me "$1" "$@")"; shift 2 ;;
-    --seed) v="$(value_of $me "$1" "$@")"; need_uint $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
+    --seed) v="$(value_of $me "$1" "$@")"; need_seed $me "$1" "$v"; params+=(-p "seed:=$v"); shift 2 ;;
     --deadline) v="$(value_of $me "$1" "$@")"; need_seconds $me "$1" "$v" 0.001
                 params+=(-p "step_deadline_s:=$(as_double "$v")"); shift 2 ;;  # a double parameter
     --max-missed) v="$(value_of $me "$1" "$@")"; need_count $me "$1" "$v"; params+=(-p "max_missed:=$v"); shift 2 ;;

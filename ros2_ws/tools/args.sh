@@ -26,6 +26,14 @@ need_uint() {
   if [ "${#3}" -gt 18 ]; then echo "$1: $2 is too large: '$3'" >&2; exit 2; fi
 }
 
+# A seed: what the nodes' seed parameters take (0 .. 2^31 - 1).
+need_seed() {
+  need_uint "$1" "$2" "$3"
+  if [ "${#3}" -gt 10 ] || [ "$((10#$3))" -gt 2147483647 ]; then
+    echo "$1: $2 must be at most 2147483647 (2^31 - 1), got '$3'" >&2; exit 2
+  fi
+}
+
 need_count() {
   need_uint "$@"
   if [ "$((10#$3))" -lt 1 ]; then echo "$1: $2 must be at least 1, got '$3'" >&2; exit 2; fi

@@ -145,3 +145,21 @@ def test_run_on_an_ingress_flies_the_transit_first_and_check_names_it(tmp_path, 
     assert (tmp_path / "transit.png").exists() and (tmp_path / "trajectories.png").exists()
     assert main(["report", str(tmp_path / "results.json"), "--scenario", "ingress", "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "transit.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--min-separation", "-5"], "argument --min-separation: must be at least 0, got '-5'"),
+        (["--min-separation", "inf"], "argument --min-separation: must be a finite number"),
+        (["sweep", "--burst", "0.5"], "argument --burst: must be at least 1, got '0.5'"),
+        (["sweep", "--level", "0"], "argument --level: must be above 0, got '0'"),
+    ],
+)
+def test_montecarlo_numbers_out_of_range_are_refused_by_name(args, message, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        main(["montecarlo", *args, "--out", str(tmp_path / "out")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # refused before any work

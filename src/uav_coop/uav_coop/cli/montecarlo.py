@@ -207,6 +207,18 @@ def _finite_float(text: str) -> float:
     return value
 
 
+def _finite_at_least(minimum: float, strictly: bool = False) -> Any:
+    """An argparse type: a finite number at least ``minimum`` (above it, ``strictly``)."""
+
+    def check(text: str) -> float:
+        value = _finite_float(text)
+        if value < minimum or (strictly and value == minimum):
+            raise argparse.ArgumentTypeError(f"must be {'above' if strictly else 'at least'} {minimum:g}, got {text!r}")
+        return value
+
+    return check
+
+
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     mcp = sub.add_parser(
         "montecarlo",
@@ -247,7 +259,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     mcp.add_argument("--seed", type=seed, default=0, help="seed of every random choice (default: %(default)s)")
     mcp.add_argument(
         "--min-separation",
-        type=_finite_float,
+        type=_finite_at_least(0.0),
         default=16.0,
         help="minimum distance between peak centres, cells (default: %(default)s)",
     )
@@ -283,10 +295,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     sweep.add_argument("--losses", help="mean bursty loss levels in [0, 1), comma-separated (e.g. 0,0.25,0.5)")
     sweep.add_argument(
-        "--burst", type=_finite_float, default=5.0, help="mean loss burst length, steps (default: %(default)s)"
+        "--burst", type=_finite_at_least(1.0), default=5.0, help="mean loss burst length, steps (default: %(default)s)"
     )
     sweep.add_argument(
-        "--level", type=_finite_float, default=1.0, help="uncertainty level u of the sweep (default: %(default)s)"
+        "--level",
+        type=_finite_at_least(0.0, strictly=True),
+        default=1.0,
+        help="uncertainty level u of the sweep (default: %(default)s)",
     )
     sweep.add_argument("--teammates", default="naive,olfo", help="teammate policies to compare (default: %(default)s)")
     mcp.add_argument("--out", default="out/montecarlo", help="output folder (default: %(default)s)")
