@@ -449,3 +449,27 @@ def test_the_world_binds_each_message_to_the_topic_it_came_on(ros_context):
         assert world.mission.late_commands == 1 and world.mission.late_radio == 2
     finally:
         world.destroy_node()
+
+
+def test_a_stop_that_invalidates_a_publish_mid_callback_still_leaves_what_it_must():
+    """SIGTERM shuts the context down; a callback then publishing raises RCLError ("the
+    publisher's context is invalid"). run_node treats it as the stop it is: on_stop runs
+    (the world writes its partial result) and the process exits 0, no traceback."""
+    from std_msgs.msg import Empty
+
+    from uav_coop_ros.node_tools import run_node
+
+    stopped = []
+
+    class Publishing(rclpy.node.Node):
+        def __init__(self) -> None:
+            super().__init__("publishing_at_shutdown")
+            self.pub = self.create_publisher(Empty, "tick", 1)
+            self.create_timer(0.01, self.tick)
+
+        def tick(self) -> None:
+            rclpy.shutdown()  # as rclpy's signal handler does between two callbacks
+            self.pub.publish(Empty())
+
+    assert run_node("probe", Publishing, lambda node: False, on_stop=stopped.append, args=[]) == 0
+    assert len(stopped) == 1

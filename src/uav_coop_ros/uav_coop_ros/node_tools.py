@@ -19,6 +19,7 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
@@ -223,6 +224,15 @@ def run_nodes(
         print(f"{name}: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
+        for node in nodes:
+            if on_stop is not None and not finished(node):
+                on_stop(node)
+        return 0
+    except _rclpy.RCLError:
+        # A signal shut the context down while a callback was publishing ("publisher's
+        # context is invalid"): a stop like any other, and what must be left is left.
+        if rclpy.ok():
+            raise
         for node in nodes:
             if on_stop is not None and not finished(node):
                 on_stop(node)
