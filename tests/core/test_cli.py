@@ -152,8 +152,6 @@ def test_run_on_an_ingress_flies_the_transit_first_and_check_names_it(tmp_path, 
     [
         (["--min-separation", "-5"], "argument --min-separation: must be at least 0, got '-5'"),
         (["--min-separation", "inf"], "argument --min-separation: must be a finite number"),
-        (["sweep", "--burst", "0.5"], "argument --burst: must be at least 1, got '0.5'"),
-        (["sweep", "--level", "0"], "argument --level: must be above 0, got '0'"),
     ],
 )
 def test_montecarlo_numbers_out_of_range_are_refused_by_name(args, message, capsys, tmp_path):

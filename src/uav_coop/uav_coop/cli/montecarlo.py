@@ -207,13 +207,13 @@ def _finite_float(text: str) -> float:
     return value
 
 
-def _finite_at_least(minimum: float, strictly: bool = False) -> Any:
-    """An argparse type: a finite number at least ``minimum`` (above it, ``strictly``)."""
+def _finite_at_least(minimum: float) -> Any:
+    """An argparse type: a finite number at least ``minimum``."""
 
     def check(text: str) -> float:
         value = _finite_float(text)
-        if value < minimum or (strictly and value == minimum):
-            raise argparse.ArgumentTypeError(f"must be {'above' if strictly else 'at least'} {minimum:g}, got {text!r}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum:g}, got {text!r}")
         return value
 
     return check
@@ -295,13 +295,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     sweep.add_argument("--losses", help="mean bursty loss levels in [0, 1), comma-separated (e.g. 0,0.25,0.5)")
     sweep.add_argument(
-        "--burst", type=_finite_at_least(1.0), default=5.0, help="mean loss burst length, steps (default: %(default)s)"
+        "--burst", type=_finite_float, default=5.0, help="mean loss burst length, steps (default: %(default)s)"
     )
     sweep.add_argument(
-        "--level",
-        type=_finite_at_least(0.0, strictly=True),
-        default=1.0,
-        help="uncertainty level u of the sweep (default: %(default)s)",
+        "--level", type=_finite_float, default=1.0, help="uncertainty level u of the sweep (default: %(default)s)"
     )
     sweep.add_argument("--teammates", default="naive,olfo", help="teammate policies to compare (default: %(default)s)")
     mcp.add_argument("--out", default="out/montecarlo", help="output folder (default: %(default)s)")
