@@ -22,10 +22,12 @@ Run: source ros2_ws/env.sh && python tests/bench/ros/bench_layouts.py [--out DIR
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import re
+import signal
 import statistics
 import subprocess
 import sys
@@ -66,14 +68,30 @@ def layouts(m: int, cores: int) -> dict[str, int]:
 
 def one_run(path: Path, out: Path, per_process: int, timeout: float) -> dict:
     layout_args = ["--uavs-per-process", str(per_process), "--timeout", str(timeout)]
-    proc = subprocess.run(
+    # In a session of its own: past the bound the whole session is stopped. Killing the script
+    # alone would leave its nodes holding the pipes, and the wait for its output would never end.
+    proc = subprocess.Popen(
         [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out), *layout_args],
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=timeout + 120,
+        start_new_session=True,
     )
+    try:
+        _, err = proc.communicate(timeout=timeout + 120)
+    except subprocess.TimeoutExpired:
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, sig)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=10)
+                break
+        _, err = proc.communicate()
+        raise RuntimeError(
+            f"run_mission.sh --uavs-per-process {per_process} did not end within {timeout + 120:g} s:\n{err[-2000:]}"
+        ) from None
     if proc.returncode != 0:
-        raise RuntimeError(f"run_mission.sh --uavs-per-process {per_process} failed:\n{proc.stderr[-2000:]}")
+        raise RuntimeError(f"run_mission.sh --uavs-per-process {per_process} failed:\n{err[-2000:]}")
     doc = json.loads((out / "results.json").read_text())
     timing = doc["timing"]
     # Each node reports its process's CPU (time.process_time): a packed process's nodes report
