@@ -32,8 +32,8 @@ from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planne
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ground import GroundStation
 from uav_coop.sim.mission import Deliveries, Mission, SearchObservation, StepStart, TransitObservation
-from uav_coop.sim.nodes.effects import Effects, Send
-from uav_coop.sim.nodes.station import Replan, StationProtocol, TransitPacket, station_delivery_for
+from uav_coop.sim.nodes.effects import Effects
+from uav_coop.sim.nodes.station import Replan, TransitPacket, station_delivery_for, station_for
 from uav_coop.sim.nodes.uav import SearchCommand, TransitCommand, UavProtocol, delivery_for
 from uav_coop.sim.nodes.world import Relayed, WorldEffects, WorldProtocol, WorldTiming
 from uav_coop.sim.radio import (
@@ -129,12 +129,7 @@ class LocalTeam:
                 SearchBelief(pub.peaks, pub.width, pub.height),
                 create_planner(mission.planner, pub, **options),
             )
-        ground = scenario.ground
-        self.station: GroundStation[TeamReport] | None = None
-        if ground is not None:
-            self.station = GroundStation(mission.n, ground.cell, mission.n, ground.repeat)
         self.transit_agents: list[TransitAgent] = []
-        self.transit_station: TransitStation | None = None
         tw = mission.transit_world
         if tw is not None and mission.offline is not None:
             spec = scenario.transit
@@ -144,8 +139,6 @@ class LocalTeam:
                 TransitAgent(k, scenario, mission.offline.paths[k], tw.config, model.policy, smoothing=smoothing)
                 for k in range(mission.n)
             ]
-            if ground is not None:
-                self.transit_station = TransitStation(scenario, mission.pareto)
 
         self.uavs: list[UavProtocol] = []
         if mission.radio:
@@ -153,19 +146,13 @@ class LocalTeam:
                 UavProtocol(i, agent, transit_agent=self.transit_agents[i] if self.transit_agents else None)
                 for i, agent in enumerate(self.agents)
             ]
-        self.station_protocol: StationProtocol | None = None
-        if ground is not None and mission.ground_id is not None:
-            max_step = max(
-                mission.search_scenario.public.k_max, 0 if scenario.transit is None else scenario.transit.max_steps
-            )
-            self.station_protocol = StationProtocol(
-                mission.ground_id,
-                ground.cell,
-                self.station,
-                self.transit_station,
-                ingress=tw is not None,
-                max_step=max_step,
-            )
+        transit = None if scenario.transit is None else scenario.transit.max_steps
+        max_step = max(mission.search_scenario.public.k_max, transit or 0)
+        flown = tw is not None and mission.offline is not None
+        self.station_protocol = station_for(scenario, max_step, transit=flown, pareto=mission.pareto)
+        proto = self.station_protocol
+        self.station: GroundStation[Any] | None = None if proto is None else proto.repeater
+        self.transit_station: TransitStation | None = None if proto is None else proto.planner
         self._routes: dict[str, str] = {}
         for i in range(mission.n):
             for topic in (protocol.observation_topic(i), protocol.radio_in_topic(i)):
@@ -191,9 +178,6 @@ class LocalTeam:
         if isinstance(payload, Relayed) and topic == protocol.GROUND_RADIO_IN_TOPIC:
             return (payload.phase, payload.step)
         return None
-
-    def watch(self, send: Send) -> None:
-        """Display topics (curves, plans) have no reader here; the tap heard them as sent."""
 
     def handle(self, world: WorldProtocol[Payload], node: str, topic: str, payload: Any, now: float) -> Effects:
         """Hand one message to the node that reads it; what it sends back (heard by the tap)."""

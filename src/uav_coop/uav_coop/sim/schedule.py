@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from uav_coop.sim.nodes.effects import Effects, Send
+from uav_coop.sim.nodes.effects import Effects
 from uav_coop.sim.nodes.world import Wait, WorldEffects, WorldProtocol
 
 
@@ -58,22 +58,16 @@ class Chaos:
         if not 0 <= self.max_delay_s < math.inf:
             raise ValueError(f"max_delay_s must be finite and >= 0, got {self.max_delay_s}")
 
-    def describe(self) -> str:
-        """The schedule as Python that rebuilds it (how a failing schedule is replayed)."""
-        return repr(self)
-
 
 class Team(Protocol):
     """The nodes other than the world, as the scheduler reaches them."""
 
     def node_of(self, topic: str) -> str | None:
-        """Which node reads ``topic`` (``world``, ``uavN``, ``ground``); ``None``: only a viewer."""
+        """Which node reads ``topic`` (``world``, ``uavN``, ``ground``); ``None``: only a viewer
+        (nothing here carries it)."""
 
     def handle(self, world: WorldProtocol[Any], node: str, topic: str, payload: Any, now: float) -> Effects:
         """Hand ``payload`` (sent on ``topic``) to ``node``; what it sends back."""
-
-    def watch(self, send: Send) -> None:
-        """A message on a topic only a viewer reads."""
 
     def step_of(self, topic: str, payload: Any) -> tuple[str, int] | None:
         """The ``(phase, step)`` a message to a node belongs to, if it starts one (for outages)."""
@@ -111,8 +105,7 @@ class Scheduler:
     def post(self, effects: Effects) -> None:
         for send in effects.sends:
             node = self.team.node_of(send.topic)
-            if node is None:
-                self.team.watch(send)
+            if node is None:  # a display topic (curves, plans): no node here reads it
                 continue
             delay = self.rng.uniform(0.0, self.chaos.max_delay_s) if self.chaos.max_delay_s else 0.0
             # One topic keeps its order (a reliable writer to its reader); topics do not.

@@ -149,16 +149,18 @@ class StationProtocol:
         )
 
 
-def station_for(scenario: Scenario, max_step: int) -> StationProtocol | None:
+def station_for(
+    scenario: Scenario, max_step: int, transit: bool | None = None, pareto: ParetoConfig | None = None
+) -> StationProtocol | None:
     """The station of ``scenario`` (``None``: it has no ``ground:``): its repeater, and its
-    transit replanner when the scenario has a ``transit:`` too."""
+    transit replanner (with ``pareto``) when the transit is flown (``transit``; default:
+    whenever the scenario has a ``transit:``)."""
     ground = scenario.ground
     if ground is None:
         return None
+    ingress = scenario.transit is not None if transit is None else transit
     n = len(scenario.public.vehicles)
     station_id = protocol.ground_id(n)
     repeater: GroundStation[Any] = GroundStation(station_id, ground.cell, n, ground.repeat)
-    planner = None if scenario.transit is None else TransitStation(scenario, ParetoConfig())
-    return StationProtocol(
-        station_id, ground.cell, repeater, planner, ingress=scenario.transit is not None, max_step=max_step
-    )
+    planner = TransitStation(scenario, pareto or ParetoConfig()) if ingress else None
+    return StationProtocol(station_id, ground.cell, repeater, planner, ingress=ingress, max_step=max_step)
