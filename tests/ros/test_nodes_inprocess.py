@@ -53,6 +53,11 @@ def fly(
         parameter_overrides=[
             Parameter("scenario", value=scenario_ref),
             Parameter("startup_timeout_s", value=30.0),
+            # An answer later than its deadline is left out, and the mission is another
+            # one: on a loaded machine (CI starved every node of one of these past a 3 s
+            # lease) the production 2 s would break parity. No test here waits on a live
+            # UAV that stays silent, so a long deadline costs nothing.
+            Parameter("step_deadline_s", value=60.0),
             *world_params,
         ],
     )
@@ -416,7 +421,7 @@ def test_a_uav_missing_from_the_ingress_is_lost_stays_put_and_does_not_search(ro
     doc = scenario_to_dict(load_scenario("ingress"))
     doc["k_max"] = 40
     ref = write(tmp_path, parse_scenario(doc, "short.yaml"))
-    world_params = [Parameter("startup_timeout_s", value=3.0), Parameter("step_deadline_s", value=0.5)]
+    world_params = [Parameter("startup_timeout_s", value=3.0)]
     result, _ = fly(ros_context, ref, 3, world_params=world_params, deadline_s=180.0, ground=True)
     transit = result.to_dict()["transit"]
     assert transit["arrived"] == [True, True, True, False] and transit["steps"] < doc["transit"]["max_steps"]

@@ -25,6 +25,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 
 from uav_coop import protocol
 from uav_coop.protocol import QosSpec
+from uav_coop.sim.nodes.liveness import WorldLiveness
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -259,11 +260,12 @@ def wait_until_heard(node: Node, timeout_s: float = ACK_WAIT_S) -> bool:
 
 
 class PeerWatch:
-    """Notices when the world is gone: its heartbeat writer (``protocol.WORLD_ALIVE_TOPIC``,
-    with a liveliness lease) is no longer alive, or, for a world on another middleware
-    without liveliness, no node publishes that topic for ``grace_s`` wall seconds. Either calls
-    ``on_gone`` once. Liveliness catches a ``kill -9`` within the lease; a clean exit removes
-    the writer at once. A node started before its world simply waits for it.
+    """Notices when the world is gone and calls ``on_gone`` once: its heartbeat writer
+    (``protocol.WORLD_ALIVE_TOPIC``, with a liveliness lease) no longer alive, or no node
+    writing that topic (a clean exit, or a world on a middleware without liveliness), for
+    ``grace_s`` wall seconds on end (:class:`~uav_coop.sim.nodes.liveness.WorldLiveness`
+    decides). Liveliness catches a ``kill -9`` within the lease and the grace; a node started
+    before its world simply waits for it.
 
     The watch's subscription takes no data (the world publishes one status there, at
     start-up); it asks the world's lease, so a writer offering a longer one (or none) does
@@ -271,16 +273,15 @@ class PeerWatch:
 
     #: Wall seconds between two looks at the graph.
     CHECK_PERIOD_S = 0.5
-    #: The default ``grace_s``: how long a seen world may have no writer on the topic.
+    #: The default ``grace_s``: how long a seen world may look dead before it is gone.
     GRACE_S = 3.0
 
     def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = GRACE_S) -> None:
         from rclpy.clock import Clock, ClockType
 
-        self.node, self.on_gone, self.grace_s = node, on_gone, grace_s
+        self.node, self.on_gone = node, on_gone
         self.topic = protocol.WORLD_ALIVE_TOPIC
-        self.seen = False
-        self.silent_since: float | None = None
+        self.liveness = WorldLiveness(grace_s)
         self.fired = False
         self._clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.subscription = node.create_subscription(
@@ -292,30 +293,19 @@ class PeerWatch:
         )
         self.timer = node.create_timer(self.CHECK_PERIOD_S, self.check, clock=self._clock)
 
-    def _on_liveliness(self, event: Any) -> None:
-        if event.alive_count > 0:
-            self.seen = True
-        elif self.seen:
-            self._fire()
+    def _now(self) -> float:
+        return self._clock.now().nanoseconds * 1e-9
 
-    def _fire(self) -> None:
-        if not self.fired:
-            self.fired = True
-            self.on_gone()
+    def _on_liveliness(self, event: Any) -> None:
+        self._decide(self.liveness.liveliness(self._now(), event.alive_count))
 
     def check(self) -> None:
-        if self.fired:
-            return
-        now = self._clock.now().nanoseconds * 1e-9
-        if self.node.count_publishers(self.topic) > 0:
-            self.seen, self.silent_since = True, None
-            return
-        if not self.seen:
-            return
-        if self.silent_since is None:
-            self.silent_since = now
-        elif now - self.silent_since >= self.grace_s:
-            self._fire()
+        self._decide(self.liveness.graph(self._now(), self.node.count_publishers(self.topic)))
+
+    def _decide(self, gone: bool) -> None:
+        if gone and not self.fired:
+            self.fired = True
+            self.on_gone()
 
 
 #: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
@@ -347,7 +337,7 @@ class TwinWatch:
 WORLD_GRACE = Param(
     "world_grace_s",
     PeerWatch.GRACE_S,
-    "wall seconds a world once seen may have no /world/alive writer before this node leaves",
+    "wall seconds a world once seen may look dead (no live /world/alive writer) before this node leaves",
     0.1,
     3600.0,
 )
