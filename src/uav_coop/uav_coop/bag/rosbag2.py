@@ -14,7 +14,10 @@ the same definitions.
 
 from __future__ import annotations
 
+import errno
 import os
+import stat
+import struct
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +26,7 @@ from typing import Any
 import yaml
 
 from uav_coop import safe_yaml
-from uav_coop.bag.msgdefs import MsgDefError, complete_definition, normalize_type, type_hash
+from uav_coop.bag.msgdefs import complete_definition, normalize_type, type_hash
 from uav_coop.outputs import FILE_MODE, OutputError, write_text
 
 __all__ = [
@@ -297,15 +300,56 @@ class BagWriter:
 
 
 # --- reading ---------------------------------------------------------------------------------------
+#: What a reader takes from a bag nobody vouches for: a metadata.yaml within the YAML limits
+#: of uav_coop.safe_yaml, MCAP records (a chunk as stored) and chunks (decompressed) of at
+#: most these many bytes.
+MAX_METADATA_BYTES = safe_yaml.YamlLimits().max_bytes
+MAX_RECORD_BYTES = 256 * 2**20
+MAX_CHUNK_BYTES = 256 * 2**20
+#: Chunk compressions read here: zstd decompresses to at most the size its chunk declares
+#: (checked first); lz4 gives no such bound, so a small lz4 chunk could fill the memory.
+READ_COMPRESSIONS = ("", "zstd")
+
+
+def _open_in_bag(bag: Path, name: str) -> Any:
+    """``bag/name`` opened for reading, if it is a regular file inside the bag folder: never a
+    path out of it (absolute, ``..``, a link anywhere on the way), never a FIFO or a device
+    (opened without blocking, then checked)."""
+    rel = Path(name)
+    if not name or rel.is_absolute() or ".." in rel.parts:
+        raise BagError(f"{bag / METADATA}: file path {name!r} is not a file inside the bag folder")
+    path = bag / rel
+    try:
+        inside = path.parent.resolve().is_relative_to(bag.resolve())
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOFOLLOW) if inside else -1
+    except OSError as exc:
+        why = "a link" if exc.errno == errno.ELOOP else (exc.strerror or str(exc))
+        raise BagError(f"{path}: cannot read it ({why})") from None
+    if fd < 0:
+        raise BagError(f"{bag / METADATA}: file path {name!r} leads out of the bag folder")
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise BagError(f"{path}: not a regular file")
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "rb")
+
+
 def _metadata(path: Path) -> dict[str, Any]:
-    meta = path / METADATA
     if not path.is_dir():
         raise BagError(f"{path}: not a bag folder (a rosbag2 bag is a folder holding {METADATA})")
-    if not meta.is_file():
+    meta = path / METADATA
+    if not os.path.lexists(meta):
         raise BagError(f"{path}: no {METADATA} (not a rosbag2 bag, or its recording never finished)")
+    with _open_in_bag(path, METADATA) as fh:
+        try:
+            raw = fh.read(MAX_METADATA_BYTES + 1)
+        except OSError as exc:
+            raise BagError(f"{meta}: cannot read it ({exc.strerror or exc})") from None
+    if len(raw) > MAX_METADATA_BYTES:
+        raise BagError(f"{meta}: more than {MAX_METADATA_BYTES} bytes: not a bag's metadata")
     try:
-        data = safe_yaml.load(meta.read_bytes())
-    except (OSError, ValueError, yaml.YAMLError) as exc:
+        data = safe_yaml.load(raw)
+    except (ValueError, yaml.YAMLError) as exc:
         raise BagError(f"{meta}: not readable YAML ({str(exc).splitlines()[0]})") from None
     info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
     if not isinstance(info, dict):
@@ -348,21 +392,70 @@ def read_info(path: str | Path) -> BagInfo:
         raise BagError(f"{bag / METADATA}: malformed ({type(exc).__name__}: {exc})") from None
 
 
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_OP_FOOTER, _OP_CHUNK = 0x02, 0x06
+
+
+def _chunk_offsets(file: Path, fh: Any) -> set[int]:
+    """Where an MCAP file's chunks start, each checked before any is decompressed: a small
+    chunk that declares gigabytes (a decompression bomb) or another compression is refused.
+    Walked on the records' own framing (opcode, length), so that a chunk cannot hide inside
+    another record: the summary's chunk index must point at one of these."""
+    size = os.fstat(fh.fileno()).st_size
+    if fh.read(8) != _MCAP_MAGIC:
+        raise BagError(f"{file}: not an MCAP file (no MCAP magic)")
+    offsets: set[int] = set()
+    at = 8
+    while at + 9 <= size:
+        fh.seek(at)
+        opcode, length = struct.unpack("<BQ", fh.read(9))
+        if length > size - at - 9:
+            raise BagError(f"{file}: not a readable MCAP file (a record at byte {at} runs past its end: truncated?)")
+        if opcode == _OP_CHUNK:
+            head = fh.read(min(length, 28 + 4 + 64))
+            if len(head) < 32:
+                raise BagError(f"{file}: a chunk at byte {at} too short for its header")
+            uncompressed, name_len = struct.unpack_from("<Q4xI", head, 16)
+            compression = head[32 : 32 + name_len].decode("ascii", "replace")
+            if compression not in READ_COMPRESSIONS:
+                raise BagError(f"{file}: a chunk compressed with {compression!r}; read here: zstd or none")
+            if uncompressed > MAX_CHUNK_BYTES:
+                raise BagError(f"{file}: a chunk of {uncompressed} bytes uncompressed (at most {MAX_CHUNK_BYTES})")
+            offsets.add(at)
+        if opcode == _OP_FOOTER:
+            break
+        at += 9 + length
+    fh.seek(0)
+    return offsets
+
+
+def _check_index(file: Path, reader: Any, chunks: set[int]) -> None:
+    summary = reader.get_summary()
+    for index in [] if summary is None else summary.chunk_indexes:
+        if index.chunk_start_offset not in chunks:
+            raise BagError(f"{file}: the chunk index points at byte {index.chunk_start_offset}, where no chunk starts")
+
+
 def read_messages(path: str | Path, topics: Sequence[str] | None = None, decode: bool = True) -> Iterator[BagMessage]:
     """A bag's messages in log-time order (ties in the order written), decoded from the
-    bag's own definitions unless ``decode=False``."""
-    from mcap.exceptions import McapError
+    bag's own definitions unless ``decode=False``. A damaged bag (truncated, corrupted, a
+    schema that names itself, a decompression bomb, a file path out of the folder, a FIFO)
+    is a :class:`BagError` naming the file, never another exception, a hang or a read
+    outside the bag folder."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
     info = read_info(path)
+    bag = Path(path)
     decoders: dict[int, Any] = {}
     factory = DecoderFactory()
     for name in info.files:
-        file = Path(path) / name
-        try:
-            with file.open("rb") as fh:
+        file = bag / name
+        with _open_in_bag(bag, name) as fh:
+            try:
+                chunks = _chunk_offsets(file, fh)
                 reader = make_reader(fh)
+                _check_index(file, reader, chunks)
                 for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
                     if schema is None:
                         raise BagError(f"{file}: channel {channel.topic} has no schema")
@@ -376,7 +469,9 @@ def read_messages(path: str | Path, topics: Sequence[str] | None = None, decode:
                             decoders[schema.id] = decoder
                         decoded = decoder(message.data)
                     yield BagMessage(channel.topic, schema.name, message.log_time, message.data, decoded)
-        except OSError as exc:
-            raise BagError(f"{file}: cannot read it ({exc.strerror or exc})") from None
-        except (McapError, MsgDefError, ValueError, EOFError) as exc:
-            raise BagError(f"{file}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+            except BagError:
+                raise
+            except OSError as exc:
+                raise BagError(f"{file}: cannot read it ({exc.strerror or exc})") from None
+            except Exception as exc:  # the MCAP and CDR libraries on bytes nobody vouches for
+                raise BagError(f"{file}: not a readable MCAP file ({type(exc).__name__}: {exc})") from None
