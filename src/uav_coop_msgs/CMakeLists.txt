@@ -20,6 +20,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TransitReport.msg"
   "msg/ParetoFront.msg"
   "msg/PlanPacket.msg"
+  "msg/Heartbeat.msg"
   DEPENDENCIES std_msgs nav_msgs
 )
 

@@ -188,7 +188,7 @@ def test_the_recording_holds_every_topic_with_a_message_per_step(default_bag):
         assert counts[f"/uav{uav}/command"] == result.steps
         assert counts[f"/uav{uav}/belief"] == len(range(0, result.steps, 10))
     assert counts["/clock"] == counts["/mission_status"] == counts["/world/markers"] == steps
-    assert counts["/world/alive"] == 1 and counts["/diagnostics"] == 1
+    assert "/world/alive" not in counts and counts["/diagnostics"] == 1  # the heartbeat is no record
     for t in info.topics:
         assert t.type == topic_spec(t.name.lstrip("/"))[0]
     times = [m.log_time_ns for m in read_messages(bag, topics=["/clock"])]

@@ -13,18 +13,20 @@ from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
 from rclpy.parameter import Parameter
 from test_nodes_inprocess import fly
 
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
-from uav_coop.scenario import load_scenario
+from uav_coop.scenario import load_scenario, scenario_to_dict
 from uav_coop.sim.radio import TeamReport
 from uav_coop.sim.results import comparable
 from uav_coop.sim.runner import run_ingress, run_mission
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
+    Heartbeat,
     MissionStatus,
     Observation,
     RadioDelivery,
@@ -51,10 +53,12 @@ def key_file():
 
 
 class Attacker:
-    """A node without the key that answers every MissionStatus with forgeries for that step."""
+    """A node without the key that answers every MissionStatus with forgeries for that step.
+    It is named like UAV 1 (anyone can take any name), and it writes the world's heartbeat
+    topic too, numbered beyond anything the world will send."""
 
     def __init__(self, ctx, n: int, ground: bool) -> None:
-        self.node = rclpy.create_node("attacker", context=ctx)
+        self.node = rclpy.create_node("uav1", context=ctx)
         self.n = n
         lock = qos_profile(protocol.LOCKSTEP)
         latched = qos_profile(protocol.LATCHED)
@@ -71,6 +75,7 @@ class Attacker:
         self.ground_in = p(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lock)
         self.status = p(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
         self.plan = p(ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, latched)
+        self.heartbeat = p(Heartbeat, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
         self.node.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched)
         self.sent = 0
         self._last = -1
@@ -102,7 +107,8 @@ class Attacker:
         self.ground_out.publish(GroundReport(sender=self.n, step=k + 1, seq=k + 1, cell_x=500, cell_y=1))
         self.ground_in.publish(RadioDelivery(step=k, receiver=self.n, phase=msg.phase))
         self.status.publish(MissionStatus(step=k, state=MissionStatus.STATE_DONE))
-        self.sent += 9 * self.n + 3
+        self.heartbeat.publish(Heartbeat(started_ns=2**63, sequence=k))
+        self.sent += 9 * self.n + 4
 
 
 @pytest.mark.slow
@@ -137,3 +143,105 @@ def test_forged_messages_on_every_topic_change_nothing(ros_context, key_file, sc
         assert honest["messages"].pop(key) == 0
     assert attacked == honest  # the rest of the file, whole
     assert all(finished)
+
+
+def test_a_foreign_or_replayed_heartbeat_keeps_no_node_flying(ros_context, key_file):
+    """The world goes; a node named like it goes on writing its heartbeat topic: unsigned
+    heartbeats numbered ever higher, and the world's own, captured and replayed. The UAV and
+    the station leave all the same, within their grace (set short, as a user would), and
+    count the forgeries as refused."""
+    from rclpy.executors import SingleThreadedExecutor
+    from waiting import spin_until
+
+    from ground_planner.ground_node import GroundNode
+    from uav_agent.agent_node import AgentNode
+    from world_sim.world_node import WorldNode
+
+    keyed = [Parameter("scenario", value="relay"), Parameter("key_file", value=key_file)]
+    watch = [*keyed, Parameter("world_grace_s", value=0.5)]
+    world = WorldNode(context=ros_context, parameter_overrides=keyed)
+    uav = AgentNode(node_name="uav0", context=ros_context, parameter_overrides=[*watch, Parameter("uav_id", value=0)])
+    ground = GroundNode(context=ros_context, parameter_overrides=watch)
+    spoofer = rclpy.create_node("world_sim", context=ros_context)
+    qos = qos_profile(protocol.WORLD_ALIVE)
+    captured: list[Heartbeat] = []
+    spoofer.create_subscription(Heartbeat, protocol.WORLD_ALIVE_TOPIC, captured.append, qos)
+    forge = spoofer.create_publisher(Heartbeat, protocol.WORLD_ALIVE_TOPIC, qos)
+    sent, replays = [0], []  # the world's own heartbeats, once it is gone
+
+    def spoof() -> None:
+        if not replays:
+            return
+        sent[0] += 1  # one a tick: the topic keeps only the newest sample (depth 1)
+        if sent[0] % 2:
+            forge.publish(Heartbeat(started_ns=2**63, sequence=sent[0]))  # no tag
+        else:
+            forge.publish(replays[sent[0] % len(replays)])  # the world's own, again
+
+    spoofer.create_timer(0.05, spoof)
+    executor = SingleThreadedExecutor(context=ros_context)
+    watchers = (uav, ground)
+    for node in (world, *watchers, spoofer):
+        executor.add_node(node)
+    try:
+        heard = lambda: all(w.world_watch.liveness.newest for w in watchers) and len(captured) >= 2  # noqa: E731
+        spin_until(executor, heard, 60, "the UAV and the station to hear their world, and the spoofer too")
+        executor.remove_node(world)
+        world.destroy_node()
+        replays.extend(captured)  # not what the spoofer hears from then on: its own
+        spin_until(executor, lambda: all(w.finished for w in watchers), 60, "the UAV and the station to leave")
+        for w in watchers:
+            assert w.world_watch.fired
+            assert w.refusals.counts[(protocol.WORLD_ALIVE_TOPIC, "auth_tag")] > 0
+            assert w.world_watch.liveness.stale > 0
+        assert sent[0] > 0
+    finally:
+        for node in (*watchers, spoofer):
+            executor.remove_node(node)
+            node.destroy_node()
+
+
+def test_a_second_node_with_the_key_for_a_flying_uav_leaves_and_the_first_stays(ros_context, key_file, tmp_path):
+    """Two nodes holding the key for UAV 1: the newcomer hears UAV 1's authentic commands for
+    steps it has not reached and leaves; UAV 1 flies on, and nobody is lost. The newcomer's
+    twin grace is a minute (the parameter a user sets), so that a loaded machine cannot make
+    it hear its twin too late; the others' is 0: they are past it from the start."""
+    from rclpy.executors import SingleThreadedExecutor
+    from waiting import spin_until
+
+    from uav_agent.agent_node import AgentNode
+    from world_sim.world_node import WorldNode
+
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["k_max"] = 80  # paced, long enough for the second UAV 1 to come and go
+    ref = tmp_path / "paced.yaml"
+    ref.write_text(yaml.safe_dump(doc))
+    keyed = [Parameter("scenario", value=str(ref)), Parameter("key_file", value=key_file)]
+    paced = [Parameter("pace_s", value=0.1), Parameter("step_deadline_s", value=60.0)]
+    world = WorldNode(context=ros_context, parameter_overrides=[*keyed, *paced])
+
+    def uav(i: int, grace: float) -> AgentNode:
+        params = [*keyed, Parameter("uav_id", value=i), Parameter("twin_grace_s", value=grace)]
+        return AgentNode(node_name=f"uav{i}", context=ros_context, parameter_overrides=params)
+
+    team = [uav(i, 0.0) for i in range(4)]
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (world, *team):
+        executor.add_node(node)
+    twin = None
+    try:
+        spin_until(executor, lambda: world.mission.step >= 3, 60, "the team to fly three steps")
+        twin = uav(1, 60.0)
+        executor.add_node(twin)
+        spin_until(executor, lambda: twin.finished, 30, "the second UAV 1 to leave")
+        assert twin.twins.proven and not world.done
+        assert not any(a.finished for a in team)  # the first UAV 1 stays, and the rest
+        executor.remove_node(twin)
+        twin.destroy_node()
+        twin = None
+        spin_until(executor, lambda: world.done, 120, "the mission's end")
+        assert world.result is not None and world.result.messages["lost_uavs"] == []
+    finally:
+        for node in (world, *team, *([twin] if twin is not None else [])):
+            executor.remove_node(node)
+            node.destroy_node()

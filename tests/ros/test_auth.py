@@ -1,5 +1,6 @@
 """Message tags (uav_coop_ros.auth): a signed message verifies after the wire's round trip,
-and any changed field, another link's key or another mission's secret fails it; the
+and any changed field, another link's key, another team's (one key file shared) or another
+mission's secret fails it; the
 world's once-per-relay encoding of nested reports gives the same tags; key files are
 refused unless only their owner can read them."""
 
@@ -46,6 +47,7 @@ def samples():
         "TransitReport": transit,
         "RadioDelivery": world_conv.radio_delivery_to_msg(7, 1, radios, stamp),
         "MissionStatus": MissionStatus(step=7, scenario="default", live_uavs=[0, 1, 2, 3]),
+        "Heartbeat": world_conv.heartbeat_to_msg(1_700_000_000_000_000_000, 12, stamp),
     }
 
 
@@ -58,6 +60,8 @@ def test_a_signed_message_verifies_after_the_wire_and_only_under_its_own_key(nam
     assert keys.verify(back, uav_role(1))
     assert not keys.verify(back, uav_role(2))  # another link's key
     assert not Keyring(bytes(32)).verify(back, uav_role(1))  # another mission's secret
+    assert not Keyring(SECRET, "/blue").verify(back, uav_role(1))  # another team, one key file
+    assert list(Keyring(SECRET, "/blue").sign(copy.deepcopy(back), uav_role(1)).auth_tag) != list(back.auth_tag)
     unsigned = copy.deepcopy(back)
     unsigned.auth_tag = [0] * 16
     assert not keys.verify(unsigned, uav_role(1))

@@ -9,6 +9,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from ground_planner import conversions as ground_conv
 from uav_agent import conversions as agent_conv
 from uav_coop import protocol
+from uav_coop.protocol import QosSpec
 from uav_coop.scenario import load_scenario
 from uav_coop.search.maps import SearchBelief
 from uav_coop.search.planners import VehicleState, plan_toward
@@ -129,9 +130,11 @@ def test_qos_profiles_follow_the_protocol():
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1
     assert qos_profile(protocol.CLOCK).reliability == ReliabilityPolicy.BEST_EFFORT
     assert latched.liveliness == LivelinessPolicy.SYSTEM_DEFAULT
-    status = qos_profile(protocol.WORLD_ALIVE)
-    assert status.liveliness == LivelinessPolicy.AUTOMATIC and status.depth == 1
-    assert status.liveliness_lease_duration.nanoseconds == round(protocol.WORLD_ALIVE.liveliness_lease_s * 1e9)
+    heartbeat = qos_profile(protocol.WORLD_ALIVE)  # no lease: the world's signed heartbeats tell
+    assert heartbeat.durability == DurabilityPolicy.VOLATILE and heartbeat.liveliness == LivelinessPolicy.SYSTEM_DEFAULT
+    leased = qos_profile(QosSpec(reliable=True, transient_local=False, depth=1, liveliness_lease_s=3.0))
+    assert leased.liveliness == LivelinessPolicy.AUTOMATIC  # a foreign bag's lease, replayed
+    assert leased.liveliness_lease_duration.nanoseconds == 3_000_000_000
 
 
 def test_radio_delivery_keeps_the_radioed_messages_in_sender_order():

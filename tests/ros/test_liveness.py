@@ -59,10 +59,10 @@ def test_uavs_and_the_station_leave_when_their_world_goes(tmp_path, domain, stop
         assert watch.last.state == MissionStatus.STATE_RUNNING, "the mission ended before the world was stopped"
         os.killpg(world.pid, stop)
         world.wait(timeout=30)
-        # A killed world tells nobody: its status writer's liveliness lease runs out, well
-        # before DDS's 20 s participant lease would.
-        lease = protocol.WORLD_ALIVE.liveliness_lease_s
-        wait_for(lambda: all(p.poll() is not None for p in nodes), 5 * lease, "every node to leave after its world")
+        # A killed world tells nobody: its heartbeats stop, and each node leaves once they
+        # have been overdue for its grace (well before DDS's 20 s participant lease).
+        silence = protocol.HEARTBEAT_OVERDUE_S + PeerWatch.GRACE_S + 2 * PeerWatch.CHECK_PERIOD_S
+        wait_for(lambda: all(p.poll() is not None for p in nodes), 3 * silence, "every node to leave after its world")
         assert [p.returncode for p in nodes] == [0] * len(nodes)
         for name in [*(f"uav{i}" for i in range(4)), "ground"]:
             assert "the world is gone" in (tmp_path / f"{name}.log").read_text(), name
@@ -151,26 +151,3 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
     # left (its own clean-up ran `fastdds shm clean` and uav_coop_ros.shm).
     domain = int(re.search(r"run_mission.sh: domain (\d+)", stderr).group(1))
     assert domain_port_files(domain) == []
-
-
-def test_a_second_node_for_one_uav_id_is_refused_with_a_clear_line(tmp_path, domain):
-    """The newcomer, within its twin grace, leaves; the node already running stays. The
-    graces are set as a user would (parameter twin_grace_s): the first node's to 0, so that
-    it is past its grace without waiting out the default five seconds; the newcomer's to a
-    minute, so that a machine loaded by other tests cannot make it meet its twin too late."""
-    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
-    first = start("start_uav.sh", "1", "--", "-p", "twin_grace_s:=0.0", env=env, log=tmp_path / "first.log")
-    try:
-        wait_for(lambda: uav_log_ready(tmp_path / "first.log") or first.poll() is not None, 60, "the first UAV")
-        second = subprocess.run(
-            ["bash", str(WS / "start_uav.sh"), "1", "--", "-p", "twin_grace_s:=60.0"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert "another node already runs UAV 1 on this domain" in second.stderr
-        assert first.poll() is None  # the first one stays
-    finally:
-        os.killpg(first.pid, signal.SIGTERM)
-        first.wait(timeout=30)

@@ -75,11 +75,11 @@ class GroundNode(Node):
         n = len(scenario.public.vehicles)
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
-        self.keys = Keyring.from_parameter(v["key_file"])
+        self.keys = Keyring.from_parameter(v["key_file"], self.get_namespace())
         self.chaos = CallbackChaos(self)
         self.finished = False
         # Started by hand or not, the station leaves when its world does.
-        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone, v["world_grace_s"])
+        self.world_watch = PeerWatch(self, self.keys, self.refusals, self._world_gone, v["world_grace_s"])
         latched = qos_profile(protocol.LATCHED)
         self.create_subscription(MissionStatus, protocol.MISSION_STATUS_TOPIC, self._on_status, latched_reader())
         self.proto = station_for(scenario, self.bounds.max_step)
@@ -176,7 +176,7 @@ class GroundNode(Node):
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning("the world is gone (no live world writes /world/alive): leaving")
+            self.get_logger().warning("the world is gone (no fresh heartbeat of it on world/alive): leaving")
             self.finished = True
 
     def _on_status(self, msg: MissionStatus) -> None:

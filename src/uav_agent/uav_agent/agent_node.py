@@ -25,7 +25,6 @@ from uav_coop.sim.nodes.uav import SearchCommand, TransitCommand
 from uav_coop.sim.radio import TeamReport, TransitReport
 from uav_coop_msgs.msg import (
     Command,
-    MissionStatus,
     Observation,
     RadioDelivery,
     ReferencePlan,
@@ -68,7 +67,7 @@ class AgentNode(Node):
         self.uav_id, self.scenario = uav_id, scenario
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
-        self.keys = Keyring.from_parameter(values["key_file"])
+        self.keys = Keyring.from_parameter(values["key_file"], self.get_namespace())
         self.role = uav_role(uav_id)
         self.last_stamp = sim_time(0, self.step_period)
         self.cpu_at_step0: float | None = None
@@ -81,6 +80,8 @@ class AgentNode(Node):
         self.plan_pub = pub(Path, protocol.plan_topic(uav_id), latched)
         self.teammates_pub = pub(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
         self.teammate_markers_pub = pub(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
+        # Two nodes with the key for one UAV would both answer: a newcomer hearing the other leaves.
+        self.twins = TwinWatch(self, self.proto.command_topic, Command, values["twin_grace_s"], self._ours, self._twin)
         if scenario.transit is None:
             self._create_endpoints()
         else:
@@ -92,12 +93,8 @@ class AgentNode(Node):
                 ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, self._on_reference_plan, latched_reader()
             )
         self.finished = False
-        # A UAV started by hand must not outlive its world: the world's status writer no longer
-        # alive (stopped, killed, or gone with its host) ends it.
-        self.world_watch = PeerWatch(self, MissionStatus, self._world_gone, values["world_grace_s"])
-        # Two nodes claiming one UAV id would both answer for it: the newcomer, meeting another
-        # node of its name publishing its commands within its first seconds, leaves and says why.
-        self.twins = TwinWatch(self, protocol.command_topic(uav_id), values["twin_grace_s"], self._twin)
+        # A UAV started by hand must not outlive its world: no fresh heartbeat of it ends it.
+        self.world_watch = PeerWatch(self, self.keys, self.refusals, self._world_gone, values["world_grace_s"])
         self.get_logger().info(
             f"UAV {uav_id} ready: scenario {scenario.name}, planner {setup.planner}, teammates {setup.teammates.policy}"
         )
@@ -109,7 +106,7 @@ class AgentNode(Node):
         if self.scenario.transit is not None:
             self.transit_pub = lockstep_publisher(self, TransitReportMsg, protocol.transit_out_topic(uav_id))
             writers.append(self.transit_pub)
-        self.command_pub = lockstep_publisher(self, Command, protocol.command_topic(uav_id))
+        self.command_pub = self.twins.own(lockstep_publisher(self, Command, protocol.command_topic(uav_id)))
         writers.append(self.command_pub)
 
         def subscribe() -> None:
@@ -216,20 +213,21 @@ class AgentNode(Node):
         self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, command.step, stamp))
 
     # --- its peers -----------------------------------------------------------------------------
-    def _twin(self, topic: str, young: bool) -> None:
+    def _ours(self, msg: Command) -> bool:
+        return self.keys.verify(msg, self.role) and msg.uav_id == self.uav_id
+
+    def _twin(self, topic: str, proven: bool) -> None:
         if self.finished:
             return
-        if young and self.proto.current_step < 0:
-            self.get_logger().error(
-                f"another node already runs UAV {self.uav_id} on this domain (two publishers on {topic}): leaving"
-            )
+        if proven:
+            self.get_logger().error(f"another node with the mission key flies UAV {self.uav_id} ({topic}): leaving")
             self._finish()
         else:
-            self.get_logger().warning(f"another node claims UAV {self.uav_id} ({topic}); its messages are not mine")
+            self.get_logger().warning(f"another node is named like this one ({topic}); its messages are not mine")
 
     def _world_gone(self) -> None:
         if not self.finished:
-            self.get_logger().warning("the world is gone (no live world writes /world/alive): leaving")
+            self.get_logger().warning("the world is gone (no fresh heartbeat of it on world/alive): leaving")
             self._finish()
 
     def _finish(self) -> None:

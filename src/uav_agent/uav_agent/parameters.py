@@ -22,8 +22,8 @@ from uav_coop.sim.transit.planning import transit_foraging, transit_smoothing
 from uav_coop_ros.chaos import CHAOS_PARAMETERS
 from uav_coop_ros.node_tools import WORLD_GRACE, Param
 
-#: A UAV node younger than this (wall seconds) that meets another node of its id leaves
-#: (the default of parameter twin_grace_s).
+#: A UAV node younger than this (wall seconds) that hears another node with the mission key
+#: command its UAV leaves (the default of parameter twin_grace_s).
 TWIN_GRACE_S = 5.0
 
 
@@ -44,7 +44,7 @@ PARAMETERS = (
     Param(
         "twin_grace_s",
         TWIN_GRACE_S,
-        "wall seconds after its start in which this node leaves if another node runs its UAV id",
+        "wall seconds after its start in which this node leaves if another node with the key flies its UAV",
         0.0,
         3600.0,
     ),

@@ -56,14 +56,16 @@ LOCKSTEP = QosSpec(reliable=True, transient_local=False, depth=8)
 #: Stands in for a latched topic (ROS 1): the last value, kept for late joiners
 #: (mission status, ground-truth markers, a UAV's belief map and plan).
 LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
-#: The world's heartbeat (``WORLD_ALIVE_TOPIC``): latched, with a liveliness lease. Fast
-#: DDS asserts an AUTOMATIC writer alive from its own threads (a busy Python world still
-#: counts as alive), so a node watching it learns within one lease that its world was
-#: killed (``kill -9``, a lost host), not only after the 20 s participant lease. Nothing is
-#: published on it after start-up, so watching costs no step anything. A reader asking no
-#: lease (``ros2 topic echo``) still matches; a watcher asks the same lease, so a forger
-#: offering none cannot pass for a live world.
-WORLD_ALIVE = QosSpec(reliable=True, transient_local=True, depth=1, liveliness_lease_s=3.0)
+#: The world's heartbeat (``WORLD_ALIVE_TOPIC``), a signed ``Heartbeat`` every
+#: ``HEARTBEAT_PERIOD_S``: only the newest matters, and a late joiner needs no old one. Not
+#: a DDS liveliness lease: anyone on the domain can offer one, so it proves nothing
+#: (``uav_coop.sim.nodes.liveness``).
+WORLD_ALIVE = QosSpec(reliable=True, transient_local=False, depth=1)
+#: Wall seconds between two heartbeats of the world.
+HEARTBEAT_PERIOD_S = 0.5
+#: Wall seconds the newest heartbeat may be old before the world's grace begins: three
+#: periods, so one heartbeat late or lost is no news.
+HEARTBEAT_OVERDUE_S = 3 * HEARTBEAT_PERIOD_S
 #: Per-link statistics: every update matters to a recorder, none to a late joiner.
 STATS = QosSpec(reliable=True, transient_local=False, depth=100)
 #: The newest sample is what matters (a UAV's pose, the diagnostics), to a viewer that may
@@ -83,7 +85,7 @@ def sim_time(step: int, step_period_s: float) -> tuple[int, int]:
 #: a team's nodes read their own (the start scripts remap ``/clock`` to ``/NAME/clock``).
 CLOCK_TOPIC = "clock"
 MISSION_STATUS_TOPIC = "mission_status"
-#: One MissionStatus when the world is up; its writer's liveliness is the world's heartbeat.
+#: The world's heartbeat (``uav_coop_msgs/Heartbeat``), signed, every HEARTBEAT_PERIOD_S.
 WORLD_ALIVE_TOPIC = "world/alive"
 LINK_STATS_TOPIC = "link_stats"
 #: The mission's health (``diagnostic_msgs/DiagnosticArray``), about once a second:

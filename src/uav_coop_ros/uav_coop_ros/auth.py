@@ -6,13 +6,14 @@ mission therefore has a secret (``run_mission.sh`` makes one; ``start_*.sh --key
 passes it on), and every control message ends with ``auth_tag``: the first 16 bytes of an
 HMAC-SHA256 over the message's fields in a canonical encoding (not its CDR serialization,
 whose alignment padding is not deterministic), under the key of the link it travels. Keys
-are derived from the secret per role (``uav/N``, ``ground``, ``status``, ``plan``), so a tag
-binds the sender's role, the step and every field.
+are derived from the secret per team (the nodes' namespace) and role (``uav/N``, ``ground``,
+``status``, ``plan``: the link), so a tag binds the team, the link, the step and every field.
 
 What it protects against: messages from nodes without the mission's secret (another
 mission on the domain, a stray or hostile publisher), forged ids, altered fields, and
-replays from other missions; replays within the mission are refused by the step rules
-(steps only move forward). What it does not: eavesdropping (nothing is encrypted), flooding
+replays from other missions and other teams (one key file shared by two teams included);
+replays within the mission are refused by the step rules (steps only move forward) and, for
+the heartbeat, by its sequence. What it does not: eavesdropping (nothing is encrypted), flooding
 (refusals are counted and cost a verification each), and a node that holds the secret.
 """
 
@@ -159,11 +160,13 @@ def read_key_file(path: str | Path) -> bytes:
 
 
 class Keyring:
-    """The keys one node uses, derived from the mission secret; without a secret every tag is
-    zeros and every message passes (a mission run without a key)."""
+    """The keys one node uses, derived from the mission secret and its team (the node's
+    namespace, ``/`` or ``/NAME``); without a secret every tag is zeros and every message
+    passes (a mission run without a key). Two teams given one key file still have keys of
+    their own: a message of one team replayed on the other's topics is refused."""
 
-    def __init__(self, secret: bytes | None) -> None:
-        self.secret = secret
+    def __init__(self, secret: bytes | None, team: str = "/") -> None:
+        self.secret, self.team = secret, team
         self._keys: dict[str, bytes] = {}
         self._memo: Memo | None = None
 
@@ -178,8 +181,8 @@ class Keyring:
             self._memo = None
 
     @classmethod
-    def from_parameter(cls, key_file: str) -> Keyring:
-        return cls(read_key_file(key_file) if key_file else None)
+    def from_parameter(cls, key_file: str, team: str) -> Keyring:
+        return cls(read_key_file(key_file) if key_file else None, team)
 
     @property
     def enabled(self) -> bool:
@@ -189,7 +192,8 @@ class Keyring:
         if self.secret is None:
             return b""
         if role not in self._keys:
-            self._keys[role] = hmac.new(self.secret, b"uav_coop/" + role.encode(), hashlib.sha256).digest()
+            label = b"uav_coop\0" + self.team.encode() + b"\0" + role.encode()
+            self._keys[role] = hmac.new(self.secret, label, hashlib.sha256).digest()
         return self._keys[role]
 
     def _tag(self, msg: Any, role: str) -> bytes:

@@ -26,6 +26,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 from uav_coop import protocol
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.nodes.liveness import WorldLiveness
+from uav_coop_msgs.msg import Heartbeat
+from uav_coop_ros.auth import STATUS_ROLE, Keyring, canonical
+from uav_coop_ros.refusals import Refusals
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
 # so rclpy's default QoS-event handlers would only add waitables: rebuilding the wait set
@@ -260,84 +263,120 @@ def wait_until_heard(node: Node, timeout_s: float = ACK_WAIT_S) -> bool:
 
 
 class PeerWatch:
-    """Notices when the world is gone and calls ``on_gone`` once: its heartbeat writer
-    (``protocol.WORLD_ALIVE_TOPIC``, with a liveliness lease) no longer alive, or no node
-    writing that topic (a clean exit, or a world on a middleware without liveliness), for
-    ``grace_s`` wall seconds on end (:class:`~uav_coop.sim.nodes.liveness.WorldLiveness`
-    decides). Liveliness catches a ``kill -9`` within the lease and the grace; a node started
-    before its world simply waits for it.
+    """Notices when the world is gone and calls ``on_gone`` once: no authentic, fresh
+    heartbeat (``protocol.WORLD_ALIVE_TOPIC``) for ``protocol.HEARTBEAT_OVERDUE_S``, and
+    still none ``grace_s`` wall seconds later
+    (:class:`~uav_coop.sim.nodes.liveness.WorldLiveness` decides). A heartbeat without this
+    mission's tag is refused and counted; a replayed one is no news. A node started before
+    its world simply waits for it."""
 
-    The watch's subscription takes no data (the world publishes one status there, at
-    start-up); it asks the world's lease, so a writer offering a longer one (or none) does
-    not match it and cannot keep a dead world alive."""
-
-    #: Wall seconds between two looks at the graph.
+    #: Wall seconds between two looks.
     CHECK_PERIOD_S = 0.5
-    #: The default ``grace_s``: how long a seen world may look dead before it is gone.
+    #: The default ``grace_s``.
     GRACE_S = 3.0
 
-    def __init__(self, node: Node, msg_type: Any, on_gone: Callable[[], None], grace_s: float = GRACE_S) -> None:
+    def __init__(
+        self, node: Node, keys: Keyring, refusals: Refusals, on_gone: Callable[[], None], grace_s: float = GRACE_S
+    ) -> None:
         from rclpy.clock import Clock, ClockType
 
-        self.node, self.on_gone = node, on_gone
+        self.node, self.keys, self.refusals, self.on_gone = node, keys, refusals, on_gone
         self.topic = protocol.WORLD_ALIVE_TOPIC
-        self.liveness = WorldLiveness(grace_s)
+        self.liveness = WorldLiveness(grace_s, protocol.HEARTBEAT_OVERDUE_S)
         self.fired = False
         self._clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.subscription = node.create_subscription(
-            msg_type,
-            self.topic,
-            lambda _msg: None,
-            qos_profile(protocol.WORLD_ALIVE),
-            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness, use_default_callbacks=False),
+            Heartbeat, self.topic, self._on_heartbeat, qos_profile(protocol.WORLD_ALIVE)
         )
         self.timer = node.create_timer(self.CHECK_PERIOD_S, self.check, clock=self._clock)
 
     def _now(self) -> float:
         return self._clock.now().nanoseconds * 1e-9
 
-    def _on_liveliness(self, event: Any) -> None:
-        self._decide(self.liveness.liveliness(self._now(), event.alive_count))
+    def _on_heartbeat(self, msg: Heartbeat) -> None:
+        if not self.keys.verify(msg, STATUS_ROLE):
+            self.refusals.refuse(self.topic, "auth_tag: not this mission's world")
+            return
+        self.liveness.heartbeat(self._now(), msg.started_ns, msg.sequence)
 
     def check(self) -> None:
-        self._decide(self.liveness.graph(self._now(), self.node.count_publishers(self.topic)))
-
-    def _decide(self, gone: bool) -> None:
-        if gone and not self.fired:
+        if self.liveness.check(self._now()) and not self.fired:
             self.fired = True
             self.on_gone()
 
 
-#: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
 class TwinWatch:
-    """Watches ``topic`` (a node's own lock-step output) for a second publisher of the node's
-    own name: the first time, ``on_twin(topic, young)`` hears it, ``young`` if this node is
-    not yet ``grace_s`` wall seconds old. Polled on the steady clock."""
+    """Watches ``topic`` (a node's own lock-step output) for another node flying its UAV.
 
-    def __init__(self, node: Node, topic: str, grace_s: float, on_twin: Callable[[str, bool], None]) -> None:
+    Proof is a message there that ``authentic(msg)`` (the mission's tag) and that this node
+    did not send: every message it publishes through :meth:`own` is noted while it is young,
+    so its own, come back (or replayed by anyone), prove nothing. Heard while the node is
+    younger than ``grace_s`` wall seconds: ``on_twin(topic, True)``, once. A second
+    publisher of the node's name in the graph proves nothing (anyone can take any name): it
+    only gets ``on_twin(topic, False)``, once, for a warning. Past the grace the watch reads
+    and notes no more (its own messages would cost it a decode each)."""
+
+    def __init__(
+        self,
+        node: Node,
+        topic: str,
+        msg_type: Any,
+        grace_s: float,
+        authentic: Callable[[Any], bool],
+        on_twin: Callable[[str, bool], None],
+    ) -> None:
         from rclpy.clock import Clock, ClockType
 
-        self.node, self.topic, self.grace_s, self.on_twin = node, topic, grace_s, on_twin
+        self.node, self.topic, self.grace_s, self.authentic, self.on_twin = node, topic, grace_s, authentic, on_twin
         self.clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.born = self.clock.now().nanoseconds
-        self.seen = False
-        self.stopped = False
+        self.proven = self.named = False
+        self.sent: set[bytes] = set()
+        self.subscription: Any = lockstep_subscription(node, msg_type, topic, self._on_message)
         node.create_timer(0.5, self.check, clock=self.clock)
 
+    @property
+    def young(self) -> bool:
+        return (self.clock.now().nanoseconds - self.born) * 1e-9 < self.grace_s
+
+    def own(self, publisher: Any) -> Any:
+        """``publisher`` (of ``topic``), each message it publishes noted as this node's."""
+        watch = self
+
+        class Noted:
+            def publish(self, msg: Any) -> None:
+                if watch.subscription is not None:
+                    watch.sent.add(canonical(msg))
+                publisher.publish(msg)
+
+            def __getattr__(self, name: str) -> Any:
+                return getattr(publisher, name)
+
+        return Noted()
+
+    def _on_message(self, msg: Any) -> None:
+        if self.proven or not self.young or not self.authentic(msg) or canonical(msg) in self.sent:
+            return
+        self.proven = True
+        self.on_twin(self.topic, True)
+
     def check(self) -> None:
-        if self.seen or self.stopped:
+        if self.subscription is not None and not self.young:
+            self.node.destroy_subscription(self.subscription)
+            self.subscription, self.sent = None, set()
+        if self.named or self.proven:
             return
         name = self.node.get_name()
-        if sum(1 for i in self.node.get_publishers_info_by_topic(self.topic) if i.node_name == name) <= 1:
-            return
-        self.seen = True
-        self.on_twin(self.topic, (self.clock.now().nanoseconds - self.born) * 1e-9 < self.grace_s)
+        if sum(1 for i in self.node.get_publishers_info_by_topic(self.topic) if i.node_name == name) > 1:
+            self.named = True
+            self.on_twin(self.topic, False)
 
 
+#: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
 WORLD_GRACE = Param(
     "world_grace_s",
     PeerWatch.GRACE_S,
-    "wall seconds a world once seen may look dead (no live /world/alive writer) before this node leaves",
+    "wall seconds a world once heard may stay without a fresh, authentic heartbeat before this node leaves",
     0.1,
     3600.0,
 )

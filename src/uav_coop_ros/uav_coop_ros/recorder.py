@@ -53,7 +53,7 @@ class RecorderNode(Node):
         if v["seed"] >= 0:
             custom["seed"] = str(v["seed"])
         # Anyone on the domain can publish a status saying "done": only the world's counts.
-        self.keys = Keyring.from_parameter(v["key_file"])
+        self.keys = Keyring.from_parameter(v["key_file"], self.get_namespace())
         self.writer = BagWriter(v["bag"], custom)
         self.dry_run = v["dry_run"]
         self.drain_s = v["drain_s"]

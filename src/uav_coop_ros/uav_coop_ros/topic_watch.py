@@ -8,7 +8,7 @@ with a profile matching all of them (:func:`uav_coop_ros.conversions.reader_prof
 hands each message to ``on_message(topic, serialized, sim_time_ns)``: the serialized CDR as
 it arrived (never a Python message) and the simulated time it carries (its stamp; for a type
 without one, the newest stamp seen). ROS's own ``rosout`` and ``parameter_events`` are not
-the mission's and are left out.
+the mission's and are left out, as is the world's heartbeat.
 """
 
 from __future__ import annotations
@@ -20,11 +20,14 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from uav_coop import protocol
 from uav_coop.bag.msgdefs import MsgDefError, stamp_layout, stamp_ns
 from uav_coop.bag.rosbag2 import Qos
 from uav_coop_ros.conversions import message_class, qos_from_profile, reader_profile
 
-NOT_WATCHED = ("rosout", "parameter_events")
+#: Not the mission's: ROS's own, and the world's heartbeat (wall-clock plumbing, numbered per
+#: run: no two runs, nor a run and its in-process recording, would share it).
+NOT_WATCHED = ("rosout", "parameter_events", protocol.WORLD_ALIVE_TOPIC)
 #: Once messages flow, the graph is looked at this often (wall seconds).
 SETTLED_PERIOD_S = 1.0
 

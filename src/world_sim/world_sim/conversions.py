@@ -30,6 +30,7 @@ from uav_coop.sim.world import World
 from uav_coop_msgs.msg import (
     Command,
     GroundReport,
+    Heartbeat,
     LinkStats,
     MissionStatus,
     Observation,
@@ -168,6 +169,13 @@ def paths_from_packet(packet: PlanPacket) -> list[list[tuple[int, int]]]:
 
 def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts, stamp: Time) -> LinkStats:
     return to_msg(LinkStats, wire.link_stats(sender, receiver, step, counts, wire_stamp(stamp)))
+
+
+def heartbeat_to_msg(started_ns: int, sequence: int, stamp: Time) -> Heartbeat:
+    """The world's ``sequence``-th heartbeat since it started (wall ns); unsigned."""
+    msg = Heartbeat(started_ns=started_ns, sequence=sequence)
+    msg.header.stamp = stamp
+    return msg
 
 
 def mission_status_to_msg(mission: Mission[Any], stamp: Time) -> MissionStatus:

@@ -4,6 +4,7 @@ the protocol (:class:`uav_coop.sim.nodes.world.WorldProtocol`) never waits on an
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -14,7 +15,7 @@ from visualization_msgs.msg import MarkerArray
 
 from uav_coop import protocol
 from uav_coop.sim.mission import TRANSIT, Mission, StepStart
-from uav_coop_msgs.msg import LinkStats, MissionStatus
+from uav_coop_msgs.msg import Heartbeat, LinkStats, MissionStatus
 from uav_coop_ros.auth import STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import qos_profile
 from world_sim import conversions as conv
@@ -28,17 +29,20 @@ class WorldDisplay:
         latched, pub = qos_profile(protocol.LATCHED), node.create_publisher
         self.clock_pub = pub(Clock, protocol.CLOCK_TOPIC, qos_profile(protocol.CLOCK))
         self.status_pub = pub(MissionStatus, protocol.MISSION_STATUS_TOPIC, latched)
-        # The heartbeat the UAVs and the station watch (liveliness, not data).
-        self.alive_pub = pub(MissionStatus, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
+        # The heartbeat the UAVs and the station watch (uav_coop.sim.nodes.liveness): signed
+        # and numbered, so that a foreign writer or a replay cannot keep them flying.
+        self.alive_pub = pub(Heartbeat, protocol.WORLD_ALIVE_TOPIC, qos_profile(protocol.WORLD_ALIVE))
+        self.started_ns, self.beats = time.time_ns(), 0
         self.link_pub = pub(LinkStats, protocol.LINK_STATS_TOPIC, qos_profile(protocol.STATS))
         newest = qos_profile(protocol.NEWEST)
         self.pose_pubs = [pub(PoseStamped, protocol.pose_topic(i), newest) for i in range(mission.n)]
         self.diagnostics_pub = pub(DiagnosticArray, protocol.DIAGNOSTICS_TOPIC, newest)
         self.marker_pub = pub(MarkerArray, protocol.TRUTH_MARKERS_TOPIC, latched)
 
-    def alive(self, stamp: Any) -> None:
-        """One status on the heartbeat topic: the world is up."""
-        self.alive_pub.publish(self.keys.sign(conv.mission_status_to_msg(self.mission, stamp), STATUS_ROLE))
+    def heartbeat(self, stamp: Any) -> None:
+        """The next heartbeat (every protocol.HEARTBEAT_PERIOD_S of wall time, at any pace)."""
+        self.alive_pub.publish(self.keys.sign(conv.heartbeat_to_msg(self.started_ns, self.beats, stamp), STATUS_ROLE))
+        self.beats += 1
 
     def step(self, start: StepStart, stamp: Any) -> None:
         """The clock, the poses, the status and the markers of the step that began."""

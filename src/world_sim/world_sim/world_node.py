@@ -81,7 +81,7 @@ class WorldNode(Node):
         self.grid = (scenario.public.width, scenario.public.height)
         self.refusals = Refusals(self.get_logger())  # the counts that matter are the engine's
         self.bounds = agent_conv.Bounds.of(scenario)
-        self.keys = Keyring.from_parameter(v["key_file"])
+        self.keys = Keyring.from_parameter(v["key_file"], self.get_namespace())
         self.chaos = CallbackChaos(self)
         later = self.chaos.later
 
@@ -103,15 +103,18 @@ class WorldNode(Node):
             topic = protocol.GROUND_RADIO_OUT_TOPIC
             lockstep_subscription(self, GroundReport, topic, later(self._on_ground_radio))
         self.display = WorldDisplay(self, self.mission, self.keys, self.stats_every)
-        self.world_writers = [p for p in self.publishers if not p.topic_name.endswith("/parameter_events")]
+        # What a recorder must hear before the start: the mission's writers, not the heartbeat.
+        unrecorded = ("/parameter_events", "/" + protocol.WORLD_ALIVE_TOPIC)
+        self.world_writers = [p for p in self.publishers if not p.topic_name.endswith(unrecorded)]
         self.result: MissionResult | None = None
         self.done = False
-        self.display.alive(self._stamp())
         # Deadlines, pacing and start-up are wall time: on the node's clock, with use_sim_time,
         # the tick would wait for the /clock that only the next step publishes.
         steady = RclpyClock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(0.01, self._tick, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.display.heartbeat(self._stamp())
+        self.create_timer(protocol.HEARTBEAT_PERIOD_S, lambda: self.display.heartbeat(self._stamp()), clock=steady)
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
 
     # --- connections and deadlines -------------------------------------------------------------

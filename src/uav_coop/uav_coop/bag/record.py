@@ -5,7 +5,7 @@
 attached (``run_mission.sh --record``) on the same topic, at the same simulated time, from
 the same builders (:mod:`uav_coop.sim.wire`), encoded to CDR by ``mcap-ros2-support``:
 
-- the world: ``world/alive`` once, then per step each UAV's ``observation`` (the farewells
+- the world: per step each UAV's ``observation`` (the farewells
   too), ``clock``, each UAV's ``pose``, ``mission_status``, the moving ``world/markers``
   (all of them and ``link_stats`` every ``stats_every`` steps and at the end), each
   ``radio_in`` and ``ground/radio_in``; ``diagnostics`` at the end;
@@ -55,7 +55,6 @@ _MSG = "uav_coop_msgs/msg/"
 _WORLD_TOPICS: dict[str, tuple[str, QosSpec]] = {
     protocol.CLOCK_TOPIC: ("rosgraph_msgs/msg/Clock", protocol.CLOCK),
     protocol.MISSION_STATUS_TOPIC: (_MSG + "MissionStatus", protocol.LATCHED),
-    protocol.WORLD_ALIVE_TOPIC: (_MSG + "MissionStatus", protocol.WORLD_ALIVE),
     protocol.LINK_STATS_TOPIC: (_MSG + "LinkStats", protocol.STATS),
     protocol.DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", protocol.NEWEST),
     protocol.TRUTH_MARKERS_TOPIC: ("visualization_msgs/msg/MarkerArray", protocol.LATCHED),
@@ -149,12 +148,11 @@ class MissionRecording:
 
     # --- before take-off ---------------------------------------------------------------------------
     def begin(self, team: LocalTeam) -> None:
-        """What the nodes publish once they are up: the world's heartbeat, and for a transit
-        the station's offline plan, its Pareto set and each UAV's reference curve."""
+        """What the nodes publish once they are up: for a transit the station's offline plan,
+        its Pareto set and each UAV's reference curve (the world's heartbeat is not recorded:
+        ``uav_coop_ros.topic_watch.NOT_WATCHED``)."""
         self.team = team
         m, at0 = self.mission, self.at(0)
-        now = self.at(m.clock_step)  # the world stamps its first status with the engine's clock
-        self.write(protocol.WORLD_ALIVE_TOPIC, now, _signed(wire.mission_status(m, now)))
         if self.scenario.transit is not None and m.offline is not None:
             plan = wire.reference_plan(m.offline, 0, at0)
             self.write(protocol.REFERENCE_PLAN_TOPIC, at0, _signed(plan))
