@@ -251,11 +251,20 @@ if command -v timeout >/dev/null; then
   done
 fi
 if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
+record_failed=""
 if [ -n "$recorder_pid" ]; then
   # The recorder closes its bag shortly after the final status; give it that time.
   for _ in $(seq 150); do kill -0 "$recorder_pid" 2>/dev/null || break; sleep 0.1; done
-  if [ -f "$record/metadata.yaml" ]; then echo "  bag: $record" >&2
-  else echo "run_mission.sh: the recorder did not close $record (see $run_dir/logs/recorder.log)" >&2; fi
+  rec_rc=0
+  kill -0 "$recorder_pid" 2>/dev/null || { wait "$recorder_pid" || rec_rc=$?; }
+  if [ "$rec_rc" = 0 ] && [ -f "$record/metadata.yaml" ]; then echo "  bag: $record" >&2
+  else
+    # A bag that is not whole (a full disk, a recorder that failed or never closed) is no
+    # success, whatever the mission did: say so, keep what the mission wrote, exit 1.
+    why=$(grep -m1 -o 'recording failed: .*' "$run_dir/logs/recorder.log" 2>/dev/null || true)
+    record_failed="run_mission.sh: the recording failed, $record is not a whole bag (recorder exit $rec_rc${why:+; $why}); see $out/logs/recorder.log"
+    echo "$record_failed" >&2
+  fi
 fi
 wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
 if [ "$rc" != 0 ] || [ ! -f "$run_dir/results.json" ]; then
@@ -278,3 +287,4 @@ done
 mv -f "$run_dir/results.json" "$out/results.json"
 rmdir "$run_dir" 2>/dev/null || true
 echo "  results: $out/results.json (process wall time $wall s)"
+if [ -n "$record_failed" ]; then echo "$record_failed" >&2; exit 1; fi

@@ -256,6 +256,29 @@ def test_uavcoop_run_record_and_bag_info_report(tmp_path):
 
 
 @pytest.mark.processes
+def test_a_full_disk_while_recording_is_one_error_and_no_bag_called_whole(tmp_path, default_bag):
+    """``uavcoop run --record`` under a file size limit smaller than the bag (the write fails
+    as on a full disk): one line naming the bag, exit 2, no traceback, no metadata.yaml."""
+    import resource
+
+    limit = sum(f.stat().st_size for f in default_bag[0].iterdir()) // 4
+
+    def limited() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    bag = tmp_path / "bag"
+    argv = [sys.executable, "-m", "uav_coop.cli", "run", "default", "--out", str(tmp_path / "out"), "--no-plot"]
+    proc = subprocess.run(
+        [*argv, "--record", str(bag)], capture_output=True, text=True, timeout=300, preexec_fn=limited
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "cannot write the bag" in proc.stderr and "not whole" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (bag / "metadata.yaml").exists()
+    with pytest.raises(BagError, match="never finished"):
+        read_info(bag)
+
+
+@pytest.mark.processes
 @pytest.mark.parametrize("make", ["file", "folder"])
 def test_uavcoop_run_refuses_a_bag_target_before_any_work(tmp_path, make):
     target = tmp_path / "bag"

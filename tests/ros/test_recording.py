@@ -146,6 +146,47 @@ def test_a_bad_record_target_exits_2_before_any_node_starts(tmp_path, kind):
         assert target.read_text() == "keep"
 
 
+def test_a_full_disk_while_recording_ends_in_a_clear_error_and_no_bag_called_whole(tmp_path):
+    """The recorder cannot write its bag (a file size limit stands in for a full disk: the
+    same OSError from the same write): it says so in one line, no traceback, and exits 1;
+    run_mission.sh says the bag is not whole and exits 1, the mission's results.json kept;
+    the bag has no metadata.yaml, so no reader takes it for whole. The limit lies between
+    the mission's results.json and its bag, both measured in process first."""
+    import json
+    import resource
+
+    import yaml
+
+    from uav_coop.bag.rosbag2 import BagError
+    from uav_coop.scenario import scenario_to_dict
+    from uav_coop.sim.runner import run_mission
+
+    doc = scenario_to_dict(load_scenario("default"))
+    doc["k_max"] = 30
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    results = len(json.dumps(run_mission(load_scenario(str(scenario))).to_dict(), indent=2))
+    record_mission(load_scenario(str(scenario)), tmp_path / "inproc")
+    bag_size = sum(f.stat().st_size for f in (tmp_path / "inproc").iterdir())
+    limit = 2 * results
+    assert limit < bag_size // 2, (results, bag_size)  # the bag cannot fit, the results can
+
+    def limited() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    bag, out = tmp_path / "bag", tmp_path / "out"
+    args = ("--scenario", str(scenario), "--record", str(bag), "--out", str(out))
+    proc = processes.run([WS / "run_mission.sh", *args], timeout=300, preexec_fn=limited)
+    assert proc.returncode == 1, proc.stderr[-3000:]
+    assert f"{bag} is not a whole bag" in proc.stderr and "File too large" in proc.stderr
+    log = (out / "logs" / "recorder.log").read_text()
+    assert "recording failed:" in log and "Traceback" not in log
+    assert json.loads((out / "results.json").read_text())["steps"] > 0  # the mission's results, kept
+    assert not (bag / "metadata.yaml").exists() and list(bag.glob("*.mcap"))
+    with pytest.raises(BagError, match="never finished"):
+        read_info(bag)
+
+
 def test_replay_publishes_the_recording_in_sim_time_with_latched_status(tmp_path, domain):
     """uavcoop bag replay: the recorded status, latched, reaches a late subscriber, and the
     /clock follows the recording."""

@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from uav_coop import protocol
-from uav_coop.bag.rosbag2 import BagError, BagWriter
+from uav_coop.bag.rosbag2 import BagError, BagWriter, Qos
 from uav_coop_msgs.msg import MissionStatus
 from uav_coop_ros.auth import STATUS_ROLE, Keyring
 from uav_coop_ros.node_tools import Param, declare, run_node
@@ -62,8 +62,9 @@ class RecorderNode(Node):
         self.cpu_at_first: float | None = None
         self.taken = 0
         self.done = False
+        self.failed: str | None = None
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.watch = TopicWatch(self, self.writer.add_topic, self._on_message, v["discovery_period_s"])
+        self.watch = TopicWatch(self, self._add_topic, self._on_message, v["discovery_period_s"])
         self.create_timer(0.1, self._check_done, clock=self._steady)
         self.get_logger().info(f"recording the topics of {self.watch.prefix} into {self.writer.path}")
 
@@ -74,7 +75,11 @@ class RecorderNode(Node):
             self.cpu_at_first = time.process_time()
         self.taken += 1
         if not self.dry_run:
-            self.writer.write(topic, stamp, data)
+            try:
+                self.writer.write(topic, stamp, data)
+            except BagError as exc:
+                self._fail(exc)
+                return
         if topic == self.status_topic and self.finished_at is None:
             try:
                 status = deserialize_message(data, MissionStatus)
@@ -87,13 +92,32 @@ class RecorderNode(Node):
         if self.finished_at is not None and self._steady.now().nanoseconds - self.finished_at >= self.drain_s * 1e9:
             self.close()
 
+    def _add_topic(self, name: str, type_name: str, qos: list[Qos]) -> None:
+        try:
+            self.writer.add_topic(name, type_name, qos)
+        except BagError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: BagError) -> None:
+        """The bag cannot be written (a full disk, a file size limit): said once, in one line;
+        the recording ends and the node exits 1, the bag left without metadata.yaml."""
+        if self.failed is None:
+            self.failed = str(exc)
+            self.get_logger().error(f"recording failed: {exc}")
+        self.done = True
+        self.watch.stop()
+
     def close(self) -> None:
         """Close the bag whole; the node is done."""
         if self.done:
             return
         self.done = True
         self.watch.stop()
-        path = self.writer.close()
+        try:
+            path = self.writer.close()
+        except BagError as exc:
+            self._fail(exc)
+            return
         total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
         cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(self.taken, 1)
         dry = f" (dry run: {self.taken} taken, none written)" if self.dry_run else ""
@@ -104,14 +128,21 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(
+    made: list[RecorderNode] = []
+
+    def make() -> RecorderNode:
+        made.append(RecorderNode())
+        return made[-1]
+
+    code = run_node(
         "recorder",
-        lambda: RecorderNode(),
+        make,
         lambda node: node.done,
         user_errors=(ValueError, BagError),
         args=args if args is not None else sys.argv,
         on_stop=lambda node: node.close(),
     )
+    return 1 if code == 0 and made and made[0].failed else code
 
 
 if __name__ == "__main__":

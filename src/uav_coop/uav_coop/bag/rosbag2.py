@@ -14,6 +14,7 @@ the same definitions.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import stat
@@ -200,33 +201,56 @@ class BagWriter:
         self._encoders: dict[str, Any] = {}
         self._min_ns: int | None = None
         self._max_ns = 0
-        self._closed = False
+        self._closed = self._broken = False
 
     def add_topic(self, name: str, type_name: str, qos: Sequence[Qos] = (Qos(),)) -> None:
         """Declare ``name`` (absolute) with its type and its publishers' QoS; once per topic."""
         if name in self._topics:
             return
+        if self._broken:
+            raise BagError(f"{self.path}: an earlier write failed; the bag is not whole")
         full = normalize_type(type_name)
-        if full not in self._schemas:
-            self._schemas[full] = self._mcap.register_schema(full, "ros2msg", complete_definition(full).encode())
         qos = tuple(qos)
         metadata = {
             "offered_qos_profiles": yaml.safe_dump([q.to_dict() for q in qos], sort_keys=False).strip(),
             "topic_type_hash": type_hash(full),
         }
-        self._channels[name] = self._mcap.register_channel(name, "cdr", self._schemas[full], metadata)
+        try:
+            if full not in self._schemas:
+                self._schemas[full] = self._mcap.register_schema(full, "ros2msg", complete_definition(full).encode())
+            self._channels[name] = self._mcap.register_channel(name, "cdr", self._schemas[full], metadata)
+        except OSError as exc:
+            raise self._failed(exc) from None
         self._topics[name] = (full, qos)
         self._counts[name] = 0
 
     def has_topic(self, name: str) -> bool:
         return name in self._topics
 
-    def write(self, topic: str, log_time_ns: int, data: bytes | memoryview) -> None:
-        """One serialized (CDR) message on an added topic."""
-        count = self._counts[topic]
-        self._mcap.add_message(
-            self._channels[topic], log_time=log_time_ns, data=bytes(data), publish_time=log_time_ns, sequence=count
+    def _failed(self, exc: OSError) -> BagError:
+        """A write that failed (a full disk, a file size limit): the bag is left as it is, its
+        MCAP file holding what was written and no metadata.yaml, so that no reader takes it
+        for whole; every later call is refused."""
+        self._closed = self._broken = True
+        with contextlib.suppress(OSError):
+            self._fh.close()
+        return BagError(
+            f"{self.path}: cannot write the bag ({exc.strerror or exc}); it is not whole: "
+            f"{self.file_name} holds what was written, and there is no {METADATA}"
         )
+
+    def write(self, topic: str, log_time_ns: int, data: bytes | memoryview) -> None:
+        """One serialized (CDR) message on an added topic; :class:`BagError` if it cannot be
+        written (the bag is then left not whole)."""
+        if self._broken:
+            raise BagError(f"{self.path}: an earlier write failed; the bag is not whole")
+        count = self._counts[topic]
+        try:
+            self._mcap.add_message(
+                self._channels[topic], log_time=log_time_ns, data=bytes(data), publish_time=log_time_ns, sequence=count
+            )
+        except OSError as exc:
+            raise self._failed(exc) from None
         self._counts[topic] = count + 1
         self._min_ns = log_time_ns if self._min_ns is None else min(self._min_ns, log_time_ns)
         self._max_ns = max(self._max_ns, log_time_ns)
@@ -283,19 +307,26 @@ class BagWriter:
         }
 
     def close(self) -> Path:
-        """Finish the MCAP file and write ``metadata.yaml``; the bag's path."""
+        """Finish the MCAP file and write ``metadata.yaml``; the bag's path. :class:`BagError`
+        if that cannot be written: the bag is then left not whole, without metadata.yaml."""
+        if self._broken:
+            raise BagError(f"{self.path}: an earlier write failed; the bag is not whole")
         if self._closed:
             return self.path
         self._closed = True
         text = yaml.safe_dump(self.metadata(), sort_keys=False)
-        # rosbag2 also keeps its metadata inside the MCAP file, for a bag split from its folder.
-        self._mcap.add_metadata("rosbag2", {"serialized_metadata": text, "ROS_DISTRO": ROS_DISTRO})
-        self._mcap.finish()  # type: ignore[no-untyped-call]
-        self._fh.close()
+        try:
+            # rosbag2 also keeps its metadata inside the MCAP file, for a bag split from its folder.
+            self._mcap.add_metadata("rosbag2", {"serialized_metadata": text, "ROS_DISTRO": ROS_DISTRO})
+            self._mcap.finish()  # type: ignore[no-untyped-call]
+            self._fh.close()
+        except OSError as exc:
+            raise self._failed(exc) from None
         try:
             write_text(self.path / METADATA, text)
         except OutputError as exc:
-            raise BagError(str(exc)) from None
+            self._broken = True
+            raise BagError(f"{exc}; the bag is not whole (no {METADATA})") from None
         return self.path
 
 

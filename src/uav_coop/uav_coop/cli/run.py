@@ -50,20 +50,22 @@ def fly(
 
 
 def command(args: argparse.Namespace) -> int:
+    from uav_coop.bag.rosbag2 import BagError, check_bag_target
     from uav_coop.studies.plots import trajectory_plot
 
     scenario, planner, options = prepare(args)
     out = prepare_out(args.out)  # before the mission: a bad --out fails now, not after it
     record = None
     if args.record is not None:
-        from uav_coop.bag.rosbag2 import BagError, check_bag_target
-
         try:
             record = check_bag_target(args.record)
         except BagError as exc:
             raise UsageError(str(exc)) from None
     with out_lock(out):
-        result, search = fly(scenario, planner, options, record)
+        try:
+            result, search = fly(scenario, planner, options, record)
+        except BagError as exc:  # a full disk while recording: the bag is not whole
+            raise UsageError(str(exc)) from None
         result.write(out / "results.json")
         written = [out / "results.json"]
         if not args.no_plot:
