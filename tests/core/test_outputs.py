@@ -7,6 +7,8 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
+from pathlib import Path
 
 import pytest
 
@@ -122,3 +124,48 @@ def test_a_new_bag_is_written_beside_no_planted_link(tmp_path):
     with pytest.raises(BagError):
         BagWriter(tmp_path / "bag")
     assert victim.read_text() == "keep me\n" and not (tmp_path / "elsewhere").exists()
+
+
+def test_an_animation_is_written_through_no_planted_link(tmp_path):
+    """`uavcoop animate`: links planted at the output's name and at the temporary name an
+    earlier version used beside it are never written through."""
+    victim = tmp_path / "victim"
+    victim.write_text("keep me\n")
+    assert main(["run", "default", "--out", str(tmp_path / "run"), "--no-plot"]) == 0
+    out = tmp_path / "anim"
+    out.mkdir()
+    for name in ("mission.gif", ".mission.gif.tmp.gif", "frame.png"):
+        (out / name).symlink_to(victim)
+    results = str(tmp_path / "run" / "results.json")
+    assert main(["animate", results, "--out", str(out / "mission.gif"), "--every", "20"]) == 0
+    assert main(["animate", results, "--out", str(out / "frame.png")]) == 0
+    assert victim.read_text() == "keep me\n"
+    assert (out / "mission.gif").read_bytes().startswith(b"GIF8") and not (out / "mission.gif").is_symlink()
+    assert (out / "frame.png").read_bytes().startswith(b"\x89PNG")
+
+
+#: Where the project's own code may create a file other than through uav_coop.outputs: each
+#: with O_CREAT | O_EXCL (a planted link, dangling or not, is refused) and, for the bag,
+#: O_NOFOLLOW, in a folder it has just made.
+OWN_OPENERS = {
+    "src/uav_coop/uav_coop/outputs.py",
+    "src/uav_coop/uav_coop/bag/rosbag2.py",  # BagWriter: its new MCAP file
+    "src/uav_coop_ros/uav_coop_ros/auth.py",  # new_key_file
+}
+WRITERS = re.compile(r"\.write_text\(|\.write_bytes\(|\bopen\([^)]*['\"][wax]b?['\"]|\.savefig\(|os\.open\(")
+
+
+def test_every_file_the_code_writes_goes_through_the_link_safe_writers():
+    """A new writer that opens a final name directly (Path.write_text, open(..., "w"),
+    savefig to a path) would follow a link planted there: the source is walked for them."""
+    repo = Path(__file__).resolve().parents[2]
+    found = []
+    for path in sorted((repo / "src").rglob("*.py")):
+        rel = path.relative_to(repo).as_posix()
+        if rel in OWN_OPENERS:
+            continue
+        for k, line in enumerate(path.read_text().splitlines(), 1):
+            code = line.split("#", 1)[0]
+            if WRITERS.search(code) and "os.devnull" not in code and "BytesIO" not in code:
+                found.append(f"{rel}:{k}: {line.strip()}")
+    assert found == [], "write through uav_coop.outputs (write_bytes, write_text, save_figure):\n" + "\n".join(found)

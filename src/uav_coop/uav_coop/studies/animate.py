@@ -13,6 +13,7 @@ once it has appeared, then the search. Paper coordinates (1-based cells).
 from __future__ import annotations
 
 import math
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -256,16 +257,18 @@ def animate(mission: MissionFrames, out: Path, every: int = 1, fps: int = 10, dp
         raise OutputError(f"{out}: an MP4 needs ffmpeg, which is not installed here; write a .gif")
     fig, ax = plt.subplots(figsize=(6.0, 6.0))
     anim = FuncAnimation(fig, _Painter(mission, picks, ax), frames=len(picks))
-    tmp = out.with_name(f".{out.name}.tmp{out.suffix}")
     try:
-        writer = FFMpegWriter(fps=fps) if out.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
-        anim.save(str(tmp), writer=writer, dpi=dpi)
-        data = tmp.read_bytes()
+        # The writers open a file by name: in a private folder of its own (mode 700), never
+        # next to ``out``, where a planted link would be written through.
+        with tempfile.TemporaryDirectory(prefix="uavcoop-animate-") as private:
+            tmp = Path(private) / f"animation{out.suffix}"
+            writer = FFMpegWriter(fps=fps) if out.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
+            anim.save(str(tmp), writer=writer, dpi=dpi)
+            data = tmp.read_bytes()
     except OSError as exc:
         raise OutputError(f"{out}: cannot write it ({exc.strerror or exc})") from None
     finally:
         plt.close(fig)
-        tmp.unlink(missing_ok=True)
     return write_bytes(out, data)
 
 

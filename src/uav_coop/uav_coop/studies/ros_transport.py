@@ -26,6 +26,7 @@ from typing import Any
 import yaml
 
 from uav_coop.model import Scenario
+from uav_coop.outputs import write_text
 from uav_coop.scenario import scenario_to_dict
 from uav_coop.sim.results import mission_bounds
 from uav_coop.studies.montecarlo import MonteCarloConfig, mission_row, task_scenario
@@ -52,7 +53,7 @@ def find_run_mission() -> Path:
 def fly_ros(scenario: Scenario, script: Path, folder: Path, timeout: float = MISSION_TIMEOUT_S) -> dict[str, Any]:
     """One mission through ``script`` (run_mission.sh); its ``results.json``."""
     path = folder / "scenario.yaml"
-    path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+    write_text(path, yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
     out = folder / "out"
     try:
         proc = subprocess.run(
