@@ -34,6 +34,19 @@
 # of the protocol under odd timings: the mission and its results.json must not change);
 # --chaos-seed N seeds those delays (default 0).
 set -euo pipefail
+# The whole script is one function, called on the last line: bash parses all of it before it
+# runs any, so a signal's trap can never run while the parser is mid-file (a SIGINT once
+# ended in a parse error in the interrupt trap).
+main() {
+# From the first line on, an interrupt ends the script with 130 and says so (the clean-up,
+# once there is something to clean, runs on the exit); a second one while stopping is moot.
+on_signal() {
+  trap '' INT TERM
+  echo "run_mission.sh: interrupted" >&2
+  exit 130
+}
+trap on_signal INT TERM
+argv=("$@")
 WS="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=tools/args.sh
 source "$WS/tools/args.sh"
@@ -73,9 +86,22 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-"$WS/setup.sh" --quiet
+[ -n "${UAV_COOP_DOMAIN_FD:-}" ] || "$WS/setup.sh" --quiet  # once, before the claim's re-run
 # shellcheck disable=SC1091
 source "$WS/env.sh"
+
+# A free domain, claimed as ROS 2's own tests claim one (domain_coordinator's port, on
+# loopback: uav_coop_ros/domains.py). The script runs again in a process that holds the
+# claiming socket, and every node it starts inherits it: the domain stays claimed while any
+# process of the mission runs (this script killed with -9, its nodes still flying), and is
+# free once the last one ends. --domain N skips the claim.
+if [ -z "$domain" ] && [ -z "${UAV_COOP_DOMAIN_FD:-}" ]; then
+  exec python -m uav_coop_ros.domains --exec bash "${BASH_SOURCE[0]}" ${argv[@]+"${argv[@]}"}
+fi
+if [ -n "${UAV_COOP_DOMAIN_FD:-}" ]; then
+  [ -n "$domain" ] || domain="$UAV_COOP_DOMAIN"
+  unset UAV_COOP_DOMAIN UAV_COOP_DOMAIN_FD  # a mission a child would start claims its own
+fi
 
 # Validate before any node starts: a bad scenario or planner exits 2 with the problem named.
 # One call answers every question the script has of the scenario (each costs an interpreter).
@@ -92,14 +118,6 @@ if [ "$per_process" = auto ]; then
   per_process="$(auto_uavs_per_process "$n")"
 fi
 
-# A free domain, claimed as ROS 2's own tests claim one (domain_coordinator's port, on
-# loopback: uav_coop_ros/domains.py). The claim lives in a helper that holds it until this
-# script's end closes its input, however the script ends. --domain N skips the claim.
-if [ -z "$domain" ]; then
-  coproc DOMAIN_CLAIM { exec python -m uav_coop_ros.domains; }
-  read -r domain <&"${DOMAIN_CLAIM[0]}" || true
-  [ -n "$domain" ] || { echo "run_mission.sh: no free ROS domain on this machine" >&2; exit 1; }
-fi
 export ROS_DOMAIN_ID="$domain"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 
@@ -120,14 +138,18 @@ run_dir="$(mktemp -d "$out/.run.XXXXXX")"
 mkdir -p "$run_dir/logs"
 # The mission's secret: every control message carries a tag under a key derived from it
 # (docs/ros.md, Authentication); nodes of other missions on the domain cannot forge one.
+# Made in a private folder and removed from it at once: the nodes read it through a
+# descriptor they inherit (/dev/fd/N), so no copy of it outlives the mission, however it ends.
 keydir="$(mktemp -d)"
 chmod 700 "$keydir"
-key_file="$keydir/mission.key"
-python -c 'import sys; from pathlib import Path; from uav_coop_ros.auth import new_key_file; new_key_file(Path(sys.argv[1]))' "$key_file"
+python -c 'import sys; from pathlib import Path; from uav_coop_ros.auth import new_key_file; new_key_file(Path(sys.argv[1]))' "$keydir/mission.key"
+exec {keyfd}<"$keydir/mission.key"
+rm -rf "$keydir"
+key_file="/dev/fd/$keyfd"
 pids=()
 cleanup() {
-  trap - EXIT INT TERM
-  rm -rf "$keydir"
+  trap - EXIT
+  trap '' INT TERM  # the clean-up runs whole: another Ctrl-C cannot cut it short (it is bounded)
   for pid in ${pids[@]+"${pids[@]}"}; do kill -TERM -- "-$pid" 2>/dev/null || true; done
   for _ in $(seq 50); do
     alive=0
@@ -136,7 +158,6 @@ cleanup() {
     sleep 0.1
   done
   for pid in ${pids[@]+"${pids[@]}"}; do kill -KILL -- "-$pid" 2>/dev/null || true; done
-  [ -n "${DOMAIN_CLAIM_PID:-}" ] && { kill "$DOMAIN_CLAIM_PID" 2>/dev/null || true; }  # the domain is free again
   # Fast DDS's shared-memory segments outlive a killed process; the tool removes those whose
   # owner is gone (never a live process's).
   fastdds shm clean >/dev/null 2>&1 || true
@@ -152,7 +173,6 @@ cleanup() {
   fi
 }
 trap cleanup EXIT
-trap 'echo "run_mission.sh: interrupted" >&2; exit 130' INT TERM
 
 # What every node gets: its team's namespace, and sim time if asked.
 every=()
@@ -247,7 +267,7 @@ if command -v timeout >/dev/null; then
         stuck=1; break
       fi
     fi
-    sleep 0.2
+    sleep 0.2 & wait $! || true  # a signal runs its trap at once, not after the sleep
   done
 fi
 if [ "$rc" = 0 ] && [ -z "${stuck:-}" ]; then wait "$world_pid" || rc=$?; fi
@@ -288,3 +308,6 @@ mv -f "$run_dir/results.json" "$out/results.json"
 rmdir "$run_dir" 2>/dev/null || true
 echo "  results: $out/results.json (process wall time $wall s)"
 if [ -n "$record_failed" ]; then echo "$record_failed" >&2; exit 1; fi
+}
+
+main "$@"

@@ -3,6 +3,7 @@ station leave (exit 0, saying why), and a UAV or station alone waits for its wor
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -151,3 +152,43 @@ def test_a_killed_uav_leaves_no_zombie_shared_memory_segments(tmp_path):
     # left (its own clean-up ran `fastdds shm clean` and uav_coop_ros.shm).
     domain = int(re.search(r"run_mission.sh: domain (\d+)", stderr).group(1))
     assert domain_port_files(domain) == []
+
+
+def test_a_killed_script_keeps_its_domain_claimed_while_its_nodes_fly_and_leaves_no_key(tmp_path):
+    """``kill -9`` of run_mission.sh: its nodes fly on, and the domain stays claimed (they
+    hold the claim's socket) until the last of them ends; the mission key was never left
+    on disk (the nodes read it through a descriptor they inherited)."""
+    from uav_coop_ros.domains import domain_is_claimed
+
+    scenario = tmp_path / "orphaned.yaml"  # a path only this mission's nodes name
+    scenario.write_text(yaml.safe_dump(scenario_to_dict(load_scenario("default"))))
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [str(WS / "run_mission.sh"), "--scenario", str(scenario), "--out", str(out), "--pace", "0.5"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    nodes: list[int] = []
+    try:
+        line = wait_for(lambda: proc.stderr.readline(), 120, "run_mission.sh to say its domain")
+        domain = int(re.search(r"run_mission.sh: domain (\d+)", line).group(1))
+        wait_for(lambda: any("starting" in p.read_text() for p in out.glob(".run.*/logs/world.log")), 120, "the start")
+        os.kill(proc.pid, signal.SIGKILL)  # the script alone: its nodes run in sessions of their own
+        proc.wait(timeout=30)
+        nodes = processes_of(str(scenario))
+        assert nodes, "the mission's nodes were not found"
+        assert domain_is_claimed(domain), "the domain was freed while the mission's nodes still fly"
+        world = next(pid for pid in nodes if "world_node" in Path(f"/proc/{pid}/cmdline").read_text())
+        key = next(arg for arg in Path(f"/proc/{world}/cmdline").read_text().split("\0") if "key_file:=" in arg)
+        fd = key.split("key_file:=/dev/fd/")[1]
+        assert os.readlink(f"/proc/{world}/fd/{fd}").endswith("(deleted)")  # no key file on disk
+    finally:
+        for pid in nodes:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    wait_for(lambda: not processes_of(str(scenario)), 60, "the mission's nodes to end")
+    wait_for(lambda: not domain_is_claimed(domain), 30, "the domain to be free once the last node ended")

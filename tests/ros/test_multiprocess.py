@@ -6,6 +6,7 @@ import re
 import signal
 import subprocess
 import threading
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -416,6 +417,27 @@ def test_bad_scenario_exits_2_and_starts_no_node(tmp_path):
 def processes_mentioning(text):
     out = subprocess.run(["pgrep", "-f", text], capture_output=True, text=True).stdout.split()
     return [int(p) for p in out if int(p) != os.getpid()]
+
+
+@pytest.mark.parametrize("after_s", [0.3, 1.5, 4.0])
+def test_a_ctrl_c_at_any_moment_is_honoured(tmp_path, after_s):
+    """SIGINT at a moment of the start-up (set-up, the claim's re-run, the checks, the nodes
+    starting): the script always stops with 130 and says so, never a shell parse error, never
+    ignored; no node of it is left."""
+    scenario = write(tmp_path, load_scenario("default"), f"ctrl_c_{after_s}.yaml")
+    proc = subprocess.Popen(
+        [str(WS / "run_mission.sh"), "--scenario", scenario, "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as in the test below
+    )
+    time.sleep(after_s)  # the moment of the interrupt is what this test varies
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "syntax error" not in stderr
+    wait_for(lambda: not processes_mentioning(f"scenario:={scenario}"), 30, "every node of the mission to stop")
 
 
 def test_ctrl_c_stops_every_child(tmp_path):

@@ -8,6 +8,12 @@ and any launch_testing run on this machine never pick one another's domain.
 
 ``python -m uav_coop_ros.domains`` claims one for a shell script: it prints the domain and
 holds it until its standard input closes (the script exits, however it exits).
+
+``python -m uav_coop_ros.domains --exec CMD ARGS...`` claims one and runs CMD in its place
+with the claiming socket inherited (its descriptor in ``UAV_COOP_DOMAIN_FD``, the domain in
+``UAV_COOP_DOMAIN`` and ``ROS_DOMAIN_ID``): every process CMD starts inherits it too, so the
+domain stays claimed while any of them runs, even after CMD itself was killed (``kill -9``
+of run_mission.sh leaves its nodes flying on the domain), and is free once the last ends.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import random
+import signal
 import socket
 import sys
 import time
@@ -56,16 +63,33 @@ def domain_is_claimed(domain: int) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argparse.ArgumentParser(
+    # A Ctrl-C before the command runs (run_mission.sh's re-run under the claim) ends it as
+    # the shell would, with 130 and no traceback; exec resets the handler for the command.
+    signal.signal(signal.SIGINT, lambda *_: os._exit(130))
+    parser = argparse.ArgumentParser(
         prog="python -m uav_coop_ros.domains",
         description="Claim a free ROS domain on this machine (domain_coordinator's claim, on loopback): "
-        "print it, then hold it until standard input closes.",
-    ).parse_args(argv)
+        "print it, then hold it until standard input closes; or, with --exec, run a command in this "
+        "process's place that holds it, with every process it starts, until the last of them ends.",
+    )
+    parser.add_argument("--exec", dest="command", nargs=argparse.REMAINDER, help="CMD ARGS...: the command to run")
+    args = parser.parse_args(argv)
+    if args.command is not None and not args.command:
+        parser.error("--exec: name the command to run")
     try:
         domain, sock = claim_domain()
     except RuntimeError as exc:
         print(f"uav_coop_ros.domains: {exc}", file=sys.stderr)
         return 1
+    if args.command:
+        sock.set_inheritable(True)
+        env = {**os.environ, "UAV_COOP_DOMAIN": str(domain), "UAV_COOP_DOMAIN_FD": str(sock.fileno())}
+        env["ROS_DOMAIN_ID"] = str(domain)
+        try:
+            os.execvpe(args.command[0], args.command, env)
+        except OSError as exc:
+            print(f"uav_coop_ros.domains: --exec {args.command[0]}: {exc.strerror or exc}", file=sys.stderr)
+            return 127
     print(domain, flush=True)
     try:
         while sys.stdin.buffer.read(4096):
