@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_coop.cli.common import positive_int as positive
-from uav_coop.outputs import strict_json
+from uav_coop.outputs import strict_json, write_text
 
 BENCH = Path(__file__).resolve().parent
 RESULTS = BENCH / "results"  # the committed results (outside the Python packages)
@@ -102,9 +102,7 @@ def publish(doc: dict[str, Any], name: str, render: Render, out: Path | None) ->
 
 
 def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_text(path, text)  # a fresh temporary and a rename: never through a planted link
 
 
 def load(name: str, results: Path = RESULTS) -> dict[str, Any]:

@@ -124,7 +124,8 @@ def test_qos_profiles_follow_the_protocol():
     from rclpy.qos import DurabilityPolicy, LivelinessPolicy, ReliabilityPolicy
 
     lockstep = qos_profile(protocol.LOCKSTEP)
-    assert lockstep.reliability == ReliabilityPolicy.RELIABLE and lockstep.depth == 8
+    assert lockstep.reliability == ReliabilityPolicy.RELIABLE
+    assert lockstep.depth == protocol.LOCKSTEP.depth >= 64  # headroom against a flood (bench_flood.py)
     assert lockstep.durability == DurabilityPolicy.VOLATILE  # a late joiner sees the current step
     latched = qos_profile(protocol.LATCHED)
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 1

@@ -66,6 +66,7 @@ ROS_BENCHES = [
     "ros/bench_recording.py",
     "ros/bench_layouts.py",
     "ros/bench_relay.py",
+    "ros/bench_flood.py",
 ]
 
 
@@ -116,6 +117,7 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
             "layouts",
         ),
         ("ros/bench_relay.py", ["--uavs", "2,3", "--rounds", "1", "--seconds", "0.01"], "relay"),
+        ("ros/bench_flood.py", ["--rates", "0,2", "--k-max", "4"], "flood"),
     ],
 )
 def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, name, tmp_path):
@@ -134,6 +136,8 @@ def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, nam
         assert processes[0] == 2 and processes[-1] == 1 and processes == sorted(set(processes), reverse=True)
         assert doc["outcomes_agree_across_layouts"] is True
         assert sum(r["auto"] for r in doc["layouts"]) == 1 and sum(r["fastest"] for r in doc["layouts"]) == 1
+    if name == "flood":  # the control and a flood well within the readers' depth: both unchanged
+        assert [r["unchanged"] for r in doc["rows"]] == [True, True] and doc["rows"][1]["forged_sent"] > 0
     if name == "recording":
         row = doc["missions"][0]
         assert row["bag_messages"] > 0 and row["bag_topics"] > 0

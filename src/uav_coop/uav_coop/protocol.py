@@ -46,13 +46,15 @@ class QosSpec:
 #: VOLATILE, so a late joiner (``ros2.sh topic echo``) sees the current step, not history.
 #: The honest protocol needs depth 2: each writer has one message per step in flight and
 #: publishes the next only after its reader answered it (a late command and the next
-#: step's are the most there can be). Depth 8 adds the headroom that keeps a few forged
-#: messages per topic and step (refused and counted) from pushing an honest one out of a
-#: reader's queue before it is taken; the attack test's forger sends two. A flood beyond
-#: that is not protected against (docs/ros.md, Trust). A message published before its
-#: writer matched would be lost: nodes subscribe only once their writers are heard
+#: step's are the most there can be). Depth 256 is the headroom that keeps a flood of forged
+#: messages (refused and counted) from pushing an honest one out of a reader's queue before
+#: it is taken: at depth 8, eight forgeries per topic and step lost every UAV; at 256 the
+#: mission stays the same up to the rate tests/bench/results/flood.md measures, where the
+#: refusals' CPU, not the queue, meets the step deadline (docs/ros.md, Trust). Memory: a
+#: process of five nodes peaked at 146 MB against 145 MB at depth 8. A message published
+#: before its writer matched would be lost: nodes subscribe only once their writers are heard
 #: (``uav_coop_ros.node_tools.JoinWhenHeard``) and the world starts once it hears them.
-LOCKSTEP = QosSpec(reliable=True, transient_local=False, depth=8)
+LOCKSTEP = QosSpec(reliable=True, transient_local=False, depth=256)
 #: Stands in for a latched topic (ROS 1): the last value, kept for late joiners
 #: (mission status, ground-truth markers, a UAV's belief map and plan).
 LATCHED = QosSpec(reliable=True, transient_local=True, depth=1)
