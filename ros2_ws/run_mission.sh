@@ -200,7 +200,7 @@ uav_args=(--scenario "$scenario" --key-file "$key_file" ${every[@]+"${every[@]}"
 [ -n "$seed" ] && uav_args+=(--seed "$seed")  # their own draws (sensing errors) follow it too
 [ ${#chaos_ros[@]} -gt 0 ] && uav_args+=(-- "${chaos_ros[@]}")
 
-started=$(date +%s.%N)
+started_us=${EPOCHREALTIME//[.,]/}  # µs (the decimal point is the locale's)
 recorder_pid=""
 if [ -n "$record" ]; then
   rec_args=(--bag "$record" --key-file "$key_file" --scenario "$scenario")
@@ -252,16 +252,22 @@ if command -v timeout >/dev/null; then
   # results.json (atomically, at the very end) but has not exited 10 s later is stuck in
   # DDS shutdown: Fast DDS 2.14 can deadlock destroying a writer while its peers leave
   # (eProsima/Fast-DDS#6502, seen once in 16-UAV runs). The results are complete; stop it.
-  deadline_at=$(( $(date +%s) + $(awk -v v="$timeout" 'BEGIN { printf "%d", (v == int(v)) ? v : int(v) + 1 }') ))
+  # Bash builtins only (EPOCHSECONDS, arithmetic), no command substitution: bash 5.2 runs a
+  # SIGINT's trap in a broken parser state ("interrupt trap: unexpected EOF while looking for
+  # matching \`)'", exit 2) when it comes during a $(...) inside $((...)), as it did here.
+  whole=${timeout%%.*}
+  whole=$((10#${whole:-0}))
+  [[ "$timeout" == *.*[1-9]* ]] && whole=$((whole + 1))  # --timeout 1.5: up to 2 s
+  deadline_at=$((EPOCHSECONDS + whole))
   written_at=""
   while kill -0 "$world_pid" 2>/dev/null; do
-    if [ "$(date +%s)" -ge "$deadline_at" ]; then
+    if [ "$EPOCHSECONDS" -ge "$deadline_at" ]; then
       echo "run_mission.sh: the mission did not end within $timeout s; stopping it" >&2
       rc=1; break
     fi
     if [ -f "$run_dir/results.json" ]; then
-      [ -n "$written_at" ] || written_at=$(date +%s)
-      if [ $(( $(date +%s) - written_at )) -ge 10 ]; then
+      [ -n "$written_at" ] || written_at=$EPOCHSECONDS
+      if [ $((EPOCHSECONDS - written_at)) -ge 10 ]; then
         echo "run_mission.sh: the world wrote results.json but did not exit within 10 s (a Fast DDS shutdown" \
           "deadlock, eProsima/Fast-DDS#6502); stopping it" >&2
         stuck=1; break
@@ -286,7 +292,8 @@ if [ -n "$recorder_pid" ]; then
     echo "$record_failed" >&2
   fi
 fi
-wall=$(python -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$started" "$(date +%s.%N)")
+wall_us=$((${EPOCHREALTIME//[.,]/} - started_us))
+printf -v wall '%d.%02d' $((wall_us / 1000000)) $((wall_us % 1000000 / 10000))
 if [ "$rc" != 0 ] || [ ! -f "$run_dir/results.json" ]; then
   if ! kill -0 "$world_pid" 2>/dev/null; then
     echo "run_mission.sh: the world exited with status $rc; its log (all logs in $run_dir/logs):" >&2

@@ -6,7 +6,6 @@ import re
 import signal
 import subprocess
 import threading
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -152,8 +151,11 @@ def flown(request, tmp_path_factory):
 
 
 def cases(*names: str):
-    """Parametrise a test over the named parity cases (each flown once, shared)."""
-    return pytest.mark.parametrize("flown", names or sorted(CASES), indirect=True)
+    """Parametrise a test over the named parity cases (each flown once, shared). Every test of
+    one case runs on the worker that flies it (ros2_ws/test.sh: --dist loadgroup), so no
+    other worker sits waiting for that flight."""
+    params = [pytest.param(name, marks=pytest.mark.xdist_group(f"parity-{name}")) for name in names or sorted(CASES)]
+    return pytest.mark.parametrize("flown", params, indirect=True)
 
 
 @cases()
@@ -419,24 +421,34 @@ def processes_mentioning(text):
     return [int(p) for p in out if int(p) != os.getpid()]
 
 
-@pytest.mark.parametrize("after_s", [0.3, 1.5, 4.0])
-def test_a_ctrl_c_at_any_moment_is_honoured(tmp_path, after_s):
-    """SIGINT at a moment of the start-up (set-up, the claim's re-run, the checks, the nodes
-    starting): the script always stops with 130 and says so, never a shell parse error, never
-    ignored; no node of it is left."""
-    scenario = write(tmp_path, load_scenario("default"), f"ctrl_c_{after_s}.yaml")
+#: Moments of the start-up, each a condition on what the script has left in --out so far.
+MOMENTS = {
+    "at once": lambda out: True,  # set-up, the claim's re-run, the checks
+    "claimed": lambda out: any(out.glob(".run.*")),  # the domain claimed, the mission's folder made
+    "nodes starting": lambda out: any(out.glob(".run.*/logs/world.log")),
+}
+
+
+@pytest.mark.parametrize("moment", list(MOMENTS))
+def test_a_ctrl_c_at_any_moment_is_honoured(tmp_path, moment):
+    """SIGINT at a moment of the start-up: the script always stops, never with a shell parse
+    error, never ignoring it; no node of it is left."""
+    scenario = write(tmp_path, load_scenario("default"), "ctrl_c_moment.yaml")
+    out = tmp_path / "out"
     proc = subprocess.Popen(
-        [str(WS / "run_mission.sh"), "--scenario", scenario, "--out", str(tmp_path / "out"), "--pace", "0.05"],
+        [str(WS / "run_mission.sh"), "--scenario", scenario, "--out", str(out), "--pace", "0.05"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as in the test below
     )
-    time.sleep(after_s)  # the moment of the interrupt is what this test varies
+    wait_for(lambda: MOMENTS[moment](out) or proc.poll() is not None, 120, f"the moment '{moment}'")
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr and "syntax error" not in stderr
+    # 130 and the line from the script's trap; or, in the few milliseconds before bash has
+    # set it (or while the interpreter of the claim starts), SIGINT's own end: stopped either way.
+    assert proc.returncode in (130, -signal.SIGINT), stderr
+    assert "syntax error" not in stderr and (proc.returncode != 130 or "interrupted" in stderr)
     wait_for(lambda: not processes_mentioning(f"scenario:={scenario}"), 30, "every node of the mission to stop")
 
 
