@@ -46,9 +46,11 @@ if [ "$quick" = 1 ]; then
   # a tenth of the whole suite's 500 in the edit loop, unless set.
   export UAV_COOP_DST_EXAMPLES="${UAV_COOP_DST_EXAMPLES:-50}"
 fi
-# A test at a time to each worker (--maxschedchunk 1): the long multi-process tests come first
-# (tests/conftest.py), and no worker is left holding a queue of them while others idle. A run
-# several tests assert on is made once whichever worker asks first (tests/shared_runs.py).
-[ "$workers" -gt 0 ] && pytest_args+=(-n "$workers" --dist load --maxschedchunk 1)
+# Tests go to workers in the order tests/conftest.py sets (the long multi-process ones first:
+# --no-loadscope-reorder); the tests of one shared run (tests/shared_runs.py: a parity case, a
+# recording) form an xdist_group and go to one worker together, which flies the run once
+# while the others go on with their own (--dist loadgroup): a worker that asked for a run
+# another one was flying had sat waiting for it, 75 to 100 s each in CI.
+[ "$workers" -gt 0 ] && pytest_args+=(-n "$workers" --dist loadgroup --no-loadscope-reorder)
 cd "$REPO"
 exec python -m pytest ${pytest_args[@]+"${pytest_args[@]}"} ${args[@]+"${args[@]}"}
