@@ -270,3 +270,61 @@ def test_one_key_file_for_two_teams_still_refuses_the_other_teams_messages(ros_c
         assert world.mission.refused.total() == 1  # blue's own: taken
     finally:
         world.destroy_node()
+
+
+def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_mission(ros_context, key_file):
+    """An impostor named uav1 reads and writes UAV 1's topics before UAV 1 is up: by name and
+    graph it looks like UAV 1, but it cannot answer the world's probe with UAV 1's tag, so
+    the world waits. Once the real UAV 1 comes, the mission is the core's, whole."""
+    from rclpy.executors import SingleThreadedExecutor
+    from waiting import spin_until, stays_true
+
+    from uav_agent.agent_node import AgentNode
+    from uav_coop.sim.nodes.world import Wait
+    from world_sim.world_node import WorldNode
+
+    keyed = [Parameter("scenario", value="default"), Parameter("key_file", value=key_file)]
+    world = WorldNode(context=ros_context, parameter_overrides=[*keyed, Parameter("step_deadline_s", value=60.0)])
+
+    def uav(i: int) -> AgentNode:
+        return AgentNode(
+            node_name=f"uav{i}", context=ros_context, parameter_overrides=[*keyed, Parameter("uav_id", value=i)]
+        )
+
+    impostor = rclpy.create_node("uav1", context=ros_context)
+    lock = qos_profile(protocol.LOCKSTEP)
+    impostor.create_subscription(Observation, protocol.observation_topic(1), lambda m: None, lock)
+    impostor.create_subscription(RadioDelivery, protocol.radio_in_topic(1), lambda m: None, lock)
+    forged = impostor.create_publisher(Command, protocol.command_topic(1), lock)
+    impostor.create_publisher(
+        type(agent_conv.report_to_msg(Attacker._report(1, 0), sim_time(0, 1.0))), protocol.radio_out_topic(1), lock
+    )
+    impostor.create_timer(0.1, lambda: forged.publish(Command(step=0, uav_id=1, phase=protocol.PHASE_JOIN)))
+    team = [uav(i) for i in (0, 2, 3)]
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (world, *team, impostor):
+        executor.add_node(node)
+    real = None
+    try:
+        spin_until(executor, lambda: world.joined == {0, 2, 3}, 60, "UAVs 0, 2 and 3 to answer the world's probe")
+
+        def waiting() -> bool:
+            executor.spin_once(timeout_sec=0.05)
+            return world.proto.wait is Wait.CONNECT
+
+        # Three probe periods and more: the impostor's answers (no tag) are refused, never taken.
+        stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, "the world waiting for the real UAV 1")
+        assert 1 not in world.joined and world.mission.refused[("command", "not authenticated")] > 0
+        real = uav(1)
+        executor.add_node(real)
+        spin_until(executor, lambda: world.done, 120, "the mission's end")
+    finally:
+        for node in (world, *team, impostor, *([real] if real is not None else [])):
+            executor.remove_node(node)
+            node.destroy_node()
+    got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("default")).mission_dict()
+    refused = {key: got["messages"].pop(key) for key in ("late_radio", "late_commands")}
+    assert refused["late_commands"] > 0  # the impostor's answers, refused and counted
+    for key in refused:
+        honest["messages"].pop(key)
+    assert got == honest

@@ -125,6 +125,7 @@ def test_qos_profiles_follow_the_protocol():
 
     lockstep = qos_profile(protocol.LOCKSTEP)
     assert lockstep.reliability == ReliabilityPolicy.RELIABLE
+    assert protocol.PHASE_JOIN == Observation.PHASE_JOIN  # the core's bag comparison knows it by number
     assert lockstep.depth == protocol.LOCKSTEP.depth >= 64  # headroom against a flood (bench_flood.py)
     assert lockstep.durability == DurabilityPolicy.VOLATILE  # a late joiner sees the current step
     latched = qos_profile(protocol.LATCHED)

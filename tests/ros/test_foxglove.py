@@ -17,6 +17,8 @@ import websockets
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
+from uav_coop import protocol
+
 pytestmark = pytest.mark.processes  # every test here starts processes (tests/conftest.py: tiers)
 
 WS = Path(__file__).resolve().parents[2] / "ros2_ws"
@@ -71,7 +73,11 @@ async def watch(port: int, wanted: set[str], deadline_s: float) -> dict:
                 continue
             if frame[0] == MESSAGE_DATA:
                 sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
-                got.setdefault(subscribed[sub_id], (log_time, bytes(frame[13:])))
+                topic, data = subscribed[sub_id], bytes(frame[13:])
+                channel = next(c for c in channels.values() if c["topic"] == topic)
+                if topic.endswith("/observation") and decode(channel, data).phase == protocol.PHASE_JOIN:
+                    continue  # the world's start-up probe: no step of the mission yet
+                got.setdefault(topic, (log_time, data))
             elif frame[0] == TIME:
                 times.append(struct.unpack_from("<Q", frame, 1)[0])
     return {"server_info": server_info, "channels": channels, "got": got, "times": times}

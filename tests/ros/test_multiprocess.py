@@ -5,6 +5,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import threading
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -475,3 +476,50 @@ def test_ctrl_c_stops_every_child(tmp_path):
     wait_for(lambda: not processes_mentioning(f"scenario:={scenario}"), 10, "every node of the mission to stop")
     assert "interrupted" in proc.stderr.read()
     assert not (tmp_path / "out" / "results.json").exists()  # an interrupted mission is no result
+
+
+#: A passive viewer: a node that reads every lock-step topic of every UAV (as `ros2 topic
+#: echo` or a dashboard would), started before the mission's nodes, on their domain.
+VIEWER = """
+import sys, rclpy
+from rclpy.executors import ExternalShutdownException
+from uav_coop import protocol
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.node_tools import qos_profile
+rclpy.init()
+node = rclpy.create_node("viewer")
+lock = qos_profile(protocol.LOCKSTEP)
+for i in range(int(sys.argv[1])):
+    for kind, topic in ((Observation, protocol.observation_topic(i)), (RadioDelivery, protocol.radio_in_topic(i)),
+                        (Command, protocol.command_topic(i)), (TeamMessage, protocol.radio_out_topic(i))):
+        node.create_subscription(kind, topic, lambda m: None, lock)
+print("viewing", flush=True)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
+def test_a_viewer_reading_every_uav_topic_before_the_start_changes_nothing(tmp_path):
+    """The viewer is up (and matched) before the world: the mission still starts only when
+    the UAVs answer, and its results.json equals the in-process run's, whole."""
+    domain, claim = claim_domain()
+    scenario = load_scenario("default")
+    env = {**os.environ, "ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    viewer = subprocess.Popen(
+        [sys.executable, "-c", VIEWER, str(len(scenario.public.vehicles))],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert viewer.stdout.readline().strip() == "viewing"
+        out = tmp_path / "ros"
+        proc = run_mission_sh("--scenario", write(tmp_path, scenario), "--out", str(out), "--domain", str(domain))
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    finally:
+        processes.stop_session(viewer)
+        claim.close()
+    assert_same_mission(json.loads((out / "results.json").read_text()), in_process(tmp_path, "default"))

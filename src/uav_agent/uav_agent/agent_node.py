@@ -145,6 +145,9 @@ class AgentNode(Node):
         if not self.keys.verify(msg, self.role):
             self.refusals.refuse(self.proto.observation_topic, "auth_tag: not this mission's world")
             return
+        if msg.phase == Observation.PHASE_JOIN:  # the world's probe before the start: answer it
+            self.command_pub.publish(self.keys.sign(conv.join_answer_to_msg(self.uav_id, msg.header.stamp), self.role))
+            return
         transit = msg.phase == Observation.PHASE_TRANSIT
         try:
             obs = (conv.transit_observation_from_msg if transit else conv.observation_from_msg)(msg, self.bounds)

@@ -358,6 +358,14 @@ def transit_command_to_msg(uav_id: int, step: int, turn: float, revision: int, s
 PHASE_NAMES = {Observation.PHASE_SEARCH: SEARCH, Observation.PHASE_TRANSIT: TRANSIT}
 
 
+def join_answer_to_msg(uav: int, stamp: Time) -> Command:
+    """UAV ``uav``'s answer to the world's probe (unsigned): the world's messages reach it,
+    and its own reach the world."""
+    msg = Command(step=0, uav_id=uav, phase=Observation.PHASE_JOIN)
+    msg.header.stamp = stamp
+    return msg
+
+
 def delivery_from_msg(msg: RadioDelivery | DeliveryView, bounds: Bounds, revision: int = 0) -> UavDelivery:
     """A RadioDelivery as the UAV protocol reads it, every part checked: the world relays only
     messages it has checked, so one with any malformed part is not the world's and raises

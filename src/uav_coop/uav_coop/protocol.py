@@ -131,6 +131,11 @@ FRAME_ID = "map"
 #: Bytes of the ``auth_tag`` every control message ends with (a truncated HMAC-SHA256); the
 #: radio's size models charge them, with or without a mission key.
 AUTH_TAG_BYTES = 16
+#: ``Observation.PHASE_JOIN``: the start-up handshake (the world's probe on a UAV's
+#: observation topic, its answer on its command topic), never part of the mission.
+PHASE_JOIN = 2
+#: Wall seconds between two probes of the world to each UAV that has not answered yet.
+JOIN_PROBE_PERIOD_S = 0.25
 
 
 class _CdrSize:

@@ -13,6 +13,7 @@ bool mission_over           # true: all targets found or k_max reached; no comma
 uint8 phase                 # PHASE_SEARCH: the grid fields above; PHASE_TRANSIT: the fields below
 uint8 PHASE_SEARCH = 0
 uint8 PHASE_TRANSIT = 1
+uint8 PHASE_JOIN = 2        # before the mission: the world's probe, answered by a Command of this phase
 # Transit phase (a Dubins car, seed 000 §4): the pose at the start of step k, continuous.
 # (cell_x, cell_y, heading_deg above: the nearest cell and 45-degree heading, for display.)
 float64 x                   # cells, 1-based

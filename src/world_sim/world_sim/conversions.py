@@ -171,6 +171,15 @@ def link_stats_to_msg(sender: int, receiver: int, step: int, counts: LinkCounts,
     return to_msg(LinkStats, wire.link_stats(sender, receiver, step, counts, wire_stamp(stamp)))
 
 
+def join_probe_to_msg(uav: int, stamp: Time) -> Observation:
+    """The world's probe to UAV ``uav`` before the mission (unsigned): it answers with
+    :func:`uav_agent.conversions.join_answer_to_msg` on its command topic."""
+    msg = Observation(step=0, uav_id=uav, phase=protocol.PHASE_JOIN)
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    return msg
+
+
 def heartbeat_to_msg(started_ns: int, sequence: int, stamp: Time) -> Heartbeat:
     """The world's ``sequence``-th heartbeat since it started (wall ns); unsigned."""
     msg = Heartbeat(started_ns=started_ns, sequence=sequence)

@@ -2,8 +2,9 @@
 
 :func:`differences` decodes both bags and compares them topic by topic: the same topics, and
 on each the same messages in the same order, field by field (``log_time`` included). What
-no two runs share is left out (:data:`NOT_COMPARED_FIELDS`, anywhere in a message, and all
-but the last message of the :data:`LAST_ONLY_TOPICS`); :mod:`uav_coop.bag.record` says why.
+no two runs share is left out (:data:`NOT_COMPARED_FIELDS`, anywhere in a message, all
+but the last message of the :data:`LAST_ONLY_TOPICS`, and the start-up handshake's probes
+and answers); :mod:`uav_coop.bag.record` says why.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from uav_coop import protocol
 from uav_coop.bag.rosbag2 import read_info, read_messages
 
 __all__ = ["LAST_ONLY_TOPICS", "NOT_COMPARED_FIELDS", "differences", "plain", "topic_messages"]
@@ -21,6 +23,8 @@ NOT_COMPARED_FIELDS = frozenset({"auth_tag", "planning_ms"})
 #: Topics published on the wall clock (about once a second): only their last message, the
 #: one at the mission's end, is compared.
 LAST_ONLY_TOPICS = frozenset({"diagnostics"})
+#: Where the start-up handshake travels (``protocol.PHASE_JOIN``): its messages are left out.
+JOIN_TOPICS = ("/observation", "/command")
 
 
 def plain(value: Any) -> Any:
@@ -43,7 +47,10 @@ def topic_messages(path: str | Path) -> dict[str, list[tuple[int, Any]]]:
     out: dict[str, list[tuple[int, Any]]] = {}
     for m in read_messages(path):
         name = m.topic[len(ns) :] if m.topic.startswith(ns) else m.topic
-        out.setdefault(name, []).append((m.log_time_ns, plain(m.message)))
+        message = plain(m.message)
+        if name.endswith(JOIN_TOPICS) and isinstance(message, dict) and message.get("phase") == protocol.PHASE_JOIN:
+            continue  # the start-up handshake: as many probes as the start-up took, no mission's
+        out.setdefault(name, []).append((m.log_time_ns, message))
     for name in LAST_ONLY_TOPICS & out.keys():
         out[name] = out[name][-1:]
     return out
