@@ -306,7 +306,7 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
         executor.add_node(node)
     real = None
     try:
-        spin_until(executor, lambda: world.joined == {0, 2, 3}, 60, "UAVs 0, 2 and 3 to answer the world's probe")
+        spin_until(executor, lambda: world.join.uavs == {0, 2, 3}, 60, "UAVs 0, 2 and 3 to answer the world's probe")
 
         def waiting() -> bool:
             executor.spin_once(timeout_sec=0.05)
@@ -314,7 +314,7 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
 
         # Three probe periods and more: the impostor's answers (no tag) are refused, never taken.
         stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, "the world waiting for the real UAV 1")
-        assert 1 not in world.joined and world.mission.refused[("command", "not authenticated")] > 0
+        assert 1 not in world.join.uavs and world.mission.refused[("command", "not authenticated")] > 0
         real = uav(1)
         executor.add_node(real)
         spin_until(executor, lambda: world.done, 120, "the mission's end")
@@ -325,6 +325,56 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
     got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("default")).mission_dict()
     refused = {key: got["messages"].pop(key) for key in ("late_radio", "late_commands")}
     assert refused["late_commands"] > 0  # the impostor's answers, refused and counted
+    for key in refused:
+        honest["messages"].pop(key)
+    assert got == honest
+
+
+def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_context, key_file):
+    """The same for the station: an impostor named ground with its endpoints and forged
+    answers keeps the world waiting until the real station answers its probe."""
+    from rclpy.executors import SingleThreadedExecutor
+    from waiting import spin_until, stays_true
+
+    from ground_planner.ground_node import GroundNode
+    from uav_agent.agent_node import AgentNode
+    from uav_coop.sim.nodes.world import Wait
+    from world_sim.world_node import WorldNode
+
+    keyed = [Parameter("scenario", value="relay"), Parameter("key_file", value=key_file)]
+    world = WorldNode(context=ros_context, parameter_overrides=[*keyed, Parameter("step_deadline_s", value=60.0)])
+    team = [
+        AgentNode(node_name=f"uav{i}", context=ros_context, parameter_overrides=[*keyed, Parameter("uav_id", value=i)])
+        for i in range(world.n)
+    ]
+    impostor = rclpy.create_node("ground", context=ros_context)
+    lock = qos_profile(protocol.LOCKSTEP)
+    impostor.create_subscription(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lambda m: None, lock)
+    forged = impostor.create_publisher(GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lock)
+    impostor.create_timer(0.1, lambda: forged.publish(GroundReport(sender=world.n, phase=protocol.PHASE_JOIN)))
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (world, *team, impostor):
+        executor.add_node(node)
+    station = None
+    try:
+        spin_until(executor, lambda: world.join.uavs == set(range(world.n)), 60, "every UAV to answer the probe")
+
+        def waiting() -> bool:
+            executor.spin_once(timeout_sec=0.05)
+            return world.proto.wait is Wait.CONNECT
+
+        stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, "the world waiting for the real station")
+        assert not world.join.station
+        station = GroundNode(context=ros_context, parameter_overrides=keyed)
+        executor.add_node(station)
+        spin_until(executor, lambda: world.done, 120, "the mission's end")
+    finally:
+        for node in (world, *team, impostor, *([station] if station is not None else [])):
+            executor.remove_node(node)
+            node.destroy_node()
+    got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("relay")).mission_dict()
+    refused = {key: got["messages"].pop(key) for key in ("late_radio", "late_commands")}
+    assert refused["late_radio"] > 0  # the impostor's answers, refused and counted
     for key in refused:
         honest["messages"].pop(key)
     assert got == honest

@@ -41,6 +41,13 @@ from uav_coop_ros.conversions import to_msg, wire_stamp
 FRAME_ID = protocol.FRAME_ID  # ground_report_size counts its bytes
 
 
+def join_answer_to_msg(station_id: int, stamp: Time) -> GroundReport:
+    """The station's answer to the world's probe (unsigned): their links work both ways."""
+    msg = GroundReport(sender=station_id, phase=protocol.PHASE_JOIN)
+    msg.header.stamp = stamp
+    return msg
+
+
 def ground_report_to_msg(report: CoreGroundReport[TeamMessage], stamp: Time) -> GroundReport:
     return to_msg(GroundReport, wire.ground_report(report, wire_stamp(stamp)))
 

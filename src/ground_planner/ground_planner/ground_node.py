@@ -13,9 +13,7 @@ import sys
 import time
 
 from nav_msgs.msg import Path
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from ground_planner import conversions as conv
 from uav_coop import protocol
@@ -41,6 +39,7 @@ from uav_coop_ros.node_tools import (
     Param,
     PeerWatch,
     declare,
+    fixed_for_the_mission,
     latched_reader,
     lockstep_publisher,
     lockstep_subscription,
@@ -65,7 +64,7 @@ class GroundNode(Node):
     def __init__(self, node_name: str = "ground", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
         v = declare(self, PARAMETERS)
-        self.add_on_set_parameters_callback(self._refuse_changes)
+        self.add_on_set_parameters_callback(fixed_for_the_mission)
         scenario = load_scenario(v["scenario"])
         if scenario.ground is None and scenario.transit is None:
             raise ValueError(
@@ -135,14 +134,15 @@ class GroundNode(Node):
             f"Pareto set: {len(front)} non-dominated plans of {solved} λ vectors in {time.perf_counter() - t0:.2f} s"
         )
 
-    def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
-        return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
-
     def _on_delivery(self, msg: RadioDelivery) -> None:
         assert self.proto is not None  # subscribed only with a station
         topic = protocol.GROUND_RADIO_IN_TOPIC
         if not self.keys.verify(msg, GROUND_ROLE):
             self.refusals.refuse(topic, "auth_tag: not this mission's world")
+            return
+        if msg.phase == protocol.PHASE_JOIN:  # the world's probe before the start: answer it
+            answer = conv.join_answer_to_msg(self.proto.station_id, msg.header.stamp)
+            self.radio_pub.publish(self.keys.sign(answer, GROUND_ROLE))
             return
         try:
             delivery, refused = conv.station_delivery_from_msg(msg, self.proto.station_id, self.bounds)

@@ -9,9 +9,7 @@ import sys
 import time
 
 from nav_msgs.msg import OccupancyGrid, Path
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
 
 from uav_agent import conversions as conv
@@ -40,6 +38,7 @@ from uav_coop_ros.node_tools import (
     PeerWatch,
     TwinWatch,
     declare,
+    fixed_for_the_mission,
     latched_reader,
     lockstep_publisher,
     lockstep_subscription,
@@ -58,7 +57,7 @@ class AgentNode(Node):
         super().__init__(node_name, **kwargs)
         values = declare(self, PARAMETERS)
         refuse_renamed(self, {"teammate_policy": "teammates"})
-        self.add_on_set_parameters_callback(self._refuse_changes)
+        self.add_on_set_parameters_callback(fixed_for_the_mission)
         uav_id = values["uav_id"]
         scenario = load_scenario(values["scenario"])
         setup = uav_setup(values, scenario)
@@ -121,9 +120,6 @@ class AgentNode(Node):
         others += [self.curve_pub] if self.scenario.transit is not None else []
         recorded = bool(self.get_parameter("recorded").value)
         self.join = JoinWhenHeard(self, writers, subscribe, recorded=recorded, others=others)
-
-    def _refuse_changes(self, params: list[Parameter]) -> SetParametersResult:
-        return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
     # --- messages in ---------------------------------------------------------------------------
     def _on_reference_plan(self, msg: ReferencePlan) -> None:

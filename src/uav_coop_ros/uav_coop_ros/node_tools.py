@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 
 import rclpy
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
@@ -160,6 +160,11 @@ class Param:
 def declare(node: Node, params: Sequence[Param]) -> dict[str, Any]:
     """Declare ``params`` on ``node``; returns their values (overrides applied)."""
     return {p.name: node.declare_parameter(p.name, p.default, p.descriptor()).value for p in params}
+
+
+def fixed_for_the_mission(params: Sequence[Any]) -> SetParametersResult:
+    """A node's parameters callback: every change refused (a mission's nodes must agree)."""
+    return SetParametersResult(successful=False, reason="parameters are fixed for the mission")
 
 
 def refuse_renamed(node: Node, renamed: dict[str, str]) -> None:

@@ -180,6 +180,13 @@ def join_probe_to_msg(uav: int, stamp: Time) -> Observation:
     return msg
 
 
+def station_probe_to_msg(station_id: int, stamp: Time) -> RadioDelivery:
+    """The world's probe to the station before the mission (unsigned), on its radio_in."""
+    msg = RadioDelivery(step=0, receiver=station_id, phase=protocol.PHASE_JOIN)
+    msg.header.stamp = stamp
+    return msg
+
+
 def heartbeat_to_msg(started_ns: int, sequence: int, stamp: Time) -> Heartbeat:
     """The world's ``sequence``-th heartbeat since it started (wall ns); unsigned."""
     msg = Heartbeat(started_ns=started_ns, sequence=sequence)

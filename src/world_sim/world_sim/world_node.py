@@ -51,6 +51,7 @@ from world_sim import conversions as conv
 from world_sim import graph
 from world_sim.conversions import Radioed, delivery_out
 from world_sim.display import WorldDisplay
+from world_sim.join import TeamJoin
 from world_sim.parameters import PARAMETERS
 
 PHASE_CODE = {TRANSIT: Observation.PHASE_TRANSIT, SEARCH: Observation.PHASE_SEARCH}
@@ -113,8 +114,8 @@ class WorldNode(Node):
         steady = RclpyClock(clock_type=ClockType.STEADY_TIME)
         self.timer = self.create_timer(0.01, self._tick, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self.joined: set[int] = set()
-        self.probe_timer = self.create_timer(protocol.JOIN_PROBE_PERIOD_S, self._probe, clock=steady)
+        ground = (self.ground_in_pub, self.mission.ground_id) if self.station else (None, None)
+        self.join = TeamJoin(self, self.keys, self.observation_pubs, *ground, self._connecting, self._stamp)
         self.display.heartbeat(self._stamp())
         self.create_timer(protocol.HEARTBEAT_PERIOD_S, lambda: self.display.heartbeat(self._stamp()), clock=steady)
         self.get_logger().info(f"world ready: scenario {scenario.name}, {n} UAVs, waiting for them")
@@ -126,20 +127,15 @@ class WorldNode(Node):
             transit, recorded = self.mission.transit_world is not None, self.recorded
             # A UAV is ready once it answered a probe over its own topics, with its tag (a node
             # merely named like it, or a viewer reading them, proves nothing), and is matched.
-            ready = [i for i in sorted(self.joined) if graph.uav_connected(self, i, transit, recorded)]
-            station_ready = self.station and graph.station_connected(self, recorded)
+            ready = [i for i in sorted(self.join.uavs) if graph.uav_connected(self, i, transit, recorded)]
+            station_ready = self.join.station and graph.station_connected(self, recorded)
             recorder = not recorded or graph.recorder_hears(self, self.world_writers)
             self._apply(proto.connect(now, ready, station_ready, recorder))
         elif proto.wake_at is not None and now >= proto.wake_at:
             self._apply(proto.tick(now))
 
-    def _probe(self) -> None:
-        """While it waits for its team: a signed probe to each UAV that has not answered one."""
-        if self.proto.wait is not Wait.CONNECT:
-            self.probe_timer.cancel()
-            return
-        for i in sorted(set(range(self.n)) - self.joined):
-            self.observation_pubs[i].publish(self.keys.sign(conv.join_probe_to_msg(i, self._stamp()), uav_role(i)))
+    def _connecting(self) -> bool:
+        return self.proto.wait is Wait.CONNECT
 
     # --- messages in -------------------------------------------------------------------------------
     def _authentic(self, msg: Any, role: str, what: str, topic: str) -> bool:
@@ -187,6 +183,8 @@ class WorldNode(Node):
     def _on_ground_radio(self, msg: GroundReport) -> None:
         if not self._authentic(msg, GROUND_ROLE, "radio", protocol.GROUND_RADIO_OUT_TOPIC):
             return
+        if self.join.station_answer(msg):
+            return
         try:
             agent_conv.ground_report_from_msg(msg, self.bounds)
             for plan in msg.plan:
@@ -203,9 +201,7 @@ class WorldNode(Node):
         topic = protocol.command_topic(topic_uav)
         if not self._authentic(msg, uav_role(topic_uav), "command", topic):
             return
-        if msg.phase == protocol.PHASE_JOIN:  # the answer to a probe: this UAV hears the world
-            if self.proto.wait is Wait.CONNECT and msg.uav_id == topic_uav:
-                self.joined.add(topic_uav)
+        if self.join.uav_answer(topic_uav, msg):  # the answer to a probe: this UAV hears the world
             return
         try:
             step, uav, control, revision, phase = conv.command_from_msg(msg)

@@ -24,7 +24,7 @@ NOT_COMPARED_FIELDS = frozenset({"auth_tag", "planning_ms"})
 #: one at the mission's end, is compared.
 LAST_ONLY_TOPICS = frozenset({"diagnostics"})
 #: Where the start-up handshake travels (``protocol.PHASE_JOIN``): its messages are left out.
-JOIN_TOPICS = ("/observation", "/command")
+JOIN_TOPICS = ("/observation", "/command", "ground/radio_in", "ground/radio_out")
 
 
 def plain(value: Any) -> Any:
