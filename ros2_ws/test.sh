@@ -48,9 +48,9 @@ if [ "$quick" = 1 ]; then
 fi
 # Tests go to workers in the order tests/conftest.py sets (the long multi-process ones first:
 # --no-loadscope-reorder); the tests of one shared run (tests/shared_runs.py: a parity case, a
-# recording) form an xdist_group and go to one worker together, which flies the run once
-# while the others go on with their own (--dist loadgroup): a worker that asked for a run
-# another one was flying had sat waiting for it, 75 to 100 s each in CI.
+# recording) go to one worker together, which flies the run once while the others go on with
+# their own (--dist loadgroup, grouped by tests/conftest.py's scheduler): a worker that asked
+# for a run another one was flying had sat waiting for it, 75 to 100 s each in CI.
 [ "$workers" -gt 0 ] && pytest_args+=(-n "$workers" --dist loadgroup --no-loadscope-reorder)
 cd "$REPO"
 exec python -m pytest ${pytest_args[@]+"${pytest_args[@]}"} ${args[@]+"${args[@]}"}

@@ -127,3 +127,28 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     the deterministic simulation's families), so that no long test starts last and holds
     the run's end (a stable sort: each group keeps its order)."""
     items.sort(key=lambda item: (item.get_closest_marker("processes") is None, item.get_closest_marker("slow") is None))
+
+
+#: Modules whose parametrised tests assert on shared runs (tests/shared_runs.py), one run per
+#: parameter: a parity case, a recording.
+SHARED_RUN_MODULES = ("tests/ros/test_multiprocess.py", "tests/ros/test_recording.py")
+
+
+def pytest_xdist_make_scheduler(config: pytest.Config, log: Any) -> Any:
+    """With ``--dist loadgroup`` (ros2_ws/test.sh): the tests of one shared run go to one
+    worker together, which flies the run once while the others go on with their own. The
+    group is read from the test id (module and parameter): pytest-xdist's own
+    ``xdist_group`` marks do not reach its scheduler under pytest 9 (a worker renames the
+    test ids, and the ids it sends are the old ones), so every test was a group of its own."""
+    if config.getoption("dist") != "loadgroup":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class SharedRunScheduling(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            path, _, test = nodeid.partition("::")
+            if path in SHARED_RUN_MODULES and test.endswith("]"):
+                return f"{path}[{test.rsplit('[', 1)[1]}"
+            return nodeid
+
+    return SharedRunScheduling(config, log)

@@ -153,10 +153,9 @@ def flown(request, tmp_path_factory):
 
 def cases(*names: str):
     """Parametrise a test over the named parity cases (each flown once, shared). Every test of
-    one case runs on the worker that flies it (ros2_ws/test.sh: --dist loadgroup), so no
-    other worker sits waiting for that flight."""
-    params = [pytest.param(name, marks=pytest.mark.xdist_group(f"parity-{name}")) for name in names or sorted(CASES)]
-    return pytest.mark.parametrize("flown", params, indirect=True)
+    one case runs on the worker that flies it (tests/conftest.py: SharedRunScheduling), so
+    no other worker sits waiting for that flight."""
+    return pytest.mark.parametrize("flown", names or sorted(CASES), indirect=True)
 
 
 @cases()

@@ -55,11 +55,8 @@ TIMINGS = {
 }
 
 
-@pytest.fixture(
-    scope="module",
-    # Every test of one recording on the worker that flies it (ros2_ws/test.sh: --dist loadgroup).
-    params=[pytest.param(name, marks=pytest.mark.xdist_group(f"recorded-{name}")) for name in TIMINGS],
-)
+# Every test of one recording runs on the worker that flies it (tests/conftest.py).
+@pytest.fixture(scope="module", params=list(TIMINGS))
 def recorded(request, tmp_path_factory):
     """A mission run as the ROS system with --record (and its TIMINGS), and the same recorded
     in process (once per test run: shared_runs.once)."""
