@@ -52,6 +52,33 @@ def key_file():
         yield str(new_key_file(Path(tmp) / "mission.key"))
 
 
+#: The results.json counts a forger adds (its refused messages); the rest must not change.
+REFUSAL_KEYS = ("late_radio", "late_commands")
+
+
+def refusals_apart(attacked: dict, honest: dict) -> tuple[dict, dict]:
+    """The refusal counts taken out of both results (the attacked mission's, the honest one's),
+    so that what is left of each can be compared whole."""
+    return (
+        {key: attacked["messages"].pop(key) for key in REFUSAL_KEYS},
+        {key: honest["messages"].pop(key) for key in REFUSAL_KEYS},
+    )
+
+
+def world_keeps_waiting(executor, world, what: str) -> None:
+    """The world stays in its start-up wait for several probe periods, spun all along: the
+    impostor's answers (no tag) are refused, never taken."""
+    from waiting import stays_true
+
+    from uav_coop.sim.nodes.world import Wait
+
+    def waiting() -> bool:
+        executor.spin_once(timeout_sec=0.05)
+        return world.proto.wait is Wait.CONNECT
+
+    stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, what)
+
+
 class Attacker:
     """A node without the key that answers every MissionStatus with forgeries for that step.
     It is named like UAV 1 (anyone can take any name), and it writes the world's heartbeat
@@ -135,12 +162,10 @@ def test_forged_messages_on_every_topic_change_nothing(ros_context, key_file, sc
     base = load_scenario(scenario)
     core = run_ingress(base) if base.transit is not None else run_mission(base)
     assert attacker.sent > 0
-    attacked = comparable(result.to_dict())
-    refused = {key: attacked["messages"].pop(key) for key in ("late_radio", "late_commands")}
-    honest = core.mission_dict()
+    attacked, honest = comparable(result.to_dict()), core.mission_dict()
+    refused, honest_refused = refusals_apart(attacked, honest)
     assert refused["late_radio"] > 0 and refused["late_commands"] > 0  # refused and counted
-    for key in refused:
-        assert honest["messages"].pop(key) == 0
+    assert honest_refused == dict.fromkeys(REFUSAL_KEYS, 0)
     assert attacked == honest  # the rest of the file, whole
     assert all(finished)
 
@@ -277,10 +302,9 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
     graph it looks like UAV 1, but it cannot answer the world's probe with UAV 1's tag, so
     the world waits. Once the real UAV 1 comes, the mission is the core's, whole."""
     from rclpy.executors import SingleThreadedExecutor
-    from waiting import spin_until, stays_true
+    from waiting import spin_until
 
     from uav_agent.agent_node import AgentNode
-    from uav_coop.sim.nodes.world import Wait
     from world_sim.world_node import WorldNode
 
     keyed = [Parameter("scenario", value="default"), Parameter("key_file", value=key_file)]
@@ -307,13 +331,7 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
     real = None
     try:
         spin_until(executor, lambda: world.join.uavs == {0, 2, 3}, 60, "UAVs 0, 2 and 3 to answer the world's probe")
-
-        def waiting() -> bool:
-            executor.spin_once(timeout_sec=0.05)
-            return world.proto.wait is Wait.CONNECT
-
-        # Three probe periods and more: the impostor's answers (no tag) are refused, never taken.
-        stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, "the world waiting for the real UAV 1")
+        world_keeps_waiting(executor, world, "the world waiting for the real UAV 1")
         assert 1 not in world.join.uavs and world.mission.refused[("command", "not authenticated")] > 0
         real = uav(1)
         executor.add_node(real)
@@ -323,10 +341,8 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
             executor.remove_node(node)
             node.destroy_node()
     got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("default")).mission_dict()
-    refused = {key: got["messages"].pop(key) for key in ("late_radio", "late_commands")}
+    refused, _ = refusals_apart(got, honest)
     assert refused["late_commands"] > 0  # the impostor's answers, refused and counted
-    for key in refused:
-        honest["messages"].pop(key)
     assert got == honest
 
 
@@ -334,11 +350,10 @@ def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_co
     """The same for the station: an impostor named ground with its endpoints and forged
     answers keeps the world waiting until the real station answers its probe."""
     from rclpy.executors import SingleThreadedExecutor
-    from waiting import spin_until, stays_true
+    from waiting import spin_until
 
     from ground_planner.ground_node import GroundNode
     from uav_agent.agent_node import AgentNode
-    from uav_coop.sim.nodes.world import Wait
     from world_sim.world_node import WorldNode
 
     keyed = [Parameter("scenario", value="relay"), Parameter("key_file", value=key_file)]
@@ -358,12 +373,7 @@ def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_co
     station = None
     try:
         spin_until(executor, lambda: world.join.uavs == set(range(world.n)), 60, "every UAV to answer the probe")
-
-        def waiting() -> bool:
-            executor.spin_once(timeout_sec=0.05)
-            return world.proto.wait is Wait.CONNECT
-
-        stays_true(waiting, 12 * protocol.JOIN_PROBE_PERIOD_S, "the world waiting for the real station")
+        world_keeps_waiting(executor, world, "the world waiting for the real station")
         assert not world.join.station
         station = GroundNode(context=ros_context, parameter_overrides=keyed)
         executor.add_node(station)
@@ -373,8 +383,6 @@ def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_co
             executor.remove_node(node)
             node.destroy_node()
     got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("relay")).mission_dict()
-    refused = {key: got["messages"].pop(key) for key in ("late_radio", "late_commands")}
+    refused, _ = refusals_apart(got, honest)
     assert refused["late_radio"] > 0  # the impostor's answers, refused and counted
-    for key in refused:
-        honest["messages"].pop(key)
     assert got == honest

@@ -344,20 +344,9 @@ class TwinWatch:
     def young(self) -> bool:
         return (self.clock.now().nanoseconds - self.born) * 1e-9 < self.grace_s
 
-    def own(self, publisher: Any) -> Any:
+    def own(self, publisher: Any) -> NotedPublisher:
         """``publisher`` (of ``topic``), each message it publishes noted as this node's."""
-        watch = self
-
-        class Noted:
-            def publish(self, msg: Any) -> None:
-                if watch.subscription is not None:
-                    watch.sent.add(canonical(msg))
-                publisher.publish(msg)
-
-            def __getattr__(self, name: str) -> Any:
-                return getattr(publisher, name)
-
-        return Noted()
+        return NotedPublisher(publisher, self)
 
     def _on_message(self, msg: Any) -> None:
         if self.proven or not self.young or not self.authentic(msg) or canonical(msg) in self.sent:
@@ -375,6 +364,22 @@ class TwinWatch:
         if sum(1 for i in self.node.get_publishers_info_by_topic(self.topic) if i.node_name == name) > 1:
             self.named = True
             self.on_twin(self.topic, False)
+
+
+class NotedPublisher:
+    """A publisher whose messages a :class:`TwinWatch` notes (while it still reads its topic)
+    before they go out; everything else is the publisher's."""
+
+    def __init__(self, publisher: Any, watch: TwinWatch) -> None:
+        self.publisher, self.watch = publisher, watch
+
+    def publish(self, msg: Any) -> None:
+        if self.watch.subscription is not None:
+            self.watch.sent.add(canonical(msg))
+        self.publisher.publish(msg)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.publisher, name)
 
 
 #: The parameter of every node that watches its world (UAV, station): PeerWatch's grace.
