@@ -213,8 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_out_argument(parser, "flood.json and flood.md")
     args = parser.parse_args(argv)
-    if not args.deadline > 0:
-        parser.error(f"--deadline: must be a positive number of seconds, got {args.deadline}")
+    if not 0.01 <= args.deadline <= 3600:  # the world's step_deadline_s parameter range
+        parser.error(f"--deadline: must be from 0.01 to 3600 seconds, got {args.deadline}")
     domain, claim = claim_domain()
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
