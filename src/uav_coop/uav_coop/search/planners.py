@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+import uav_coop.search.guard
 import uav_coop.search.horizon  # noqa: F401  (registers the horizon planner)
 from uav_coop.model import PublicInfo
 from uav_coop.search import compiled
