@@ -111,5 +111,13 @@ if ! ( cd "$WS" && PATH="$VENV/bin:$PATH" VIRTUAL_ENV="$VENV" AMENT_PREFIX_PATH=
   echo "setup.sh: colcon build failed; the full output is in $WS/log/setup_colcon.txt" >&2
   exit 1
 fi
+# numba compiles the search's kernels once per machine and caches them beside their source:
+# now, rather than in the first mission's first step (or in every test worker at once).
+say "compiling the search's numba kernels"
+if ! PYTHONPATH="$REPO/src/uav_coop" "$VENV/bin/python" -c \
+    "from uav_coop.search import compiled; compiled.warm_up(); compiled.warm_up_horizon(); compiled.use_for_small_grids()" \
+    > "$WS/log/setup_numba.txt" 2>&1; then
+  echo "setup.sh: compiling the numba kernels failed (they will compile on first use); see $WS/log/setup_numba.txt" >&2
+fi
 echo "$want_build" > "$BUILD_STAMP"
 say "done ($WS/install)"

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
@@ -171,3 +171,85 @@ def test_a_monte_carlo_task_turns_the_compiled_choice_on_and_its_rows_do_not_cha
     timing = [c for c in mc.TIMING_COLUMNS if c in rows[0]]
     strip = [{k: v for k, v in r.items() if k not in timing} for r in rows]
     assert strip == [{k: v for k, v in r.items() if k not in timing} for r in plain]
+
+
+# --- the horizon planner's kernels -----------------------------------------------------------
+@needs_numba
+@given(st.integers(2, 30), st.integers(2, 30), st.data())
+def test_the_compiled_search_backwards_is_scipys_dijkstra(width, height, data):
+    from scipy.sparse.csgraph import dijkstra
+
+    from uav_coop.search.bounds import state_graph
+
+    n = 8 * width * height
+    targets = data.draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=8, unique=True))
+    limit = data.draw(st.sampled_from([0, 1, 5, 18, np.inf]))
+    expected = dijkstra(
+        state_graph(width, height).T.tocsr(), unweighted=True, indices=targets, min_only=True, limit=limit
+    )
+    assert np.array_equal(compiled.steps_to(width, height, targets, limit), expected)
+
+
+@needs_numba
+@given(st.integers(0, 7), st.integers(1, 4), st.data())
+def test_the_compiled_look_ahead_choice_is_the_numpy_choice(heading, horizon, data):
+    from uav_coop.search.horizon import _window_paths
+
+    room = tuple(data.draw(st.integers(0, horizon)) for _ in range(4))
+    paths = _window_paths(heading, horizon, room)
+    assume(paths.cells.shape[0] > 0)  # a corridor one cell wide holds no path of H steps
+    side = 2 * horizon + 1
+    value = data.draw(arrays(np.float64, side * side, elements=st.sampled_from([0.0, 1e-300, 0.5, 1.0, 3.0, 5e21])))
+    table = data.draw(arrays(np.float64, side * side * 8, elements=st.sampled_from([0.0, 1.0, 2.0, 7.0])))
+    weights = 0.9 ** np.arange(horizon, dtype=np.float64)
+    goal = data.draw(st.integers(-1, side * side - 1))
+    progress, start = data.draw(st.sampled_from([0.0, 0.5])), data.draw(st.sampled_from([0.0, 3.0]))
+    args = (paths.cells, paths.fresh, value, weights, table, paths.ends, goal, progress, start)
+    chosen = compiled.best_path(*args)
+    compiled.ENABLED = False
+    try:
+        assert compiled.best_path(*args) == chosen
+    finally:
+        compiled.ENABLED = True
+    assert compiled._best_path_py(*args) == chosen
+
+
+@needs_numba
+@given(arrays(np.float64, (3, 7, 5), elements=st.sampled_from([0.0, 0.25, 0.5, 1.0])), st.data())
+def test_the_compiled_goal_and_allocation_values_are_numpys(post, data):
+    disc = data.draw(arrays(np.float64, (7, 5), elements=st.sampled_from([0.0, 0.125, 0.5, 1.0])))
+    taken = data.draw(arrays(np.bool_, (7, 5)))
+    best_values, goal = compiled.choice_kernels() or (None, None)
+    assert best_values is not None and goal is not None
+    assert np.array_equal(best_values(post, disc), (post * disc).reshape(3, -1).max(axis=1))
+    total = post.sum(axis=0)
+    q = post[1] + 0.1 * (total - post[1])
+    q[taken] = 0.0
+    assert goal(post[1], total, taken, disc, 0.1) == int(np.argmax(q * disc))
+
+
+@needs_numba
+@given(arrays(np.bool_, st.tuples(st.integers(1, 12), st.integers(1, 12))))
+def test_the_compiled_hemmed_in_share_is_numpys(sensed):
+    from uav_coop.search import horizon
+
+    kernel = compiled.hemmed_kernel()
+    assert kernel is not None
+    compiled.ENABLED = False
+    try:
+        expected = horizon._hemmed_in(sensed)
+    finally:
+        compiled.ENABLED = True
+    assert np.array_equal(kernel(sensed), expected)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("scenario", "planner"), [("default", "horizon"), ("lossy", "horizon"), ("default", "guarded")]
+)
+def test_horizon_missions_are_the_same_with_and_without_its_kernels(monkeypatch, scenario, planner):
+    loaded = load_scenario(scenario)
+    short = replace(loaded, public=replace(loaded.public, k_max=120))
+    with_kernels = run_mission(short, planner, with_bounds=False).to_dict()
+    monkeypatch.setattr(compiled, "ENABLED", False)
+    assert comparable(with_kernels) == comparable(run_mission(short, planner, with_bounds=False).to_dict())

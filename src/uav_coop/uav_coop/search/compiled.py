@@ -26,6 +26,7 @@ from __future__ import annotations
 import importlib.util
 import os
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -198,3 +199,313 @@ def nearest_maximum(merit: NDArray[np.float64], px: NDArray[np.int64], py: NDArr
     """:func:`_nearest_maximum_py`, compiled (in Python without numba: for tests)."""
     kernel = _compiled_nearest() if AVAILABLE else _nearest_maximum_py
     return kernel(np.ascontiguousarray(merit, dtype=np.float64), px, py)
+
+
+def _steps_to_py(
+    width: int, height: int, targets: NDArray[np.int64], limit: int, vx: NDArray[np.int64], vy: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Fewest steps from every state to any of ``targets`` (flat state indices ``(h * W + x) * H
+    + y``) under the turn limit on the grid (seed 001 eq. 1): a breadth-first search backwards
+    from the targets, up to ``limit`` steps (``inf`` beyond). ``vx``/``vy``: the heading unit
+    vectors. The same numbers as SciPy's unweighted ``dijkstra`` on the reversed state graph."""
+    n = 8 * width * height
+    steps = np.full(n, np.inf)
+    queue = np.empty(n, dtype=np.int64)
+    head = 0
+    tail = 0
+    for t in targets:
+        if steps[t] != 0.0:
+            steps[t] = 0.0
+            queue[tail] = t
+            tail += 1
+    while head < tail:
+        state = queue[head]
+        head += 1
+        d = steps[state]
+        if d >= limit:
+            continue
+        h2 = state // (width * height)
+        rest = state - h2 * width * height
+        x2 = rest // height
+        y2 = rest - x2 * height
+        # Predecessors: one step with heading h2 led here from (x2, y2) - e(h2), with any
+        # heading but the reverse of h2 (the turn limit, ±135°).
+        x = x2 - vx[h2]
+        y = y2 - vy[h2]
+        if x < 0 or x >= width or y < 0 or y >= height:
+            continue
+        for h in range(8):
+            if h == (h2 + 4) % 8:
+                continue
+            prev = (h * width + x) * height + y
+            if steps[prev] == np.inf:
+                steps[prev] = d + 1.0
+                queue[tail] = prev
+                tail += 1
+    return steps
+
+
+_steps_kernel: Callable[..., NDArray[np.float64]] | None = None
+_HEADING_X = np.array([1, 1, 0, -1, -1, -1, 0, 1], dtype=np.int64)
+_HEADING_Y = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
+
+
+def steps_to(width: int, height: int, targets: list[int], limit: float) -> NDArray[np.float64] | None:
+    """:func:`_steps_to_py` compiled; ``None`` without numba (callers then use SciPy's search,
+    which finds the same numbers)."""
+    global _steps_kernel
+    if not ENABLED:
+        return None
+    if _steps_kernel is None:
+        import numba
+
+        _steps_kernel = numba.njit(cache=True, nogil=True)(_steps_to_py)
+    bound = int(min(limit, 8 * width * height))
+    return _steps_kernel(width, height, np.asarray(targets, dtype=np.int64), bound, _HEADING_X, _HEADING_Y)
+
+
+def _best_path_py(
+    cells: NDArray[np.int64],
+    fresh: NDArray[np.bool_],
+    value: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    end_steps: NDArray[np.float64],
+    ends: NDArray[np.int64],
+    goal_cell: int,
+    progress: float,
+    start_steps: float,
+) -> int:
+    """The ``horizon`` look-ahead's choice (:mod:`uav_coop.search.horizon`, step 3): the first
+    path ``p`` of the largest ``Σ_t w_t value[c_pt] [fresh_pt] + progress (start_steps -
+    end_steps[ends_p])``, a path through ``goal_cell`` counting 0 steps to go. The sum runs
+    over ``t`` in order, as :func:`best_path`'s NumPy path adds it, so both agree bit for bit."""
+    n_paths, horizon = cells.shape
+    best = -np.inf
+    choice = 0
+    for p in range(n_paths):
+        gain = 0.0
+        through = False
+        for t in range(horizon):
+            c = cells[p, t]
+            gain = gain + (value[c] * (1.0 if fresh[p, t] else 0.0)) * weights[t]
+            if c == goal_cell:
+                through = True
+        to_go = 0.0 if through else end_steps[ends[p]]
+        score = gain + progress * (start_steps - to_go)
+        if score > best or p == 0:
+            best = score
+            choice = p
+    return choice
+
+
+_best_kernel: Callable[..., int] | None = None
+
+
+def best_path(
+    cells: NDArray[np.int64],
+    fresh: NDArray[np.bool_],
+    value: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    end_steps: NDArray[np.float64],
+    ends: NDArray[np.int64],
+    goal_cell: int,
+    progress: float,
+    start_steps: float,
+) -> int:
+    """:func:`_best_path_py`, compiled; without numba the same sums in NumPy, term by term."""
+    global _best_kernel
+    if ENABLED:
+        if _best_kernel is None:
+            import numba
+
+            _best_kernel = numba.njit(cache=True, nogil=True)(_best_path_py)
+        return int(_best_kernel(cells, fresh, value, weights, end_steps, ends, goal_cell, progress, start_steps))
+    gain = np.zeros(cells.shape[0])
+    for t in range(cells.shape[1]):
+        gain = gain + (value[cells[:, t]] * fresh[:, t]) * weights[t]
+    to_go = end_steps[ends]
+    to_go[(cells == goal_cell).any(axis=1)] = 0.0
+    return int(np.argmax(gain + progress * (start_steps - to_go)))
+
+
+def _reach_and_edge_py(
+    xs: NDArray[np.int64], ys: NDArray[np.int64], gx: int, gy: int, width: int, height: int, margin: int
+) -> tuple[int, bool]:
+    """``(reach, near_edge)`` of states ``xs``, ``ys`` for a goal ``(gx, gy)``: the largest
+    Chebyshev distance to the goal, and whether the goal or a state is within ``margin`` of
+    an edge (the ``horizon`` planner's choice of an exact or a tabled time to go)."""
+    reach = 0
+    near = min(gx, gy, width - 1 - gx, height - 1 - gy) < margin
+    for k in range(xs.shape[0]):
+        d = max(abs(xs[k] - gx), abs(ys[k] - gy))
+        if d > reach:
+            reach = d
+        if xs[k] < margin or ys[k] < margin or xs[k] >= width - margin or ys[k] >= height - margin:
+            near = True
+    return reach, near
+
+
+def _tabled_steps_py(
+    xs: NDArray[np.int64],
+    ys: NDArray[np.int64],
+    heads: NDArray[np.int64],
+    gx: int,
+    gy: int,
+    cost: NDArray[np.int64],
+    radius: int,
+) -> NDArray[np.float64]:
+    """Steps to the goal ``(gx, gy)`` from each state: ``cost[h, R + ox, R + oy]`` within the
+    table's radius, the Chebyshev distance beyond (the ``horizon`` planner away from edges)."""
+    out = np.empty(xs.shape[0])
+    for k in range(xs.shape[0]):
+        ox = xs[k] - gx
+        oy = ys[k] - gy
+        if abs(ox) <= radius and abs(oy) <= radius:
+            out[k] = cost[heads[k], ox + radius, oy + radius]
+        else:
+            out[k] = max(abs(ox), abs(oy))
+    return out
+
+
+_goal_kernels: tuple[Callable[..., tuple[int, bool]], Callable[..., NDArray[np.float64]]] | None = None
+
+
+def goal_kernels() -> tuple[Callable[..., tuple[int, bool]], Callable[..., NDArray[np.float64]]] | None:
+    """:func:`_reach_and_edge_py` and :func:`_tabled_steps_py` compiled, ``None`` without numba
+    (the planner then computes the same integers in NumPy)."""
+    global _goal_kernels
+    if not ENABLED:
+        return None
+    if _goal_kernels is None:
+        import numba
+
+        _goal_kernels = (
+            numba.njit(cache=True, nogil=True)(_reach_and_edge_py),
+            numba.njit(cache=True, nogil=True)(_tabled_steps_py),
+        )
+    return _goal_kernels
+
+
+def _best_values_py(post: NDArray[np.float64], discount: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``max_x post[i, x] discount[x]`` for each ``i`` (the ``horizon`` planner's ``b_iv``)."""
+    n, width, height = post.shape
+    out = np.empty(n)
+    for i in range(n):
+        top = post[i, 0, 0] * discount[0, 0]
+        for x in range(width):
+            for y in range(height):
+                v = post[i, x, y] * discount[x, y]
+                if v > top:
+                    top = v
+        out[i] = top
+    return out
+
+
+def _goal_py(
+    target: NDArray[np.float64],
+    total: NDArray[np.float64],
+    taken: NDArray[np.bool_],
+    discount: NDArray[np.float64],
+    others: float,
+) -> int:
+    """The flat index (row-major over ``[x, y]``, first on ties) of the largest ``q(x)
+    discount[x]`` with ``q = target + others (total - target)``, 0 where ``taken``: the
+    ``horizon`` planner's goal ``x*``, the arithmetic of its NumPy path term by term."""
+    width, height = target.shape
+    best = -np.inf
+    choice = 0
+    for x in range(width):
+        for y in range(height):
+            q = 0.0 if taken[x, y] else target[x, y] + others * (total[x, y] - target[x, y])
+            v = q * discount[x, y]
+            if v > best or (x == 0 and y == 0):
+                best = v
+                choice = x * height + y
+    return choice
+
+
+_choice_kernels: tuple[Callable[..., NDArray[np.float64]], Callable[..., int]] | None = None
+
+
+def choice_kernels() -> tuple[Callable[..., NDArray[np.float64]], Callable[..., int]] | None:
+    """:func:`_best_values_py` and :func:`_goal_py` compiled, ``None`` without numba."""
+    global _choice_kernels
+    if not ENABLED:
+        return None
+    if _choice_kernels is None:
+        import numba
+
+        _choice_kernels = (
+            numba.njit(cache=True, nogil=True)(_best_values_py),
+            numba.njit(cache=True, nogil=True)(_goal_py),
+        )
+    return _choice_kernels
+
+
+def _hemmed_py(sensed: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Share of each cell's 8 neighbours that are ``sensed`` or off the grid (the ``horizon``
+    planner's ``h``): a count of eight, divided by 8, exact either way."""
+    width, height = sensed.shape
+    out = np.empty((width, height))
+    for x in range(width):
+        for y in range(height):
+            count = 0
+            for dx in range(-1, 2):
+                for dy in range(-1, 2):
+                    if dx == 0 and dy == 0:
+                        continue
+                    nx = x + dx
+                    ny = y + dy
+                    if nx < 0 or ny < 0 or nx >= width or ny >= height or sensed[nx, ny]:
+                        count += 1
+            out[x, y] = count / 8.0
+    return out
+
+
+_hemmed: Callable[[NDArray[np.bool_]], NDArray[np.float64]] | None = None
+
+
+def hemmed_kernel() -> Callable[[NDArray[np.bool_]], NDArray[np.float64]] | None:
+    """:func:`_hemmed_py` compiled, ``None`` without numba."""
+    global _hemmed
+    if not ENABLED:
+        return None
+    if _hemmed is None:
+        import numba
+
+        _hemmed = numba.njit(cache=True, nogil=True)(_hemmed_py)
+    return _hemmed
+
+
+def warm_up_horizon() -> None:
+    """Load (or compile) the ``horizon`` planner's kernels now: a planner calls this as it is
+    built, so that no step's deadline pays for it (compiling them takes seconds the first time
+    on a machine; afterwards numba's cache loads them in milliseconds). numba compiles one
+    version per argument type (layout, read-only or not), so these calls pass the types the
+    planner passes."""
+    if not ENABLED:
+        return
+
+    def frozen(a: NDArray[Any]) -> NDArray[Any]:
+        a.setflags(write=False)
+        return a
+
+    ints = np.zeros(1, dtype=np.int64)
+    steps_to(2, 2, [0], 1)
+    cells = frozen(np.zeros((1, 1), dtype=np.int64))
+    best_path(
+        cells, np.ones((1, 1), dtype=np.bool_), np.zeros(1), np.ones(1), np.zeros(8), frozen(ints.copy()), -1, 0.5, 0.0
+    )
+    kernels = goal_kernels()
+    assert kernels is not None
+    kernels[0](ints, ints, 0, 0, 2, 2, 1)
+    kernels[1](ints, ints, frozen(ints.copy()), 0, 0, frozen(np.zeros((8, 1, 1), dtype=np.int64)), 0)
+    choice = choice_kernels()
+    assert choice is not None
+    grid = np.zeros((2, 2))
+    strided = np.zeros((1, 4, 4))[0, 1:3, 1:3]  # a vehicle's discount: a view of a larger table
+    choice[0](np.zeros((1, 2, 2)), strided)
+    choice[1](np.zeros((1, 2, 2))[0], grid, np.zeros((2, 2), dtype=np.bool_), strided, 0.1)
+    hemmed = hemmed_kernel()
+    assert hemmed is not None
+    hemmed(np.zeros((2, 2), dtype=np.bool_))

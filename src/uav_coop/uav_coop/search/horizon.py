@@ -57,6 +57,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop.model import PublicInfo
+from uav_coop.search import compiled
 from uav_coop.search.bounds import state_graph
 from uav_coop.search.kinematics import HEADING_VECTORS, MAX_TURN, N_HEADINGS, Cell, straight_path
 from uav_coop.search.maps import FloatGrid, SearchBelief
@@ -134,6 +135,42 @@ def _paths(heading: int, horizon: int) -> tuple[NDArray[np.int64], NDArray[np.in
         headings.append(hs)
         new.append(fresh)
     return np.array(offsets, dtype=np.int64), np.array(headings, dtype=np.int64), np.array(new, dtype=bool)
+
+
+@dataclass(frozen=True)
+class _WindowPaths:
+    """The on-grid paths of :func:`_paths` as indices into the ``(2H + 1)²`` window of cells
+    around the vehicle (row-major, x first): ``cells``, ``headings`` and ``fresh`` ``(P, H)``;
+    ``ends`` each path's end state ``cell * 8 + heading``, ``distinct`` those states once each
+    (window coordinates ``end_x``, ``end_y``, heading ``end_heading``)."""
+
+    cells: NDArray[np.int64]
+    headings: NDArray[np.int64]
+    fresh: NDArray[np.bool_]
+    ends: NDArray[np.int64]
+    distinct: NDArray[np.int64]
+    end_x: NDArray[np.int64]
+    end_y: NDArray[np.int64]
+    end_heading: NDArray[np.int64]
+
+
+@lru_cache(maxsize=512)
+def _window_paths(heading: int, horizon: int, room: tuple[int, int, int, int]) -> _WindowPaths:
+    """The paths that stay on the grid for a vehicle with ``room`` cells (at most ``horizon``)
+    to the low-x, high-x, low-y and high-y edges: in the grid's interior, all of them."""
+    offsets, headings, new = _paths(heading, horizon)
+    ox, oy = offsets[:, :, 0], offsets[:, :, 1]
+    valid = ((ox >= -room[0]) & (ox <= room[1]) & (oy >= -room[2]) & (oy <= room[3])).all(axis=1)
+    side = 2 * horizon + 1
+    cells = ((ox + horizon) * side + (oy + horizon))[valid]
+    heads = headings[valid]
+    ends = cells[:, -1] * N_HEADINGS + heads[:, -1]
+    distinct = np.flatnonzero(np.bincount(ends, minlength=side * side * N_HEADINGS))
+    end_cell, end_heading = np.divmod(distinct, N_HEADINGS)
+    end_x, end_y = np.divmod(end_cell, side)
+    for a in (cells, heads, ends, distinct, end_x, end_y, end_heading):
+        a.setflags(write=False)
+    return _WindowPaths(cells, heads, new[valid], ends, distinct, end_x, end_y, end_heading)
 
 
 #: Offsets farther than this (cells, either axis) from the goal take the Chebyshev distance
@@ -252,11 +289,12 @@ class HorizonPlanner(Planner):
             raise PlannerOptionError(f"horizon planner options must be numbers: {exc}") from None
         self.config.check()
         self._discount = _DiscountTable(public.width, public.height, self.config.travel_power)
-        self._exact: dict[tuple[Cell, int], NDArray[np.float64]] = {}
+        self._exact: dict[Cell, NDArray[np.float64]] = {}
         self._reverse: Any = None
         self._radius = min(max(public.width, public.height) - 1, COST_TO_GO_RADIUS)
         self._cost = cost_to_go(self._radius)
         self._step_weights = self.config.step_discount ** np.arange(self.config.horizon, dtype=np.float64)
+        compiled.warm_up_horizon()  # now, not inside the first step's deadline
 
     def plan(self, view: TeamView) -> list[Plan]:
         return self._plans(view, None)
@@ -275,21 +313,29 @@ class HorizonPlanner(Planner):
         if n == 0 or not total.any():  # nothing left to find, or every cell sensed
             return [_hold(v, width, height) for v in vehicles]
         # b[v, i] (allocation) from the posteriors themselves.
+        kernels = compiled.choice_kernels()
         best = np.empty((len(vehicles), n))
         for a, vehicle in enumerate(vehicles):
             disc = self._discount.from_state(vehicle.cell, vehicle.heading)
-            best[a] = (post * disc).reshape(n, -1).max(axis=1)
+            best[a] = kernels[0](post, disc) if kernels else (post * disc).reshape(n, -1).max(axis=1)
         assigned = _allocate(best)
         taken = np.zeros((width, height), dtype=bool)
         hemmed = 1.0 + cfg.edge_bonus * _hemmed_in(view.belief.sensed)
         plans = []
         for a, vehicle in enumerate(vehicles):
             i = assigned[a]
-            q = post[i] + cfg.others_weight * (total - post[i])
-            q[taken] = 0.0
-            flat = int(np.argmax(q * self._discount.from_state(vehicle.cell, vehicle.heading)))
+            disc = self._discount.from_state(vehicle.cell, vehicle.heading)
+            if kernels:
+                flat = kernels[1](post[i], total, taken, disc, cfg.others_weight)
+            else:
+                q = post[i] + cfg.others_weight * (total - post[i])
+                q[taken] = 0.0
+                flat = int(np.argmax(q * disc))
             goal = divmod(flat, height)
-            plan = self._look_ahead(vehicle, q, goal, peaks[i], width, height, hemmed)
+            plan = self._forced(view, vehicle, peaks[i], goal)
+            if plan is None:
+                score = _Scored(post[i], total, taken, cfg.others_weight)
+                plan = self._adjust(view, self._look_ahead(vehicle, score, goal, peaks[i], width, height, hemmed))
             plans.append(plan)
             for c in plan.trajectory[: cfg.horizon]:
                 taken[c] = True
@@ -297,31 +343,54 @@ class HorizonPlanner(Planner):
                 break
         return plans
 
+    def _forced(self, view: TeamView, vehicle: VehicleState, target: int, goal: Cell) -> Plan | None:
+        """A plan fixed before any look-ahead, given the vehicle's target and goal ``x*``
+        (``None`` here: the look-ahead decides)."""
+        return None
+
+    def _adjust(self, view: TeamView, plan: Plan) -> Plan:
+        """The plan a vehicle flies given the one the look-ahead chose: the same here; the
+        ``guarded`` planner (:mod:`uav_coop.search.guard`) replaces it when it must."""
+        return plan
+
     def _look_ahead(
-        self, vehicle: VehicleState, q: FloatGrid, goal: Cell, target: int, width: int, height: int, hemmed: FloatGrid
+        self, vehicle: VehicleState, q: _Scored, goal: Cell, target: int, width: int, height: int, hemmed: FloatGrid
     ) -> Plan:
         cfg = self.config
-        offsets, headings, new = _paths(vehicle.heading, cfg.horizon)
-        xs = offsets[:, :, 0] + vehicle.cell[0]
-        ys = offsets[:, :, 1] + vehicle.cell[1]
-        valid = ((xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)).all(axis=1)
-        xs, ys, heads, fresh = xs[valid], ys[valid], headings[valid], new[valid]
+        r = cfg.horizon
+        side = 2 * r + 1
+        x, y = vehicle.cell
+        room = (min(x, r), min(width - 1 - x, r), min(y, r), min(height - 1 - y, r))
+        paths = _window_paths(vehicle.heading, r, room)
+        cells, heads, fresh = paths.cells, paths.headings, paths.fresh
+        # The window of cells within H steps: every path stays in it, so each cell's value is
+        # computed once (not once per path through it) and the paths gather them.
+        wx = np.arange(x - r, x + r + 1)
+        wy = np.arange(y - r, y + r + 1)
+        x0, x1, y0, y1 = x - room[0], x + room[1] + 1, y - room[2], y + room[3] + 1
         # Sharpened relative to the goal's value: (q / q(x*))^κ, in logs (no underflow).
-        ref = float(q[goal])
+        ref = q.at(goal)
+        q_near = q.block(x0, x1, y0, y1)
         with np.errstate(divide="ignore"):
-            rel = np.log(q[xs, ys]) - math.log(ref) if ref > 0.0 else np.full(xs.shape, -np.inf)
-        sensed = np.exp(np.minimum(cfg.sharpness * rel, 50.0)) * hemmed[xs, ys]
-        gains = (sensed * fresh) @ self._step_weights
-        start_d = self._to_goal(
-            np.array([vehicle.cell[0]]), np.array([vehicle.cell[1]]), np.array([vehicle.heading]), goal
+            rel = np.log(q_near) - math.log(ref) if ref > 0.0 else np.full(q_near.shape, -np.inf)
+        window = np.zeros((side, side))  # off the grid: no path goes there
+        window[r - room[0] : r + room[1] + 1, r - room[2] : r + room[3] + 1] = (
+            np.exp(np.minimum(cfg.sharpness * rel, 50.0)) * hemmed[x0:x1, y0:y1]
         )
-        end_d = self._to_goal(xs[:, -1], ys[:, -1], heads[:, -1], goal)
+        value = window.ravel()
+        start_d = self._one_to_goal(x, y, vehicle.heading, goal)
+        # Steps to the goal from each distinct end state (cell and heading) of a valid path.
+        table = np.empty(side * side * N_HEADINGS)
+        table[paths.distinct] = self._to_goal(wx[paths.end_x], wy[paths.end_y], paths.end_heading, goal)
         # A path through the goal has made all the progress there is: without this, "the goal
         # last" outscores "the goal now, then on", again at every step, and the goal waits.
-        end_d[((xs == goal[0]) & (ys == goal[1])).any(axis=1)] = 0.0
-        score = gains + cfg.progress_weight * (start_d[0] - end_d)
-        k = int(np.argmax(score))  # first on ties: the lexicographic turn order
-        path = [(int(x), int(y)) for x, y in zip(xs[k], ys[k], strict=True)]
+        ox, oy = goal[0] - wx[0], goal[1] - wy[0]
+        goal_cell = ox * side + oy if 0 <= ox < side and 0 <= oy < side else -1
+        k = compiled.best_path(  # first on ties: the lexicographic turn order
+            cells, fresh, value, self._step_weights, table, paths.ends, goal_cell, cfg.progress_weight, start_d
+        )
+        kx, ky = np.divmod(cells[k], side)
+        path = [(int(px), int(py)) for px, py in zip(wx[kx], wy[ky], strict=True)]
         end_heading = int(heads[k, -1])
         onward = tuple(c for c, _ in straight_path(path[-1], end_heading, goal, width, height))
         return Plan(
@@ -344,47 +413,112 @@ class HorizonPlanner(Planner):
         the grid does not have; otherwise :func:`cost_to_go` within its radius and the Chebyshev
         distance beyond."""
         width, height = self.public.width, self.public.height
-        reach = int(np.max(np.maximum(np.abs(xs - goal[0]), np.abs(ys - goal[1]))))
         margin = _EDGE_MARGIN
-        near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or bool(
-            ((xs < margin) | (ys < margin) | (xs >= width - margin) | (ys >= height - margin)).any()
-        )
+        kernels = compiled.goal_kernels()
+        if kernels is not None:
+            reach, near_edge = kernels[0](xs, ys, goal[0], goal[1], width, height, margin)
+        else:
+            reach = int(np.max(np.maximum(np.abs(xs - goal[0]), np.abs(ys - goal[1]))))
+            near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or bool(
+                ((xs < margin) | (ys < margin) | (xs >= width - margin) | (ys >= height - margin)).any()
+            )
         if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
             limit = reach + 2 * MAX_TURN + 2
-            steps = self._exact_to_goal(goal, limit)
+            steps = self._exact_to_goal(goal)
             found = steps[(heads * width + xs) * height + ys]
-            return np.where(np.isfinite(found), found, float(limit + 1))
+            return np.where(found <= limit, found, float(limit + 1))
         r = self._radius
+        if kernels is not None:
+            return kernels[1](xs, ys, heads, goal[0], goal[1], self._cost, r)
         ox, oy = xs - goal[0], ys - goal[1]
         near = (np.abs(ox) <= r) & (np.abs(oy) <= r)
         cheb = np.maximum(np.abs(ox), np.abs(oy)).astype(np.float64)
         exact = self._cost[heads, np.clip(ox, -r, r) + r, np.clip(oy, -r, r) + r]
         return np.where(near, exact, cheb)
 
-    def _exact_to_goal(self, goal: Cell, limit: int) -> NDArray[np.float64]:
-        """Steps from every state ``(h, x, y)`` (flat, as :func:`~uav_coop.search.bounds.state_graph`) to
-        ``goal`` on the grid, up to ``limit`` (``inf`` beyond); cached per goal and limit."""
-        key = (goal, limit)
-        steps = self._exact.get(key)
-        if steps is None:
-            width, height = self.public.width, self.public.height
-            from scipy.sparse.csgraph import dijkstra  # imported here: 0.25 s that only exact searches pay
+    def _one_to_goal(self, x: int, y: int, heading: int, goal: Cell) -> float:
+        """:meth:`_to_goal` of the one state ``(x, y, heading)``, in scalars (it is asked for
+        every look-ahead, where NumPy's per-call cost would be most of the work)."""
+        width, height = self.public.width, self.public.height
+        reach = max(abs(x - goal[0]), abs(y - goal[1]))
+        margin = _EDGE_MARGIN
+        near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or (
+            x < margin or y < margin or x >= width - margin or y >= height - margin
+        )
+        if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
+            limit = reach + 2 * MAX_TURN + 2
+            found = float(self._exact_to_goal(goal)[(heading * width + x) * height + y])
+            return found if found <= limit else float(limit + 1)
+        r = self._radius
+        ox, oy = x - goal[0], y - goal[1]
+        if abs(ox) <= r and abs(oy) <= r:
+            return float(self._cost[heading, ox + r, oy + r])
+        return float(max(abs(ox), abs(oy)))
 
-            if self._reverse is None:
-                self._reverse = state_graph(width, height).T.tocsr()
-            sources = [(h * width + goal[0]) * height + goal[1] for h in range(N_HEADINGS)]
-            steps = np.asarray(dijkstra(self._reverse, unweighted=True, indices=sources, min_only=True, limit=limit))
+    def _exact_to_goal(self, goal: Cell) -> NDArray[np.float64]:
+        """Steps from every state ``(h, x, y)`` (flat, as :func:`~uav_coop.search.bounds.state_graph`) to
+        ``goal`` on the grid, up to the largest limit :meth:`_to_goal` asks for (``inf`` beyond);
+        cached per goal, so that a vehicle closing in on its goal searches once."""
+        steps = self._exact.get(goal)
+        if steps is None:
+            steps = exact_steps_to(
+                self, [(goal, h) for h in range(N_HEADINGS)], self.config.horizon + _EXACT_REACH + 2 * MAX_TURN + 2
+            )
             if len(self._exact) >= _EXACT_CACHE:
                 self._exact.pop(next(iter(self._exact)))
-            self._exact[key] = steps
+            self._exact[goal] = steps
         return steps
+
+
+def exact_steps_to(owner: Any, targets: list[tuple[Cell, int]], limit: float) -> NDArray[np.float64]:
+    """Fewest steps from every state (flat, as :func:`~uav_coop.search.bounds.state_graph`) to
+    any of ``targets`` (cell, heading) on ``owner.public``'s grid, up to ``limit`` (``inf``
+    beyond): compiled (:func:`uav_coop.search.compiled.steps_to`) or SciPy's search over the
+    state graph, which ``owner`` keeps as ``_reverse``; the same numbers either way."""
+    width, height = owner.public.width, owner.public.height
+    flat = [(h * width + c[0]) * height + c[1] for c, h in targets]
+    steps = compiled.steps_to(width, height, flat, limit)
+    if steps is not None:
+        return steps
+    from scipy.sparse.csgraph import dijkstra  # imported here: 0.25 s that only exact searches pay
+
+    if owner._reverse is None:
+        owner._reverse = state_graph(width, height).T.tocsr()
+    return np.asarray(dijkstra(owner._reverse, unweighted=True, indices=flat, min_only=True, limit=limit))
+
+
+@dataclass(frozen=True)
+class _Scored:
+    """A vehicle's ``q_v = p_a + η Σ_{j ≠ a} p_j`` (0 where ``taken``), computed where it is read:
+    at the goal and in the look-ahead's window (not over the whole grid, once per vehicle)."""
+
+    target: FloatGrid
+    total: FloatGrid
+    taken: NDArray[np.bool_]
+    others: float
+
+    def block(self, x0: int, x1: int, y0: int, y1: int) -> FloatGrid:
+        t = self.target[x0:x1, y0:y1]
+        q = t + self.others * (self.total[x0:x1, y0:y1] - t)
+        q[self.taken[x0:x1, y0:y1]] = 0.0
+        return q
+
+    def at(self, cell: Cell) -> float:
+        if self.taken[cell]:
+            return 0.0
+        t = float(self.target[cell])
+        return t + self.others * (float(self.total[cell]) - t)  # the same IEEE operations as block
 
 
 def _hemmed_in(sensed: NDArray[np.bool_]) -> FloatGrid:
     """Share of each cell's 8 neighbours that are sensed or off the grid, shape (W, H): a cell
     passed by now is one to come back for later."""
-    padded = np.pad(sensed, 1, constant_values=True)
+    kernel = compiled.hemmed_kernel()
+    if kernel is not None:
+        return kernel(sensed)
     width, height = sensed.shape
+    padded = np.ones((width + 2, height + 2), dtype=bool)
+    padded[1:-1, 1:-1] = sensed
     count = np.zeros(sensed.shape)
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
