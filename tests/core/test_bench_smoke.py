@@ -29,6 +29,11 @@ TINY = {
         ["search"],
         ["montecarlo/summary.json", "montecarlo/kaplan_meier.png", "montecarlo/figure6.png"],
     ),
+    "core/bench_families.py": (
+        ["--configs", "1", "--family", "solo", "--workers", "1"],
+        ["families"],
+        ["families/families.json", "families/solo/runs.csv"],
+    ),
     "core/bench_predictor.py": (["--seeds", "1", "--intervals", "40"], ["predictor"], ["predictor_accuracy.png"]),
     "core/bench_roadmap.py": (["--maps", "1", "--grids", "20", "--samples", "30"], ["roadmap"], []),
     "core/bench_malformed.py": (["--repeats", "1", "--corpus-only", "--only", "bad_g*"], ["malformed"], []),

@@ -53,9 +53,11 @@ def comms_sweep(args: argparse.Namespace) -> int:
     from uav_coop.studies import comms_study as cs
     from uav_coop.studies import montecarlo as mc
 
-    base = load_scenario(args.scenario)
+    base = load_scenario(args.scenario or "default")
     try:
-        planners = tuple(a for a in args.planners.split(",") if a.strip() and a.strip().lower() != "es")
+        planners = tuple(
+            a for a in (args.planners or "es,ppp,mppp").split(",") if a.strip() and a.strip().lower() != "es"
+        )
         planners = mc.check_planners(planners or ("ppp", "mppp"), available_planners())
         config = cs.CommsStudyConfig(
             n_configs=args.configs,
@@ -120,17 +122,105 @@ def planner_option_map(texts: list[str], planners: tuple[str, ...]) -> dict[str,
     return out
 
 
+def family_study(args: argparse.Namespace) -> int:
+    """``--family``: the Figure 6 study over named families (:mod:`uav_coop.studies.families`),
+    one folder per family in ``--out`` and the table of them all."""
+    import json
+
+    from uav_coop.outputs import write_text
+    from uav_coop.studies import families as fam
+    from uav_coop.studies import montecarlo as mc
+
+    for flag, given in (("--ranges/--losses", args.ranges or args.losses), ("--scenario", args.scenario)):
+        if given:
+            raise UsageError(f"--family: each family has its own scenario and levels; {flag} does not apply")
+    if args.transport == "ros" or args.scheduler:
+        raise UsageError("--family runs in process on this machine (no --transport ros, no --scheduler)")
+    try:
+        families = fam.parse_families(args.family)
+        levels = mc.parse_levels(args.levels) if args.levels else fam.FAMILY_LEVELS
+        planners = mc.check_planners((args.planners or ",".join(FAMILY_PLANNERS)).split(","), available_planners())
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.configs < 1:
+        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
+    per_planner = planner_option_map(args.option, planners)
+    seed_value = fam.SEED_SETS[args.seed_set]
+    against = [p for p in ("es", "mppp") if p in planners]
+    out = prepare_out(args.out)
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    with out_lock(out):
+        for n, family in enumerate(families, 1):
+            base = fam.family_scenario(family)
+            for a in planners:
+                create_planner(a, base.public, **per_planner.get(a, {}))
+            config = mc.MonteCarloConfig(
+                n_configs=args.configs,
+                levels=levels,
+                planners=planners,
+                seed=seed_value,
+                min_separation=family.min_separation,
+                planner_options=per_planner,
+            )
+            missions = args.configs * len(levels) * len(planners)
+            pool = _workers(args, missions)
+            folder = out / family.name
+            folder.mkdir(parents=True, exist_ok=True)
+            journal = sweep.Journal(
+                folder / JOURNAL_NAME, sweep.study_fingerprint(base, config, "family"), "Monte Carlo"
+            )
+            journal.load()
+            print(
+                f"family {family.name} ({n}/{len(families)}, {args.seed_set} seeds): {family.description}; "
+                f"{missions} missions on {pool} worker process(es)",
+                file=sys.stderr,
+            )
+            f0 = time.perf_counter()
+            family_runs = mc.run_montecarlo(base, config, workers=pool, progress=not args.quiet, journal=journal)
+            summary = mc.summarise(family_runs, seed=config.seed)
+            meta = mc.config_meta(base, config, pool, time.perf_counter() - f0, missions, family_runs)
+            mc.write_outputs(folder, family_runs, summary, meta, plots=False)
+            journal.remove()
+            rows.extend(fam.family_rows(family, summary, meta["paired"], against))
+        doc = {
+            "format": "uav_coop.families/1",
+            "seed_set": args.seed_set,
+            "seed": seed_value,
+            "configs": args.configs,
+            "levels": list(levels),
+            "planners": list(planners),
+            "families": {f.name: asdict(f) | {"k_max": fam.family_scenario(f).public.k_max} for f in families},
+            "wall_seconds": round(time.perf_counter() - t0, 1),
+            "rows": rows,
+        }
+        write_text(out / "families.json", json.dumps(doc, indent=1) + "\n")
+        table = fam.families_markdown(rows, against)
+        write_text(out / "families.md", table)
+    print(table)
+    print(f"wrote {out / 'families.json'} and {out / 'families.md'}")
+    return 0
+
+
+#: The planners of a family study unless --planners says otherwise.
+FAMILY_PLANNERS = ("es", "mppp", "horizon", "guarded")
+
+
 def command(args: argparse.Namespace) -> int:
     from uav_coop.studies import montecarlo as mc
 
+    if args.family:
+        return family_study(args)
+    if args.seed_set != "test":
+        raise UsageError("--seed-set chooses the seeds of a --family study; give --seed for another study")
     if args.ranges or args.losses:
         if args.transport == "ros":
             raise UsageError("--transport ros flies the Figure 6 study; the communication sweep runs in process")
         return comms_sweep(args)
-    base = load_scenario(args.scenario)
+    base = load_scenario(args.scenario or "default")
     try:
-        levels = mc.parse_levels(args.levels)
-        planners = mc.check_planners(args.planners.split(","), available_planners())
+        levels = mc.parse_levels(args.levels or "0.5,1,1.5,2,2.5,3")
+        planners = mc.check_planners((args.planners or "es,ppp,mppp").split(","), available_planners())
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.configs < 1:
@@ -232,21 +322,36 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     mcp.add_argument(
         "--scenario",
-        default="default",
-        help="base scenario: grid, team, peak heights/widths, k_max (default: %(default)s)",
+        default=None,
+        help="base scenario: grid, team, peak heights/widths, k_max (default: default)",
     )
     mcp.add_argument("--configs", type=int, default=50, help="random target configurations (default: %(default)s)")
     mcp.add_argument(
         "--levels",
-        default="0.5,1,1.5,2,2.5,3",
-        help="uncertainty levels u, comma-separated multiples of the peak width v (default: %(default)s)",
+        default=None,
+        help="uncertainty levels u, comma-separated multiples of the peak width v (default: 0.5,1,1.5,2,2.5,3; "
+        "with --family 0.5,1.5,3)",
     )
     mcp.add_argument(
         "--planners",
         "--algorithms",
         dest="planners",
-        default="es,ppp,mppp",
-        help="planners to compare (default: %(default)s; `uavcoop planners` lists them)",
+        default=None,
+        help="planners to compare (default: es,ppp,mppp; with --family es,mppp,horizon,guarded; "
+        "`uavcoop planners` lists them)",
+    )
+    families = mcp.add_argument_group(
+        "families",
+        "With --family: the study over named families of missions (grid, team, starts, targets, peak width, "
+        "links; docs/planners.md lists them), each on its own folder of --out, with families.json and "
+        "families.md comparing every planner with ES and MPPP per family and level.",
+    )
+    families.add_argument("--family", metavar="NAME[,NAME]", help="families to fly, comma-separated, or all")
+    families.add_argument(
+        "--seed-set",
+        choices=("tune", "test"),
+        default="test",
+        help="tune: the configurations to choose options on; test: the ones to judge on (default: %(default)s)",
     )
     mcp.add_argument(
         "--option",
