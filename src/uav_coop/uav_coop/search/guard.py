@@ -56,8 +56,9 @@ from uav_coop.search.horizon import HorizonPlanner, exact_steps_to
 from uav_coop.search.kinematics import HEADING_VECTORS, N_HEADINGS, Cell, admissible_moves, step
 from uav_coop.search.planner_api import Plan, PlannerOptionError, TeamView, VehicleState, register_planner
 
-#: The share of the steps left that must be spare before the guarded planner searches
-#: (option ``spare``): a decision rule, not part of the guarantee (which holds for any value).
+#: The share of its reference's steps a vehicle must have to spare at the start for the guarded
+#: planner to search with it (option ``spare``): a decision rule, not part of the guarantee
+#: (which holds for any value).
 SPARE = 0.25
 #: Reference cells after the next one reported in a fallback plan's trajectory.
 _PLAN_CELLS = 16
@@ -145,6 +146,12 @@ class Certificate:
             ref = es_reference(self._es, self.public, vehicle, step_now)
             self.references[vehicle.vehicle_id] = ref
         return ref
+
+    def searches(self, ref: Reference, spare: float) -> bool:
+        """Whether the reference's own vehicle had ``spare K`` steps to spare at its first step."""
+        owned = np.flatnonzero(ref.owned)
+        last = int(owned[-1]) if owned.size else 0
+        return (len(ref.xs) - 1) - last >= spare * (len(ref.xs) - 1)
 
     def open_span(self, ref: Reference, sensed: NDArray[np.bool_], extra: tuple[int, int] | None) -> tuple[int, int]:
         """``(j, l)``: first and last reference indices whose cells are unsensed, ``(-1, -1)``
@@ -236,22 +243,18 @@ class GuardedPlanner(HorizonPlanner):
         self.certificate = Certificate(public)
 
     def _forced(self, view: TeamView, vehicle: VehicleState, target: int, goal: Cell) -> Plan | None:
-        """The reference's step, unscored, unless a share ``spare`` of the reference's ``K``
-        steps can be spared: ``k_max - k - Φ >= spare K`` (``Φ`` with the Chebyshev distance to
-        ``r_j``, a lower bound). A search on a few spare steps finds little and delays the
-        sweep of everything else by as many steps; where no more are spare, it flies ES."""
+        """The reference's step, unscored, for a vehicle that does not search: one whose
+        reference left it fewer than ``spare K`` spare steps at the start (``K - l``, ``l`` the
+        last index of its share). A search on a few spare steps finds little and delays the
+        sweep of everything else by as many; with many, horizon's search usually ends before
+        they do. A searching vehicle searches until the bound stops it (:meth:`_adjust`)."""
         cert = self.certificate
         cert.prepare(view)
         ref = cert.reference(vehicle, view.step)
-        j, last = cert.open_span(ref, view.belief.sensed, vehicle.cell)
-        if j < 0:
-            return None  # nothing of its share is left: search freely
-        left = self.public.k_max - view.step
-        rejoin = ref.state(j)[0]
-        to_reference = max(abs(vehicle.cell[0] - rejoin[0]), abs(vehicle.cell[1] - rejoin[1]), 1)
-        if left - (to_reference + last - j) < self.spare * (len(ref.xs) - 1):
-            return self._fallback(view, vehicle, target)
-        return None
+        if cert.searches(ref, self.spare):
+            return None
+        j, _ = cert.open_span(ref, view.belief.sensed, vehicle.cell)
+        return None if j < 0 else self._fallback(view, vehicle, target)
 
     def _adjust(self, view: TeamView, plan: Plan) -> Plan:
         vehicle = plan.start
