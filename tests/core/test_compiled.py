@@ -191,6 +191,22 @@ def test_the_compiled_search_backwards_is_scipys_dijkstra(width, height, data):
 
 
 @needs_numba
+@given(st.integers(2, 30), st.integers(2, 30), st.data())
+def test_the_search_near_a_goal_is_the_whole_graphs_search_cut_to_its_box(width, height, data):
+    from scipy.sparse.csgraph import dijkstra
+
+    from uav_coop.search.bounds import state_graph
+
+    goal = (data.draw(st.integers(0, width - 1)), data.draw(st.integers(0, height - 1)))
+    limit = data.draw(st.integers(0, 20))
+    sources = [(h * width + goal[0]) * height + goal[1] for h in range(8)]
+    whole = dijkstra(state_graph(width, height).T.tocsr(), unweighted=True, indices=sources, min_only=True, limit=limit)
+    x0, y0 = max(goal[0] - limit, 0), max(goal[1] - limit, 0)
+    box = whole.reshape(8, width, height)[:, x0 : goal[0] + limit + 1, y0 : goal[1] + limit + 1]
+    assert np.array_equal(compiled.steps_near(width, height, goal, limit), box)
+
+
+@needs_numba
 @given(st.integers(0, 7), st.integers(1, 4), st.data())
 def test_the_compiled_look_ahead_choice_is_the_numpy_choice(heading, horizon, data):
     from uav_coop.search.horizon import _window_paths

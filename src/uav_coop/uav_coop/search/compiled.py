@@ -17,6 +17,14 @@ the Monte Carlo workers, which fly many missions; a single small mission would n
 numba's import). On big grids NumPy's vectorised maximum and comparison beat its branchy
 loop (MPPP at 1000 × 1000 was 15 % slower with it), so they keep the NumPy path.
 
+The ``horizon`` planner's kernels (:func:`best_path`, :func:`steps_to`, :func:`steps_near`, :func:`goal_kernels`,
+:func:`choice_kernels`, :func:`hemmed_kernel`) run on every grid once a process builds that
+planner (:func:`warm_up_horizon`, before its first step): at 50 × 50 its step is a few dozen
+small array operations per vehicle, which NumPy's per-call cost would otherwise dominate. Each
+does in loops the same IEEE operations, in the same order, as the NumPy path beside it (the
+look-ahead's sums run term by term in both, not through BLAS, whose kernels differ between
+machines), so plans are the same with or without numba (``tests/core/test_compiled.py``).
+
 ``UAV_COOP_COMPILED=0`` in the environment selects the SciPy path everywhere (as does a
 machine without numba); the choice is read once, at import.
 """
@@ -492,6 +500,7 @@ def warm_up_horizon() -> None:
 
     ints = np.zeros(1, dtype=np.int64)
     steps_to(2, 2, [0], 1)
+    steps_near(2, 2, (0, 0), 1)
     cells = frozen(np.zeros((1, 1), dtype=np.int64))
     best_path(
         cells, np.ones((1, 1), dtype=np.bool_), np.zeros(1), np.ones(1), np.zeros(8), frozen(ints.copy()), -1, 0.5, 0.0
@@ -509,3 +518,63 @@ def warm_up_horizon() -> None:
     hemmed = hemmed_kernel()
     assert hemmed is not None
     hemmed(np.zeros((2, 2), dtype=np.bool_))
+
+
+def _steps_near_py(
+    width: int, height: int, gx: int, gy: int, limit: int, vx: NDArray[np.int64], vy: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Fewest steps to the cell ``(gx, gy)`` (any heading) from every state of the box of
+    Chebyshev radius ``limit`` around it, clipped to the grid, shape ``(8, bw, bh)`` from the
+    box's low corner; ``inf`` beyond ``limit`` steps. Exact: a flight of ``d <= limit`` steps
+    to the goal never leaves that box (each step changes the Chebyshev distance by one at most),
+    so the search backwards needs no state outside it."""
+    x0 = max(gx - limit, 0)
+    y0 = max(gy - limit, 0)
+    bw = min(gx + limit + 1, width) - x0
+    bh = min(gy + limit + 1, height) - y0
+    steps = np.full((8, bw, bh), np.inf)
+    queue = np.empty(8 * bw * bh, dtype=np.int64)
+    tail = 0
+    for h in range(8):
+        steps[h, gx - x0, gy - y0] = 0.0
+        queue[tail] = (h * bw + gx - x0) * bh + gy - y0
+        tail += 1
+    head = 0
+    while head < tail:
+        state = queue[head]
+        head += 1
+        h2 = state // (bw * bh)
+        rest = state - h2 * bw * bh
+        x2 = rest // bh
+        y2 = rest - x2 * bh
+        d = steps[h2, x2, y2]
+        if d >= limit:
+            continue
+        x = x2 - vx[h2]
+        y = y2 - vy[h2]
+        if x < 0 or x >= bw or y < 0 or y >= bh:
+            continue
+        for h in range(8):
+            if h == (h2 + 4) % 8:
+                continue
+            if steps[h, x, y] == np.inf:
+                steps[h, x, y] = d + 1.0
+                queue[tail] = (h * bw + x) * bh + y
+                tail += 1
+    return steps
+
+
+_near_kernel: Callable[..., NDArray[np.float64]] | None = None
+
+
+def steps_near(width: int, height: int, goal: tuple[int, int], limit: int) -> NDArray[np.float64] | None:
+    """:func:`_steps_near_py` compiled; ``None`` without numba (callers search the whole state
+    graph with SciPy and cut the same box out of it)."""
+    global _near_kernel
+    if not ENABLED:
+        return None
+    if _near_kernel is None:
+        import numba
+
+        _near_kernel = numba.njit(cache=True, nogil=True)(_steps_near_py)
+    return _near_kernel(width, height, goal[0], goal[1], limit, _HEADING_X, _HEADING_Y)

@@ -154,15 +154,25 @@ class _WindowPaths:
     end_heading: NDArray[np.int64]
 
 
+@lru_cache(maxsize=64)
+def _all_window_paths(heading: int, horizon: int) -> tuple[NDArray[np.int64], ...]:
+    """Every path of :func:`_paths` in window indices, with its extent: ``(cells, headings,
+    fresh, min x, max x, min y, max y)`` (offsets, for :func:`_window_paths` to filter)."""
+    offsets, headings, new = _paths(heading, horizon)
+    ox, oy = offsets[:, :, 0], offsets[:, :, 1]
+    side = 2 * horizon + 1
+    cells = (ox + horizon) * side + (oy + horizon)
+    return cells, headings, new, ox.min(axis=1), ox.max(axis=1), oy.min(axis=1), oy.max(axis=1)
+
+
 @lru_cache(maxsize=512)
 def _window_paths(heading: int, horizon: int, room: tuple[int, int, int, int]) -> _WindowPaths:
     """The paths that stay on the grid for a vehicle with ``room`` cells (at most ``horizon``)
     to the low-x, high-x, low-y and high-y edges: in the grid's interior, all of them."""
-    offsets, headings, new = _paths(heading, horizon)
-    ox, oy = offsets[:, :, 0], offsets[:, :, 1]
-    valid = ((ox >= -room[0]) & (ox <= room[1]) & (oy >= -room[2]) & (oy <= room[3])).all(axis=1)
+    every, headings, new, low_x, high_x, low_y, high_y = _all_window_paths(heading, horizon)
+    valid = (low_x >= -room[0]) & (high_x <= room[1]) & (low_y >= -room[2]) & (high_y <= room[3])
     side = 2 * horizon + 1
-    cells = ((ox + horizon) * side + (oy + horizon))[valid]
+    cells = every[valid]
     heads = headings[valid]
     ends = cells[:, -1] * N_HEADINGS + heads[:, -1]
     distinct = np.flatnonzero(np.bincount(ends, minlength=side * side * N_HEADINGS))
@@ -289,7 +299,7 @@ class HorizonPlanner(Planner):
             raise PlannerOptionError(f"horizon planner options must be numbers: {exc}") from None
         self.config.check()
         self._discount = _DiscountTable(public.width, public.height, self.config.travel_power)
-        self._exact: dict[Cell, NDArray[np.float64]] = {}
+        self._exact: dict[Cell, tuple[int, NDArray[np.float64], int, int]] = {}
         self._reverse: Any = None
         self._radius = min(max(public.width, public.height) - 1, COST_TO_GO_RADIUS)
         self._cost = cost_to_go(self._radius)
@@ -424,8 +434,8 @@ class HorizonPlanner(Planner):
             )
         if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
             limit = reach + 2 * MAX_TURN + 2
-            steps = self._exact_to_goal(goal)
-            found = steps[(heads * width + xs) * height + ys]
+            steps, x0, y0 = self._exact_to_goal(goal, limit)  # every state is within reach of it
+            found = steps[heads, xs - x0, ys - y0]
             return np.where(found <= limit, found, float(limit + 1))
         r = self._radius
         if kernels is not None:
@@ -447,7 +457,8 @@ class HorizonPlanner(Planner):
         )
         if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
             limit = reach + 2 * MAX_TURN + 2
-            found = float(self._exact_to_goal(goal)[(heading * width + x) * height + y])
+            steps, x0, y0 = self._exact_to_goal(goal, limit)
+            found = float(steps[heading, x - x0, y - y0])
             return found if found <= limit else float(limit + 1)
         r = self._radius
         ox, oy = x - goal[0], y - goal[1]
@@ -455,19 +466,28 @@ class HorizonPlanner(Planner):
             return float(self._cost[heading, ox + r, oy + r])
         return float(max(abs(ox), abs(oy)))
 
-    def _exact_to_goal(self, goal: Cell) -> NDArray[np.float64]:
-        """Steps from every state ``(h, x, y)`` (flat, as :func:`~uav_coop.search.bounds.state_graph`) to
-        ``goal`` on the grid, up to the largest limit :meth:`_to_goal` asks for (``inf`` beyond);
-        cached per goal, so that a vehicle closing in on its goal searches once."""
-        steps = self._exact.get(goal)
-        if steps is None:
-            steps = exact_steps_to(
-                self, [(goal, h) for h in range(N_HEADINGS)], self.config.horizon + _EXACT_REACH + 2 * MAX_TURN + 2
-            )
-            if len(self._exact) >= _EXACT_CACHE:
+    def _exact_to_goal(self, goal: Cell, limit: int) -> tuple[NDArray[np.float64], int, int]:
+        """Steps to ``goal`` on the grid from every state within Chebyshev distance ``limit``
+        of it, exact up to ``limit`` at least (``inf`` or more beyond): ``(steps, x0, y0)``,
+        ``steps[h, x - x0, y - y0]`` (:func:`~uav_coop.search.compiled.steps_near`); cached per
+        goal with the limit it was searched to, so that a vehicle closing in searches once."""
+        cached = self._exact.get(goal)
+        if cached is None or cached[0] < limit:
+            # A little beyond this limit: the next asks for the same goal are seldom farther.
+            reach = min(limit + 2, self.config.horizon + _EXACT_REACH + 2 * MAX_TURN + 2)
+            width, height = self.public.width, self.public.height
+            x0, y0 = max(goal[0] - reach, 0), max(goal[1] - reach, 0)
+            near = compiled.steps_near(width, height, goal, reach)
+            if near is None:
+                whole = exact_steps_to(self, [(goal, h) for h in range(N_HEADINGS)], reach)
+                near = whole.reshape(N_HEADINGS, width, height)[
+                    :, x0 : goal[0] + reach + 1, y0 : goal[1] + reach + 1
+                ].copy()
+            cached = (reach, near, x0, y0)
+            if goal not in self._exact and len(self._exact) >= _EXACT_CACHE:
                 self._exact.pop(next(iter(self._exact)))
-            self._exact[goal] = steps
-        return steps
+            self._exact[goal] = cached
+        return cached[1], cached[2], cached[3]
 
 
 def exact_steps_to(owner: Any, targets: list[tuple[Cell, int]], limit: float) -> NDArray[np.float64]:
