@@ -57,6 +57,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "layouts": ("ros/bench_layouts.py", "render"),
     "relay": ("ros/bench_relay.py", "render"),
     "flood": ("ros/bench_flood.py", "render"),
+    "families": ("core/bench_families.py", "render"),
     "test_durations": ("bench_durations.py", "render"),
 }
 
@@ -106,7 +107,65 @@ def _tables_file(results: Path) -> dict[Path, str]:
     files = {results / f"{name}.md": render_bench(name, results) for name in BENCHES}
     files[results / "montecarlo" / "summary.md"] = render_montecarlo(results)
     files[results / "comms" / "comms_summary.md"] = render_comms(results)
+    files[results / "families" / "families.md"] = render_families(results)
     return files
+
+
+def render_families(results: Path = RESULTS) -> str:
+    """The family study's table (``families/families.md``) from its ``families.json``."""
+    from uav_coop.studies import families as fam
+
+    doc = _json(results / "families" / "families.json")
+    return fam.families_markdown(doc["rows"], [p for p in ("es", "mppp") if p in doc["planners"]])
+
+
+def _families_list(results: Path) -> str:
+    """The families of the committed study, as it recorded them."""
+    doc = _json(results / "families" / "families.json")
+    lines = [
+        "| family | grid | UAVs | targets | peak width | starts | links | k_max | what |",
+        "|---|---:|---:|---:|---:|---|---|---:|---|",
+    ]
+    for name, f in doc["families"].items():
+        lines.append(
+            f"| `{name}` | {f['width']}×{f['height']} | {f['vehicles']} | {f['targets']} | {f['peak_width']:g} "
+            f"| {f['starts']} | {f['comms']} | {f['k_max']} | {f['description']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _families_brief(results: Path) -> str:
+    """The README's planner table: per family, each level's mean steps of every planner on the
+    test seeds; † where a planner missed a target somewhere, bold where the paired test puts
+    it ahead of both ES and MPPP."""
+    doc = _json(results / "families" / "families.json")
+    rows = {(r["family"], r["planner"], r["level"]): r for r in doc["rows"]}
+    planners = doc["planners"]
+    names = " / ".join(p.upper() for p in planners)
+    lines = [
+        "| family | " + " | ".join(f"{level:g}v: {names}" for level in doc["levels"]) + " |",
+        "|---|" + "---:|" * len(doc["levels"]),
+    ]
+    for family in doc["families"]:
+        cells = []
+        for level in doc["levels"]:
+            parts = []
+            for p in planners:
+                r = rows[(family, p, level)]
+                text = f"{r['mean_steps']:.0f}" + ("†" if r["detection"] < 1.0 else "")
+                ahead = [v for o, v in r["versus"].items() if o in ("es", "mppp")]
+                if len(ahead) == 2 and all(v["wilcoxon_p"] < 0.01 and v["mean_step_difference"] < 0 for v in ahead):
+                    text = f"**{text}**"
+                parts.append(text)
+            cells.append(" / ".join(parts))
+        lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        f"Mean steps to find every target (k_max when one is missed; †: missed somewhere), "
+        f"{doc['configs']} configurations per family and level from the `{doc['seed_set']}` seeds "
+        f"(seed {doc['seed']}), the same for every planner; bold: ahead of ES and MPPP (paired Wilcoxon, p < 0.01).",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def _body(markdown: str) -> str:
@@ -195,37 +254,6 @@ def _horizon_options(results: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _p_value(p: float) -> str:
-    return "< 0.001" if p < 0.001 else f"{p:.3f}"
-
-
-def _search_brief(results: Path) -> str:
-    """The README's planner table: the candidate beside MPPP and ES at each level, from the
-    committed Monte Carlo study."""
-    doc = _json(results / "montecarlo" / "summary.json")
-    rows = {(r["planner"], r["level"]): r for r in doc["summary"]}
-    pairs = {(c["a"], c["b"], c["level"]): c for c in doc["meta"]["paired"]}
-    planners = doc["meta"]["planners"]
-    new = planners[-1]
-    lines = [
-        f"| u | {new.upper()} found all | {new.upper()} mean steps (95 %) | MPPP mean steps | ES mean steps "
-        f"| {new.upper()} ÷ oracle | Wilcoxon p vs MPPP / ES |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for level in doc["meta"]["levels"]:
-        r = rows[(new, level)]
-        low, high = r["mean_steps_ci95"]
-        p_mppp, p_es = (pairs[(other, new, level)]["wilcoxon_p"] for other in ("mppp", "es"))
-        lines.append(
-            f"| {level:g}v | {100 * r['detection_probability']:.0f} % | {r['mean_steps']:.1f} ({low:.1f}–{high:.1f}) "
-            f"| {rows[('mppp', level)]['mean_steps']:.1f} | {rows[('es', level)]['mean_steps']:.1f} "
-            f"| {r['steps_over_oracle']:.2f} | {_p_value(p_mppp)} / {_p_value(p_es)} |"
-        )
-    meta = doc["meta"]
-    lines += ["", f"{meta['n_configs']} configurations (seed {meta['seed']}), the same ones for every planner."]
-    return "\n".join(lines) + "\n"
-
-
 def _mission(results: Path) -> str:
     from uav_coop.cli.report import mission_summary_lines
 
@@ -242,7 +270,9 @@ BLOCKS: dict[str, Callable[[Path], str]] = {
     "comms-mppp": _comms_pivot("mppp"),
     "comms-ppp": _comms_pivot("ppp"),
     "mission-summary": _mission,
-    "search-brief": _search_brief,
+    "families-brief": _families_brief,
+    "families-list": _families_list,
+    "families-table": lambda results: render_families(results),
     "horizon-options": _horizon_options,
     "ros-parameters": _node_parameters,
     "malformed-summary": lambda results: (

@@ -165,3 +165,27 @@ def test_the_benchmark_flags_a_missed_detection_and_a_significant_loss():
     assert checks[3.0]["detection_met"]  # ES missed too: nothing to match
     assert (checks[3.0]["versus_es"], checks[3.0]["versus_mppp"]) == ("same", "slower")
     assert not checks[3.0]["steps_met"]
+
+
+def test_the_committed_family_study_says_what_the_docs_say():
+    """The README's and docs/planners.md's sentences about the committed test-seed study."""
+    results = Path(__file__).resolve().parents[1] / "bench" / "results" / "families" / "families.json"
+    doc = json.loads(results.read_text())
+    assert doc["seed_set"] == "test" and doc["configs"] == 30 and set(doc["families"]) == set(fam.FAMILIES)
+    assert doc["planners"] == ["es", "mppp", "horizon", "guarded"]
+    rows = {(r["family"], r["planner"], r["level"]): r for r in doc["rows"]}
+    for (family, planner, level), r in rows.items():
+        if planner == "guarded":  # never misses a configuration ES finds all in, never slower
+            assert r["versus"]["es"]["only_other_found_all"] == 0, (family, level)
+            assert r["detection"] >= rows[(family, "es", level)]["detection"], (family, level)
+            slower = r["versus"]["es"]["mean_step_difference"] > 0 and r["versus"]["es"]["wilcoxon_p"] < 0.01
+            assert not slower, (family, level)
+        if planner in ("horizon", "guarded") and family == "roomy" and level == 0.5:
+            assert r["mean_steps"] < rows[(family, "mppp", level)]["mean_steps"]  # with slack, guarded searches
+        if planner == "horizon":  # never significantly slower than ES or MPPP
+            for other in ("es", "mppp"):
+                v = r["versus"][other]
+                assert not (v["mean_step_difference"] > 0 and v["wilcoxon_p"] < 0.01), (family, level, other)
+    # Where ES's sweep takes every step (UAVs at their block corners), guarded flies it.
+    for level in doc["levels"]:
+        assert rows[("paper", "guarded", level)]["mean_steps"] == rows[("paper", "es", level)]["mean_steps"]

@@ -94,7 +94,7 @@ def render(doc: dict[str, Any]) -> str:
             f"| {count[('versus_mppp', 'slower')]} |"
         )
     missed = [c for c in checks if not (c["detection_met"] and c["steps_met"])]
-    lines += ["", "Missed (family, u, planner: detection against ES's; against ES / MPPP):", ""]
+    lines += ["", "Checks not met (family, u, planner: its detection and ES's; its steps against ES / MPPP):", ""]
     for c in missed:
         lines.append(
             f"- {c['family']} {c['level']:g}v {c['planner']}: {100 * c['detection']:.1f} % "
