@@ -159,6 +159,17 @@ def test_planner_parameter_is_used(ros_context, planner):
     assert_same(result, run_mission(load_scenario("default"), planner))
 
 
+def test_the_guarded_planner_flies_the_same_in_the_nodes(ros_context, tmp_path):
+    """With slack (k_max 1.5x ES's), each UAV node's guard lets horizon's search through as
+    the core's does: the same whole results."""
+    default = load_scenario("default")
+    scenario = replace(default, public=replace(default.public, k_max=940), planner="guarded")
+    result, _ = fly(ros_context, write(tmp_path, scenario), 4)
+    assert result.planner == "guarded"
+    assert_same(result, run_mission(scenario))
+    assert result.steps < 100  # it searched (ES's sweep takes 360 steps here)
+
+
 def test_a_silent_uav_is_marked_lost_and_the_mission_goes_on(ros_context, tmp_path):
     doc = scenario_to_dict(load_scenario("default"))
     doc["k_max"] = 40
