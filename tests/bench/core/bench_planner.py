@@ -32,6 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchlib import add_out_argument, int_list, machine, publish
 
 TARGETS_MS = {(50, 4): 2.0, (1000, 4): 50.0}
+#: horizon's planning per vehicle-step at most this many times MPPP's, measured side by side
+#: in one run, on these grids with 4 vehicles (issue: the search planner's guarantee).
+HORIZON_RATIO_TARGET = 3.0
+RATIO_GRIDS = (50, 200)
 
 
 def team_scenario(n: int, m: int):
@@ -130,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
                 rows.append(row)
                 print(json.dumps(row), flush=True)
 
-    result: dict = {"machine": machine(), "planner": rows}
+    result: dict = {"machine": machine(), "planner": rows, "ratios": ratios(rows)}
     if not args.skip_montecarlo:
         base = load_scenario("default")
         config = mc.MonteCarloConfig()
@@ -146,6 +150,24 @@ def main(argv: list[str] | None = None) -> None:
         }
         print(json.dumps(result["montecarlo"]))
     publish(result, "planner", render, args.out)
+
+
+def ratios(rows: list[dict]) -> list[dict]:
+    """horizon's mean time per vehicle-step over MPPP's, per grid of :data:`RATIO_GRIDS` (4 UAVs)."""
+    by = {(r["planner"], r["grid"], r["vehicles"]): r["ms_per_vehicle_step_mean"] for r in rows}
+    out = []
+    for n in RATIO_GRIDS:
+        if ("horizon", n, 4) in by and ("mppp", n, 4) in by:
+            ratio = by[("horizon", n, 4)] / by[("mppp", n, 4)]
+            out.append(
+                {
+                    "grid": n,
+                    "ratio": round(ratio, 2),
+                    "target": HORIZON_RATIO_TARGET,
+                    "met": ratio <= HORIZON_RATIO_TARGET,
+                }
+            )
+    return out
 
 
 def render(result: dict) -> str:
@@ -165,6 +187,14 @@ def render(result: dict) -> str:
             f"| {r['planner'].upper()} | {r['grid']} | {r['vehicles']} | {r['ms_per_vehicle_step_mean']:.3f} "
             f"| {r['ms_per_vehicle_step_median']:.3f} | {target} | {met} |"
         )
+    if result.get("ratios"):
+        lines += [
+            "",
+            "| grid | HORIZON ÷ MPPP per vehicle-step (4 UAVs, side by side) | target | met |",
+            "|---:|---:|---:|---|",
+        ]
+        for r in result["ratios"]:
+            lines.append(f"| {r['grid']} | {r['ratio']:.2f} | ≤ {r['target']:g} | {'yes' if r['met'] else '**no**'} |")
     if "montecarlo" in result:
         mcr = result["montecarlo"]
         lines += [

@@ -154,8 +154,9 @@ class Certificate:
         return (len(ref.xs) - 1) - last >= spare * (len(ref.xs) - 1)
 
     def open_span(self, ref: Reference, sensed: NDArray[np.bool_], extra: tuple[int, int] | None) -> tuple[int, int]:
-        """``(j, l)``: first and last reference indices whose cells are unsensed, ``(-1, -1)``
-        when none is; ``extra`` counts as sensed (the cell a move is about to sense)."""
+        """``(j, l)``: first and last reference indices whose cells are this vehicle's and not
+        sensed, ``(-1, -1)`` when none is; ``extra`` counts as sensed (the cell a move is about
+        to sense)."""
         todo = ref.owned & ~sensed[ref.xs, ref.ys]
         if extra is not None:
             todo &= ~((ref.xs == extra[0]) & (ref.ys == extra[1]))
