@@ -90,6 +90,8 @@ def test_all_and_repeated_names():
         (["--family", "solo", "--transport", "ros"], "runs in process"),
         (["--seed-set", "tune"], "--seed-set chooses the seeds of a --family study"),
         (["--family", "solo", "--planners", "es,bogus"], "unknown bogus"),
+        (["--family", "solo", "--levels", ""], "--levels"),
+        (["--family", "solo", "--planners", ""], "(none given)"),
     ],
 )
 def test_family_study_mistakes_exit_2_naming_them(args, message, capsys, tmp_path):

@@ -53,10 +53,12 @@ def comms_sweep(args: argparse.Namespace) -> int:
     from uav_coop.studies import comms_study as cs
     from uav_coop.studies import montecarlo as mc
 
-    base = load_scenario(args.scenario or "default")
+    base = load_scenario("default" if args.scenario is None else args.scenario)
     try:
         planners = tuple(
-            a for a in (args.planners or "es,ppp,mppp").split(",") if a.strip() and a.strip().lower() != "es"
+            a
+            for a in ("es,ppp,mppp" if args.planners is None else args.planners).split(",")
+            if a.strip() and a.strip().lower() != "es"
         )
         planners = mc.check_planners(planners or ("ppp", "mppp"), available_planners())
         config = cs.CommsStudyConfig(
@@ -131,15 +133,17 @@ def family_study(args: argparse.Namespace) -> int:
     from uav_coop.studies import families as fam
     from uav_coop.studies import montecarlo as mc
 
-    for flag, given in (("--ranges/--losses", args.ranges or args.losses), ("--scenario", args.scenario)):
+    for flag, given in (("--ranges/--losses", args.ranges or args.losses), ("--scenario", args.scenario is not None)):
         if given:
             raise UsageError(f"--family: each family has its own scenario and levels; {flag} does not apply")
     if args.transport == "ros" or args.scheduler:
         raise UsageError("--family runs in process on this machine (no --transport ros, no --scheduler)")
     try:
         families = fam.parse_families(args.family)
-        levels = mc.parse_levels(args.levels) if args.levels else fam.FAMILY_LEVELS
-        planners = mc.check_planners((args.planners or ",".join(FAMILY_PLANNERS)).split(","), available_planners())
+        levels = fam.FAMILY_LEVELS if args.levels is None else mc.parse_levels(args.levels)
+        planners = mc.check_planners(
+            (",".join(FAMILY_PLANNERS) if args.planners is None else args.planners).split(","), available_planners()
+        )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.configs < 1:
@@ -217,10 +221,12 @@ def command(args: argparse.Namespace) -> int:
         if args.transport == "ros":
             raise UsageError("--transport ros flies the Figure 6 study; the communication sweep runs in process")
         return comms_sweep(args)
-    base = load_scenario(args.scenario or "default")
+    base = load_scenario("default" if args.scenario is None else args.scenario)
     try:
-        levels = mc.parse_levels(args.levels or "0.5,1,1.5,2,2.5,3")
-        planners = mc.check_planners((args.planners or "es,ppp,mppp").split(","), available_planners())
+        levels = mc.parse_levels("0.5,1,1.5,2,2.5,3" if args.levels is None else args.levels)
+        planners = mc.check_planners(
+            ("es,ppp,mppp" if args.planners is None else args.planners).split(","), available_planners()
+        )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.configs < 1:
@@ -343,10 +349,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     families = mcp.add_argument_group(
         "families",
         "With --family: the study over named families of missions (grid, team, starts, targets, peak width, "
-        "links; docs/planners.md lists them), each on its own folder of --out, with families.json and "
+        "links; docs/planners.md describes them), each in a folder of its own in --out, with families.json and "
         "families.md comparing every planner with ES and MPPP per family and level.",
     )
-    families.add_argument("--family", metavar="NAME[,NAME]", help="families to fly, comma-separated, or all")
+    from uav_coop.studies.families import FAMILIES
+
+    families.add_argument(
+        "--family", metavar="NAME[,NAME]", help=f"families to fly, comma-separated ({', '.join(FAMILIES)}), or all"
+    )
     families.add_argument(
         "--seed-set",
         choices=("tune", "test"),
