@@ -54,7 +54,14 @@ from numpy.typing import NDArray
 from uav_coop.model import PublicInfo
 from uav_coop.search.horizon import HorizonPlanner, exact_steps_to
 from uav_coop.search.kinematics import HEADING_VECTORS, N_HEADINGS, Cell, admissible_moves, step
-from uav_coop.search.planner_api import Plan, PlannerOptionError, TeamView, VehicleState, register_planner
+from uav_coop.search.planner_api import (
+    Plan,
+    PlannerOptionError,
+    TeamView,
+    VehicleState,
+    create_planner,
+    register_planner,
+)
 
 #: The share of its reference's steps a vehicle must have to spare at the start for the guarded
 #: planner to search with it (option ``spare``): a decision rule, not part of the guarantee
@@ -130,9 +137,7 @@ class Certificate:
         cells shared out (:func:`share_out`)."""
         if self.references:
             return
-        from uav_coop.search.planners import ExhaustivePlanner  # planners imports this module
-
-        self._es = ExhaustivePlanner(self.public)
+        self._es = create_planner("es", self.public)  # ES as registered (planners imports this module)
         refs = {v.vehicle_id: es_reference(self._es, self.public, v, view.step) for v in view.vehicles}
         self.references = share_out(refs, self.public.width, self.public.height)
 
@@ -140,9 +145,7 @@ class Certificate:
         ref = self.references.get(vehicle.vehicle_id)
         if ref is None:  # not in the first view: every cell of its flight is its own
             if self._es is None:
-                from uav_coop.search.planners import ExhaustivePlanner
-
-                self._es = ExhaustivePlanner(self.public)
+                self._es = create_planner("es", self.public)
             ref = es_reference(self._es, self.public, vehicle, step_now)
             self.references[vehicle.vehicle_id] = ref
         return ref

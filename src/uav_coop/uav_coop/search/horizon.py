@@ -155,13 +155,23 @@ class _WindowPaths:
 
 
 @lru_cache(maxsize=64)
-def _all_window_paths(heading: int, horizon: int) -> tuple[NDArray[np.int64], ...]:
+def _all_window_paths(
+    heading: int, horizon: int
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.bool_],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+]:
     """Every path of :func:`_paths` in window indices, with its extent: ``(cells, headings,
     fresh, min x, max x, min y, max y)`` (offsets, for :func:`_window_paths` to filter)."""
     offsets, headings, new = _paths(heading, horizon)
     ox, oy = offsets[:, :, 0], offsets[:, :, 1]
     side = 2 * horizon + 1
-    cells = (ox + horizon) * side + (oy + horizon)
+    cells: NDArray[np.int64] = (ox + horizon) * side + (oy + horizon)
     return cells, headings, new, ox.min(axis=1), ox.max(axis=1), oy.min(axis=1), oy.max(axis=1)
 
 
