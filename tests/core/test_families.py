@@ -189,5 +189,6 @@ def test_the_committed_family_study_says_what_the_docs_say():
                 v = r["versus"][other]
                 assert not (v["mean_step_difference"] > 0 and v["wilcoxon_p"] < 0.01), (family, level, other)
     # Where ES's sweep takes every step (UAVs at their block corners), guarded flies it.
-    for level in doc["levels"]:
-        assert rows[("paper", "guarded", level)]["mean_steps"] == rows[("paper", "es", level)]["mean_steps"]
+    for family in ("paper", "small", "solo", "pair", "broad", "lossy"):
+        for level in doc["levels"]:
+            assert rows[(family, "guarded", level)]["mean_steps"] == rows[(family, "es", level)]["mean_steps"]
