@@ -46,7 +46,7 @@ def test_every_family_is_a_valid_scenario_with_its_grid_team_and_links(family):
 def test_the_families_span_what_the_study_claims():
     families = list(fam.FAMILIES.values())
     sides = [s for f in families for s in (f.width, f.height)]
-    assert min(sides) <= 20 and max(sides) >= 90
+    assert min(sides) <= 20 and max(sides) >= 100
     assert any(f.width != f.height for f in families)
     assert {f.vehicles for f in families} >= {1, 2, 4, 6, 8}
     assert {f.targets for f in families} >= {1, 2, 3, 4, 6}

@@ -1,7 +1,7 @@
 """Benchmark of the search planners over named families of missions (issue: the search
 planner's guarantee).
 
-Flies ``uavcoop montecarlo --family`` (``uav_coop.studies.families``: grids 20–90 a side and
+Flies ``uavcoop montecarlo --family`` (``uav_coop.studies.families``: grids 20–100 a side and
 non-square, 1–8 UAVs, 1–6 targets, peak widths 3–6, spread and shared starts, perfect and
 lossy links) on a seed set (default ``test``: the configurations no option was chosen on),
 then checks each candidate planner family by family and level by level:
