@@ -112,18 +112,23 @@ def _edt_py(sites: NDArray[np.bool_]) -> NDArray[np.float64]:
     return out
 
 
-_kernel: Callable[[NDArray[np.bool_]], NDArray[np.float64]] | None = None
+_JITTED: dict[Callable[..., Any], Callable[..., Any]] = {}
+
+
+def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
+    """``function`` compiled by numba, once per process. cache=True keeps the machine code
+    beside this file, so a new process loads it instead of compiling again (about a second per
+    kernel the first time on a machine)."""
+    kernel = _JITTED.get(function)
+    if kernel is None:
+        import numba
+
+        kernel = _JITTED[function] = numba.njit(cache=True, nogil=True)(function)
+    return kernel
 
 
 def _compiled() -> Callable[[NDArray[np.bool_]], NDArray[np.float64]]:
-    global _kernel
-    if _kernel is None:
-        import numba
-
-        # cache=True: the machine code is kept beside this file, so a new process loads it
-        # instead of compiling again (about 1.2 s the first time).
-        _kernel = numba.njit(cache=True, nogil=True)(_edt_py)
-    return _kernel
+    return _jit(_edt_py)
 
 
 def warm_up() -> None:
@@ -176,16 +181,8 @@ def _nearest_maximum_py(
     return int(bx[j]), int(by[j]), j
 
 
-_nearest_kernel: Callable[..., tuple[int, int, int]] | None = None
-
-
 def _compiled_nearest() -> Callable[..., tuple[int, int, int]]:
-    global _nearest_kernel
-    if _nearest_kernel is None:
-        import numba
-
-        _nearest_kernel = numba.njit(cache=True, nogil=True)(_nearest_maximum_py)
-    return _nearest_kernel
+    return _jit(_nearest_maximum_py)
 
 
 def use_for_small_grids() -> None:
@@ -253,7 +250,6 @@ def _steps_to_py(
     return steps
 
 
-_steps_kernel: Callable[..., NDArray[np.float64]] | None = None
 _HEADING_X = np.array([1, 1, 0, -1, -1, -1, 0, 1], dtype=np.int64)
 _HEADING_Y = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
 
@@ -261,15 +257,11 @@ _HEADING_Y = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
 def steps_to(width: int, height: int, targets: list[int], limit: float) -> NDArray[np.float64] | None:
     """:func:`_steps_to_py` compiled; ``None`` without numba (callers then use SciPy's search,
     which finds the same numbers)."""
-    global _steps_kernel
     if not ENABLED:
         return None
-    if _steps_kernel is None:
-        import numba
-
-        _steps_kernel = numba.njit(cache=True, nogil=True)(_steps_to_py)
     bound = int(min(limit, 8 * width * height))
-    return _steps_kernel(width, height, np.asarray(targets, dtype=np.int64), bound, _HEADING_X, _HEADING_Y)
+    kernel = _jit(_steps_to_py)
+    return kernel(width, height, np.asarray(targets, dtype=np.int64), bound, _HEADING_X, _HEADING_Y)  # type: ignore[no-any-return]
 
 
 def _best_path_py(
@@ -306,9 +298,6 @@ def _best_path_py(
     return choice
 
 
-_best_kernel: Callable[..., int] | None = None
-
-
 def best_path(
     cells: NDArray[np.int64],
     fresh: NDArray[np.bool_],
@@ -321,13 +310,8 @@ def best_path(
     start_steps: float,
 ) -> int:
     """:func:`_best_path_py`, compiled; without numba the same sums in NumPy, term by term."""
-    global _best_kernel
     if ENABLED:
-        if _best_kernel is None:
-            import numba
-
-            _best_kernel = numba.njit(cache=True, nogil=True)(_best_path_py)
-        return int(_best_kernel(cells, fresh, value, weights, end_steps, ends, goal_cell, progress, start_steps))
+        return int(_jit(_best_path_py)(cells, fresh, value, weights, end_steps, ends, goal_cell, progress, start_steps))
     gain = np.zeros(cells.shape[0])
     for t in range(cells.shape[1]):
         gain = gain + (value[cells[:, t]] * fresh[:, t]) * weights[t]
@@ -375,23 +359,10 @@ def _tabled_steps_py(
     return out
 
 
-_goal_kernels: tuple[Callable[..., tuple[int, bool]], Callable[..., NDArray[np.float64]]] | None = None
-
-
 def goal_kernels() -> tuple[Callable[..., tuple[int, bool]], Callable[..., NDArray[np.float64]]] | None:
     """:func:`_reach_and_edge_py` and :func:`_tabled_steps_py` compiled, ``None`` without numba
     (the planner then computes the same integers in NumPy)."""
-    global _goal_kernels
-    if not ENABLED:
-        return None
-    if _goal_kernels is None:
-        import numba
-
-        _goal_kernels = (
-            numba.njit(cache=True, nogil=True)(_reach_and_edge_py),
-            numba.njit(cache=True, nogil=True)(_tabled_steps_py),
-        )
-    return _goal_kernels
+    return (_jit(_reach_and_edge_py), _jit(_tabled_steps_py)) if ENABLED else None
 
 
 def _best_values_py(post: NDArray[np.float64], discount: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -432,22 +403,9 @@ def _goal_py(
     return choice
 
 
-_choice_kernels: tuple[Callable[..., NDArray[np.float64]], Callable[..., int]] | None = None
-
-
 def choice_kernels() -> tuple[Callable[..., NDArray[np.float64]], Callable[..., int]] | None:
     """:func:`_best_values_py` and :func:`_goal_py` compiled, ``None`` without numba."""
-    global _choice_kernels
-    if not ENABLED:
-        return None
-    if _choice_kernels is None:
-        import numba
-
-        _choice_kernels = (
-            numba.njit(cache=True, nogil=True)(_best_values_py),
-            numba.njit(cache=True, nogil=True)(_goal_py),
-        )
-    return _choice_kernels
+    return (_jit(_best_values_py), _jit(_goal_py)) if ENABLED else None
 
 
 def _hemmed_py(sensed: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -470,19 +428,9 @@ def _hemmed_py(sensed: NDArray[np.bool_]) -> NDArray[np.float64]:
     return out
 
 
-_hemmed: Callable[[NDArray[np.bool_]], NDArray[np.float64]] | None = None
-
-
 def hemmed_kernel() -> Callable[[NDArray[np.bool_]], NDArray[np.float64]] | None:
     """:func:`_hemmed_py` compiled, ``None`` without numba."""
-    global _hemmed
-    if not ENABLED:
-        return None
-    if _hemmed is None:
-        import numba
-
-        _hemmed = numba.njit(cache=True, nogil=True)(_hemmed_py)
-    return _hemmed
+    return _jit(_hemmed_py) if ENABLED else None
 
 
 def warm_up_horizon() -> None:
@@ -564,17 +512,9 @@ def _steps_near_py(
     return steps
 
 
-_near_kernel: Callable[..., NDArray[np.float64]] | None = None
-
-
 def steps_near(width: int, height: int, goal: tuple[int, int], limit: int) -> NDArray[np.float64] | None:
     """:func:`_steps_near_py` compiled; ``None`` without numba (callers search the whole state
     graph with SciPy and cut the same box out of it)."""
-    global _near_kernel
     if not ENABLED:
         return None
-    if _near_kernel is None:
-        import numba
-
-        _near_kernel = numba.njit(cache=True, nogil=True)(_steps_near_py)
-    return _near_kernel(width, height, goal[0], goal[1], limit, _HEADING_X, _HEADING_Y)
+    return _jit(_steps_near_py)(width, height, goal[0], goal[1], limit, _HEADING_X, _HEADING_Y)  # type: ignore[no-any-return]
