@@ -91,6 +91,7 @@ def test_all_and_repeated_names():
         (["--seed-set", "tune"], "--seed-set chooses the seeds of a --family study"),
         (["--family", "solo", "--planners", "es,bogus"], "unknown bogus"),
         (["--family", "solo", "--levels", ""], "--levels"),
+        (["--family", "solo", "--configs", "0"], "--configs: must be at least 1"),
         (["--family", "solo", "--planners", ""], "(none given)"),
     ],
 )

@@ -124,6 +124,34 @@ def planner_option_map(texts: list[str], planners: tuple[str, ...]) -> dict[str,
     return out
 
 
+def _study_config(
+    args: argparse.Namespace,
+    base: Any,
+    levels: tuple[float, ...],
+    planners: tuple[str, ...],
+    per_planner: dict[str, dict[str, Any]],
+    seed_value: int,
+    min_separation: float,
+) -> Any:
+    """The study's :class:`~uav_coop.studies.montecarlo.MonteCarloConfig`, once ``--configs``
+    and every planner's options have been checked on ``base`` (a bad option fails here, before
+    any mission)."""
+    from uav_coop.studies import montecarlo as mc
+
+    if args.configs < 1:
+        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
+    for a in planners:
+        create_planner(a, base.public, **per_planner.get(a, {}))
+    return mc.MonteCarloConfig(
+        n_configs=args.configs,
+        levels=levels,
+        planners=planners,
+        seed=seed_value,
+        min_separation=min_separation,
+        planner_options=per_planner,
+    )
+
+
 def family_study(args: argparse.Namespace) -> int:
     """``--family``: the Figure 6 study over named families (:mod:`uav_coop.studies.families`),
     one folder per family in ``--out`` and the table of them all."""
@@ -146,27 +174,20 @@ def family_study(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.configs < 1:
-        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
     per_planner = planner_option_map(args.option, planners)
     seed_value = fam.SEED_SETS[args.seed_set]
     against = [p for p in ("es", "mppp") if p in planners]
+    studies = []  # checked whole before --out is touched
+    for family in families:
+        base = fam.family_scenario(family)
+        studies.append(
+            (family, base, _study_config(args, base, levels, planners, per_planner, seed_value, family.min_separation))
+        )
     out = prepare_out(args.out)
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     with out_lock(out):
-        for n, family in enumerate(families, 1):
-            base = fam.family_scenario(family)
-            for a in planners:
-                create_planner(a, base.public, **per_planner.get(a, {}))
-            config = mc.MonteCarloConfig(
-                n_configs=args.configs,
-                levels=levels,
-                planners=planners,
-                seed=seed_value,
-                min_separation=family.min_separation,
-                planner_options=per_planner,
-            )
+        for n, (family, base, config) in enumerate(studies, 1):
             missions = args.configs * len(levels) * len(planners)
             pool = _workers(args, missions)
             folder = out / family.name
@@ -194,7 +215,7 @@ def family_study(args: argparse.Namespace) -> int:
             "configs": args.configs,
             "levels": list(levels),
             "planners": list(planners),
-            "families": {f.name: asdict(f) | {"k_max": fam.family_scenario(f).public.k_max} for f in families},
+            "families": {f.name: asdict(f) | {"k_max": base.public.k_max} for f, base, _ in studies},
             "wall_seconds": round(time.perf_counter() - t0, 1),
             "rows": rows,
         }
@@ -229,19 +250,8 @@ def command(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.configs < 1:
-        raise UsageError(f"--configs: must be at least 1, got {args.configs}")
     per_planner = planner_option_map(args.option, planners)
-    for a in planners:
-        create_planner(a, base.public, **per_planner.get(a, {}))
-    config = mc.MonteCarloConfig(
-        n_configs=args.configs,
-        levels=levels,
-        planners=planners,
-        seed=args.seed,
-        min_separation=args.min_separation,
-        planner_options=per_planner,
-    )
+    config = _study_config(args, base, levels, planners, per_planner, args.seed, args.min_separation)
     mc.peak_centres(base.public, config, 0)  # fails fast if the peaks cannot be placed
     missions = args.configs * len(levels) * len(planners)
     task: Any = None  # the in-process run_task
