@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -87,6 +88,12 @@ class Reference:
 
     def state(self, index: int) -> tuple[tuple[int, int], int]:
         return (int(self.xs[index]), int(self.ys[index])), int(self.headings[index])
+
+    @cached_property
+    def spare_at_start(self) -> int:
+        """``K - l`` at the first step: the steps left over once its share is swept."""
+        owned = np.flatnonzero(self.owned)
+        return (len(self.xs) - 1) - (int(owned[-1]) if owned.size else 0)
 
 
 def es_reference(es: Any, public: PublicInfo, vehicle: VehicleState, first_step: int) -> Reference:
@@ -152,9 +159,7 @@ class Certificate:
 
     def searches(self, ref: Reference, spare: float) -> bool:
         """Whether the reference's own vehicle had ``spare K`` steps to spare at its first step."""
-        owned = np.flatnonzero(ref.owned)
-        last = int(owned[-1]) if owned.size else 0
-        return (len(ref.xs) - 1) - last >= spare * (len(ref.xs) - 1)
+        return ref.spare_at_start >= spare * (len(ref.xs) - 1)
 
     def open_span(self, ref: Reference, sensed: NDArray[np.bool_], extra: tuple[int, int] | None) -> tuple[int, int]:
         """``(j, l)``: first and last reference indices whose cells are this vehicle's and not
