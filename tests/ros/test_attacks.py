@@ -65,6 +65,34 @@ def refusals_apart(attacked: dict, honest: dict) -> tuple[dict, dict]:
     )
 
 
+def fly_once_the_real_one_comes(ctx, world, others, answered, what, held, arrive, scenario):
+    """Spin ``world`` and ``others`` (the impostor among them) until ``answered()``; the world
+    must then keep waiting (and ``held()`` hold); the node ``arrive()`` makes joins and the
+    mission flies to its end. Every node destroyed; returns ``(refusals, got, honest)``: the
+    world's result and the core's mission on ``scenario``, each without its refusal counts."""
+    from rclpy.executors import SingleThreadedExecutor
+    from waiting import spin_until
+
+    executor = SingleThreadedExecutor(context=ctx)
+    nodes = [world, *others]
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        spin_until(executor, answered, 60, what)
+        world_keeps_waiting(executor, world, "the world waiting for the real node")
+        held()
+        nodes.append(arrive())
+        executor.add_node(nodes[-1])
+        spin_until(executor, lambda: world.done, 120, "the mission's end")
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+    got, honest = comparable(world.result.to_dict()), run_mission(load_scenario(scenario)).mission_dict()
+    refused, _ = refusals_apart(got, honest)
+    return refused, got, honest
+
+
 def world_keeps_waiting(executor, world, what: str) -> None:
     """The world stays in its start-up wait for several probe periods, spun all along: the
     impostor's answers (no tag) are refused, never taken."""
@@ -301,8 +329,6 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
     """An impostor named uav1 reads and writes UAV 1's topics before UAV 1 is up: by name and
     graph it looks like UAV 1, but it cannot answer the world's probe with UAV 1's tag, so
     the world waits. Once the real UAV 1 comes, the mission is the core's, whole."""
-    from rclpy.executors import SingleThreadedExecutor
-    from waiting import spin_until
 
     from uav_agent.agent_node import AgentNode
     from world_sim.world_node import WorldNode
@@ -324,24 +350,20 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
         type(agent_conv.report_to_msg(Attacker._report(1, 0), sim_time(0, 1.0))), protocol.radio_out_topic(1), lock
     )
     impostor.create_timer(0.1, lambda: forged.publish(Command(step=0, uav_id=1, phase=protocol.PHASE_JOIN)))
-    team = [uav(i) for i in (0, 2, 3)]
-    executor = SingleThreadedExecutor(context=ros_context)
-    for node in (world, *team, impostor):
-        executor.add_node(node)
-    real = None
-    try:
-        spin_until(executor, lambda: world.join.uavs == {0, 2, 3}, 60, "UAVs 0, 2 and 3 to answer the world's probe")
-        world_keeps_waiting(executor, world, "the world waiting for the real UAV 1")
+
+    def held() -> None:
         assert 1 not in world.join.uavs and world.mission.refused[("command", "not authenticated")] > 0
-        real = uav(1)
-        executor.add_node(real)
-        spin_until(executor, lambda: world.done, 120, "the mission's end")
-    finally:
-        for node in (world, *team, impostor, *([real] if real is not None else [])):
-            executor.remove_node(node)
-            node.destroy_node()
-    got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("default")).mission_dict()
-    refused, _ = refusals_apart(got, honest)
+
+    refused, got, honest = fly_once_the_real_one_comes(
+        ros_context,
+        world,
+        [*(uav(i) for i in (0, 2, 3)), impostor],
+        lambda: world.join.uavs == {0, 2, 3},
+        "UAVs 0, 2 and 3 to answer the world's probe",
+        held,
+        lambda: uav(1),
+        "default",
+    )
     assert refused["late_commands"] > 0  # the impostor's answers, refused and counted
     assert got == honest
 
@@ -349,8 +371,6 @@ def test_a_node_named_like_a_missing_uav_with_its_endpoints_does_not_start_the_m
 def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_context, key_file):
     """The same for the station: an impostor named ground with its endpoints and forged
     answers keeps the world waiting until the real station answers its probe."""
-    from rclpy.executors import SingleThreadedExecutor
-    from waiting import spin_until
 
     from ground_planner.ground_node import GroundNode
     from uav_agent.agent_node import AgentNode
@@ -367,22 +387,19 @@ def test_a_node_named_like_the_missing_station_does_not_start_the_mission(ros_co
     impostor.create_subscription(RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, lambda m: None, lock)
     forged = impostor.create_publisher(GroundReport, protocol.GROUND_RADIO_OUT_TOPIC, lock)
     impostor.create_timer(0.1, lambda: forged.publish(GroundReport(sender=world.n, phase=protocol.PHASE_JOIN)))
-    executor = SingleThreadedExecutor(context=ros_context)
-    for node in (world, *team, impostor):
-        executor.add_node(node)
-    station = None
-    try:
-        spin_until(executor, lambda: world.join.uavs == set(range(world.n)), 60, "every UAV to answer the probe")
-        world_keeps_waiting(executor, world, "the world waiting for the real station")
+
+    def held() -> None:
         assert not world.join.station
-        station = GroundNode(context=ros_context, parameter_overrides=keyed)
-        executor.add_node(station)
-        spin_until(executor, lambda: world.done, 120, "the mission's end")
-    finally:
-        for node in (world, *team, impostor, *([station] if station is not None else [])):
-            executor.remove_node(node)
-            node.destroy_node()
-    got, honest = comparable(world.result.to_dict()), run_mission(load_scenario("relay")).mission_dict()
-    refused, _ = refusals_apart(got, honest)
+
+    refused, got, honest = fly_once_the_real_one_comes(
+        ros_context,
+        world,
+        [*team, impostor],
+        lambda: world.join.uavs == set(range(world.n)),
+        "every UAV to answer the probe",
+        held,
+        lambda: GroundNode(context=ros_context, parameter_overrides=keyed),
+        "relay",
+    )
     assert refused["late_radio"] > 0  # the impostor's answers, refused and counted
     assert got == honest
