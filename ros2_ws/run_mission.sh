@@ -119,6 +119,8 @@ if [ "$per_process" = auto ]; then
 fi
 
 export ROS_DOMAIN_ID="$domain"
+# The start scripts skip what this script did (set-up, the scenario's check): "SCENARIO|UAVs".
+export UAV_COOP_RUN_CHECKED="$scenario|$n"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 
 # One mission per output folder: a second one into the same --out would mix their files.
@@ -142,7 +144,7 @@ mkdir -p "$run_dir/logs"
 # descriptor they inherit (/dev/fd/N), so no copy of it outlives the mission, however it ends.
 keydir="$(mktemp -d)"
 chmod 700 "$keydir"
-python -c 'import sys; from pathlib import Path; from uav_coop_ros.auth import new_key_file; new_key_file(Path(sys.argv[1]))' "$keydir/mission.key"
+python -m uav_coop_ros.keyfile "$keydir/mission.key"
 exec {keyfd}<"$keydir/mission.key"
 rm -rf "$keydir"
 key_file="/dev/fd/$keyfd"

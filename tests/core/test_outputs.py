@@ -150,7 +150,7 @@ def test_an_animation_is_written_through_no_planted_link(tmp_path):
 OWN_OPENERS = {
     "src/uav_coop/uav_coop/outputs.py",
     "src/uav_coop/uav_coop/bag/rosbag2.py",  # BagWriter: its new MCAP file
-    "src/uav_coop_ros/uav_coop_ros/auth.py",  # new_key_file
+    "src/uav_coop_ros/uav_coop_ros/keyfile.py",  # new_key_file
 }
 WRITERS = re.compile(r"\.write_text\(|\.write_bytes\(|\bopen\([^)]*['\"][wax]b?['\"]|\.savefig\(|os\.open\(")
 

@@ -303,7 +303,6 @@ def test_a_second_node_with_the_key_for_a_flying_uav_leaves_and_the_first_stays(
 def test_one_key_file_for_two_teams_still_refuses_the_other_teams_messages(ros_context, key_file):
     """Red's authentic report, replayed on blue's topic (both teams given one key file), is
     refused and counted by blue's world; blue's own is taken."""
-    from rclpy.serialization import serialize_message
 
     from uav_coop_ros.auth import Keyring, read_key_file, uav_role
     from world_sim.world_node import WorldNode
@@ -317,9 +316,9 @@ def test_one_key_file_for_two_teams_still_refuses_the_other_teams_messages(ros_c
         world._apply(world.proto.connect(0.0, range(world.n), True))  # step 0 begins
         secret = read_key_file(key_file)
         report = agent_conv.report_to_msg(TeamReport(0, 0, 0, (0, 0), 1, (((0, 0), None),)), sim_time(0, 1.0))
-        world._on_radio(0, serialize_message(Keyring(secret, "/red").sign(report, uav_role(0))))
+        world._on_radio(0, Keyring(secret, "/red").sign_bytes(report, uav_role(0)))
         assert world.mission.refused[("radio", "not authenticated")] == 1
-        world._on_radio(0, serialize_message(Keyring(secret, "/blue").sign(report, uav_role(0))))
+        world._on_radio(0, Keyring(secret, "/blue").sign_bytes(report, uav_role(0)))
         assert world.mission.refused.total() == 1  # blue's own: taken
     finally:
         world.destroy_node()

@@ -1,8 +1,8 @@
-"""Message tags (uav_coop_ros.auth): a signed message verifies after the wire's round trip,
-and any changed field, another link's key, another team's (one key file shared) or another
-mission's secret fails it; the
-world's once-per-relay encoding of nested reports gives the same tags; key files are
-refused unless only their owner can read them."""
+"""Message tags (uav_coop_ros.auth): a signed message verifies after the wire's round trip
+(the relay's types over the very bytes sent, the others over their fields), and any changed
+field or byte, another link's key, another team's (one key file shared), another type or
+another mission's secret fails it; key files are refused unless only their owner can read
+them."""
 
 from __future__ import annotations
 
@@ -19,8 +19,16 @@ from uav_agent import conversions as agent_conv
 from uav_coop.planning.dubins import Pose
 from uav_coop.sim.mission import SearchObservation
 from uav_coop.sim.radio import TeamReport, Threat, TransitReport
-from uav_coop_msgs.msg import Command, MissionStatus
-from uav_coop_ros.auth import KeyFileError, Keyring, canonical, new_key_file, read_key_file, uav_role
+from uav_coop_msgs.msg import Command, MissionStatus, RadioDelivery, TeamMessage
+from uav_coop_ros.auth import (
+    BYTE_SIGNED,
+    KeyFileError,
+    Keyring,
+    canonical,
+    new_key_file,
+    read_key_file,
+    uav_role,
+)
 from uav_coop_ros.node_tools import sim_time
 from world_sim import conversions as world_conv
 
@@ -34,12 +42,11 @@ def team_msg(sender: int, step: int):
 
 
 def samples():
-    keys = Keyring(SECRET)
     stamp = sim_time(7, 1.0)
     transit = agent_conv.transit_report_to_msg(
         TransitReport(1, 7, Pose(3.0, 4.0, 0.5), False, Threat((10.0, 10.0), 0.5, 3.0)), stamp
     )
-    radios = [keys.sign(team_msg(s, 7), uav_role(s)) for s in (0, 2, 3)]
+    radios = [team_msg(s, 7) for s in (0, 2, 3)]
     return {
         "Observation": world_conv.observation_to_msg(SearchObservation(1, 7, (4, 5), 3, None), stamp),
         "Command": Command(step=7, uav_id=1, wanted_heading_deg=90),
@@ -51,30 +58,66 @@ def samples():
     }
 
 
+def sent(keys: Keyring, msg, role: str) -> bytes:
+    """What a node publishes: the relay's types sealed over their bytes, the others signed."""
+    if isinstance(msg, BYTE_SIGNED):
+        return keys.sign_bytes(msg, role)
+    return bytes(serialize_message(keys.sign(msg, role)))
+
+
+def verifies(keys: Keyring, raw: bytes, msg_type, role: str) -> bool:
+    """What a node checks: the bytes as they came, or the message rclpy made of them."""
+    if msg_type in BYTE_SIGNED:
+        return keys.verify_bytes(raw, msg_type, role)
+    return keys.verify(deserialize_message(raw, msg_type), role)
+
+
 @pytest.mark.parametrize("name", list(samples()))
 def test_a_signed_message_verifies_after_the_wire_and_only_under_its_own_key(name):
     msg = samples()[name]
+    cls, keys = type(msg), Keyring(SECRET)
+    raw = sent(keys, msg, uav_role(1))
+    back, plain = deserialize_message(raw, cls), copy.deepcopy(msg)
+    back.auth_tag = plain.auth_tag = [0] * 16
+    assert back == plain  # the message itself, unchanged by its tag
+    assert verifies(keys, raw, cls, uav_role(1))
+    assert not verifies(keys, raw, cls, uav_role(2))  # another link's key
+    assert not verifies(Keyring(bytes(32)), raw, cls, uav_role(1))  # another mission's secret
+    assert not verifies(Keyring(SECRET, "/blue"), raw, cls, uav_role(1))  # another team, one key file
+    assert sent(Keyring(SECRET, "/blue"), copy.deepcopy(msg), uav_role(1))[-16:] != raw[-16:]
+    unsigned = bytes(serialize_message(msg))
+    unsigned = unsigned[:-16] + bytes(16)
+    assert not verifies(keys, unsigned, cls, uav_role(1))
+
+
+def test_the_relay_types_are_sealed_over_their_bytes_and_only_those():
     keys = Keyring(SECRET)
-    keys.sign(msg, uav_role(1))
-    back = deserialize_message(serialize_message(msg), type(msg))
-    assert keys.verify(back, uav_role(1))
-    assert not keys.verify(back, uav_role(2))  # another link's key
-    assert not Keyring(bytes(32)).verify(back, uav_role(1))  # another mission's secret
-    assert not Keyring(SECRET, "/blue").verify(back, uav_role(1))  # another team, one key file
-    assert list(Keyring(SECRET, "/blue").sign(copy.deepcopy(back), uav_role(1)).auth_tag) != list(back.auth_tag)
-    unsigned = copy.deepcopy(back)
-    unsigned.auth_tag = [0] * 16
-    assert not keys.verify(unsigned, uav_role(1))
+    report = team_msg(1, 7)
+    raw = keys.sign_bytes(report, uav_role(1))
+    assert len(raw) == len(serialize_message(report)) and raw[-16:] != bytes(16)
+    assert not keys.verify_bytes(raw, RadioDelivery, uav_role(1))  # one type's tag fits no other
+    assert not keys.verify_bytes(raw[:19], TeamMessage, uav_role(1))  # too short to hold a tag
+    with pytest.raises(TypeError, match="tagged over its bytes"):
+        keys.sign(report, uav_role(1))
+    with pytest.raises(TypeError, match="tagged over its bytes"):
+        keys.verify(report, uav_role(1))
+    with pytest.raises(ValueError, match="auth_tag: not this mission's world"):
+        keys.opened(raw, TeamMessage, uav_role(2), "world")
+    assert keys.opened(raw, TeamMessage, uav_role(1), "world").sender == 1
+    with pytest.raises(ValueError, match="do not deserialize"):
+        Keyring(None).opened(raw[:30], TeamMessage, uav_role(1), "world")
 
 
 def test_without_a_secret_tags_are_zeros_and_everything_passes():
     keys = Keyring(None)
-    msg = keys.sign(samples()["Command"], uav_role(0))
+    msg = keys.sign(samples()["MissionStatus"], uav_role(0))
     assert list(msg.auth_tag) == [0] * 16 and keys.verify(msg, uav_role(3))
+    raw = keys.sign_bytes(team_msg(1, 7), uav_role(0))
+    assert raw[-16:] == bytes(16) and keys.verify_bytes(raw, TeamMessage, uav_role(3))
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(data=st.data(), name=st.sampled_from(list(samples())))
+@given(data=st.data(), name=st.sampled_from([n for n, m in samples().items() if not isinstance(m, BYTE_SIGNED)]))
 def test_any_changed_field_fails_the_tag(data, name):
     keys = Keyring(SECRET)
     msg = keys.sign(samples()[name], uav_role(1))
@@ -84,17 +127,17 @@ def test_any_changed_field_fails_the_tag(data, name):
         assert not keys.verify(changed, uav_role(1))
 
 
-def test_relayed_reports_encoded_once_give_the_same_tags():
-    deliveries = [samples()["RadioDelivery"] for _ in range(3)]
-    shared = deliveries[0].messages  # the same report objects in every delivery, as the relay has
-    for d in deliveries:
-        d.messages = shared
-    plain, once = Keyring(SECRET), Keyring(SECRET)
-    expected = [bytes(plain.sign(copy.deepcopy(d), uav_role(1)).auth_tag) for d in deliveries]
-    with once.nested_once():
-        got = [bytes(once.sign(d, uav_role(1)).auth_tag) for d in deliveries]
-    assert got == expected
-    assert once._memo is None  # nothing is kept past the relay
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data(), name=st.sampled_from([n for n, m in samples().items() if isinstance(m, BYTE_SIGNED)]))
+def test_any_changed_byte_of_a_relay_message_fails_its_tag(data, name):
+    keys = Keyring(SECRET)
+    msg = samples()[name]
+    raw = bytearray(keys.sign_bytes(msg, uav_role(1)))
+    at = data.draw(st.integers(0, len(raw) - 17), label="at")
+    raw[at] ^= data.draw(st.integers(1, 255), label="flip")
+    assert not keys.verify_bytes(bytes(raw), type(msg), uav_role(1))
+    cut = data.draw(st.integers(0, len(raw) - 1), label="cut")
+    assert not keys.verify_bytes(bytes(raw[:cut]), type(msg), uav_role(1))
 
 
 def test_key_files_are_made_owner_only_and_refused_otherwise(tmp_path):

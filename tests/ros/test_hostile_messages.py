@@ -50,7 +50,8 @@ def uav(context):
         context=context,
         parameter_overrides=[Parameter("uav_id", value=1), Parameter("scenario", value="default")],
     )
-    node._on_observation(world_conv.observation_to_msg(SearchObservation(1, 0, (49, 0), 3, None), sim_time(0, 1.0)))
+    first = world_conv.observation_to_msg(SearchObservation(1, 0, (49, 0), 3, None), sim_time(0, 1.0))
+    node._on_observation(serialize_message(first))  # a UAV hears its observations as bytes
     assert node.proto.current_step == 0
     yield node
     node.destroy_node()
@@ -79,7 +80,7 @@ def test_a_uav_survives_hostile_observations_and_deliveries_and_refusals_change_
     if kind == "observation":
         cell = uav.proto.agent.team[1].cell
         honest = world_conv.observation_to_msg(SearchObservation(1, k + 1, cell, 3, None), sim_time(k + 1, 1.0))
-        msg, callback = mutate(honest, data), uav._on_observation
+        msg, callback = serialize_message(mutate(honest, data)), uav._on_observation
     else:  # a UAV hears radio_in as bytes (raw=True): read from them, or by rclpy if odd
         honest = world_conv.radio_delivery_to_msg(k, 1, [team_msg(0, k), team_msg(2, k)], sim_time(k, 1.0))
         if kind == "delivery":
@@ -114,7 +115,7 @@ def test_the_station_survives_hostile_uplinks_and_refusals_change_nothing(statio
     honest = world_conv.radio_delivery_to_msg(k, 4, [team_msg(0, k), team_msg(3, k)], sim_time(k, 1.0))
     msg = mutate(honest, data)
     refused, before = station.refusals.total, station_state(station)
-    station._on_delivery(msg)
+    station._on_delivery(bytes(serialize_message(msg)))  # the station hears radio_in as bytes
     if station.refusals.total > refused:
         after = station_state(station)
         # One bad report in an uplink is refused and the rest repeated: the step moves on.
@@ -148,8 +149,8 @@ def test_the_world_survives_hostile_radio_and_commands_and_refusals_change_nothi
         msg = damage(bytes(serialize_message(team_msg(uav, m.step, seq=0))), data)
         callback = world._on_radio
     else:
-        msg = mutate(Command(step=m.step, uav_id=uav, wanted_heading_deg=90, phase=0), data)
-        callback = world._on_command
+        msg = serialize_message(mutate(Command(step=m.step, uav_id=uav, wanted_heading_deg=90, phase=0), data))
+        callback = world._on_command  # the world hears commands as bytes
     assert_refusal_changes_nothing(
         lambda: sum(m.refused.values()), lambda: world_state(world), lambda: callback(uav, msg)
     )

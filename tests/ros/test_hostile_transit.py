@@ -71,7 +71,7 @@ def new_transit_uav(context, plan_msg=None) -> AgentNode:
 def transit_uav(context, ingress):
     _, offline, observations = ingress
     node = new_transit_uav(context, ground_conv.reference_plan_to_msg(offline, 0, sim_time(0, 1.0)))
-    node._on_observation(world_conv.observation_to_msg(observations[1], sim_time(1, 1.0)))
+    node._on_observation(serialize_message(world_conv.observation_to_msg(observations[1], sim_time(1, 1.0))))
     assert node.proto.current_step == 1
     yield node
     node.destroy_node()
@@ -104,7 +104,10 @@ def test_a_transit_uav_survives_hostile_observations_and_deliveries(transit_uav,
         honest = world_conv.observation_to_msg(
             type(honest_obs)(1, k + 1, honest_obs.pose, False, None), sim_time(k + 1, 1.0)
         )
-        callback = node._on_observation
+
+        def callback(observation):  # a UAV hears its observations as bytes
+            node._on_observation(serialize_message(observation))
+
     else:
         news = agent_conv.plan_update_to_packet(
             agent_conv.plan_update_from_msg(
@@ -186,7 +189,7 @@ def test_the_transit_station_survives_hostile_uplinks_and_statuses(transit_stati
         callback = node._on_status
     msg = mutate(honest, data)
     refused, before = node.refusals.total, transit_station_state(node)
-    callback(msg)
+    callback(bytes(serialize_message(msg)) if kind == "uplink" else msg)  # radio_in comes as bytes
     if node.refusals.total > refused:
         after = transit_station_state(node)
         # One bad report in an uplink is refused and the rest heard: the step moves on.
@@ -243,7 +246,7 @@ def test_the_world_survives_hostile_transit_radio_commands_and_ground_reports(
             call = lambda: world._on_transit_radio(uav, msg)  # noqa: E731
         else:
             msg = mutate(Command(step=k, uav_id=uav, turn_rad=0.1, phase=Observation.PHASE_TRANSIT), data)
-            call = lambda: world._on_command(uav, msg)  # noqa: E731
+            call = lambda: world._on_command(uav, serialize_message(msg))  # noqa: E731  (as bytes)
     m = world.mission
     assert_refusal_changes_nothing(
         lambda: sum(m.refused.values()) + world.refusals.total, lambda: world_state(world), call

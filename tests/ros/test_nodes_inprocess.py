@@ -459,9 +459,9 @@ def test_the_world_binds_each_message_to_the_topic_it_came_on(ros_context):
         world._on_radio(3, serialize_message(own))
         assert world.mission.refused.total() == 2 and not world.mission.radio_complete
         world.mission.relay()
-        world._on_command(3, Command(step=0, uav_id=0, wanted_heading_deg=90))
+        world._on_command(3, serialize_message(Command(step=0, uav_id=0, wanted_heading_deg=90)))
         assert world.mission.refused[("command", "on another UAV's topic")] == 1
-        world._on_command(3, Command(step=0, uav_id=3, wanted_heading_deg=90))
+        world._on_command(3, serialize_message(Command(step=0, uav_id=3, wanted_heading_deg=90)))
         assert world.mission.late_commands == 1 and world.mission.late_radio == 2
     finally:
         world.destroy_node()

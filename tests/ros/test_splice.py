@@ -11,7 +11,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from uav_coop import protocol
 from uav_coop_msgs.msg import GroundReport, PlanPacket, RadioDelivery, TeamMessage, Threat, TransitReport
-from uav_coop_ros import auth, raw_delivery, splice
+from uav_coop_ros import raw_delivery, splice
 
 cells = st.lists(st.integers(-(2**31), 2**31 - 1), max_size=7)
 frame_ids = st.text(alphabet="abcxyz/_", max_size=9)
@@ -134,12 +134,10 @@ def test_relayed_messages_keep_their_identity_in_a_built_delivery():
 
 def assert_view_is(view: raw_delivery.DeliveryView, msg: RadioDelivery) -> None:
     assert (view.step, view.receiver, view.phase) == (msg.step, msg.receiver, msg.phase)
-    assert view.auth_tag == bytes(msg.auth_tag)
     assert len(view.messages) == len(msg.messages)
     for seen, sent in zip(view.messages, msg.messages, strict=True):
         for name in raw_delivery.TeamMessageView.__slots__:
             assert getattr(seen, name) == getattr(sent, name), name
-    assert view.canonical == auth.canonical(msg)  # what the tag covers, from the bytes alone
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

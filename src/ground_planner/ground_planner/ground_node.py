@@ -105,7 +105,7 @@ class GroundNode(Node):
             self.join = JoinWhenHeard(
                 self,
                 [self.radio_pub],
-                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, delivered),
+                lambda: lockstep_subscription(self, RadioDelivery, protocol.GROUND_RADIO_IN_TOPIC, delivered, raw=True),
                 recorded=v["recorded"],
                 others=[*others, *getattr(self, "path_pubs", [])],
             )
@@ -134,20 +134,19 @@ class GroundNode(Node):
             f"Pareto set: {len(front)} non-dominated plans of {solved} λ vectors in {time.perf_counter() - t0:.2f} s"
         )
 
-    def _on_delivery(self, msg: RadioDelivery) -> None:
+    def _on_delivery(self, raw: bytes) -> None:
         assert self.proto is not None  # subscribed only with a station
         topic = protocol.GROUND_RADIO_IN_TOPIC
-        if not self.keys.verify(msg, GROUND_ROLE):
-            self.refusals.refuse(topic, "auth_tag: not this mission's world")
+        try:  # the world's tag over the bytes as they came, then the message
+            msg = self.keys.opened(raw, RadioDelivery, GROUND_ROLE, "world")
+            if msg.phase != protocol.PHASE_JOIN:
+                delivery, refused = conv.station_delivery_from_msg(msg, self.proto.station_id, self.bounds)
+        except ValueError as exc:
+            self.refusals.refuse(topic, exc)
             return
         if msg.phase == protocol.PHASE_JOIN:  # the world's probe before the start: answer it
             answer = conv.join_answer_to_msg(self.proto.station_id, msg.header.stamp)
             self.radio_pub.publish(self.keys.sign(answer, GROUND_ROLE))
-            return
-        try:
-            delivery, refused = conv.station_delivery_from_msg(msg, self.proto.station_id, self.bounds)
-        except ValueError as exc:
-            self.refusals.refuse(topic, exc)
             return
         for why in refused:  # the reports it could not read; the others go on
             self.refusals.refuse(topic, why)

@@ -8,11 +8,11 @@ from __future__ import annotations
 import sys
 import time
 
-from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.msg import Path
 from rclpy.node import Node
-from visualization_msgs.msg import MarkerArray
 
 from uav_agent import conversions as conv
+from uav_agent.display import UavDisplay
 from uav_agent.parameters import PARAMETERS, uav_protocol, uav_setup
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
@@ -26,7 +26,6 @@ from uav_coop_msgs.msg import (
     Observation,
     RadioDelivery,
     ReferencePlan,
-    TeammateEstimate,
     TeamMessage,
 )
 from uav_coop_msgs.msg import TransitReport as TransitReportMsg
@@ -61,7 +60,7 @@ class AgentNode(Node):
         uav_id = values["uav_id"]
         scenario = load_scenario(values["scenario"])
         setup = uav_setup(values, scenario)
-        self.step_period, self.publish_every = values["step_period_s"], values["publish_every"]
+        self.step_period = values["step_period_s"]
         self.proto = uav_protocol(uav_id, scenario, setup)  # a bad planner option fails now
         self.uav_id, self.scenario = uav_id, scenario
         self.bounds = conv.Bounds.of(scenario)
@@ -73,12 +72,7 @@ class AgentNode(Node):
         self.steps = 0
         self.chaos = CallbackChaos(self)
 
-        # Every update of every teammate matters to a recorder (STATS), none to a late joiner.
-        latched, stats, pub = qos_profile(protocol.LATCHED), qos_profile(protocol.STATS), self.create_publisher
-        self.belief_pub = pub(OccupancyGrid, protocol.belief_topic(uav_id), latched)
-        self.plan_pub = pub(Path, protocol.plan_topic(uav_id), latched)
-        self.teammates_pub = pub(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
-        self.teammate_markers_pub = pub(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
+        self.display = UavDisplay(self, uav_id, values["publish_every"])
         # Two nodes with the key for one UAV would both answer: a newcomer hearing the other leaves.
         self.twins = TwinWatch(self, self.proto.command_topic, Command, values["twin_grace_s"], self._ours, self._twin)
         if scenario.transit is None:
@@ -87,7 +81,9 @@ class AgentNode(Node):
             # Before take-off the UAV loads the station's reference path (revision 0, latched:
             # it may start before or after the ground node); its lock-step endpoints appear only
             # then, so the world starts the mission once every UAV has its path.
-            self.curve_pub = self.create_publisher(Path, protocol.reference_curve_topic(uav_id), latched)
+            self.curve_pub = self.create_publisher(
+                Path, protocol.reference_curve_topic(uav_id), qos_profile(protocol.LATCHED)
+            )
             self.create_subscription(
                 ReferencePlan, protocol.REFERENCE_PLAN_TOPIC, self._on_reference_plan, latched_reader()
             )
@@ -109,15 +105,13 @@ class AgentNode(Node):
         writers.append(self.command_pub)
 
         def subscribe() -> None:
-            lockstep_subscription(
-                self, Observation, self.proto.observation_topic, self.chaos.later(self._on_observation)
-            )
+            observed = self.chaos.later(self._on_observation)
+            lockstep_subscription(self, Observation, self.proto.observation_topic, observed, raw=True)
             # Raw: a delivery of reports is read from its bytes (uav_coop_ros.raw_delivery)
             topic = self.proto.radio_in_topic
             lockstep_subscription(self, RadioDelivery, topic, self.chaos.later(self._on_raw_delivery), raw=True)
 
-        others = [self.belief_pub, self.plan_pub, self.teammates_pub, self.teammate_markers_pub]
-        others += [self.curve_pub] if self.scenario.transit is not None else []
+        others = self.display.publishers + ([self.curve_pub] if self.scenario.transit is not None else [])
         recorded = bool(self.get_parameter("recorded").value)
         self.join = JoinWhenHeard(self, writers, subscribe, recorded=recorded, others=others)
 
@@ -137,12 +131,15 @@ class AgentNode(Node):
         if self.proto.transit_agent is not None:
             self._create_endpoints()
 
-    def _on_observation(self, msg: Observation) -> None:
-        if not self.keys.verify(msg, self.role):
-            self.refusals.refuse(self.proto.observation_topic, "auth_tag: not this mission's world")
+    def _on_observation(self, raw: bytes) -> None:
+        try:  # the world's tag over the bytes as they came, then the message
+            msg = self.keys.opened(raw, Observation, self.role, "world")
+        except ValueError as exc:
+            self.refusals.refuse(self.proto.observation_topic, exc)
             return
         if msg.phase == Observation.PHASE_JOIN:  # the world's probe before the start: answer it
-            self.command_pub.publish(self.keys.sign(conv.join_answer_to_msg(self.uav_id, msg.header.stamp), self.role))
+            answer = conv.join_answer_to_msg(self.uav_id, msg.header.stamp)
+            self.command_pub.publish(self.keys.sign_bytes(answer, self.role))
             return
         transit = msg.phase == Observation.PHASE_TRANSIT
         try:
@@ -158,15 +155,11 @@ class AgentNode(Node):
         self._apply(out)
 
     def _on_raw_delivery(self, raw: bytes) -> None:
-        msg: RadioDelivery | raw_delivery.DeliveryView | None = raw_delivery.decode(raw)
-        try:
-            if msg is None:  # not one the reader decides (ground reports, transit, odd bytes): rclpy's
-                msg = splice.deserialize(raw, RadioDelivery)
-                authentic = self.keys.verify(msg, self.role)
-            else:
-                authentic = self.keys.verify_canonical(msg.auth_tag, msg.canonical, self.role)
-            if not authentic:
+        try:  # one tag, the world's, over the bytes as they came, before a byte is decoded
+            if not self.keys.verify_bytes(raw, RadioDelivery, self.role):
                 raise ValueError("auth_tag: not this mission's world")
+            # rclpy decodes what the reader does not decide (ground reports, transit, odd bytes)
+            msg = raw_delivery.decode(raw) or splice.deserialize(raw, RadioDelivery)
             delivery = conv.delivery_from_msg(msg, self.bounds, self.proto.revision)
         except ValueError as exc:  # any malformed part: not the world's, refused whole
             self.refusals.refuse(self.proto.radio_in_topic, exc)
@@ -180,40 +173,32 @@ class AgentNode(Node):
         for send in out.sends:
             p = send.payload
             if isinstance(p, TeamReport):
-                self.radio_pub.publish(self.keys.sign(conv.report_to_msg(p, stamp), self.role))
+                self.radio_pub.publish(self.keys.sign_bytes(conv.report_to_msg(p, stamp), self.role))
             elif isinstance(p, TransitReport):
                 self.transit_pub.publish(self.keys.sign(conv.transit_report_to_msg(p, stamp), self.role))
             elif isinstance(p, SearchCommand):
                 self.steps += 1
-                self.command_pub.publish(self.keys.sign(conv.command_to_msg(p.plan, p.step, stamp), self.role))
-                self._show(p)
+                self.command_pub.publish(self.keys.sign_bytes(conv.command_to_msg(p.plan, p.step, stamp), self.role))
+                self.display.show(self.proto.agent, p, stamp)
             elif isinstance(p, TransitCommand):
                 self.steps += 1
                 command = conv.transit_command_to_msg(p.uav, p.step, p.turn, p.revision, stamp)
-                self.command_pub.publish(self.keys.sign(command, self.role))
+                self.command_pub.publish(self.keys.sign_bytes(command, self.role))
             else:  # the curve it flies now, latched (at take-off and after taking a replan)
                 self.curve_pub.publish(conv.curve_to_msg(p, stamp))
         if self.proto.finished and not self.finished:
+            self.display.flush()  # the latched topics end on the last state, listened to or not
             if self.proto.phase == SEARCH and self.cpu_at_step0 is not None:
                 cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(self.steps, 1)
                 self.get_logger().info(f"mission over; this UAV used {cpu_ms:.2f} ms CPU per step")
             self._finish()
 
-    def _show(self, command: SearchCommand) -> None:
-        """Every publish_every steps: the belief map, the plan and the teammates as it sees them."""
-        if not self.publish_every or command.step % self.publish_every:
-            return
-        stamp, agent = self.last_stamp, self.proto.agent
-        self.belief_pub.publish(conv.belief_to_msg(agent.belief, stamp))
-        self.plan_pub.publish(conv.plan_to_msg(command.plan, stamp))
-        views = agent.teammate_views()
-        for view in views:
-            self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
-        self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, command.step, stamp))
-
     # --- its peers -----------------------------------------------------------------------------
-    def _ours(self, msg: Command) -> bool:
-        return self.keys.verify(msg, self.role) and msg.uav_id == self.uav_id
+    def _ours(self, raw: bytes) -> bool:
+        try:
+            return self.keys.opened(raw, Command, self.role, "world").uav_id == self.uav_id
+        except ValueError:
+            return False
 
     def _twin(self, topic: str, proven: bool) -> None:
         if self.finished:

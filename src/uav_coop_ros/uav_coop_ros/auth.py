@@ -4,8 +4,15 @@ The Fast DDS in the wheels is built without DDS Security, and rclpy's ``MessageI
 no publisher, so anyone on a ROS domain can publish on any topic, under any claimed id. Each
 mission therefore has a secret (``run_mission.sh`` makes one; ``start_*.sh --key-file F``
 passes it on), and every control message ends with ``auth_tag``: the first 16 bytes of an
-HMAC-SHA256 over the message's fields in a canonical encoding (not its CDR serialization,
-whose alignment padding is not deterministic), under the key of the link it travels. Keys
+HMAC-SHA256 under the key of the link it travels. The lock-step's types (``BYTE_SIGNED``:
+observations, commands, each UAV's TeamMessage and each RadioDelivery, whose reports made
+the per-step work grow as m²) are tagged over their serialized bytes as sent, in C
+(``hmac.digest``): the world checks each sender's tag once over the bytes as they arrive and
+seals each delivery over its bytes, which a UAV checks once before it decodes a byte. The
+other types (status, heartbeat, plans, the station's reports and the transit's) are tagged
+over their fields in a canonical encoding: their CDR cannot serve as it is, since Fast CDR
+leaves alignment padding unwritten, so two serializations of one message differ, and their
+nodes hear them as messages, not bytes. Keys
 are derived from the secret per team (the nodes' namespace) and role (``uav/N``, ``ground``,
 ``status``, ``plan``: the link), so a tag binds the team, the link, the step and every field.
 
@@ -19,20 +26,23 @@ the heartbeat, by its sequence. What it does not: eavesdropping (nothing is encr
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import hmac
-import os
-import secrets
-import stat
 import struct
-from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+
+from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
+from uav_coop_ros.keyfile import KeyFileError, new_key_file, read_key_file
+
+__all__ = ["KeyFileError", "Keyring", "new_key_file", "read_key_file"]  # the key files re-exported
 
 TAG_BYTES = 16
+#: Tagged over their serialized bytes (:meth:`Keyring.sign_bytes`, :meth:`Keyring.verify_bytes`).
+BYTE_SIGNED = (Observation, Command, TeamMessage, RadioDelivery)
+_CDR_HEADER = 4  # the encapsulation header before a CDR body
 ZERO_TAG = [0] * TAG_BYTES  # a uint8[16] field takes a list of ints (it holds a numpy array)
 
 
@@ -63,100 +73,48 @@ def _element(kind: str) -> tuple[str, int | None]:
     return name, int(size)
 
 
-#: id(message) -> (the message, its encoding): nested messages already encoded.
-Memo = dict[int, tuple[Any, bytes]]
-
-
 def _encoder(kind: str) -> Any:
     if kind in _SCALARS:
         fmt = "<" + _SCALARS[kind]
-        return lambda v, out, memo: out.append(struct.pack(fmt, v))
+        return lambda v, out: out.append(struct.pack(fmt, v))
     if kind == "string":
-        return lambda v, out, memo: out.append(struct.pack("<I", len(b := v.encode())) + b)
+        return lambda v, out: out.append(struct.pack("<I", len(b := v.encode())) + b)
     if kind.startswith("sequence<") or kind.endswith("]"):
         element, _ = _element(kind)
         if element in _SCALARS:
             dtype = np.dtype("<" + _SCALARS[element]) if element != "boolean" else np.dtype("?")
 
-            def array(v: Any, out: list[bytes], memo: Memo | None) -> None:
+            def array(v: Any, out: list[bytes]) -> None:
                 data = np.asarray(v, dtype=dtype).tobytes()
                 out.append(struct.pack("<I", len(v)) + data)
 
             return array
 
-        def messages(v: Any, out: list[bytes], memo: Memo | None) -> None:
+        def messages(v: Any, out: list[bytes]) -> None:
             out.append(struct.pack("<I", len(v)))
             for item in v:
-                _nested(item, out, memo)
+                _encode(item, out)
 
         return messages
-    return _nested
+    return _encode
 
 
-def _nested(msg: Any, out: list[bytes], memo: Memo | None) -> None:
-    """A message inside another, encoded once per ``memo`` (the world relays each UAV's
-    message in every teammate's delivery: one encoding, not one per delivery)."""
-    if memo is None:
-        _encode(msg, out)
-        return
-    hit = memo.get(id(msg))
-    if hit is None or hit[0] is not msg:  # the message itself is kept, so its id is not reused
-        parts: list[bytes] = []
-        _encode(msg, parts, memo=memo)
-        hit = memo[id(msg)] = (msg, b"".join(parts))
-    out.append(hit[1])
-
-
-def _encode(msg: Any, out: list[bytes], skip: str = "", memo: Memo | None = None) -> None:
+def _encode(msg: Any, out: list[bytes], skip: str = "") -> None:
     plan = _ENCODERS.get(type(msg))
     if plan is None:
         plan = [(name, _encoder(kind)) for name, kind in msg.get_fields_and_field_types().items()]
         _ENCODERS[type(msg)] = plan
     for name, encode in plan:
         if name != skip:
-            encode(getattr(msg, name), out, memo)
+            encode(getattr(msg, name), out)
 
 
-def canonical(msg: Any, memo: Memo | None = None) -> bytes:
+def canonical(msg: Any) -> bytes:
     """``msg``'s type and every field but its own ``auth_tag``, in one fixed little-endian
-    encoding: what the tag covers. ``memo``: nested messages encoded before are reused (they
-    must not have changed since)."""
+    encoding: what the tag of a type not in ``BYTE_SIGNED`` covers."""
     out = [type(msg).__module__.encode(), b".", type(msg).__name__.encode(), b"\0"]
-    _encode(msg, out, skip="auth_tag", memo=memo)
+    _encode(msg, out, skip="auth_tag")
     return b"".join(out)
-
-
-class KeyFileError(ValueError):
-    """A key file that cannot be used (missing, unreadable, readable by others, malformed)."""
-
-
-def new_key_file(path: Path) -> Path:
-    """Write a fresh mission secret to ``path``, readable by its owner only."""
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(secrets.token_hex(32) + "\n")
-    return path
-
-
-def read_key_file(path: str | Path) -> bytes:
-    """The secret in ``path``: 64 hex digits, in a regular file only its owner can read."""
-    path = Path(path)
-    try:
-        info = path.stat()
-    except OSError as exc:
-        raise KeyFileError(f"key file {path}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise KeyFileError(f"key file {path}: not a regular file")
-    if info.st_mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise KeyFileError(f"key file {path}: readable by others (mode {stat.S_IMODE(info.st_mode):o}); chmod 600 it")
-    try:
-        text = path.read_text().strip()
-        secret = bytes.fromhex(text)
-    except (OSError, UnicodeDecodeError, ValueError):
-        raise KeyFileError(f"key file {path}: not 64 hexadecimal digits") from None
-    if len(secret) != 32:
-        raise KeyFileError(f"key file {path}: {len(secret)} bytes, a mission key has 32")
-    return secret
 
 
 class Keyring:
@@ -168,17 +126,6 @@ class Keyring:
     def __init__(self, secret: bytes | None, team: str = "/") -> None:
         self.secret, self.team = secret, team
         self._keys: dict[str, bytes] = {}
-        self._memo: Memo | None = None
-
-    @contextlib.contextmanager
-    def nested_once(self) -> Iterator[None]:
-        """Within it, a message nested in several signed ones (a report relayed to every
-        teammate) is encoded once; the nested messages must not change meanwhile."""
-        self._memo = {}
-        try:
-            yield
-        finally:
-            self._memo = None
 
     @classmethod
     def from_parameter(cls, key_file: str, team: str) -> Keyring:
@@ -197,7 +144,9 @@ class Keyring:
         return self._keys[role]
 
     def _tag(self, msg: Any, role: str) -> bytes:
-        return hmac.new(self.key(role), canonical(msg, self._memo), hashlib.sha256).digest()[:TAG_BYTES]
+        if isinstance(msg, BYTE_SIGNED):
+            raise TypeError(f"a {type(msg).__name__} is tagged over its bytes: sign_bytes / verify_bytes")
+        return hmac.new(self.key(role), canonical(msg), hashlib.sha256).digest()[:TAG_BYTES]
 
     def sign(self, msg: Any, role: str) -> Any:
         """``msg`` with its tag for ``role``'s link (zeros without a secret); returns ``msg``."""
@@ -210,12 +159,45 @@ class Keyring:
             return True
         return hmac.compare_digest(bytes(bytearray(msg.auth_tag)), self._tag(msg, role))
 
-    def verify_canonical(self, tag: bytes, encoded: bytes, role: str) -> bool:
-        """:meth:`verify` for a message read from its bytes: ``tag`` its auth_tag, ``encoded``
-        its :func:`canonical` encoding (``raw_delivery.DeliveryView``)."""
+    def _bytes_tag(self, raw: bytes, msg_type: Any, role: str) -> bytes:
+        body = memoryview(raw)[: len(raw) - TAG_BYTES]
+        return hmac.digest(self.key(role), _label(msg_type) + body, "sha256")[:TAG_BYTES]
+
+    def seal(self, raw: bytes, msg_type: Any, role: str) -> bytes:
+        """``raw`` (a serialized ``msg_type``, one of ``BYTE_SIGNED``, whose last field is its
+        tag) with the tag for ``role``'s link over every byte before it (zeros without a secret)."""
+        if len(raw) < _CDR_HEADER + TAG_BYTES:
+            raise ValueError(f"{msg_type.__name__}: {len(raw)} bytes hold no tag")
+        tag = self._bytes_tag(raw, msg_type, role) if self.secret is not None else bytes(TAG_BYTES)
+        return b"".join((memoryview(raw)[: len(raw) - TAG_BYTES], tag))
+
+    def sign_bytes(self, msg: Any, role: str) -> bytes:
+        """``msg`` serialized and sealed for ``role``'s link: the bytes to publish."""
+        return self.seal(bytes(serialize_message(msg)), type(msg), role)
+
+    def verify_bytes(self, raw: bytes, msg_type: Any, role: str) -> bool:
+        """Whether ``raw``, as it arrived, ends with a valid tag for ``role``'s link over the
+        bytes before it (always, without a secret)."""
         if self.secret is None:
             return True
-        return hmac.compare_digest(tag, hmac.new(self.key(role), encoded, hashlib.sha256).digest()[:TAG_BYTES])
+        if len(raw) < _CDR_HEADER + TAG_BYTES:
+            return False
+        return hmac.compare_digest(memoryview(raw)[len(raw) - TAG_BYTES :], self._bytes_tag(raw, msg_type, role))
+
+    def opened(self, raw: bytes, msg_type: Any, role: str, who: str) -> Any:
+        """``raw`` checked (:meth:`verify_bytes`), then deserialized; ``ValueError`` naming
+        what is wrong (not ``who``'s tag, or bytes that are no ``msg_type``)."""
+        if not self.verify_bytes(raw, msg_type, role):
+            raise ValueError(f"auth_tag: not this mission's {who}")
+        try:
+            return deserialize_message(raw, msg_type)
+        except Exception as exc:  # rclpy raises a bare RuntimeError (or worse) on bad bytes
+            raise ValueError(f"{msg_type.__name__}: {len(raw)} bytes that do not deserialize ({exc})") from None
+
+
+def _label(msg_type: Any) -> bytes:
+    """What a bytes tag covers first: the type, so that one type's tag fits no other."""
+    return f"{msg_type.__module__}.{msg_type.__name__}\0".encode()
 
 
 def uav_role(uav_id: int) -> str:

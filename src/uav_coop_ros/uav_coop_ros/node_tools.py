@@ -6,7 +6,10 @@ Pure but for :func:`run_node`, which spins a node: no node state lives here.
 
 from __future__ import annotations
 
+import cProfile
+import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -27,7 +30,7 @@ from uav_coop import protocol
 from uav_coop.protocol import QosSpec
 from uav_coop.sim.nodes.liveness import WorldLiveness
 from uav_coop_msgs.msg import Heartbeat
-from uav_coop_ros.auth import STATUS_ROLE, Keyring, canonical
+from uav_coop_ros.auth import STATUS_ROLE, Keyring
 from uav_coop_ros.refusals import Refusals
 
 # The lock-step endpoints come in matched pairs with one named profile (uav_coop.protocol),
@@ -35,6 +38,18 @@ from uav_coop_ros.refusals import Refusals
 # with them cost a quarter of every step.
 QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
 QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+def listened(*publishers: Any, always: bool = False) -> bool:
+    """Whether any of ``publishers`` has a subscriber (or ``always``): a display message
+    nobody reads is not built (at 16 UAVs and more, building them cost more than the step)."""
+    return always or any(p.get_subscription_count() > 0 for p in publishers)
+
+
+def to_listeners(publisher: Any, build: Callable[[], Any], always: bool = False) -> None:
+    """``publisher.publish(build())`` if anyone listens (or ``always``)."""
+    if listened(publisher, always=always):
+        publisher.publish(build())
 
 
 def lockstep_publisher(node: Node, msg_type: Any, topic: str) -> Any:
@@ -178,6 +193,28 @@ def refuse_renamed(node: Node, renamed: dict[str, str]) -> None:
 
 N = TypeVar("N", bound=Node)
 
+#: A folder: each node process profiles its spin (cProfile) into ``NAME-PID.prof`` there.
+#: For the benchmarks (tests/bench/ros/bench_distribution.py --profile); off when unset.
+PROFILE_ENV = "UAV_COOP_PROFILE"
+
+
+class _profiled:
+    """The spin under cProfile when ``$UAV_COOP_PROFILE`` names a folder; else nothing."""
+
+    def __init__(self, name: str) -> None:
+        folder = os.environ.get(PROFILE_ENV, "")
+        self.path = os.path.join(folder, f"{name}-{os.getpid()}.prof") if folder else ""
+        self.profile = cProfile.Profile(time.process_time) if self.path else None  # CPU, not waits
+
+    def __enter__(self) -> None:
+        if self.profile is not None:
+            self.profile.enable()
+
+    def __exit__(self, *exc: object) -> None:
+        if self.profile is not None:
+            self.profile.disable()
+            self.profile.dump_stats(self.path)
+
 
 def run_node(
     name: str,
@@ -218,8 +255,9 @@ def run_nodes(
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)
-        while rclpy.ok() and not all(finished(n) for n in nodes):
-            executor.spin_once(timeout_sec=spin_timeout_s)
+        with _profiled(name):
+            while rclpy.ok() and not all(finished(n) for n in nodes):
+                executor.spin_once(timeout_sec=spin_timeout_s)
         for node in nodes:
             if not finished(node) and on_stop is not None:
                 on_stop(node)  # rclpy's signal handler shut the context down between callbacks
@@ -313,8 +351,9 @@ class PeerWatch:
 class TwinWatch:
     """Watches ``topic`` (a node's own lock-step output) for another node flying its UAV.
 
-    Proof is a message there that ``authentic(msg)`` (the mission's tag) and that this node
-    did not send: every message it publishes through :meth:`own` is noted while it is young,
+    Proof is a message there (its bytes, as they came) that ``authentic(raw)`` (the mission's
+    tag) and that this node did not send: every message it publishes through :meth:`own`
+    (bytes, as :meth:`Keyring.sign_bytes` makes them) is noted while it is young,
     so its own, come back (or replayed by anyone), prove nothing. Heard while the node is
     younger than ``grace_s`` wall seconds: ``on_twin(topic, True)``, once. A second
     publisher of the node's name in the graph proves nothing (anyone can take any name): it
@@ -327,7 +366,7 @@ class TwinWatch:
         topic: str,
         msg_type: Any,
         grace_s: float,
-        authentic: Callable[[Any], bool],
+        authentic: Callable[[bytes], bool],
         on_twin: Callable[[str, bool], None],
     ) -> None:
         from rclpy.clock import Clock, ClockType
@@ -337,7 +376,7 @@ class TwinWatch:
         self.born = self.clock.now().nanoseconds
         self.proven = self.named = False
         self.sent: set[bytes] = set()
-        self.subscription: Any = lockstep_subscription(node, msg_type, topic, self._on_message)
+        self.subscription: Any = lockstep_subscription(node, msg_type, topic, self._on_message, raw=True)
         node.create_timer(0.5, self.check, clock=self.clock)
 
     @property
@@ -348,8 +387,8 @@ class TwinWatch:
         """``publisher`` (of ``topic``), each message it publishes noted as this node's."""
         return NotedPublisher(publisher, self)
 
-    def _on_message(self, msg: Any) -> None:
-        if self.proven or not self.young or not self.authentic(msg) or canonical(msg) in self.sent:
+    def _on_message(self, raw: bytes) -> None:
+        if self.proven or not self.young or raw in self.sent or not self.authentic(raw):
             return
         self.proven = True
         self.on_twin(self.topic, True)
@@ -373,10 +412,10 @@ class NotedPublisher:
     def __init__(self, publisher: Any, watch: TwinWatch) -> None:
         self.publisher, self.watch = publisher, watch
 
-    def publish(self, msg: Any) -> None:
+    def publish(self, raw: bytes) -> None:
         if self.watch.subscription is not None:
-            self.watch.sent.add(canonical(msg))
-        self.publisher.publish(msg)
+            self.watch.sent.add(raw)
+        self.publisher.publish(raw)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.publisher, name)

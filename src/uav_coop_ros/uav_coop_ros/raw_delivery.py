@@ -1,11 +1,11 @@
 """Reading a serialized RadioDelivery without building rclpy objects (a UAV's raw radio_in).
 
 A UAV hears one delivery per step holding its teammates' reports. Deserializing it with
-rclpy builds a TeamMessage, a Header and a Time object per report, and checking its tag walks
-them all again (``auth.canonical``); with 16 UAVs that was most of a UAV's time per step
-(``tests/bench/results/relay.md``). :func:`decode` reads the CDR directly into plain views of
-the same fields (``array.array`` sequences, as rclpy gives them) and builds the tag's
-canonical encoding from slices of the same bytes.
+rclpy builds a TeamMessage, a Header and a Time object per report; with 16 UAVs that was most
+of a UAV's time per step (``tests/bench/results/relay.md``). :func:`decode` reads the CDR
+directly into plain views of the same fields (``array.array`` sequences, as rclpy gives them).
+The caller has checked the delivery's tag over the same bytes first
+(``Keyring.verify_bytes``): nothing here is read from bytes the world did not seal.
 
 It decides only the common case it can read exactly: little-endian CDR, UAV reports only
 (no ground reports, transit reports or news), every byte accounted for. Anything else, well
@@ -21,10 +21,7 @@ import sys
 from array import array
 from dataclasses import dataclass
 
-from uav_coop_msgs.msg import RadioDelivery
-
 _CDR_LE = b"\x00\x01\x00\x00"
-_TYPE_PREFIX = f"{RadioDelivery.__module__}.{RadioDelivery.__name__}\0".encode()
 _LITTLE = sys.byteorder == "little"  # array.array reads the machine's byte order
 _U32 = struct.Struct("<I")
 _STEP_RECEIVER = struct.Struct("<IH")
@@ -59,15 +56,12 @@ class TeamMessageView:
 
 @dataclass(frozen=True, slots=True)
 class DeliveryView:
-    """A ``uav_coop_msgs/RadioDelivery`` of UAV reports only, as read from its bytes;
-    ``canonical``: what its ``auth_tag`` covers (``auth.canonical`` of the same message)."""
+    """A ``uav_coop_msgs/RadioDelivery`` of UAV reports only, as read from its bytes."""
 
     step: int
     receiver: int
     phase: int
     messages: tuple[TeamMessageView, ...]
-    auth_tag: bytes
-    canonical: bytes
     ground_reports: tuple[()] = ()
     transit_reports: tuple[()] = ()
     news: tuple[()] = ()
@@ -86,20 +80,19 @@ class _Reader:
             raise _NotHere
         return start
 
-    def header(self, out: list[bytes]) -> None:
-        """std_msgs/Header: its canonical encoding (stamp, frame_id without its NUL) to ``out``."""
-        stamp = self.take(8, 4)
+    def header(self) -> None:
+        """std_msgs/Header: checked (a NUL-ended UTF-8 frame_id), not kept."""
+        self.take(8, 4)
         (length,) = _U32.unpack_from(self.raw, self.take(4, 4))
         at = self.take(length)
         text = self.raw[at : at + length - 1]
         if length < 1 or self.raw[at + length - 1] != 0 or b"\0" in text:
             raise _NotHere
         text.decode()  # UnicodeDecodeError is a ValueError: caught as not here
-        out += (self.raw[stamp : stamp + 8], _U32.pack(length - 1), text)
 
-    def sequence(self, typecode: str, size: int, out: list[bytes]) -> array:  # type: ignore[type-arg]
-        """A sequence of ``size``-byte numbers; its count and data, contiguous in CDR (the
-        data of a non-empty one is aligned once the 4-byte count is), go to ``out`` whole."""
+    def sequence(self, typecode: str, size: int) -> array:  # type: ignore[type-arg]
+        """A sequence of ``size``-byte numbers (count and data contiguous in CDR: the data
+        of a non-empty one is aligned once the 4-byte count is)."""
         raw, pos = self.raw, self.pos + (-self.pos & 3)
         (count,) = _U32.unpack_from(raw, pos)
         end = pos + 4 + count * size
@@ -107,33 +100,28 @@ class _Reader:
             raise _NotHere
         values = array(typecode)
         values.frombytes(raw[pos + 4 : end])
-        out.append(raw[pos:end])
         self.pos = end
         return values
 
-    def team_message(self, out: list[bytes]) -> TeamMessageView:
+    def team_message(self) -> TeamMessageView:
         # The body starts at offset 4, so aligning the offset in the buffer aligns it in the
         # body. Fixed fields are read in runs; a short buffer ends in struct.error (caught).
-        self.header(out)
+        self.header()
         raw, pos = self.raw, self.pos + (self.pos & 1)
         (sender,) = _U16.unpack_from(raw, pos)
-        out.append(raw[pos : pos + 2])
         pos += 2 + (-(pos + 2) & 3)
         seq, step, cell_x, cell_y = _SEQ_TO_CELL.unpack_from(raw, pos)  # 4-aligned after sender
         (heading,) = _I16.unpack_from(raw, pos + 16)
-        out.append(raw[pos : pos + 18])
         self.pos = pos + 18
-        sensed_x = self.sequence("i", 4, out)
-        sensed_y = self.sequence("i", 4, out)
-        targets = self.sequence("h", 2, out)
+        sensed_x = self.sequence("i", 4)
+        sensed_y = self.sequence("i", 4)
+        targets = self.sequence("h", 2)
         pos = self.pos + (-self.pos & 3)
         goal_x, goal_y = _GOAL.unpack_from(raw, pos)
-        out.append(raw[pos : pos + 8])
         self.pos = pos + 8
-        plan_x = self.sequence("i", 4, out)
-        plan_y = self.sequence("i", 4, out)
-        at = self.take(16)
-        out += (_U32.pack(16), raw[at : at + 16])  # a nested tag is covered, as any field
+        plan_x = self.sequence("i", 4)
+        plan_y = self.sequence("i", 4)
+        self.take(16)  # the sender's tag: the world checked it as it came
         return TeamMessageView(
             sender, seq, step, cell_x, cell_y, heading, sensed_x, sensed_y, targets, goal_x, goal_y, plan_x, plan_y
         )
@@ -144,25 +132,22 @@ def decode(raw: bytes) -> DeliveryView | None:
     reader does not decide it (deserialize it with rclpy)."""
     if not _LITTLE or raw[: len(_CDR_LE)] != _CDR_LE:
         return None
-    reader, out = _Reader(raw), [_TYPE_PREFIX]
+    reader = _Reader(raw)
     try:
-        reader.header(out)
+        reader.header()
         at = reader.take(_STEP_RECEIVER.size, 4)  # step, then receiver at a 2-aligned offset
         step, receiver = _STEP_RECEIVER.unpack_from(raw, at)
-        out.append(raw[at : at + 6])
         (count,) = _U32.unpack_from(raw, reader.take(4, 4))
-        out.append(_U32.pack(count))
         if count > len(raw) // 64:  # a TeamMessage body is longer than 64 bytes
             return None
-        messages = tuple(reader.team_message(out) for _ in range(count))
+        messages = tuple(reader.team_message() for _ in range(count))
         (ground,) = _U32.unpack_from(raw, reader.take(4, 4))
         phase = raw[reader.take(1)]
         (transit,) = _U32.unpack_from(raw, reader.take(4, 4))
         (news,) = _U32.unpack_from(raw, reader.take(4, 4))
-        tag_at = reader.take(16)
+        reader.take(16)  # the delivery's tag, checked by the caller
     except (_NotHere, ValueError, struct.error):
         return None
     if ground or transit or news or reader.pos != len(raw):
         return None
-    out += (_U32.pack(0), bytes((phase,)), _U32.pack(0), _U32.pack(0))
-    return DeliveryView(step, receiver, phase, messages, raw[tag_at : tag_at + 16], b"".join(out))
+    return DeliveryView(step, receiver, phase, messages)

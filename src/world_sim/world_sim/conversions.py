@@ -15,6 +15,7 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
@@ -233,13 +234,15 @@ class Radioed:
 
 def delivery_out(
     keys: Keyring, role: str, step: int, receiver: int, payloads: list[Any], stamp: Any, phase: int, news: Any
-) -> RadioDelivery | bytes:
-    """What the world publishes for one receiver: its RadioDelivery signed for ``role``'s
-    link, as bytes with the UAVs' TeamMessages spliced in as they came (``Radioed``), or the
-    message itself when it carries none (the transit, an empty step)."""
+) -> bytes:
+    """What the world publishes for one receiver: its RadioDelivery as bytes, the UAVs'
+    TeamMessages spliced in as they came (``Radioed``), sealed for ``role``'s link over
+    those bytes (``Keyring.seal``): a UAV checks one tag, the world's, before decoding."""
     raw = {id(p.msg): p.raw for p in payloads if isinstance(p, Radioed)}
     messages = [p.msg if isinstance(p, Radioed) else p for p in payloads]
-    delivery = keys.sign(radio_delivery_to_msg(step, receiver, messages, stamp, phase, news), role)
-    if not raw:
-        return delivery
-    return splice.delivery_bytes(delivery, [raw[id(m)] for m in delivery.messages])
+    delivery = radio_delivery_to_msg(step, receiver, messages, stamp, phase, news)
+    if raw:
+        serialized = splice.delivery_bytes(delivery, [raw[id(m)] for m in delivery.messages])
+    else:
+        serialized = bytes(serialize_message(delivery))
+    return keys.seal(serialized, RadioDelivery, role)

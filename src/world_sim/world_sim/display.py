@@ -61,11 +61,15 @@ class WorldDisplay:
             # A viewer or a recorder: the moving UAVs every step (all markers every stats_every).
             self.markers(stamp, moving_only=True)
 
-    def stats(self, stamp: Any) -> None:
+    def stats(self, stamp: Any, always: bool = False) -> None:
+        """Each link's counts and every marker: to whoever listens (m(m - 1) messages, built
+        for nobody at 64 UAVs cost more than the step), and ``always`` at the end."""
         m = self.mission
-        for (s, r), counts in sorted(m.link_counts().items()):
-            self.link_pub.publish(conv.link_stats_to_msg(s, r, m.step, counts, stamp))
-        self.markers(stamp)
+        if always or self.link_pub.get_subscription_count() > 0:
+            for (s, r), counts in sorted(m.link_counts().items()):
+                self.link_pub.publish(conv.link_stats_to_msg(s, r, m.step, counts, stamp))
+        if always or self.marker_pub.get_subscription_count() > 0:
+            self.markers(stamp)
 
     def markers(self, stamp: Any, moving_only: bool = False) -> None:
         m = self.mission
@@ -74,6 +78,8 @@ class WorldDisplay:
         else:
             self.marker_pub.publish(conv.truth_markers(m.search_scenario, m.world, stamp, moving_only))
 
-    def diagnostics(self, stamp: Any) -> None:
-        """The mission's health (each lost node with why it is lost)."""
-        self.diagnostics_pub.publish(conv.diagnostics_to_msg(self.mission, self.node.get_name(), stamp))
+    def diagnostics(self, stamp: Any, always: bool = False) -> None:
+        """The mission's health (each lost node with why it is lost): to whoever listens,
+        and ``always`` at the end."""
+        if always or self.diagnostics_pub.get_subscription_count() > 0:
+            self.diagnostics_pub.publish(conv.diagnostics_to_msg(self.mission, self.node.get_name(), stamp))

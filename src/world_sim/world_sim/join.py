@@ -54,9 +54,9 @@ class TeamJoin:
             return
         stamp = self.stamp()
         for i in sorted(set(range(len(self.observation_pubs))) - self.uavs):
-            self.observation_pubs[i].publish(self.keys.sign(conv.join_probe_to_msg(i, stamp), uav_role(i)))
+            self.observation_pubs[i].publish(self.keys.sign_bytes(conv.join_probe_to_msg(i, stamp), uav_role(i)))
         if self.ground_pub is not None and self.ground_id is not None and not self.station:
-            self.ground_pub.publish(self.keys.sign(conv.station_probe_to_msg(self.ground_id, stamp), GROUND_ROLE))
+            self.ground_pub.publish(self.keys.sign_bytes(conv.station_probe_to_msg(self.ground_id, stamp), GROUND_ROLE))
 
     def uav_answer(self, topic_uav: int, msg: Any) -> bool:
         """Whether ``msg`` (authentic, on UAV ``topic_uav``'s command topic) is an answer:

@@ -94,7 +94,9 @@ class WorldNode(Node):
             # Raw: the world relays each report's bytes as they came (uav_coop_ros.splice)
             topic = protocol.radio_out_topic(i)
             lockstep_subscription(self, TeamMessage, topic, later(partial(self._on_radio, i)), raw=True)
-            lockstep_subscription(self, Command, protocol.command_topic(i), later(partial(self._on_command, i)))
+            lockstep_subscription(
+                self, Command, protocol.command_topic(i), later(partial(self._on_command, i)), raw=True
+            )
             if self.mission.transit_world is not None:
                 topic = protocol.transit_out_topic(i)
                 lockstep_subscription(self, TransitReport, topic, later(partial(self._on_transit_radio, i)))
@@ -138,9 +140,10 @@ class WorldNode(Node):
         return self.proto.wait is Wait.CONNECT
 
     # --- messages in -------------------------------------------------------------------------------
-    def _authentic(self, msg: Any, role: str, what: str, topic: str) -> bool:
-        """Whether ``msg`` carries its link's tag; if not, it is refused and counted."""
-        if self.keys.verify(msg, role):
+    def _authentic(self, msg: Any, role: str, what: str, topic: str, as_bytes: Any = None) -> bool:
+        """Whether ``msg`` carries its link's tag (``as_bytes``: it is the bytes of that type, as
+        they came); if not, it is refused and counted."""
+        if self.keys.verify_bytes(msg, as_bytes, role) if as_bytes is not None else self.keys.verify(msg, role):
             return True
         self.mission.refuse(what, "not authenticated")
         self.refusals.refuse(topic, f"auth_tag: not this mission's {role}")
@@ -152,14 +155,10 @@ class WorldNode(Node):
 
     def _on_radio(self, uav: int, raw: bytes) -> None:
         topic = protocol.radio_out_topic(uav)
+        if not self._authentic(raw, uav_role(uav), "radio", topic, TeamMessage):  # once, over the bytes as they came
+            return
         try:
             msg = splice.deserialize(raw, TeamMessage)
-        except ValueError as exc:
-            self._malformed("radio", topic, exc)
-            return
-        if not self._authentic(msg, uav_role(uav), "radio", topic):
-            return
-        try:
             # Every field as a UAV reads it: the world relays only messages a UAV can take.
             agent_conv.report_from_msg(msg, self.bounds)
             header = conv.report_header_from_msg(msg, *self.grid)
@@ -197,13 +196,14 @@ class WorldNode(Node):
             return
         self._apply(self.proto.ground(time.monotonic(), msg, header, PHASE_NAME.get(int(msg.phase))))
 
-    def _on_command(self, topic_uav: int, msg: Command) -> None:
+    def _on_command(self, topic_uav: int, raw: bytes) -> None:
         topic = protocol.command_topic(topic_uav)
-        if not self._authentic(msg, uav_role(topic_uav), "command", topic):
-            return
-        if self.join.uav_answer(topic_uav, msg):  # the answer to a probe: this UAV hears the world
+        if not self._authentic(raw, uav_role(topic_uav), "command", topic, Command):
             return
         try:
+            msg = splice.deserialize(raw, Command)
+            if self.join.uav_answer(topic_uav, msg):  # the answer to a probe: this UAV hears the world
+                return
             step, uav, control, revision, phase = conv.command_from_msg(msg)
         except ValueError as exc:
             self._malformed("command", topic, exc)
@@ -221,36 +221,35 @@ class WorldNode(Node):
         self.refusals.take(out, self.get_logger())
         stamp = self._stamp()
         news: dict[int, Any] = {}
-        with self.keys.nested_once():  # each report goes into many deliveries: encode it once
-            for send in out.sends:  # the observations first: they start the UAVs' work
-                p = send.payload
-                if isinstance(p, Relayed):
-                    if p.news is not None and id(p.news) not in news:
-                        news[id(p.news)] = plan_update_to_packet(p.news, 0.0)
-                    code = PHASE_CODE[p.phase]
-                    to_station = p.receiver == self.mission.ground_id
-                    pub, role = (
-                        (self.ground_in_pub, GROUND_ROLE)
-                        if to_station
-                        else (self.radio_in_pubs[p.receiver], uav_role(p.receiver))
-                    )
-                    packet = None if p.news is None else news[id(p.news)]
-                    pub.publish(delivery_out(self.keys, role, p.step, p.receiver, p.payloads, stamp, code, packet))
-                else:
-                    msg = self.keys.sign(conv.observation_to_msg(p, stamp), uav_role(p.uav))
-                    self.observation_pubs[p.uav].publish(msg)
+        for send in out.sends:  # the observations first: they start the UAVs' work
+            p = send.payload
+            if isinstance(p, Relayed):
+                if p.news is not None and id(p.news) not in news:
+                    news[id(p.news)] = plan_update_to_packet(p.news, 0.0)
+                code = PHASE_CODE[p.phase]
+                to_station = p.receiver == self.mission.ground_id
+                pub, role = (
+                    (self.ground_in_pub, GROUND_ROLE)
+                    if to_station
+                    else (self.radio_in_pubs[p.receiver], uav_role(p.receiver))
+                )
+                packet = None if p.news is None else news[id(p.news)]
+                pub.publish(delivery_out(self.keys, role, p.step, p.receiver, p.payloads, stamp, code, packet))
+            else:
+                msg = self.keys.sign_bytes(conv.observation_to_msg(p, stamp), uav_role(p.uav))
+                self.observation_pubs[p.uav].publish(msg)
         for start in out.began:
             self.display.step(start, stamp)
         if out.finished:
             self._finish()
 
-    def _publish_diagnostics(self) -> None:
+    def _publish_diagnostics(self, always: bool = False) -> None:
         if self.proto.wait is not Wait.CONNECT:
-            self.display.diagnostics(self._stamp())
+            self.display.diagnostics(self._stamp(), always)
 
     def _finish(self) -> None:
-        self.display.stats(self._stamp())
-        self._publish_diagnostics()
+        self.display.stats(self._stamp(), always=True)
+        self._publish_diagnostics(always=True)
         self.result = self.mission.result()
         if self.out_dir is not None:
             try:

@@ -1,20 +1,20 @@
 """Benchmark of the world's raw relay (issue: scale, item 2): one step's RadioDeliveries.
 
 Each step the world sends every live UAV one RadioDelivery holding its teammates' reports
-(N - 1 TeamMessages for N UAVs, all delivered here: the worst case), signed for its link. Timed
+(N - 1 TeamMessages for N UAVs, all delivered here: the worst case), sealed for its link. Timed
 side by side, in one process, interleaved over rounds, with a mission key as
 ``run_mission.sh`` always uses one:
 
 - ``objects``: the delivery built from the TeamMessage objects and serialized by rclpy (what
   ``publish`` of a message does: every nested report converted back from Python objects,
-  once per receiver);
+  once per receiver), then sealed over its bytes;
 - ``spliced``: ``world_sim.conversions.delivery_out``, what the world publishes now: the same delivery
-  built and signed, then serialized as a shell with the reports' received bytes spliced in;
-- ``build + sign``: only the building and signing both share, the floor of either;
-- ``UAV decode``: one receiver's work on one delivery with rclpy objects (deserialize,
-  verify the tag, convert every report to the core's TeamReport), per UAV and step;
-- ``UAV decode raw``: the same work as the agent node does it now, from the bytes
-  (``raw_delivery.decode``, the tag over the canonical bytes it built, the same conversion).
+  built, serialized as a shell with the reports' received bytes spliced in, sealed over its bytes;
+- ``build``: only the building both share, the floor of either;
+- ``UAV decode``: one receiver's work on one delivery with rclpy objects (the tag over its
+  bytes, deserialize, convert every report to the core's TeamReport), per UAV and step;
+- ``UAV decode raw``: the same work as the agent node does it now (the tag over its bytes,
+  ``raw_delivery.decode``, the same conversion).
 
 No DDS traffic is sent; the DDS write itself is the same bytes either way.
 
@@ -48,7 +48,7 @@ from uav_coop_ros.node_tools import sim_time
 from world_sim import conversions as world_conv
 from world_sim.conversions import Radioed, delivery_out
 
-MODES = ("objects", "spliced", "build + sign", "UAV decode", "UAV decode raw")
+MODES = ("objects", "spliced", "build", "UAV decode", "UAV decode raw")
 
 
 def team_messages(n: int, sensed: int, plan: int, keys: Keyring) -> list[TeamMessage]:
@@ -58,15 +58,14 @@ def team_messages(n: int, sensed: int, plan: int, keys: Keyring) -> list[TeamMes
         cells = tuple((((uav + j) % 50, (3 * j) % 50), None) for j in range(sensed))
         path = tuple(((uav + j) % 50, (uav + 2 * j) % 50) for j in range(plan))
         report = TeamReport(uav, 5, 5, (uav % 50, 0), 2, cells, path[-1] if path else None, path)
-        out.append(keys.sign(agent_conv.report_to_msg(report, sim_time(5, 1.0)), uav_role(uav)))
+        out.append(keys.sign_bytes(agent_conv.report_to_msg(report, sim_time(5, 1.0)), uav_role(uav)))
     return out
 
 
 def step_cases(n: int, sensed: int, plan: int) -> dict[str, Callable[[], int]]:
     """Each mode's work for one step of an ``n``-UAV team; each returns the bytes it made."""
     keys = Keyring(secrets.token_bytes(32))
-    messages = team_messages(n, sensed, plan, keys)
-    raw = [bytes(serialize_message(m)) for m in messages]  # as the world's raw subscriptions hear them
+    raw = team_messages(n, sensed, plan, keys)  # as the world's raw subscriptions hear them
     payloads = [Radioed(splice.deserialize(r, TeamMessage), r) for r in raw]
     stamp = sim_time(5, 1.0)
     others = {r: [p for p in payloads if p.msg.sender != r] for r in range(n)}
@@ -77,32 +76,29 @@ def step_cases(n: int, sensed: int, plan: int) -> dict[str, Callable[[], int]]:
 
     def objects() -> int:
         size = 0
-        with keys.nested_once():
-            for r in range(n):
-                msgs = [p.msg for p in others[r]]
-                delivery = keys.sign(world_conv.radio_delivery_to_msg(5, r, msgs, stamp, 0, None), uav_role(r))
-                size += len(serialize_message(delivery))
+        for r in range(n):
+            msgs = [p.msg for p in others[r]]
+            delivery = world_conv.radio_delivery_to_msg(5, r, msgs, stamp, 0, None)
+            size += len(keys.seal(bytes(serialize_message(delivery)), RadioDelivery, uav_role(r)))
         return size
 
     def spliced() -> int:
         size = 0
-        with keys.nested_once():
-            for r in range(n):
-                size += len(delivery_out(keys, uav_role(r), 5, r, others[r], stamp, 0, None))
+        for r in range(n):
+            size += len(delivery_out(keys, uav_role(r), 5, r, others[r], stamp, 0, None))
         return size
 
-    def build_and_sign() -> int:
-        with keys.nested_once():
-            for r in range(n):
-                msgs = [p.msg for p in others[r]]
-                keys.sign(world_conv.radio_delivery_to_msg(5, r, msgs, stamp, 0, None), uav_role(r))
+    def build() -> int:
+        for r in range(n):
+            msgs = [p.msg for p in others[r]]
+            world_conv.radio_delivery_to_msg(5, r, msgs, stamp, 0, None)
         return 0
 
     def decode_one() -> int:  # one UAV's share: the mean over receivers is the step over n
         size = 0
         for r in range(n):
+            assert receivers[r].verify_bytes(delivered[r], RadioDelivery, uav_role(r))
             msg = deserialize_message(delivered[r], RadioDelivery)
-            assert receivers[r].verify(msg, uav_role(r))
             [agent_conv.report_from_msg(m, bounds) for m in msg.messages]
             size += len(delivered[r])
         return size
@@ -110,8 +106,9 @@ def step_cases(n: int, sensed: int, plan: int) -> dict[str, Callable[[], int]]:
     def decode_raw() -> int:
         size = 0
         for r in range(n):
+            assert receivers[r].verify_bytes(delivered[r], RadioDelivery, uav_role(r))
             view = raw_delivery.decode(delivered[r])
-            assert view is not None and receivers[r].verify_canonical(view.auth_tag, view.canonical, uav_role(r))
+            assert view is not None
             [agent_conv.report_from_msg(m, bounds) for m in view.messages]
             size += len(delivered[r])
         return size
@@ -119,14 +116,14 @@ def step_cases(n: int, sensed: int, plan: int) -> dict[str, Callable[[], int]]:
     return {
         "objects": objects,
         "spliced": spliced,
-        "build + sign": build_and_sign,
+        "build": build,
         "UAV decode": decode_one,
         "UAV decode raw": decode_raw,
     }
 
 
 def time_ms(work: Callable[[], int], seconds: float) -> tuple[float, int]:
-    work()  # warm: the signing memo, rclpy's type support
+    work()  # warm: rclpy's type support
     count, size, t0 = 0, 0, time.perf_counter()
     while True:
         size = work()
@@ -171,10 +168,10 @@ def main(argv: list[str] | None = None) -> None:
                 "uavs": n,
                 "objects_ms_per_step": round(med["objects"], 4),
                 "spliced_ms_per_step": round(med["spliced"], 4),
-                "build_sign_ms_per_step": round(med["build + sign"], 4),
+                "build_ms_per_step": round(med["build"], 4),
                 "speedup": round(med["objects"] / med["spliced"], 2),
-                "serialization_ms_objects": round(med["objects"] - med["build + sign"], 4),
-                "serialization_ms_spliced": round(med["spliced"] - med["build + sign"], 4),
+                "serialization_ms_objects": round(med["objects"] - med["build"], 4),
+                "serialization_ms_spliced": round(med["spliced"] - med["build"], 4),
                 "uav_decode_ms_per_uav_step": round(med["UAV decode"] / n, 4),
                 "uav_decode_raw_ms_per_uav_step": round(med["UAV decode raw"] / n, 4),
                 "uav_decode_speedup": round(med["UAV decode"] / med["UAV decode raw"], 2),
@@ -198,15 +195,16 @@ def render(result: dict) -> str:
         "# Raw relay: the world's deliveries of one step",
         "",
         f"Machine: {result['machine']['cpus']} CPUs, Python {result['machine']['python']}; medians of "
-        f"{result['rounds']} interleaved rounds, in one process; every UAV's report (signed, "
+        f"{result['rounds']} interleaved rounds, in one process; every UAV's report (sealed, "
         f"{result['sensed']} sensed cells, {result['plan']} plan cells) delivered to every teammate. "
         "`objects`: built and serialized by rclpy; `spliced`: what the world publishes (the reports' "
-        "received bytes spliced in); `build + sign` is in both, the floor; serialization is the rest. "
-        "UAV decode: one UAV's deserialize, tag check and conversion of one delivery, with rclpy objects "
-        "and from the bytes (`raw_delivery`, what the agent does now).",
+        "received bytes spliced in), each sealed over its bytes; `build` is in both, the floor; "
+        "serialization and the seal are the rest. UAV decode: one UAV's tag check over the bytes, "
+        "deserialize and conversion of one delivery, with rclpy objects and from the bytes "
+        "(`raw_delivery`, what the agent does now).",
         "",
         "| UAVs | objects (ms/step) | spliced (ms/step) | × faster | serialization: objects → spliced (ms) "
-        "| build + sign floor (ms) | bytes/step (equal) | UAV decode: objects → raw (ms per UAV-step) | × faster |",
+        "| build floor (ms) | bytes/step (equal) | UAV decode: objects → raw (ms per UAV-step) | × faster |",
         "|---:|---:|---:|---:|---|---:|---:|---|---:|",
     ]
     for r in result["cases"]:
@@ -214,7 +212,7 @@ def render(result: dict) -> str:
         lines.append(
             f"| {r['uavs']} | {r['objects_ms_per_step']:.3f} | {r['spliced_ms_per_step']:.3f} | {r['speedup']:.2f} "
             f"| {r['serialization_ms_objects']:.3f} → {r['serialization_ms_spliced']:.3f} "
-            f"| {r['build_sign_ms_per_step']:.3f} | {r['bytes_per_step']} ({same}) "
+            f"| {r['build_ms_per_step']:.3f} | {r['bytes_per_step']} ({same}) "
             f"| {r['uav_decode_ms_per_uav_step']:.3f} → {r['uav_decode_raw_ms_per_uav_step']:.3f} "
             f"| {r['uav_decode_speedup']:.2f} |"
         )
