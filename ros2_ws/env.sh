@@ -12,6 +12,8 @@ else
   . "$_uav_coop_ws/.venv/bin/activate"
   # Where run_mission.sh and the start scripts are: `uavcoop montecarlo --transport ros` uses it.
   export UAV_COOP_WS="$_uav_coop_ws"
+  # Fast DDS's discovery timing for missions that start many processes at once (see the file).
+  export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_uav_coop_ws/fastdds.xml}"
   for _uav_coop_dir in "$_uav_coop_ws"/.venv/lib/*/; do
     case "$_uav_coop_dir" in */python3*/) continue ;; esac
     case ":$PATH:" in *":${_uav_coop_dir%/}:"*) ;; *) PATH="${_uav_coop_dir%/}:$PATH" ;; esac

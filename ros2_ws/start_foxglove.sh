@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
     *) echo "start_foxglove.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-"$WS/setup.sh" --quiet
+[ -n "${UAV_COOP_RUN_CHECKED:-}" ] || "$WS/setup.sh" --quiet  # run_mission.sh set it up already
 # shellcheck disable=SC1091
 source "$WS/env.sh"
 exec "$WS/install/lib/uav_coop_ros/foxglove_bridge" --ros-args -r __node:=foxglove_bridge \

@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
     *) echo "start_ground.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-"$WS/setup.sh" --quiet
+[ -n "${UAV_COOP_RUN_CHECKED:-}" ] || "$WS/setup.sh" --quiet  # run_mission.sh set it up already
 # shellcheck disable=SC1091
 source "$WS/env.sh"
 if [ -e "$scenario" ]; then scenario="$(cd "$(dirname "$scenario")" && pwd)/$(basename "$scenario")"; fi

@@ -35,7 +35,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$bag" ] || { echo "start_recorder.sh: --bag DIR is required (see --help)" >&2; exit 2; }
-"$WS/setup.sh" --quiet
+[ -n "${UAV_COOP_RUN_CHECKED:-}" ] || "$WS/setup.sh" --quiet  # run_mission.sh set it up already
 # shellcheck disable=SC1091
 source "$WS/env.sh"
 uavcoop bag check-target "$bag" || exit 2

@@ -48,10 +48,14 @@ while [ $# -gt 0 ]; do
     *) echo "$me: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-"$WS/setup.sh" --quiet
+[ -n "${UAV_COOP_RUN_CHECKED:-}" ] || "$WS/setup.sh" --quiet  # run_mission.sh set it up already
 # shellcheck disable=SC1091
 source "$WS/env.sh"
-n="$(uavcoop check "$scenario" --vehicles)" || exit 2  # validates it, too
+if [ -n "${UAV_COOP_RUN_CHECKED:-}" ] && [ "${UAV_COOP_RUN_CHECKED%|*}" = "$scenario" ]; then
+  n="${UAV_COOP_RUN_CHECKED##*|}"  # run_mission.sh checked this scenario a moment ago: once is enough
+else
+  n="$(uavcoop check "$scenario" --vehicles)" || exit 2  # validates it, too
+fi
 for id in "${ids[@]}"; do
   if [ "$id" -ge "$n" ]; then
     echo "$me: ID $id is not a UAV of scenario $scenario (it has $n: 0..$((n - 1)))" >&2; exit 2

@@ -41,12 +41,19 @@ def test_the_compiled_edt_is_scipys_to_the_last_bit(sites):
     assert np.array_equal(compiled._edt_py(sites), expected)  # the same algorithm, uncompiled
 
 
+@given(site_grids())
+def test_the_small_grid_edt_is_scipys_to_the_last_bit(sites):
+    assert np.array_equal(maps.small_edt(sites), ndimage.distance_transform_edt(~sites))
+    assert np.array_equal(maps.small_edt(sites.T), ndimage.distance_transform_edt(~sites.T))  # strides too
+
+
 @given(site_grids(max_side=12))
 def test_the_edt_is_the_brute_force_minimum(sites):
     xs, ys = np.nonzero(sites)
     gx, gy = np.indices(sites.shape)
     brute = np.sqrt(((gx[..., None] - xs) ** 2 + (gy[..., None] - ys) ** 2).min(axis=-1))
     assert np.array_equal(compiled.edt(sites), brute)
+    assert np.array_equal(maps.small_edt(sites), brute)
 
 
 def test_a_transposed_or_strided_grid_gives_the_same_distances():

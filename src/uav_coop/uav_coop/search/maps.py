@@ -50,18 +50,40 @@ def prior_map(peaks: Sequence[Peak], width: int, height: int) -> FloatGrid:
 def distance_function(sites: BoolGrid) -> FloatGrid:
     """Seed 001 eq. 10: ``D(x) = min_s ||x - s||`` over the ``True`` cells of ``sites``.
 
-    An exact Euclidean distance transform, shape (W, H), in cells: compiled
-    (:func:`uav_coop.search.compiled.edt`) on grids of :data:`~uav_coop.search.compiled.MIN_CELLS`
-    and more, else SciPy's; the two give the same floats. ``sites`` must hold at least one
-    ``True`` cell.
+    An exact Euclidean distance transform, shape (W, H), in cells: on grids below
+    :data:`~uav_coop.search.compiled.MIN_CELLS`, :func:`small_edt` (NumPy); above, compiled
+    (:func:`uav_coop.search.compiled.edt`), or SciPy's without numba. All give the same
+    floats (the square root of the same integer). ``sites`` must hold at least one ``True``
+    cell.
     """
     if not sites.any():
         raise ValueError("distance function needs at least one visited site")
-    if compiled.ENABLED and sites.size >= compiled.MIN_CELLS:
+    if sites.size < compiled.MIN_CELLS:
+        return small_edt(sites)
+    if compiled.ENABLED:
         return compiled.edt(sites)
-    from scipy import ndimage  # imported here: 0.25 s that a process which never plans (check, world) saves
+    from scipy import ndimage  # imported here: 0.5 s that a process which never needs it saves
 
     return np.asarray(ndimage.distance_transform_edt(~sites), dtype=np.float64)
+
+
+def small_edt(sites: BoolGrid) -> FloatGrid:
+    """Seed 001 eq. 10 in two exact integer passes, shape (W, H), for small grids (it holds
+    a W x W x H array): ``g(x, y)``, the steps along column x to its nearest site, then
+    ``D(x, y)² = min_x' (x - x')² + g(x', y)²``. No SciPy: a UAV node that plans on a small
+    grid starts half a second sooner. ``sites`` must hold at least one ``True`` cell."""
+    width, height = sites.shape
+    none = width * width + height * height  # above any squared distance on the grid
+    ys = np.arange(height, dtype=np.int64)[None, :]
+    before = np.maximum.accumulate(np.where(sites, ys, -none), axis=1)
+    after = np.minimum.accumulate(np.where(sites, ys, 2 * none)[:, ::-1], axis=1)[:, ::-1]
+    steps = np.minimum(ys - before, after - ys)
+    column = np.where(steps < none, steps * steps, none)  # a column without a site: never the nearest
+    xs = np.arange(width, dtype=np.int64)
+    across = (xs[:, None] - xs[None, :]) ** 2
+    squared = (across[:, :, None] + column[None, :, :]).min(axis=1)
+    distances: FloatGrid = np.sqrt(squared.astype(np.float64))
+    return distances
 
 
 class DistanceTable:

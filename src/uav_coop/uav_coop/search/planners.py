@@ -114,7 +114,8 @@ class SequentialMeritPlanner(Planner):
     sequential; both are offered so that users can measure that.
     """
 
-    USES = ("scipy.ndimage",)  # the distance functions (seed 001 eq. 10)
+    # The distance functions (seed 001 eq. 10): NumPy below compiled.MIN_CELLS, numba above.
+    USES: tuple[str, ...] = ()
 
     def __init__(self, public: PublicInfo, assignment: str = "nearest") -> None:
         super().__init__(public)
