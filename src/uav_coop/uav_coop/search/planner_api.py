@@ -85,10 +85,69 @@ class Planner(ABC):
         Called once per step, in step order: a planner may keep state between calls.
         """
 
+    #: Whether :meth:`plan` is a function of its ``TeamView`` alone (no state kept between
+    #: calls, no random draw): agents in one process whose views are equal may then share
+    #: one negotiation (:class:`SharedNegotiation`) instead of each replaying it. Read from
+    #: the planner's own class only: a subclass that keeps state is not taken for stateless.
+    stateless: bool = False
+
     def plan_for(self, view: TeamView, vehicle_id: int) -> Plan:
         """Only ``vehicle_id``'s plan, as :meth:`plan` would make it: what one UAV process
         needs. Planners may override it to skip work; by default it filters :meth:`plan`."""
         return next(p for p in self.plan(view) if p.vehicle_id == vehicle_id)
+
+    def plans_until(self, view: TeamView, vehicle_id: int) -> list[Plan]:
+        """Plans of :meth:`plan`, at least up to ``vehicle_id``'s (each as :meth:`plan`
+        would make it); a sequential negotiation may stop there. Default: all of them."""
+        return self.plan(view)
+
+
+#: What a stateless planner's team plan depends on: the step, the team's states and every
+#: array of the belief a planner reads (the peaks are the mission's, fixed).
+_Inputs = tuple[int, tuple[VehicleState, ...], bytes, bytes, bytes, bytes]
+
+
+class SharedNegotiation:
+    """In one process, agents whose inputs to the team negotiation are identical share it
+    instead of each replaying it: with perfect links every agent plays the same sequential
+    negotiation, m times per step. Plans are the same as each agent's own (a stateless
+    planner's team plan is a function of the view), so the mission is the same. The first
+    agent of a view stops its negotiation at its own vehicle (as alone); the second to ask
+    for a vehicle not yet planned runs the whole negotiation once, for the others to share.
+
+    For agents whose planners share one name and options (``LocalTeam`` builds them so); a
+    planner that is not :attr:`Planner.stateless` plans alone. The ROS nodes never share:
+    each UAV process plans for itself."""
+
+    def __init__(self) -> None:
+        self._step: int | None = None
+        self._plans: dict[_Inputs, list[Plan]] = {}
+        self.shared = 0  # plans taken from another agent's negotiation
+
+    def plan_for(self, planner: Planner, view: TeamView, vehicle_id: int) -> Plan:
+        if not vars(type(planner)).get("stateless", False):
+            return planner.plan_for(view, vehicle_id)
+        if view.step != self._step:
+            self._step, self._plans = view.step, {}
+        b = view.belief
+        key = (
+            view.step,
+            view.vehicles,
+            b.cleared.tobytes(),
+            b.visited.tobytes(),
+            b.sensed.tobytes(),
+            b.found.tobytes(),
+        )
+        plans = self._plans.get(key)
+        if plans is not None:
+            mine = next((p for p in plans if p.vehicle_id == vehicle_id), None)
+            if mine is not None:
+                self.shared += 1
+                return mine
+            plans = self._plans[key] = planner.plan(view)
+        else:
+            plans = self._plans[key] = planner.plans_until(view, vehicle_id)
+        return next(p for p in plans if p.vehicle_id == vehicle_id)
 
 
 PlannerFactory = Callable[..., Planner]

@@ -148,6 +148,9 @@ class SequentialMeritPlanner(Planner):
         depend on its plan, never the other way round."""
         return next(p for p in self._negotiate(view, vehicle_id) if p.vehicle_id == vehicle_id)
 
+    def plans_until(self, view: TeamView, vehicle_id: int) -> list[Plan]:
+        return self._negotiate(view, vehicle_id)
+
     def _negotiate(self, view: TeamView, stop_after: int | None) -> list[Plan]:
         self._expansion = None
         width, height = self.public.width, self.public.height
@@ -206,6 +209,8 @@ class PPPPlanner(SequentialMeritPlanner):
     ``merit^i = D^i`` for ``3 <= i <= m`` (D expanded with the planned trajectories of
     vehicles ``1..i-1``)."""
 
+    stateless = True  # its negotiation reads the view alone (the distance cache lives one call)
+
     name = "ppp"
 
     def merit(self, index: int, belief: SearchBelief, plans: Sequence[Plan]) -> tuple[str, FloatGrid]:
@@ -225,6 +230,8 @@ class MPPPPlanner(SequentialMeritPlanner):
     A converging vehicle claims the not-yet-claimed peak that contributes most to ``Mp`` at
     its goal cell.
     """
+
+    stateless = True  # its negotiation reads the view alone (the distance cache lives one call)
 
     name = "mppp"
 

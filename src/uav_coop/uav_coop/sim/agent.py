@@ -17,6 +17,7 @@ from uav_coop.estimation.teammates import TeammateEstimator, TeammateModel
 from uav_coop.model import PublicInfo
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planner_api import SharedNegotiation
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
 from uav_coop.sim.radio import GroundReport, ReceptionStats, TeamReport
 
@@ -55,6 +56,9 @@ class Agent:
     #: The ground station's cell, if the scenario has one (radio id: the team size). Its
     #: repeats reach this UAV through :meth:`receive_ground`.
     ground_cell: Cell | None = None
+    #: In process only (``LocalTeam``): the team's negotiations, shared by agents whose views
+    #: are equal. ``None``: this agent plans alone, as a UAV node does.
+    negotiation: SharedNegotiation | None = None
 
     def __post_init__(self) -> None:
         pub = self.public
@@ -224,6 +228,10 @@ class Agent:
     def decide(self) -> Plan:
         """Plan the team on this agent's own belief and view (the sequential PPP/MPPP
         negotiation played out locally) and keep this UAV's part."""
-        own = self.planner.plan_for(self.planning_view(), self.vehicle_id)
+        view = self.planning_view()
+        if self.negotiation is None:
+            own = self.planner.plan_for(view, self.vehicle_id)
+        else:
+            own = self.negotiation.plan_for(self.planner, view, self.vehicle_id)
         self.last_plan = own
         return own

@@ -28,6 +28,7 @@ from uav_coop.planning.foraging import ForagingConfig
 from uav_coop.planning.pareto import ParetoConfig
 from uav_coop.search.kinematics import Cell
 from uav_coop.search.maps import SearchBelief
+from uav_coop.search.planner_api import SharedNegotiation
 from uav_coop.search.planners import Plan, TeamView, VehicleState, create_planner
 from uav_coop.sim.agent import Agent
 from uav_coop.sim.ground import GroundStation
@@ -91,6 +92,9 @@ class LocalTeam:
     ``plan_seconds`` holds each search step's planning time (the whole team's), and
     ``decide_seconds`` each single UAV's decision (agents only). ``tap``, if given, hears
     every report, delivery, station packet, replan and decision (:class:`MissionTap`).
+    ``share_negotiation``: agents whose views agree share one team negotiation
+    (:class:`~uav_coop.search.planner_api.SharedNegotiation`: the same plans, less work);
+    ``False``: each plans alone, as the UAV nodes do.
     """
 
     def __init__(
@@ -103,6 +107,7 @@ class LocalTeam:
         record_plans: list[list[Plan]] | None = None,
         observer: Callable[[StepStart, Deliveries[Payload]], None] | None = None,
         tap: MissionTap | None = None,
+        share_negotiation: bool = True,
     ) -> None:
         scenario = mission.scenario
         model = scenario.teammates if teammates is None else teammates
@@ -120,8 +125,19 @@ class LocalTeam:
         self.agents: list[Agent] = []
         self.shared: tuple[SearchBelief, Any] | None = None
         if mission.radio:
+            # One planner name and options for all: agents whose views agree share a negotiation.
+            self.negotiation = SharedNegotiation() if share_negotiation else None
             self.agents = [
-                Agent(pub, i, mission.planner, dict(options), model, scenario.resend_window, mission.ground_cell)
+                Agent(
+                    pub,
+                    i,
+                    mission.planner,
+                    dict(options),
+                    model,
+                    scenario.resend_window,
+                    mission.ground_cell,
+                    negotiation=self.negotiation,
+                )
                 for i in range(mission.n)
             ]
         else:
