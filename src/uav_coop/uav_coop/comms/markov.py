@@ -86,9 +86,11 @@ class FuzzyMarkovPredictor:
         self.max_order = max_order
         self.fixed_order = order
         self.reselect_every = max(1, reselect_every)
-        q = states.count
-        #: counts[n][i_1, …, i_n, j]: transitions from context (i_1..i_n) (oldest first) to j.
-        self.counts: list[NDArray[np.int64]] = [np.zeros((q,) * (n + 1), dtype=np.int64) for n in range(max_order + 1)]
+        q = self._q = states.count
+        # The counts of every order, row-major flat Python ints: one update is a few list
+        # increments, where NumPy's scalar indexing cost 5 µs (a UAV updates one predictor per
+        # teammate heard, 4,032 a step at 64 UAVs). ``counts`` gives them as arrays.
+        self._flat: list[list[int]] = [[0] * q ** (n + 1) for n in range(max_order + 1)]
         self.history: deque[int] = deque(maxlen=max_order)
         self.updates = 0
         self._selected = 1 if order is None else order
@@ -97,34 +99,45 @@ class FuzzyMarkovPredictor:
     def update(self, interval: float) -> int:
         """Add one observed interval (steps); returns its state. O(max_order)."""
         j = self.states.state(interval)
-        ctx = tuple(self.history)
+        ctx, q = tuple(self.history), self._q
         for n in range(min(len(ctx), self.max_order) + 1):
-            self.counts[n][(*ctx[len(ctx) - n :], j)] += 1
+            row = 0
+            for state in ctx[len(ctx) - n :]:
+                row = row * q + state
+            self._flat[n][row * q + j] += 1
         self.history.append(j)
         self.updates += 1
         if self.fixed_order is None and self.updates % self.reselect_every == 0:
             self._selected = self.select_order()
         return j
 
+    @property
+    def counts(self) -> list[NDArray[np.int64]]:
+        """``counts[n][i_1, …, i_n, j]``: transitions from context (i_1..i_n) (oldest first) to j."""
+        q = self._q
+        return [np.array(f, dtype=np.int64).reshape((q,) * (n + 1)) for n, f in enumerate(self._flat)]
+
     def transition_probabilities(self, order: int, context: tuple[int, ...]) -> NDArray[np.float64]:
         """``p̂(· | context)``, eq. 13 (order 1) / 14 (order 2) / the same for order n; uniform
         for a context never seen. ``context`` holds the last ``order`` states, oldest first."""
-        row = self.counts[order][context].astype(np.float64)
-        total = row.sum()
-        q = self.states.count
-        return row / total if total > 0 else np.full(q, 1.0 / q)
+        q, start = self._q, 0
+        for state in context:
+            start = start * q + state
+        row = self._flat[order][start * q : start * q + q]
+        total = sum(row)
+        return np.array(row, dtype=np.float64) / total if total > 0 else np.full(q, 1.0 / q)
 
     # --- order selection -----------------------------------------------------------------
     def log_likelihood(self, order: int) -> float:
         """``ln L`` of the observed transitions under the ML estimates of ``order``."""
-        c = self.counts[order].reshape(-1, self.states.count).astype(np.float64)
+        c = np.array(self._flat[order], dtype=np.float64).reshape(-1, self._q)
         totals = c.sum(axis=1, keepdims=True)
         with np.errstate(divide="ignore", invalid="ignore"):
             terms = np.where(c > 0, c * np.log(c / np.where(totals > 0, totals, 1.0)), 0.0)
         return float(terms.sum())
 
     def bic(self, order: int) -> float:
-        samples = int(self.counts[order].sum())
+        samples = sum(self._flat[order])
         q = self.states.count
         parameters = q**order * (q - 1)
         return float(-2.0 * self.log_likelihood(order) + parameters * math.log(max(samples, 1)))
@@ -132,7 +145,7 @@ class FuzzyMarkovPredictor:
     def select_order(self) -> int:
         """The order of least BIC among ``0..max_order`` that the history supports; ties go to
         the lower order."""
-        usable = [n for n in range(self.max_order + 1) if self.counts[n].sum() > 0]
+        usable = [n for n in range(self.max_order + 1) if any(self._flat[n])]
         if not usable:
             return 0
         return int(min(usable, key=lambda n: (self.bic(n), n)))

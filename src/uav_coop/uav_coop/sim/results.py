@@ -151,25 +151,27 @@ def belief_divergence(visited: list[np.ndarray]) -> tuple[float, float]:
 
 class Knowledge:
     """What each of ``n`` UAVs knows of the map: the cells it sensed or a delivered report told
-    it of. The counts :func:`belief_divergence` needs (cells per UAV, cells per pair, the
-    team's union) are kept as cells are learned, so that :meth:`divergence` costs O(n²) per
-    step instead of a pass over every map; it equals ``belief_divergence(masks)``."""
+    it of. Each UAV's cells are also one bit set (a Python int, a bit per cell the team has
+    seen), so that :meth:`terms` counts a pair's common cells with one AND and popcount:
+    O(n²) machine-word work per step, where keeping pair counts per learned cell cost O(n)
+    Python steps per cell, O(n³) per step (a third of the world's step at 64 UAVs). It
+    equals ``belief_divergence(masks)``."""
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.cells: list[set[tuple[int, int]]] = [set() for _ in range(n)]
-        self._holders: dict[tuple[int, int], list[int]] = {}
-        self._both = [[0] * n for _ in range(n)]
+        self._bit: dict[tuple[int, int], int] = {}  # cell -> its bit, in the order first seen
+        self._bits = [0] * n
 
     def learn(self, uav: int, cell: tuple[int, int]) -> None:
-        if cell in self.cells[uav]:
+        known = self.cells[uav]
+        if cell in known:
             return
-        self.cells[uav].add(cell)
-        holders = self._holders.setdefault(cell, [])
-        for other in holders:
-            self._both[uav][other] += 1
-            self._both[other][uav] += 1
-        holders.append(uav)
+        known.add(cell)
+        bit = self._bit.get(cell)
+        if bit is None:
+            bit = self._bit[cell] = 1 << len(self._bit)
+        self._bits[uav] |= bit
 
     def masks(self, width: int, height: int) -> list[np.ndarray]:
         """Each UAV's known cells as a (width, height) bool mask."""
@@ -188,14 +190,15 @@ class Knowledge:
     def terms(self) -> tuple[list[float], list[float]]:
         """The terms whose means :meth:`divergence` is (one Jaccard distance per pair, one gap
         per UAV): cheap to keep per step, the means taken once at the end."""
-        total = len(self._holders)
+        total = len(self._bit)
         if total == 0 or self.n < 2:
             return [], []
         counts = [len(c) for c in self.cells]
+        bits = self._bits
         pairs = []
         for i in range(self.n):
             for j in range(i + 1, self.n):
-                both = self._both[i][j]
+                both = (bits[i] & bits[j]).bit_count()
                 either = counts[i] + counts[j] - both
                 pairs.append((either - both) / either if either else 0.0)
         return pairs, [(total - c) / total for c in counts]
