@@ -12,6 +12,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from uav_coop import protocol
 from uav_coop_msgs.msg import GroundReport, PlanPacket, RadioDelivery, TeamMessage, Threat, TransitReport
 from uav_coop_ros import raw_delivery, splice
+from uav_coop_ros.auth import Keyring, uav_role
+from uav_coop_ros.node_tools import sim_time
+from world_sim.conversions import Radioed, delivery_out, radio_delivery_to_msg
 
 cells = st.lists(st.integers(-(2**31), 2**31 - 1), max_size=7)
 frame_ids = st.text(alphabet="abcxyz/_", max_size=9)
@@ -161,3 +164,30 @@ def test_damaged_delivery_bytes_are_read_as_rclpy_reads_them_or_left_to_it(data)
     view = raw_delivery.decode(damaged)
     if view is not None:  # it decided: rclpy must read the same delivery from the same bytes
         assert_view_is(view, deserialize_message(damaged, RadioDelivery))
+
+
+# --- the world's side: what delivery_out publishes ----------------------------------------------
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    reports=st.lists(team_messages(), max_size=8),
+    grounds=st.lists(st.integers(0, 9), max_size=2),
+    news=st.booleans(),
+    secret=st.sampled_from([None, bytes(range(32))]),
+)
+def test_the_world_s_delivery_bytes_are_the_delivery_of_the_messages_sealed(reports, grounds, news, secret):
+    """delivery_out splices the reports' bytes into a shell in radio_delivery's order (sent
+    step, then sender, stable) and seals it: the delivery rclpy would build of the objects,
+    with the world's tag over those very bytes."""
+    stamp, keys = sim_time(7, 1.0), Keyring(secret)
+    ground = [GroundReport(sender=4, seq=s, step=s) for s in grounds]
+    packet = plan_packet(5) if news else None
+    payloads = [Radioed(m, bytes(serialize_message(m))) for m in reports] + ground
+    raw = delivery_out(keys, uav_role(2), 7, 2, payloads, stamp, 0, packet)
+    assert keys.verify_bytes(raw, RadioDelivery, uav_role(2))
+    assert not Keyring(bytes(32)).verify_bytes(raw, RadioDelivery, uav_role(2)) or secret is None
+    expected = radio_delivery_to_msg(7, 2, [*reports, *ground], stamp, 0, packet)
+    got = deserialize_message(raw, RadioDelivery)
+    got.auth_tag = expected.auth_tag
+    assert got == expected

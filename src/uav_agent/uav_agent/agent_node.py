@@ -16,6 +16,7 @@ from uav_agent.display import UavDisplay
 from uav_agent.parameters import PARAMETERS, uav_protocol, uav_setup
 from uav_coop import protocol
 from uav_coop.scenario import ScenarioError, load_scenario
+from uav_coop.search.planner_api import SharedNegotiation
 from uav_coop.search.planners import PlannerOptionError
 from uav_coop.sim.mission import SEARCH
 from uav_coop.sim.nodes.effects import Effects
@@ -52,7 +53,7 @@ from uav_coop_ros.refusals import Refusals
 class AgentNode(Node):
     """Converts, publishes and keeps time; the protocol (:class:`UavProtocol`) decides."""
 
-    def __init__(self, node_name: str = "uav_agent", **kwargs) -> None:
+    def __init__(self, node_name: str = "uav_agent", negotiation: SharedNegotiation | None = None, **kwargs) -> None:
         super().__init__(node_name, **kwargs)
         values = declare(self, PARAMETERS)
         refuse_renamed(self, {"teammate_policy": "teammates"})
@@ -62,6 +63,7 @@ class AgentNode(Node):
         setup = uav_setup(values, scenario)
         self.step_period = values["step_period_s"]
         self.proto = uav_protocol(uav_id, scenario, setup)  # a bad planner option fails now
+        self.proto.agent.negotiation = negotiation  # UAVs packed in one process: agreeing views share
         self.uav_id, self.scenario = uav_id, scenario
         self.bounds = conv.Bounds.of(scenario)
         self.refusals = Refusals(self.get_logger())
@@ -187,10 +189,10 @@ class AgentNode(Node):
             else:  # the curve it flies now, latched (at take-off and after taking a replan)
                 self.curve_pub.publish(conv.curve_to_msg(p, stamp))
         if self.proto.finished and not self.finished:
-            self.display.flush()  # the latched topics end on the last state, listened to or not
             if self.proto.phase == SEARCH and self.cpu_at_step0 is not None:
                 cpu_ms = 1e3 * (time.process_time() - self.cpu_at_step0) / max(self.steps, 1)
                 self.get_logger().info(f"mission over; this UAV used {cpu_ms:.2f} ms CPU per step")
+            self.display.flush()  # the latched belief and plan end on the last state, heard or not
             self._finish()
 
     # --- its peers -----------------------------------------------------------------------------

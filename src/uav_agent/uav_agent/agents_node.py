@@ -9,6 +9,7 @@ from rclpy.parameter import Parameter
 
 from uav_agent.agent_node import USER_ERRORS, AgentNode
 from uav_agent.parameters import parse_uav_ids
+from uav_coop.search.planner_api import SharedNegotiation
 from uav_coop_ros.node_tools import run_nodes
 
 
@@ -27,8 +28,13 @@ def main_many(args: list[str] | None = None) -> int:
         print(f"agents_node: {exc}", file=sys.stderr)
         return 2
 
+    # Every parameter but the id is shared, the planner's too: UAVs of this process whose
+    # team views agree share one negotiation, as in process (the same plans, less work).
+    negotiation = SharedNegotiation()
+
     def make(uav_id: int) -> Callable[[], AgentNode]:
-        return lambda: AgentNode(f"uav{uav_id}", parameter_overrides=[Parameter("uav_id", value=uav_id)])
+        overrides = [Parameter("uav_id", value=uav_id)]
+        return lambda: AgentNode(f"uav{uav_id}", negotiation=negotiation, parameter_overrides=overrides)
 
     return run_nodes("uav_agent", [make(i) for i in ids], lambda node: node.finished, USER_ERRORS, args, 0.5)
 

@@ -31,7 +31,7 @@ class UavDisplay:
         self.teammates_pub = pub(TeammateEstimate, protocol.teammates_topic(uav_id), stats)
         self.teammate_markers_pub = pub(MarkerArray, protocol.teammate_markers_topic(uav_id), latched)
         self.publishers = [self.belief_pub, self.plan_pub, self.teammates_pub, self.teammate_markers_pub]
-        #: The latched topics whose last periodic message nobody heard, and what it would have shown.
+        #: The belief and plan, if nobody heard their last periodic message, and what it showed.
         self._behind: tuple[list[Any], Agent, SearchCommand, Any] | None = None
 
     def show(self, agent: Agent, command: SearchCommand, stamp: Any) -> None:
@@ -39,15 +39,15 @@ class UavDisplay:
         ``publish_every`` steps."""
         if not self.publish_every or command.step % self.publish_every:
             return
-        latched = [self.belief_pub, self.plan_pub, self.teammate_markers_pub]
-        behind = [pub for pub in latched if not listened(pub)]
+        behind = [pub for pub in (self.belief_pub, self.plan_pub) if not listened(pub)]
         self._behind = (behind, agent, command, stamp) if behind else None
-        self._publish(agent, command, stamp, (set(latched) - set(behind)) | {self.teammates_pub})
+        self._publish(agent, command, stamp, set(self.publishers) - set(behind))
 
     def flush(self) -> None:
-        """At the mission's end: the latched topics that skipped their last periodic message
-        (nobody listened then) get it now, so that a viewer that comes later finds the final
-        state. With a listener throughout (a recorder), nothing is sent again."""
+        """At the mission's end: the belief and the plan, if they skipped their last periodic
+        message (nobody listened then), get it now on their latched topics, so that a viewer
+        that comes later finds them (the teammate markers, 0.1 s to build at 64 UAVs, do not).
+        With a listener throughout (a recorder), nothing is sent again."""
         if self._behind is not None:
             behind, agent, command, stamp = self._behind
             self._behind = None
@@ -58,10 +58,11 @@ class UavDisplay:
             self.belief_pub.publish(conv.belief_to_msg(agent.belief, stamp))
         if self.plan_pub in to:
             self.plan_pub.publish(conv.plan_to_msg(command.plan, stamp))
-        teammates = self.teammates_pub in to and listened(self.teammates_pub)
-        if teammates or self.teammate_markers_pub in to:
+        estimates = self.teammates_pub in to and listened(self.teammates_pub)
+        markers = self.teammate_markers_pub in to and listened(self.teammate_markers_pub)
+        if estimates or markers:
             views = agent.teammate_views()
-            for view in views if teammates else ():
+            for view in views if estimates else ():
                 self.teammates_pub.publish(conv.teammate_estimate_to_msg(view, self.uav_id, stamp))
-            if self.teammate_markers_pub in to:
+            if markers:
                 self.teammate_markers_pub.publish(conv.teammate_markers(views, self.uav_id, command.step, stamp))

@@ -238,11 +238,14 @@ def delivery_out(
     """What the world publishes for one receiver: its RadioDelivery as bytes, the UAVs'
     TeamMessages spliced in as they came (``Radioed``), sealed for ``role``'s link over
     those bytes (``Keyring.seal``): a UAV checks one tag, the world's, before decoding."""
-    raw = {id(p.msg): p.raw for p in payloads if isinstance(p, Radioed)}
-    messages = [p.msg if isinstance(p, Radioed) else p for p in payloads]
-    delivery = radio_delivery_to_msg(step, receiver, messages, stamp, phase, news)
-    if raw:
-        serialized = splice.delivery_bytes(delivery, [raw[id(m)] for m in delivery.messages])
-    else:
-        serialized = bytes(serialize_message(delivery))
-    return keys.seal(serialized, RadioDelivery, role)
+    radioed = [p for p in payloads if isinstance(p, Radioed)]
+    if not radioed:
+        delivery = radio_delivery_to_msg(step, receiver, payloads, stamp, phase, news)
+        return keys.seal(bytes(serialize_message(delivery)), RadioDelivery, role)
+    # The shell holds the rest; the reports go in as bytes, in radio_delivery's order (by
+    # sent step, then sender: a stable sort of the same list), never as rclpy objects.
+    shell = radio_delivery_to_msg(
+        step, receiver, [p for p in payloads if not isinstance(p, Radioed)], stamp, phase, news
+    )
+    team = sorted(radioed, key=lambda p: (p.msg.step, p.msg.sender))
+    return keys.seal(splice.delivery_bytes(shell, [p.raw for p in team]), RadioDelivery, role)
