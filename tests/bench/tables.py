@@ -56,6 +56,7 @@ BENCHES: dict[str, tuple[str, str]] = {
     "mission": ("ros/bench_mission.py", "render"),
     "layouts": ("ros/bench_layouts.py", "render"),
     "relay": ("ros/bench_relay.py", "render"),
+    "distribution": ("ros/bench_distribution.py", "render"),
     "flood": ("ros/bench_flood.py", "render"),
     "families": ("core/bench_families.py", "render"),
     "test_durations": ("bench_durations.py", "render"),

@@ -67,6 +67,7 @@ ROS_BENCHES = [
     "ros/bench_layouts.py",
     "ros/bench_relay.py",
     "ros/bench_flood.py",
+    "ros/bench_distribution.py",
 ]
 
 
@@ -118,6 +119,11 @@ def test_ros_bench_help_prints_and_writes_nothing(script, tmp_path):
         ),
         ("ros/bench_relay.py", ["--uavs", "2,3", "--rounds", "1", "--seconds", "0.01"], "relay"),
         ("ros/bench_flood.py", ["--rates", "0,2", "--k-max", "4"], "flood"),
+        (
+            "ros/bench_distribution.py",
+            ["--teams", "2", "--repeats", "1", "--k-max", "8", "--floor-steps", "20", "--startup-scenarios", ""],
+            "distribution",
+        ),
     ],
 )
 def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, name, tmp_path):
@@ -131,6 +137,10 @@ def test_a_tiny_ros_bench_run_writes_its_results_only_with_out(script, args, nam
         assert doc["bag"]["equals_in_process_recording"] is True
         assert (out / "mission" / "results.json").exists()
         assert (out / "mission" / "animation_frame.png").exists()
+    if name == "distribution":  # the same mission in process and over ROS, its start-up timed
+        (row,) = doc["rows"]
+        assert row["ros"]["auto"]["same_outcome"] is True and row["ros"]["auto"]["all_uavs_flew"] is True
+        assert row["ros"]["auto"]["startup_s"] > 0 and row["floor"]["steps_per_s"] > 0
     if name == "layouts":  # 2 UAVs in 2 processes, (as many as cores,) 1: the same mission in each
         processes = [r["processes"] for r in doc["layouts"]]
         assert processes[0] == 2 and processes[-1] == 1 and processes == sorted(set(processes), reverse=True)
