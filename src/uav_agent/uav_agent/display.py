@@ -45,9 +45,10 @@ class UavDisplay:
 
     def flush(self) -> None:
         """At the mission's end: the belief and the plan, if they skipped their last periodic
-        message (nobody listened then), get it now on their latched topics, so that a viewer
-        that comes later finds them (the teammate markers, 0.1 s to build at 64 UAVs, do not).
-        With a listener throughout (a recorder), nothing is sent again."""
+        message (nobody listened then), go out now on their latched topics (the belief as it
+        is at the end, the last periodic plan, that step's stamp), so that a viewer that comes
+        later finds them (the teammate markers, 0.1 s to build at 64 UAVs, do not). With a
+        listener throughout (a recorder), nothing is sent again."""
         if self._behind is not None:
             behind, agent, command, stamp = self._behind
             self._behind = None

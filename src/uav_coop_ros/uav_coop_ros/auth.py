@@ -35,9 +35,12 @@ import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 
 from uav_coop_msgs.msg import Command, Observation, RadioDelivery, TeamMessage
-from uav_coop_ros.keyfile import KeyFileError, new_key_file, read_key_file
 
-__all__ = ["KeyFileError", "Keyring", "new_key_file", "read_key_file"]  # the key files re-exported
+# The key files live in keyfile.py (no NumPy or rclpy: run_mission.sh makes a key cheaply);
+# re-exported here, where the nodes and tests have always found them.
+from uav_coop_ros.keyfile import KeyFileError as KeyFileError
+from uav_coop_ros.keyfile import new_key_file as new_key_file
+from uav_coop_ros.keyfile import read_key_file as read_key_file
 
 TAG_BYTES = 16
 #: Tagged over their serialized bytes (:meth:`Keyring.sign_bytes`, :meth:`Keyring.verify_bytes`).

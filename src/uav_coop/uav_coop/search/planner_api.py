@@ -115,9 +115,10 @@ class SharedNegotiation:
     agent of a view stops its negotiation at its own vehicle (as alone); the second to ask
     for a vehicle not yet planned runs the whole negotiation once, for the others to share.
 
-    For agents whose planners share one name and options (``LocalTeam`` builds them so); a
-    planner that is not :attr:`Planner.stateless` plans alone. The ROS nodes never share:
-    each UAV process plans for itself."""
+    For agents whose planners share one name and options (``LocalTeam`` and ``agents_node``
+    build them so); a planner that is not :attr:`Planner.stateless` plans alone. Nothing is
+    shared across processes: UAV nodes packed into one process share as agents do here, and
+    a process per UAV plans wholly alone."""
 
     def __init__(self) -> None:
         self._step: int | None = None
