@@ -113,13 +113,14 @@ class RecorderNode(Node):
             return
         self.done = True
         self.watch.stop()
+        # What taking the messages cost, the close (metadata.yaml, the MCAP summary) apart.
+        cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(self.taken, 1)
         try:
             path = self.writer.close()
         except BagError as exc:
             self._fail(exc)
             return
         total = self.writer.metadata()["rosbag2_bagfile_information"]["message_count"]
-        cpu_us = 1e6 * (time.process_time() - (self.cpu_at_first or 0.0)) / max(self.taken, 1)
         dry = f" (dry run: {self.taken} taken, none written)" if self.dry_run else ""
         self.get_logger().info(
             f"bag {path}: {total} messages on {len(self.watch.subscriptions)} topics{dry}"
