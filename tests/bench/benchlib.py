@@ -10,10 +10,13 @@ catch a result that changed without its table.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import platform
+import signal
+import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -25,6 +28,7 @@ from uav_coop.outputs import strict_json, write_text
 BENCH = Path(__file__).resolve().parent
 RESULTS = BENCH / "results"  # the committed results (outside the Python packages)
 REPO = BENCH.parents[1]
+WS = REPO / "ros2_ws"
 
 Render = Callable[[dict[str, Any]], str]
 
@@ -107,3 +111,32 @@ def write_atomic(path: Path, text: str) -> None:
 
 def load(name: str, results: Path = RESULTS) -> dict[str, Any]:
     return json.loads((results / f"{name}.json").read_text())
+
+
+def run_mission_sh(
+    args: list[str], timeout: float, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    """``ros2_ws/run_mission.sh ARGS --timeout T`` in a session of its own, its output kept;
+    ``RuntimeError`` (with the end of what it said) if it fails or does not end within
+    ``T + 120`` s, when the whole session is stopped: killing the script alone would leave its
+    nodes holding the pipes, and the wait for its output would never end."""
+    argv = [str(WS / "run_mission.sh"), *args, "--timeout", str(timeout)]
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, env=env
+    )
+    try:
+        out, err = proc.communicate(timeout=timeout + 120)
+    except subprocess.TimeoutExpired:
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, sig)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=10)
+                break
+        _, err = proc.communicate()
+        raise RuntimeError(
+            f"run_mission.sh {' '.join(args)} did not end within {timeout + 120:g} s:\n{err[-2000:]}"
+        ) from None
+    if proc.returncode != 0:
+        raise RuntimeError(f"run_mission.sh {' '.join(args)} failed:\n{err[-2000:]}")
+    return subprocess.CompletedProcess(argv, proc.returncode, out, err)

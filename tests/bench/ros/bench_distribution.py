@@ -28,16 +28,13 @@ in tests/bench/results/). Run it as
 from __future__ import annotations
 
 import argparse
-import contextlib
 import io
 import json
 import math
 import os
 import pstats
 import re
-import signal
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -46,16 +43,15 @@ from typing import Any
 
 import yaml
 
-from uav_coop.scenario import scenario_to_dict
+from uav_coop.scenario import ScenarioError, load_scenario, scenario_to_dict
 from uav_coop.sim.mission import Mission
 from uav_coop.sim.runner import LocalTeam, fly
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_lockstep import protocol_floor, team_scenario
-from benchlib import REPO, add_out_argument, int_list, machine, positive, publish
+from benchlib import add_out_argument, int_list, machine, positive, publish, run_mission_sh
 
-WS = REPO / "ros2_ws"
 AGENT_CPU = re.compile(r"this UAV used ([0-9.]+) ms CPU per step")
 STAMP = re.compile(r"^\[\w+\] \[([0-9.]+)\] \[[\w/]+\]: (.*)$")
 FIRST_STEP = "connected; starting"
@@ -95,34 +91,11 @@ def _stamps(log: Path, text: str) -> list[float]:
 
 
 def ros_run(path: Path | str, out: Path, per_process: str, timeout: float, env: dict[str, str] | None = None) -> dict:
-    """One mission through run_mission.sh, in a session of its own (stopped whole past its
-    bound: killing the script alone would leave its nodes holding the pipes)."""
-    args = [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out), "--uavs-per-process", per_process]
+    """One mission through run_mission.sh (benchlib.run_mission_sh): its CPU per step, rate,
+    start-up and shut-down, and outcome."""
     started = time.time()
-    proc = subprocess.Popen(
-        [*args, "--timeout", str(timeout)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        env=env,
-    )
-    try:
-        _, err = proc.communicate(timeout=timeout + 120)
-    except subprocess.TimeoutExpired:
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, sig)
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                proc.wait(timeout=10)
-                break
-        proc.communicate()
-        raise RuntimeError(
-            f"run_mission.sh --uavs-per-process {per_process} did not end in {timeout + 120:g} s"
-        ) from None
+    run_mission_sh(["--scenario", str(path), "--out", str(out), "--uavs-per-process", per_process], timeout, env)
     ended = time.time()
-    if proc.returncode != 0:
-        raise RuntimeError(f"run_mission.sh --uavs-per-process {per_process} failed:\n{err[-2000:]}")
     doc = json.loads((out / "results.json").read_text())
     logs = out / "logs"
     # Each node reports its process's CPU: a packed process's nodes report the same process,
@@ -338,6 +311,11 @@ def main(argv: list[str] | None = None) -> int:
     for layout in args.layouts:
         if layout not in ("auto", "one") and not layout.isdigit():
             parser.error(f"--layouts: {layout!r} is not auto, one or a number of UAVs per process")
+    for name in args.startup_scenarios:
+        try:
+            load_scenario(name)
+        except ScenarioError as exc:
+            parser.error(f"--startup-scenarios: {exc}")
     result = measure(args)
     print(publish(result, "distribution", render, args.out))
     return 0

@@ -22,12 +22,10 @@ Run: source ros2_ws/env.sh && python tests/bench/ros/bench_layouts.py [--out DIR
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
 import re
-import signal
 import statistics
 import subprocess
 import sys
@@ -43,9 +41,8 @@ from uav_coop_ros.domains import claim_domain
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_lockstep import protocol_floor, rtt_floor, team_scenario
-from benchlib import REPO, add_out_argument, int_list, machine, positive, publish
+from benchlib import WS, add_out_argument, int_list, machine, positive, publish, run_mission_sh
 
-WS = REPO / "ros2_ws"
 TARGETS = {4: 300.0, 16: 50.0}
 AGENT_CPU = re.compile(r"this UAV used ([0-9.]+) ms CPU per step")
 
@@ -67,31 +64,7 @@ def layouts(m: int, cores: int) -> dict[str, int]:
 
 
 def one_run(path: Path, out: Path, per_process: int, timeout: float) -> dict:
-    layout_args = ["--uavs-per-process", str(per_process), "--timeout", str(timeout)]
-    # In a session of its own: past the bound the whole session is stopped. Killing the script
-    # alone would leave its nodes holding the pipes, and the wait for its output would never end.
-    proc = subprocess.Popen(
-        [str(WS / "run_mission.sh"), "--scenario", str(path), "--out", str(out), *layout_args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    try:
-        _, err = proc.communicate(timeout=timeout + 120)
-    except subprocess.TimeoutExpired:
-        for sig in (signal.SIGTERM, signal.SIGKILL):
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, sig)
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                proc.wait(timeout=10)
-                break
-        _, err = proc.communicate()
-        raise RuntimeError(
-            f"run_mission.sh --uavs-per-process {per_process} did not end within {timeout + 120:g} s:\n{err[-2000:]}"
-        ) from None
-    if proc.returncode != 0:
-        raise RuntimeError(f"run_mission.sh --uavs-per-process {per_process} failed:\n{err[-2000:]}")
+    run_mission_sh(["--scenario", str(path), "--out", str(out), "--uavs-per-process", str(per_process)], timeout)
     doc = json.loads((out / "results.json").read_text())
     timing = doc["timing"]
     # Each node reports its process's CPU (time.process_time): a packed process's nodes report

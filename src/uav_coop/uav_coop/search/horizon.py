@@ -439,10 +439,10 @@ class HorizonPlanner(Planner):
             reach, near_edge = kernels[0](xs, ys, goal[0], goal[1], width, height, margin)
         else:
             reach = int(np.max(np.maximum(np.abs(xs - goal[0]), np.abs(ys - goal[1]))))
-            near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or bool(
+            near_edge = self._near_edge(goal) or bool(
                 ((xs < margin) | (ys < margin) | (xs >= width - margin) | (ys >= height - margin)).any()
             )
-        if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
+        if self._exact_wanted(near_edge, reach):
             limit = reach + 2 * MAX_TURN + 2
             steps, x0, y0 = self._exact_to_goal(goal, limit)  # every state is within reach of it
             found = steps[heads, xs - x0, ys - y0]
@@ -459,13 +459,10 @@ class HorizonPlanner(Planner):
     def _one_to_goal(self, x: int, y: int, heading: int, goal: Cell) -> float:
         """:meth:`_to_goal` of the one state ``(x, y, heading)``, in scalars (it is asked for
         every look-ahead, where NumPy's per-call cost would be most of the work)."""
-        width, height = self.public.width, self.public.height
+        width, height, margin = self.public.width, self.public.height, _EDGE_MARGIN
         reach = max(abs(x - goal[0]), abs(y - goal[1]))
-        margin = _EDGE_MARGIN
-        near_edge = min(goal[0], goal[1], width - 1 - goal[0], height - 1 - goal[1]) < margin or (
-            x < margin or y < margin or x >= width - margin or y >= height - margin
-        )
-        if near_edge and reach <= self.config.horizon + _EXACT_REACH and width * height <= _EXACT_MAX_CELLS:
+        near_edge = self._near_edge(goal) or x < margin or y < margin or x >= width - margin or y >= height - margin
+        if self._exact_wanted(near_edge, reach):
             limit = reach + 2 * MAX_TURN + 2
             steps, x0, y0 = self._exact_to_goal(goal, limit)
             found = float(steps[heading, x - x0, y - y0])
@@ -475,6 +472,17 @@ class HorizonPlanner(Planner):
         if abs(ox) <= r and abs(oy) <= r:
             return float(self._cost[heading, ox + r, oy + r])
         return float(max(abs(ox), abs(oy)))
+
+    def _near_edge(self, cell: Cell) -> bool:
+        """Whether ``cell`` lies within ``_EDGE_MARGIN`` of an edge of the grid."""
+        width, height = self.public.width, self.public.height
+        return min(cell[0], cell[1], width - 1 - cell[0], height - 1 - cell[1]) < _EDGE_MARGIN
+
+    def _exact_wanted(self, near_edge: bool, reach: int) -> bool:
+        """Whether :meth:`_to_goal` searches the grid exactly: near an edge, within reach, on a
+        grid small enough (one rule for the array and the scalar form)."""
+        pub = self.public
+        return near_edge and reach <= self.config.horizon + _EXACT_REACH and pub.width * pub.height <= _EXACT_MAX_CELLS
 
     def _exact_to_goal(self, goal: Cell, limit: int) -> tuple[NDArray[np.float64], int, int]:
         """Steps to ``goal`` on the grid from every state within Chebyshev distance ``limit``
