@@ -203,6 +203,9 @@ class _profiled:
 
     def __init__(self, name: str) -> None:
         folder = os.environ.get(PROFILE_ENV, "")
+        if folder and not os.path.isdir(folder):  # a mistake in a debugging aid: said, never fatal
+            print(f"{name}: {PROFILE_ENV}={folder} is not a folder; not profiling", file=sys.stderr)
+            folder = ""
         self.path = os.path.join(folder, f"{name}-{os.getpid()}.prof") if folder else ""
         self.profile = cProfile.Profile(time.process_time) if self.path else None  # CPU, not waits
 
@@ -213,7 +216,10 @@ class _profiled:
     def __exit__(self, *exc: object) -> None:
         if self.profile is not None:
             self.profile.disable()
-            self.profile.dump_stats(self.path)
+            try:
+                self.profile.dump_stats(self.path)
+            except OSError as error:
+                print(f"{PROFILE_ENV}: could not write {self.path}: {error.strerror or error}", file=sys.stderr)
 
 
 def run_node(
