@@ -51,8 +51,9 @@ done
 [ -n "${UAV_COOP_RUN_CHECKED:-}" ] || "$WS/setup.sh" --quiet  # run_mission.sh set it up already
 # shellcheck disable=SC1091
 source "$WS/env.sh"
-n="${UAV_COOP_RUN_CHECKED##*|}"  # run_mission.sh checked this scenario a moment ago: once is enough
-if [ -z "${UAV_COOP_RUN_CHECKED:-}" ] || [ "${UAV_COOP_RUN_CHECKED%|*}" != "$scenario" ] \
+checked="${UAV_COOP_RUN_CHECKED:-}"
+n="${checked##*|}"  # run_mission.sh checked this scenario a moment ago: once is enough
+if [ -z "$checked" ] || [ "${checked%|*}" != "$scenario" ] \
    || case "$n" in ''|*[!0-9]*) true ;; *) false ;; esac; then
   n="$(uavcoop check "$scenario" --vehicles)" || exit 2  # validates it, too
 fi
